@@ -1,0 +1,2 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+

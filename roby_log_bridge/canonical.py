@@ -1,0 +1,118 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The canonical JSON form of decoded Ruby values.
+
+It keeps every Ruby type apart (Symbol vs String, Integer vs Float, string
+encodings, Hash defaults) with the conventions of the corpus' expected.json:
+plain JSON for nil, booleans, Integers, finite Floats and UTF-8 Strings, and
+one-key-tagged objects (``{"_sym": ...}``, ``{"_hash": [[k, v], ...]}``, ...)
+for the rest. ``decode`` prints it, and the Ruby oracle
+(test/oracle/canonical.rb) produces the same form from Ruby's own Marshal.load.
+"""
+
+import math
+from fractions import Fraction
+
+from .droby.v5 import ActionArgument, CompiledPredicate, StateSpace
+from .ruby_marshal.types import (
+    EncodedBytes, EncodedStr, Extended, HashWithDefault, RubyData, RubyModule,
+    RubyObject, RubyRange, RubyRegexp, RubySet, RubyStruct, RubyTime,
+    RubyUserDefined, RubyUserMarshal, Symbol, DistinctKey, UserClass,
+    WithIvars,
+)
+
+
+def _float(value):
+    if math.isnan(value):
+        return {'_float': 'nan'}
+    if math.isinf(value):
+        return {'_float': 'inf' if value > 0 else '-inf'}
+    if value == 0 and math.copysign(1, value) < 0:
+        return {'_float': '-0.0'}
+    return value
+
+
+def _time(t):
+    out = {'_time': [t.sec, t.usec], 'nsec': t.nsec, 'utc_offset': t.utc_offset,
+           'utc': t.utc, 'zone': t.zone}
+    sub = t.subsec
+    if (sub * 1_000_000_000).denominator != 1:
+        out['subsec'] = [sub.numerator, sub.denominator]
+    return out
+
+
+def _ivars(pairs):
+    return {str(k): to_canonical(v) for k, v in pairs}
+
+
+def to_canonical(value):  # noqa: C901 - one branch per Ruby type
+    """Return the canonical JSON-ready form of a decoded value."""
+    if value is None or value is True or value is False:
+        return value
+    t = type(value)
+    if t is int:
+        return value
+    if t is str:
+        return value
+    if t is float:
+        return _float(value)
+    if t is list:
+        return [to_canonical(v) for v in value]
+    if t is Symbol:
+        return {'_sym': str(value)}
+    if t is EncodedStr:
+        return {'_str': str(value), 'encoding': value.encoding}
+    if t is bytes:
+        return {'_bytes_hex': value.hex(), 'encoding': 'ASCII-8BIT'}
+    if t is EncodedBytes:
+        return {'_bytes_hex': bytes(value).hex(), 'encoding': value.encoding}
+    if t is dict or t is HashWithDefault:
+        out = {'_hash': [[to_canonical(k.value if type(k) is DistinctKey else k),
+                          to_canonical(v)] for k, v in value.items()]}
+        if t is HashWithDefault:
+            out['default'] = to_canonical(value.default)
+        return out
+    if t is RubySet:
+        return {'_set': [to_canonical(v) for v in value]}
+    if t is RubyTime:
+        return _time(value)
+    if t is Fraction:
+        return {'_rational': [value.numerator, value.denominator]}
+    if t is RubyRange:
+        return {'_range': [to_canonical(value.begin), to_canonical(value.end),
+                           value.exclude_end]}
+    if t is RubyRegexp:
+        return {'_regexp': to_canonical(value.source), 'options': value.options}
+    if t is RubyModule:
+        return {'_module': value.name, 'kind': value.kind}
+    if t is RubyObject:
+        return {'_object': str(value.class_name), 'ivars': _ivars(value.ivars.items())}
+    if t is RubyStruct:
+        return {'_struct': str(value.class_name),
+                'members': _ivars(value.members.items())}
+    if t is ActionArgument:
+        return {'_struct': value.RUBY_CLASS, 'members': _ivars(
+            (name, getattr(value, name)) for name in value.__slots__)}
+    if t is RubyUserDefined:
+        return {'_userdef': str(value.class_name), 'payload_hex': value.payload.hex(),
+                'ivars': _ivars(value.ivars.items())}
+    if t is StateSpace:
+        return {'_userdef': value.ruby_class, 'payload_hex': value.payload.hex(),
+                'ivars': {}, 'fields': _ivars(value.fields.items())}
+    if t is RubyUserMarshal or t is CompiledPredicate:
+        name = value.class_name if t is RubyUserMarshal else value.RUBY_CLASS
+        return {'_usermarshal': str(name), 'data': to_canonical(value.data)}
+    if t is RubyData:
+        return {'_data': str(value.class_name), 'data': to_canonical(value.data)}
+    if t is Extended:
+        return {'_extended': [str(m) for m in value.modules],
+                'value': to_canonical(value.value)}
+    if t is UserClass:
+        return {'_user_class': str(value.class_name), 'value': to_canonical(value.value)}
+    if t is WithIvars:
+        return {'_ivars': _ivars(value.ivars.items()), 'value': to_canonical(value.value)}
+    ivars = getattr(t, 'IVARS', None)
+    if ivars is not None:
+        return {'_object': t.RUBY_CLASS, 'ivars': _ivars(
+            zip(ivars, (getattr(value, name) for name in t.__slots__)))}
+    raise TypeError(f'no canonical form for {t.__name__}')

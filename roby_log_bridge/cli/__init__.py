@@ -1,0 +1,38 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The ``roby-log-bridge`` command line: one sub-command per module.
+
+Exit status: 0 on success, 1 on bad input or output (one line on stderr
+naming the file and byte offset), 2 on usage errors (argparse).
+"""
+
+import argparse
+import sys
+
+from ..errors import RobyLogError
+from . import decode, index, info
+
+COMMANDS = (info, decode, index)
+
+
+def build_parser():
+    """The argument parser with every sub-command."""
+    parser = argparse.ArgumentParser(
+        prog='roby-log-bridge',
+        description='Read Roby event logs (DRoby format 5) and bridge them to ROS 2.')
+    subparsers = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
+    for module in COMMANDS:
+        module.add_parser(subparsers)
+    return parser
+
+
+def main(argv=None):
+    """Run the command line; return the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args) or 0
+    except RobyLogError as exc:
+        print(f'roby-log-bridge: error: {exc}', file=sys.stderr)
+        return 1
+    except BrokenPipeError:
+        return 0

@@ -1,0 +1,36 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""``roby-log-bridge decode``: every message as one JSON line."""
+
+import json
+import sys
+
+from ..canonical import to_canonical
+from ..logfile import LogReader
+
+
+def add_parser(subparsers):
+    """Register the sub-command."""
+    p = subparsers.add_parser(
+        'decode', help='print every message as JSON Lines',
+        description='Print one JSON object per message: cycle, name, time '
+                    '[sec, usec] and args in the canonical JSON form (see README).')
+    p.add_argument('log', help='Roby event log file')
+    p.add_argument('--skip-corrupt', action='store_true',
+                   help='report a corrupt cycle on stderr and go on with the next')
+    p.set_defaults(run=run)
+
+
+def run(args):
+    """Decode and print; errors in the log end the output after the good cycles."""
+    reader = LogReader(args.log, skip_corrupt=args.skip_corrupt)
+    out = sys.stdout
+    for cycle in reader.cycles():
+        for msg in cycle.messages:
+            out.write(json.dumps({
+                'cycle': cycle.index, 'name': str(msg.name), 'time': [msg.sec, msg.usec],
+                'args': to_canonical(msg.args)}, ensure_ascii=False))
+            out.write('\n')
+    for err in reader.errors:
+        print(f'roby-log-bridge: skipped: {err}', file=sys.stderr)
+    return 1 if reader.errors else 0

@@ -1,0 +1,24 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""``roby-log-bridge rebuild-index``: write a Roby-compatible ``.idx``."""
+
+from ..logfile import LogReader, build_index, index_path_for, write_index
+
+
+def add_parser(subparsers):
+    """Register the sub-command."""
+    p = subparsers.add_parser(
+        'rebuild-index', help="write the log's .idx index file",
+        description="Rebuild the index file of a log, as `roby-log rebuild-index` does.")
+    p.add_argument('log', help='Roby event log file')
+    p.add_argument('-o', '--output', help='index path (default: LOG with .log -> .idx)')
+    p.set_defaults(run=run)
+
+
+def run(args):
+    """Index every complete cycle; a damaged log still gets its good cycles indexed."""
+    reader = LogReader(args.log)
+    path = args.output or index_path_for(args.log)
+    index = build_index(reader)
+    write_index(index, path)
+    print(f'{path}: {len(index.entries)} cycles indexed')

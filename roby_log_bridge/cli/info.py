@@ -1,0 +1,95 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""``roby-log-bridge info``: what ``roby-log stats`` and ``ros2 bag info`` show."""
+
+import collections
+import datetime
+import json
+import os
+
+from ..errors import IndexFileError
+from ..logfile import LogReader, index_path_for, read_index
+from ..logfile.reader import FORMAT_VERSION
+
+
+def add_parser(subparsers):
+    """Register the sub-command."""
+    p = subparsers.add_parser('info', help='summarize a log',
+                              description='Summarize a Roby event log.')
+    p.add_argument('log', help='Roby event log file')
+    p.add_argument('--json', action='store_true', help='print the summary as JSON')
+    p.set_defaults(run=run)
+
+
+def index_status(path):
+    """``valid``, ``stale``, ``missing`` or ``invalid: ...`` for a log's index."""
+    idx_path = index_path_for(path)
+    if not os.path.exists(idx_path):
+        return 'missing'
+    try:
+        index = read_index(idx_path)
+    except IndexFileError as exc:
+        return f'invalid: {exc}'
+    return 'valid' if index.valid_for(path) else 'stale'
+
+
+def summarize(path):
+    """Read the whole log once and return the summary as a dict."""
+    reader = LogReader(path)
+    counts = collections.Counter()
+    per_cycle = []
+    tasks = set()
+    first = last = None
+    for cycle in reader.cycles():
+        per_cycle.append(len(cycle.messages))
+        for msg in cycle.messages:
+            counts[str(msg.name)] += 1
+            if first is None:
+                first = msg.time
+            last = msg.time
+            if msg.name == 'merged_plan' and len(msg.args) > 1:
+                dump = msg.args[1]
+                ids = getattr(dump, 'tasks', None) or []
+                tasks.update(getattr(i, 'id', None) for i in ids[::2])
+    return {
+        'file': path, 'format_version': FORMAT_VERSION, 'plugins': reader.plugins,
+        'file_size': reader.file_size(), 'cycles': len(per_cycle),
+        'messages': sum(per_cycle),
+        'start': first, 'end': last,
+        'duration': (last - first) if first is not None else 0.0,
+        'messages_by_name': dict(sorted(counts.items())),
+        'messages_per_cycle': {
+            'min': min(per_cycle, default=0), 'max': max(per_cycle, default=0),
+            'mean': sum(per_cycle) / len(per_cycle) if per_cycle else 0.0},
+        'tasks_seen': len(tasks - {None}),
+        'index': index_status(path),
+    }
+
+
+def _when(t):
+    if t is None:
+        return '-'
+    return datetime.datetime.fromtimestamp(t, datetime.timezone.utc).isoformat()
+
+
+def run(args):
+    """Print the summary, as text or JSON."""
+    s = summarize(args.log)
+    if args.json:
+        print(json.dumps(s, indent=2))
+        return
+    mpc = s['messages_per_cycle']
+    lines = [
+        ('File', s['file']), ('Format version', s['format_version']),
+        ('Plugins', ', '.join(map(str, s['plugins'])) or 'none'),
+        ('Size', f"{s['file_size']} bytes"), ('Cycles', s['cycles']),
+        ('Messages', s['messages']), ('Start', _when(s['start'])),
+        ('End', _when(s['end'])), ('Duration', f"{s['duration']:.3f} s"),
+        ('Per cycle', f"min {mpc['min']} / mean {mpc['mean']:.1f} / max {mpc['max']}"),
+        ('Tasks seen', s['tasks_seen']), ('Index', s['index']),
+    ]
+    for key, value in lines:
+        print(f'{key + ":":<16}{value}')
+    print('Messages by name:')
+    for name, count in s['messages_by_name'].items():
+        print(f'  {name:<44}{count}')

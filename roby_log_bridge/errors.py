@@ -1,0 +1,68 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The one error hierarchy of roby_log_bridge.
+
+Every error names the file and the byte offset where it was detected, so a
+CLI can print it as a single line and exit non-zero.
+"""
+
+
+class RobyLogError(Exception):
+    """Base of every error raised for bad input or bad output."""
+
+    def __init__(self, message, path=None, offset=None):
+        super().__init__(message)
+        self.message = message
+        self.path = path
+        self.offset = offset
+
+    def __str__(self):
+        where = str(self.path) if self.path is not None else '<data>'
+        if self.offset is not None:
+            where += f' at byte {self.offset}'
+        return f'{where}: {self.message}'
+
+    def located(self, path, base=0):
+        """Return this error relocated into a file: path set, offset shifted by base."""
+        offset = None if self.offset is None else self.offset + base
+        err = type(self)(self.message, path, offset)
+        err.__cause__ = self.__cause__
+        return err
+
+
+class DecodeError(RobyLogError):
+    """Ruby Marshal data is malformed, truncated or exceeds a safety bound."""
+
+
+class NotARobyLog(RobyLogError):
+    """The file does not start with Roby's ROBYLOG magic."""
+
+
+class UnsupportedVersion(RobyLogError):
+    """The log is a Roby log in a format version other than 5."""
+
+
+class TruncatedLog(RobyLogError):
+    """The log ends in the middle of its header or of a cycle chunk."""
+
+
+class CorruptChunk(RobyLogError):
+    """A complete cycle chunk could not be decoded."""
+
+    def __init__(self, message, path=None, offset=None, cycle=None):
+        super().__init__(message, path, offset)
+        self.cycle = cycle
+
+    def located(self, path, base=0):
+        """Keep the cycle number when relocating."""
+        err = super().located(path, base)
+        err.cycle = self.cycle
+        return err
+
+
+class IndexFileError(RobyLogError):
+    """A .idx index file is missing, unreadable or does not match its log."""
+
+
+class OutputError(RobyLogError):
+    """An output location cannot be written."""

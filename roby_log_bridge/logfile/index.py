@@ -1,0 +1,122 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""Roby's ``.idx`` index files: read, validate, rebuild and write.
+
+Layout (lib/roby/droby/logfile/index.rb): u64 LE size and u32 LE mtime
+seconds and nanoseconds of the indexed log, then one size-prefixed Marshal
+Hash per cycle: the cycle_end info plus ``event_count`` (messages whose name
+does not start with ``timepoint``) and ``pos`` (offset of the cycle's size
+prefix in the log).
+"""
+
+import bisect
+import os
+import re
+import struct
+from dataclasses import dataclass, field
+
+from ..errors import DecodeError, IndexFileError, OutputError
+from ..ruby_marshal import dumps, loads
+from ..ruby_marshal.types import Symbol
+
+_HEADER = struct.Struct('<QLL')
+_SIZE = struct.Struct('<I')
+
+
+def index_path_for(log_path):
+    """Roby's default index path: the log path with ``.log`` replaced by ``.idx``."""
+    return re.sub(r'\.log$', '', os.fspath(log_path)) + '.idx'
+
+
+@dataclass
+class LogIndex:
+    """An index: the size and mtime of the log it was made for, and entries."""
+
+    file_size: int
+    mtime_sec: int
+    mtime_nsec: int
+    entries: list = field(default_factory=list)
+
+    def valid_for(self, log_path):
+        """Whether the log file still has the size and mtime recorded here."""
+        st = os.stat(log_path)
+        return (st.st_size == self.file_size
+                and st.st_mtime_ns == self.mtime_sec * 1_000_000_000 + self.mtime_nsec)
+
+    def positions(self):
+        """File position of every cycle."""
+        return [entry[Symbol('pos')] for entry in self.entries]
+
+    def cycle_at_time(self, time):
+        """Number of the first cycle that starts at or after ``time`` (float s)."""
+        starts = [sec + usec / 1e6 for sec, usec in
+                  (entry[Symbol('start')] for entry in self.entries)]
+        return bisect.bisect_left(starts, time)
+
+
+def read_index(path):
+    """Read an index file; raise IndexFileError naming the offset when malformed."""
+    path = os.fspath(path)
+    try:
+        with open(path, 'rb') as io:
+            data = io.read()
+    except OSError as exc:
+        raise IndexFileError(f'cannot read index: {exc.strerror}', path) from None
+    if len(data) < _HEADER.size:
+        raise IndexFileError('index file shorter than its 16-byte header', path, 0)
+    size, sec, nsec = _HEADER.unpack_from(data)
+    index = LogIndex(size, sec, nsec)
+    pos = _HEADER.size
+    while pos < len(data):
+        if pos + 4 > len(data):
+            raise IndexFileError('index ends inside an entry size', path, pos)
+        (length,) = _SIZE.unpack_from(data, pos)
+        if pos + 4 + length > len(data):
+            raise IndexFileError('index ends inside an entry', path, pos)
+        try:
+            entry = loads(data[pos + 4:pos + 4 + length])
+        except DecodeError as exc:
+            raise IndexFileError(f'index entry cannot be decoded: {exc.message}',
+                                 path, pos) from None
+        if not isinstance(entry, dict) or 'pos' not in entry:
+            raise IndexFileError('index entry is not a cycle Hash', path, pos)
+        index.entries.append(entry)
+        pos += 4 + length
+    return index
+
+
+def index_entry(cycle):
+    """The index entry of a decoded cycle, as Roby's Index.process_one_cycle."""
+    last = cycle.messages[-1] if cycle.messages else None
+    info = last.args[0] if last is not None and last.args \
+        and isinstance(last.args[0], dict) else {}
+    entry = dict(info)
+    entry[Symbol('event_count')] = sum(
+        1 for m in cycle.messages if not m.name.startswith('timepoint'))
+    entry[Symbol('pos')] = cycle.pos
+    return entry
+
+
+def build_index(reader):
+    """Index every complete cycle of an open LogReader (file size and mtime now)."""
+    st = os.stat(reader.path)
+    index = LogIndex(st.st_size, st.st_mtime_ns // 1_000_000_000,
+                     st.st_mtime_ns % 1_000_000_000)
+    index.entries = [index_entry(cycle) for cycle in reader.cycles()]
+    return index
+
+
+def write_index(index, path):
+    """Write an index file that Roby's Index.read accepts."""
+    path = os.fspath(path)
+    tmp = path + '.tmp'
+    try:
+        with open(tmp, 'wb') as io:
+            io.write(_HEADER.pack(index.file_size, index.mtime_sec, index.mtime_nsec))
+            for entry in index.entries:
+                data = dumps(entry)
+                io.write(_SIZE.pack(len(data)))
+                io.write(data)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise OutputError(f'cannot write index: {exc.strerror}', path) from None

@@ -1,0 +1,178 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""Streaming reader of Roby event logs.
+
+A log is ``ROBYLOG``, a u32 LE format version, a size-prefixed Marshal dump
+of the options Hash, then one size-prefixed Marshal dump per execution cycle:
+a flat Array of ``name, sec, usec, args`` quadruples. Cycles are read one at
+a time, so memory does not depend on the size of the file.
+"""
+
+import os
+import struct
+from dataclasses import dataclass
+
+from ..droby import REGISTRY
+from ..errors import (
+    CorruptChunk, DecodeError, NotARobyLog, RobyLogError, TruncatedLog,
+    UnsupportedVersion,
+)
+from ..ruby_marshal import loads
+
+MAGIC = b'ROBYLOG'
+FORMAT_VERSION = 5
+PROLOGUE_SIZE = len(MAGIC) + 4
+_SIZE = struct.Struct('<I')
+
+
+@dataclass(slots=True)
+class Message:
+    """One logged call: ``name`` (a Symbol), its log time and its arguments."""
+
+    name: str
+    sec: int
+    usec: int
+    args: list
+
+    @property
+    def time(self):
+        """Log time in float seconds."""
+        return self.sec + self.usec / 1e6
+
+    @property
+    def stamp_ns(self):
+        """Log time in integer nanoseconds."""
+        return self.sec * 1_000_000_000 + self.usec * 1000
+
+
+@dataclass(slots=True)
+class Cycle:
+    """One execution cycle: chunk number, file position of its size prefix."""
+
+    index: int
+    pos: int
+    size: int
+    messages: list
+
+
+def decode_cycle(payload, registry=REGISTRY):
+    """Decode one cycle chunk into its list of Messages."""
+    value = loads(payload, registry)
+    if not isinstance(value, list) or len(value) % 4:
+        raise DecodeError('chunk is not a flat array of name, sec, usec, args')
+    messages = []
+    for i in range(0, len(value), 4):
+        name, sec, usec, args = value[i:i + 4]
+        if not isinstance(name, str) or type(sec) is not int \
+                or type(usec) is not int or not isinstance(args, list):
+            raise DecodeError(f'message {i // 4} is not name, sec, usec, args')
+        messages.append(Message(name, sec, usec, args))
+    return messages
+
+
+class LogReader:
+    """Reads the header of a Roby log, then streams its cycles.
+
+    ``skip_corrupt``: a chunk that fails to decode is recorded in ``errors``
+    and skipped instead of ending the iteration.
+    """
+
+    def __init__(self, path, registry=REGISTRY, skip_corrupt=False):
+        self.path = os.fspath(path)
+        self.registry = registry
+        self.skip_corrupt = skip_corrupt
+        self.errors = []
+        try:
+            with open(self.path, 'rb') as io:
+                self.version, self.options, self.data_pos = read_header(io, self.path)
+        except OSError as exc:
+            raise RobyLogError(f'cannot read log: {exc.strerror}', self.path) from None
+
+    @property
+    def plugins(self):
+        """The Roby plugins the log was written with."""
+        return list(self.options.get('plugins') or [])
+
+    def file_size(self):
+        """Current size of the log file."""
+        return os.stat(self.path).st_size
+
+    def chunks(self, start_pos=None, start_index=0):
+        """Yield ``(index, pos, payload)`` for every complete chunk.
+
+        Raises TruncatedLog, after the last complete chunk, when the file ends
+        inside a chunk.
+        """
+        pos = self.data_pos if start_pos is None else start_pos
+        index = start_index
+        with open(self.path, 'rb') as io:
+            io.seek(pos)
+            while True:
+                head = io.read(4)
+                if not head:
+                    return
+                if len(head) < 4:
+                    raise TruncatedLog(
+                        f'file ends inside the size prefix of cycle {index}',
+                        self.path, pos)
+                (size,) = _SIZE.unpack(head)
+                payload = io.read(size)
+                if len(payload) < size:
+                    raise TruncatedLog(
+                        f'file ends inside cycle {index} ({len(payload)} of '
+                        f'{size} bytes)', self.path, pos)
+                yield index, pos, payload
+                index += 1
+                pos += 4 + size
+
+    def cycles(self, start_pos=None, start_index=0):
+        """Yield every complete cycle, decoded, in file order."""
+        for index, pos, payload in self.chunks(start_pos, start_index):
+            try:
+                messages = decode_cycle(payload, self.registry)
+            except DecodeError as exc:
+                err = CorruptChunk(f'cycle {index} cannot be decoded: {exc.message}',
+                                   self.path, pos + 4 + (exc.offset or 0), index)
+                if not self.skip_corrupt:
+                    raise err from None
+                self.errors.append(err)
+                continue
+            yield Cycle(index, pos, len(payload), messages)
+
+
+def read_header(io, path):
+    """Read and check the prologue and options chunk of an open log file.
+
+    Returns ``(version, options, position of the first cycle)``.
+    """
+    prologue = io.read(PROLOGUE_SIZE)
+    if prologue[:len(MAGIC)] != MAGIC[:len(prologue)] or not prologue:
+        raise NotARobyLog('not a Roby event log (no ROBYLOG magic)', path, 0)
+    if len(prologue) < PROLOGUE_SIZE:
+        raise TruncatedLog('file ends inside the log prologue', path, 0)
+    (version,) = _SIZE.unpack_from(prologue, len(MAGIC))
+    if version < FORMAT_VERSION:
+        raise UnsupportedVersion(
+            f'log format version {version} is older than {FORMAT_VERSION}; '
+            'convert it with `roby-log upgrade-format`', path, len(MAGIC))
+    if version > FORMAT_VERSION:
+        raise UnsupportedVersion(
+            f'log format version {version} is newer than {FORMAT_VERSION}, '
+            'the only one this reader knows', path, len(MAGIC))
+    head = io.read(4)
+    if len(head) < 4:
+        raise TruncatedLog('file ends before the options header', path,
+                           PROLOGUE_SIZE)
+    (size,) = _SIZE.unpack(head)
+    payload = io.read(size)
+    if len(payload) < size:
+        raise TruncatedLog('file ends inside the options header', path,
+                           PROLOGUE_SIZE)
+    try:
+        options = loads(payload)
+    except DecodeError as exc:
+        raise exc.located(path, PROLOGUE_SIZE + 4) from None
+    if not isinstance(options, dict):
+        raise RobyLogError('the options header is not a Hash', path,
+                           PROLOGUE_SIZE + 4)
+    return version, options, PROLOGUE_SIZE + 4 + size

@@ -1,0 +1,667 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""A pure-Python decoder for Ruby Marshal format 4.8.
+
+Object links and symbol links are numbered exactly as Ruby's marshal.c does
+(notably, a ``_dump`` object is registered *after* the instance variables of
+its payload). Nothing in the data is executed: unknown classes decode to
+generic objects. Hostile input is bounded: every length is checked against
+what remains of the data before anything is allocated, and nesting deeper
+than ``max_depth`` is refused.
+"""
+
+import codecs
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+from ..errors import DecodeError
+from .types import (
+    EncodedBytes, EncodedStr, Extended, HashWithDefault, RubyData,
+    RubyModule, RubyObject, RubyRange, RubyRegexp, RubySet, RubyStruct,
+    RubyTime, RubyUserDefined, RubyUserMarshal, Symbol, DistinctKey,
+    UserClass, WithIvars,
+)
+
+DEFAULT_MAX_DEPTH = 200
+
+
+@dataclass
+class ClassRegistry:
+    """Python types for Ruby classes, by Ruby class name.
+
+    ``objects``: ``o`` objects, factory(ivars dict); ``user_defined``: ``u``
+    objects, factory(payload, ivars, load) where load decodes nested Marshal
+    data within the same bounds; ``user_marshal``: ``U`` objects,
+    factory(data); ``structs``: ``S`` objects, factory(members dict).
+    """
+
+    objects: dict = field(default_factory=dict)
+    user_defined: dict = field(default_factory=dict)
+    user_marshal: dict = field(default_factory=dict)
+    structs: dict = field(default_factory=dict)
+
+
+class _Pending:
+    """Marks an object-table slot whose object is still being decoded."""
+
+    __slots__ = ()
+
+
+_PENDING = _Pending()
+_EMPTY_REGISTRY = ClassRegistry()
+
+
+def _days_from_civil(y, m, d):
+    """Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant)."""
+    y -= m <= 2
+    era = (y if y >= 0 else y - 399) // 400
+    yoe = y - era * 400
+    doy = (153 * (m + (-3 if m > 2 else 9)) + 2) // 5 + d - 1
+    doe = yoe * 365 + yoe // 4 - yoe // 100 + doy
+    return era * 146097 + doe - 719468
+
+
+def _text(value):
+    if isinstance(value, bytes):
+        return value.decode('latin-1')
+    return value
+
+
+def make_string(raw, encoding):
+    """Turn String bytes and their Ruby encoding name into a Python value."""
+    if encoding is None or encoding == 'ASCII-8BIT':
+        return raw
+    if encoding == 'UTF-8':
+        try:
+            return raw.decode('utf-8')
+        except UnicodeDecodeError:
+            return EncodedBytes(raw, encoding)
+    try:
+        return EncodedStr(raw.decode(codecs.lookup(encoding).name), encoding)
+    except (LookupError, UnicodeDecodeError):
+        return EncodedBytes(raw, encoding)
+
+
+def _ruby_key(h, key):
+    """Key under which to store ``key``, already equal to a key of ``h``.
+
+    Ruby merges keys only when they are of one class and equal (``eql?``);
+    Python also merges ``0``, ``0.0``, ``False`` or a Symbol and a String.
+    """
+    stored = next(k for k in h if k == key)
+    return key if type(stored) is type(key) else DistinctKey(key)
+
+
+def _encode_wrapped(value, encoding):
+    """Apply a String encoding through C/e wrappers; None if no String inside."""
+    if isinstance(value, UserClass):
+        inner = _encode_wrapped(value.value, encoding)
+        return None if inner is None else UserClass(value.class_name, inner)
+    if isinstance(value, Extended):
+        inner = _encode_wrapped(value.value, encoding)
+        return None if inner is None else Extended(value.modules, inner)
+    if type(value) is bytes:
+        return make_string(value, encoding)
+    return None
+
+
+def make_time(payload, ivars):
+    """Decode the 8-byte payload of Time#_dump plus its ivars."""
+    if len(payload) != 8:
+        raise ValueError(f'Time payload of {len(payload)} bytes, expected 8')
+    p = int.from_bytes(payload[:4], 'little')
+    s = int.from_bytes(payload[4:], 'little')
+    if not p & 0x80000000:
+        sec, usec, utc = p, s, False
+    else:
+        utc = bool(p & 0x40000000)
+        year = ivars.get('year', ((p >> 14) & 0xFFFF) + 1900)
+        days = _days_from_civil(year, ((p >> 10) & 0xF) + 1, (p >> 5) & 0x1F)
+        sec = (days * 86400 + (p & 0x1F) * 3600 + ((s >> 26) & 0x3F) * 60
+               + ((s >> 20) & 0x3F))
+        usec = s & 0xFFFFF
+    nano = 0
+    num = ivars.get('nano_num')
+    if num is not None:
+        nano = Fraction(num, ivars.get('nano_den', 1))
+        if nano.denominator == 1:
+            nano = nano.numerator
+    offset = 0 if utc else ivars.get('offset', 0)
+    zone = ivars.get('zone')
+    zone = 'UTC' if utc and zone is None else _text(zone)
+    return RubyTime(sec, usec, nano, utc, offset, zone)
+
+
+def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH):
+    """Decode one Marshal dump (bytes) and return its value."""
+    return _load(bytes(data), registry or _EMPTY_REGISTRY, max_depth, 0)
+
+
+def _load(data, registry, max_depth, base_depth):
+    decoder = _Decoder(data, registry, max_depth, base_depth)
+    try:
+        return decoder.run()
+    except DecodeError:
+        raise
+    except IndexError:
+        raise DecodeError('unexpected end of Marshal data',
+                          offset=min(decoder.pos, len(data))) from None
+    except RecursionError:
+        raise DecodeError('nesting exceeds the recursion limit',
+                          offset=decoder.pos) from None
+    except (ValueError, TypeError, OverflowError) as exc:
+        raise DecodeError(f'invalid Marshal data: {exc}',
+                          offset=decoder.pos) from None
+
+
+class _Decoder:
+    """State of one decoding run; ``run`` builds the reading closures."""
+
+    def __init__(self, data, registry, max_depth, base_depth):
+        self.data = data
+        self.registry = registry
+        self.max_depth = max_depth
+        self.base_depth = base_depth
+        self.pos = 0
+
+    def run(self):  # noqa: C901 - one closure per Marshal type, on purpose
+        data = self.data
+        n = len(data)
+        registry = self.registry
+        obj_factories = registry.objects
+        max_depth = self.max_depth
+        symbols = []
+        objs = []
+        append_obj = objs.append
+        from_bytes = int.from_bytes
+        pos = 0
+
+        def fail(message):
+            self.pos = pos
+            raise DecodeError(message, offset=pos)
+
+        def r_long():
+            nonlocal pos
+            c = data[pos]
+            pos += 1
+            if c == 0:
+                return 0
+            if c < 128:
+                if c > 4:
+                    return c - 5
+                end = pos + c
+                if end > n:
+                    fail('integer runs past the end of the data')
+                v = from_bytes(data[pos:end], 'little')
+                pos = end
+                return v
+            if c <= 251:
+                return c - 251
+            c = 256 - c
+            end = pos + c
+            if end > n:
+                fail('integer runs past the end of the data')
+            v = from_bytes(data[pos:end], 'little') - (1 << (8 * c))
+            pos = end
+            return v
+
+        def r_bytes():
+            nonlocal pos
+            size = r_long()
+            end = pos + size
+            if size < 0 or end > n:
+                fail(f'length {size} exceeds the {n - pos} bytes left')
+            raw = data[pos:end]
+            pos = end
+            return raw
+
+        def r_count(per_item):
+            size = r_long()
+            if size < 0 or size * per_item > n - pos:
+                fail(f'element count {size} exceeds the {n - pos} bytes left')
+            return size
+
+        def r_symbol():
+            nonlocal pos
+            c = data[pos]
+            pos += 1
+            if c == 0x3B:
+                i = r_long()
+                if not 0 <= i < len(symbols):
+                    fail(f'symbol link {i} to an undefined symbol')
+                return symbols[i]
+            if c == 0x3A:
+                return r_symreal(False, 0)
+            if c == 0x49 and data[pos] == 0x3A:
+                pos += 1
+                return r_symreal(True, 0)
+            fail(f'expected a Symbol, got type byte 0x{c:02x}')
+
+        def r_symreal(has_ivars, depth):
+            raw = r_bytes()
+            idx = len(symbols)
+            symbols.append(None)
+            encoding = None
+            if has_ivars:
+                encoding, _ = r_encoding_ivars(depth)
+            if encoding is None:
+                text = raw.decode('latin-1')
+            else:
+                text = make_string(raw, encoding)
+                if isinstance(text, bytes):
+                    text = raw.decode('latin-1')
+            sym = Symbol(text)
+            symbols[idx] = sym
+            return sym
+
+        def r_ivars(depth):
+            nonlocal pos
+            count = r_count(2)
+            ivars = {}
+            for _ in range(count):
+                if data[pos] == 0x3B:
+                    i = data[pos + 1]
+                    if 4 < i < 128:
+                        pos += 2
+                        i -= 5
+                    else:
+                        pos += 1
+                        i = r_long()
+                    if not 0 <= i < len(symbols):
+                        fail(f'symbol link {i} to an undefined symbol')
+                    key = symbols[i]
+                else:
+                    key = r_symbol()
+                ivars[key] = r_object(depth)
+            return ivars
+
+        def r_encoding_ivars(depth):
+            """Read String ivars: return (encoding name, other ivars)."""
+            ivars = r_ivars(depth)
+            encoding = None
+            if 'E' in ivars:
+                flag = ivars.pop('E')
+                encoding = 'UTF-8' if flag is True else 'US-ASCII'
+            if 'encoding' in ivars:
+                encoding = _text(ivars.pop('encoding'))
+            return encoding, ivars
+
+        def check_depth(depth):
+            if depth > max_depth:
+                fail(f'nesting deeper than {max_depth} levels')
+
+        def load_nested(payload):
+            return _load(payload, registry, max_depth, depth_now[0] + 1)
+
+        depth_now = [self.base_depth]
+
+        def r_object(depth):  # noqa: C901
+            nonlocal pos
+            c = data[pos]
+            pos += 1
+            if c == 0x3B:  # ; symbol link
+                i = data[pos]
+                if 4 < i < 128:
+                    pos += 1
+                    i -= 5
+                else:
+                    i = r_long()
+                if not 0 <= i < len(symbols):
+                    fail(f'symbol link {i} to an undefined symbol')
+                return symbols[i]
+            if c == 0x40:  # @ object link
+                i = data[pos]
+                if 4 < i < 128:
+                    pos += 1
+                    i -= 5
+                elif i == 1:
+                    i = data[pos + 1]
+                    pos += 2
+                elif i == 2:
+                    i = data[pos + 1] | data[pos + 2] << 8
+                    pos += 3
+                else:
+                    i = r_long()
+                if not 0 <= i < len(objs):
+                    fail(f'object link {i} to an undefined object')
+                obj = objs[i]
+                if obj is _PENDING:
+                    fail(f'object link {i} into an object still being decoded')
+                return obj
+            if c == 0x6C:  # l bignum
+                sign = data[pos]
+                size = data[pos + 1]
+                if 4 < size < 128:
+                    pos += 2
+                    size = (size - 5) * 2
+                else:
+                    pos += 1
+                    size = r_long() * 2
+                end = pos + size
+                if size < 0 or end > n:
+                    fail(f'bignum length {size} exceeds the {n - pos} bytes left')
+                v = from_bytes(data[pos:end], 'little')
+                pos = end
+                if sign == 0x2D:
+                    v = -v
+                append_obj(v)
+                return v
+            if c == 0x6F:  # o object
+                if data[pos] == 0x3B and 4 < data[pos + 1] < 128:
+                    i = data[pos + 1] - 5
+                    if i >= len(symbols):
+                        fail(f'symbol link {i} to an undefined symbol')
+                    name = symbols[i]
+                    pos += 2
+                else:
+                    name = r_symbol()
+                depth += 1
+                if depth > max_depth:
+                    fail(f'nesting deeper than {max_depth} levels')
+                make = obj_factories.get(name)
+                idx = len(objs)
+                if make is None and name != 'Range' and name != 'Set':
+                    obj = RubyObject(name)
+                    ivars = obj.ivars
+                    append_obj(obj)
+                else:
+                    obj = None
+                    ivars = {}
+                    append_obj(_PENDING)
+                count = data[pos]
+                if 4 < count < 128:
+                    pos += 1
+                    count -= 5
+                else:
+                    count = r_long()
+                if count < 0 or 2 * count > n - pos:
+                    fail(f'element count {count} exceeds the {n - pos} bytes left')
+                for _ in range(count):
+                    if data[pos] == 0x3B:
+                        i = data[pos + 1]
+                        if 4 < i < 128:
+                            pos += 2
+                            i -= 5
+                        else:
+                            pos += 1
+                            i = r_long()
+                        if not 0 <= i < len(symbols):
+                            fail(f'symbol link {i} to an undefined symbol')
+                        key = symbols[i]
+                    else:
+                        key = r_symbol()
+                    t = data[pos]
+                    if t == 0x69 and 4 < data[pos + 1] < 128:
+                        ivars[key] = data[pos + 1] - 5
+                        pos += 2
+                    elif t == 0x30:
+                        ivars[key] = None
+                        pos += 1
+                    elif t == 0x6C and 4 < data[pos + 2] < 128:
+                        end = pos + 3 + (data[pos + 2] - 5) * 2
+                        if end > n:
+                            fail('bignum runs past the end of the data')
+                        v = from_bytes(data[pos + 3:end], 'little')
+                        if data[pos + 1] == 0x2D:
+                            v = -v
+                        append_obj(v)
+                        ivars[key] = v
+                        pos = end
+                    else:
+                        ivars[key] = r_object(depth)
+                if obj is None:
+                    obj = make(ivars) if make else core_object(name, ivars)
+                    objs[idx] = obj
+                return obj
+            if c == 0x30:
+                return None
+            if c == 0x69:  # i fixnum
+                c = data[pos]
+                if 4 < c < 128:
+                    pos += 1
+                    return c - 5
+                return r_long()
+            if c == 0x5B:  # [ array
+                size = data[pos]
+                if 4 < size < 128:
+                    pos += 1
+                    size -= 5
+                else:
+                    size = r_long()
+                if size < 0 or size > n - pos:
+                    fail(f'element count {size} exceeds the {n - pos} bytes left')
+                depth += 1
+                if depth > max_depth:
+                    fail(f'nesting deeper than {max_depth} levels')
+                arr = []
+                append_obj(arr)
+                add = arr.append
+                for _ in range(size):
+                    t = data[pos]
+                    if t == 0x69 and 4 < data[pos + 1] < 128:
+                        add(data[pos + 1] - 5)
+                        pos += 2
+                    elif t == 0x30:
+                        add(None)
+                        pos += 1
+                    else:
+                        add(r_object(depth))
+                return arr
+            if c == 0x3A:  # : symbol
+                return r_symreal(False, depth)
+            if c == 0x54:
+                return True
+            if c == 0x46:
+                return False
+            if c == 0x7B or c == 0x7D:  # { } hash, hash with default
+                size = r_count(2)
+                depth += 1
+                check_depth(depth)
+                h = {} if c == 0x7B else HashWithDefault()
+                append_obj(h)
+                for _ in range(size):
+                    key = r_object(depth)
+                    value = r_object(depth)
+                    try:
+                        if key in h:
+                            key = _ruby_key(h, key)
+                    except TypeError:
+                        key = DistinctKey(key)
+                    h[key] = value
+                if c == 0x7D:
+                    h.default = r_object(depth)
+                return h
+            if c == 0x49:  # I object with ivars
+                return r_with_ivars(depth + 1)
+            if c == 0x22:  # " binary string
+                raw = r_bytes()
+                append_obj(raw)
+                return raw
+            if c == 0x75:  # u _dump
+                return r_userdef(depth + 1, False)
+            if c == 0x66:  # f float
+                raw = r_bytes()
+                v = parse_float(raw)
+                append_obj(v)
+                return v
+            if c == 0x55:  # U marshal_dump
+                name = r_symbol()
+                depth += 1
+                check_depth(depth)
+                idx = len(objs)
+                append_obj(_PENDING)
+                value = r_object(depth)
+                if name == 'Rational' and isinstance(value, list) \
+                        and len(value) == 2 and all(type(x) is int for x in value) \
+                        and value[1] != 0:
+                    obj = Fraction(value[0], value[1])
+                else:
+                    make = registry.user_marshal.get(name)
+                    obj = make(value) if make else RubyUserMarshal(name, value)
+                objs[idx] = obj
+                return obj
+            if c == 0x63 or c == 0x6D or c == 0x4D:  # c m M
+                name = r_bytes().decode('latin-1')
+                kind = 'class' if c == 0x63 else 'module' if c == 0x6D else 'old_module'
+                obj = RubyModule(name, kind)
+                append_obj(obj)
+                return obj
+            if c == 0x53:  # S struct
+                name = r_symbol()
+                size = r_count(2)
+                depth += 1
+                check_depth(depth)
+                make = registry.structs.get(name)
+                idx = len(objs)
+                if make is None:
+                    obj = RubyStruct(name)
+                    append_obj(obj)
+                    for _ in range(size):
+                        key = r_symbol()
+                        obj.members[key] = r_object(depth)
+                    return obj
+                append_obj(_PENDING)
+                members = {}
+                for _ in range(size):
+                    key = r_symbol()
+                    members[key] = r_object(depth)
+                objs[idx] = obj = make(members)
+                return obj
+            if c == 0x2F:  # / regexp
+                return r_regexp(False, depth)
+            if c == 0x65:  # e extended
+                module = r_symbol()
+                return wrap_next(depth, lambda v: (
+                    Extended([module] + v.modules, v.value)
+                    if isinstance(v, Extended) else Extended([module], v)))
+            if c == 0x43:  # C user class
+                name = r_symbol()
+                return wrap_next(depth, lambda v: UserClass(name, v))
+            if c == 0x64:  # d data
+                name = r_symbol()
+                depth += 1
+                check_depth(depth)
+                obj = RubyData(name)
+                append_obj(obj)
+                obj.data = r_object(depth)
+                return obj
+            pos -= 1
+            fail(f'unknown Marshal type byte 0x{c:02x}')
+
+        def wrap_next(depth, wrap):
+            """Decode the next object and register a wrapper in its place."""
+            check_depth(depth + 1)
+            idx = len(objs)
+            inner = r_object(depth + 1)
+            outer = wrap(inner)
+            if idx < len(objs) and objs[idx] is inner:
+                objs[idx] = outer
+            return outer
+
+        def r_with_ivars(depth):
+            nonlocal pos
+            check_depth(depth)
+            t = data[pos]
+            if t == 0x22:  # the common case: a String and its encoding
+                pos += 1
+                raw = r_bytes()
+                idx = len(objs)
+                append_obj(raw)
+                encoding, extra = r_encoding_ivars(depth)
+                value = make_string(raw, encoding)
+                if extra:
+                    value = WithIvars(value, extra)
+                objs[idx] = value
+                return value
+            if t == 0x75:
+                pos += 1
+                return r_userdef(depth, True)
+            if t == 0x3A:
+                pos += 1
+                return r_symreal(True, depth)
+            if t == 0x2F:
+                pos += 1
+                return r_regexp(True, depth)
+            idx = len(objs)
+            inner = r_object(depth)
+            encoding, extra = r_encoding_ivars(depth)
+            outer = _encode_wrapped(inner, encoding)
+            if outer is not None:
+                if extra:
+                    outer = WithIvars(outer, extra)
+            else:
+                if encoding is not None:
+                    extra['E' if encoding in ('UTF-8', 'US-ASCII')
+                          else 'encoding'] = (
+                        encoding == 'UTF-8' if encoding in ('UTF-8', 'US-ASCII')
+                        else encoding)
+                outer = WithIvars(inner, extra)
+            if idx < len(objs) and objs[idx] is inner:
+                objs[idx] = outer
+            return outer
+
+        def r_regexp(has_ivars, depth):
+            nonlocal pos
+            raw = r_bytes()
+            options = data[pos]
+            pos += 1
+            idx = len(objs)
+            append_obj(_PENDING)
+            encoding, extra = r_encoding_ivars(depth) if has_ivars else (None, {})
+            obj = RubyRegexp(make_string(raw, encoding), options)
+            if extra:
+                obj = WithIvars(obj, extra)
+            objs[idx] = obj
+            return obj
+
+        def r_userdef(depth, has_ivars):
+            check_depth(depth)
+            name = r_symbol()
+            payload = r_bytes()
+            ivars = r_ivars(depth) if has_ivars else {}
+            if name == 'Time':
+                obj = make_time(payload, ivars)
+            else:
+                make = registry.user_defined.get(name)
+                if make is None:
+                    obj = RubyUserDefined(name, payload, ivars)
+                else:
+                    depth_now[0] = self.base_depth + depth
+                    obj = make(payload, ivars, load_nested)
+            append_obj(obj)
+            return obj
+
+        def core_object(name, ivars):
+            if name == 'Range' and set(ivars) == {'begin', 'end', 'excl'}:
+                return RubyRange(ivars['begin'], ivars['end'], bool(ivars['excl']))
+            h = ivars.get('@hash')
+            if name == 'Set' and len(ivars) == 1 and isinstance(h, dict):
+                return RubySet(k.value if isinstance(k, DistinctKey) else k
+                               for k in h)
+            return RubyObject(name, ivars)
+
+        def parse_float(raw):
+            text = raw.split(b'\0', 1)[0]
+            if text == b'nan':
+                return float('nan')
+            if text == b'inf':
+                return float('inf')
+            if text == b'-inf':
+                return float('-inf')
+            if b'_' in text:
+                fail(f'invalid float {text!r}')
+            try:
+                return float(text)
+            except ValueError:
+                fail(f'invalid float {text!r}')
+
+        if n < 2:
+            fail('data too short for a Marshal header')
+        if data[0] != 4 or data[1] > 8:
+            fail(f'unsupported Marshal version {data[0]}.{data[1]}')
+        pos = 2
+        value = r_object(self.base_depth)
+        self.pos = pos
+        if pos != n:
+            fail(f'{n - pos} bytes left after the Marshal data')
+        return value

@@ -1,0 +1,35 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""Build script: ament_python for colcon, plain setuptools for pip."""
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'roby_log_bridge'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    description='Roby event logs as ROS 2 data: decode, replay, convert to bags.',
+    license='BSD-3-Clause',
+    python_requires='>=3.10',
+    packages=find_packages(exclude=['test', 'test.*']),
+    package_data={PACKAGE: ['samples/*.log', 'samples/*.idx']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
+        (f'share/{PACKAGE}', ['package.xml']),
+        (f'share/{PACKAGE}/msg_defs', ['msg_defs/README.md']),
+    ],
+    install_requires=['setuptools', 'rosbags>=0.10', 'tqdm'],
+    extras_require={
+        'ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
+        'test': ['pytest', 'mcap', 'mcap-ros2-support', 'colcon-common-extensions',
+                 'flake8', 'pydocstyle'],
+    },
+    zip_safe=True,
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            f'roby-log-bridge = {PACKAGE}.cli:main',
+        ],
+    },
+)

@@ -1,0 +1,37 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""Shared fixtures; keeps DDS on loopback for every process the tests start."""
+
+import json
+import os
+import pathlib
+import shutil
+
+import pytest
+
+# Hard rule: DDS traffic stays on 127.0.0.1, with a domain of this run's own.
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
+
+DATA = pathlib.Path(__file__).parent / 'data'
+SCENARIOS = sorted(p.name for p in DATA.iterdir() if (p / 'expected.json').exists())
+ORACLE = pathlib.Path(__file__).parent / 'oracle'
+
+
+@pytest.fixture(params=SCENARIOS)
+def scenario(request):
+    """A corpus scenario: its name, log and index paths and expected.json."""
+    name = request.param
+    base = DATA / name
+    return {'name': name, 'log': base / f'{name}.log', 'idx': base / f'{name}.idx',
+            'expected': json.loads((base / 'expected.json').read_text())}
+
+
+@pytest.fixture(scope='session')
+def ruby():
+    """Path of Debian's ruby, the Marshal oracle (installed by .ci/run)."""
+    path = shutil.which('ruby')
+    if path is None:
+        pytest.fail('ruby is required: it is the oracle of the Marshal tests '
+                    '(apt-get install ruby)')
+    return path

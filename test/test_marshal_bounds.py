@@ -1,0 +1,54 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""Hostile Marshal data: bounded, and only our own DecodeError."""
+
+import pytest
+
+from roby_log_bridge.errors import DecodeError
+from roby_log_bridge.ruby_marshal import DEFAULT_MAX_DEPTH, dumps, loads
+from roby_log_bridge.ruby_marshal.types import Symbol
+
+
+def test_length_larger_than_data_is_refused_without_allocating():
+    # a String claiming 2**31 bytes, and an Array claiming 2**30 elements
+    with pytest.raises(DecodeError, match='exceeds'):
+        loads(b'\x04\x08"\x04\x00\x00\x00\x80abc')
+    with pytest.raises(DecodeError, match='exceeds'):
+        loads(b'\x04\x08[\x04\x00\x00\x00\x40i\x06')
+
+
+def test_deep_nesting_is_refused():
+    deep = b'\x04\x08' + b'[\x06' * (DEFAULT_MAX_DEPTH + 5) + b'0'
+    with pytest.raises(DecodeError, match='nesting deeper'):
+        loads(deep)
+    ok = b'\x04\x08' + b'[\x06' * (DEFAULT_MAX_DEPTH - 1) + b'0'
+    assert loads(ok) is not None
+
+
+@pytest.mark.parametrize('data, message', [
+    (b'', 'too short'),
+    (b'\x05\x080', 'unsupported Marshal version'),
+    (b'\x04\x08@\x06', 'undefined object'),
+    (b'\x04\x08;\x00', 'undefined symbol'),
+    (b'\x04\x08[\x07i\x06', 'unexpected end'),
+    (b'\x04\x08X', 'unknown Marshal type'),
+    (b'\x04\x08i\x06i\x06', 'bytes left after'),
+    (b'\x04\x08f\x081_0', 'invalid float'),
+])
+def test_malformed_data_raises_decode_error(data, message):
+    with pytest.raises(DecodeError, match=message):
+        loads(data)
+
+
+def test_unknown_class_is_generic_and_nothing_runs():
+    # an object of a class we do not know: decoded as data, never instantiated
+    data = b'\x04\x08o:\x11Kernel::Evil\x06:\x09@cmdI"\x0brm -rf\x06:\x06ET'
+    obj = loads(data)
+    assert obj.class_name == 'Kernel::Evil'
+    assert obj.ivars == {'@cmd': 'rm -rf'}
+
+
+def test_encoder_round_trip():
+    value = {Symbol('a'): [1, -1, 122, 123, -124, 2**40, -(2**70), 1.5, -0.0, None,
+                           True, 'é', b'\x00\xff', Symbol('a')], 'k': {Symbol('b'): 0}}
+    assert loads(dumps(value)) == value
