@@ -1,6 +1,7 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""The canonical JSON form of decoded Ruby values.
+"""
+The canonical JSON form of decoded Ruby values.
 
 It keeps every Ruby type apart (Symbol vs String, Integer vs Float, string
 encodings, Hash defaults) with the conventions of the corpus' expected.json:

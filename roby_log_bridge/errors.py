@@ -1,6 +1,7 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""The one error hierarchy of roby_log_bridge.
+"""
+The one error hierarchy of roby_log_bridge.
 
 Every error names the file and the byte offset where it was detected, so a
 CLI can print it as a single line and exit non-zero.

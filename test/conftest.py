@@ -20,7 +20,7 @@ ORACLE = pathlib.Path(__file__).parent / 'oracle'
 
 @pytest.fixture(params=SCENARIOS)
 def scenario(request):
-    """A corpus scenario: its name, log and index paths and expected.json."""
+    """Give a corpus scenario: its name, log and index paths and expected.json."""
     name = request.param
     base = DATA / name
     return {'name': name, 'log': base / f'{name}.log', 'idx': base / f'{name}.idx',

@@ -81,7 +81,7 @@ def test_state_space_fields_match_roby(scenario):
 
 
 def plain(value):
-    """The plain JSON form of expected.json's cycle info."""
+    """Return the plain JSON form of expected.json's cycle info."""
     if isinstance(value, StateSpace):
         return {'_class': value.ruby_class,
                 'members': {str(k): plain(v) for k, v in value.fields.items()}}

@@ -1,6 +1,7 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""The ``roby-log-bridge`` command line: one sub-command per module.
+"""
+The ``roby-log-bridge`` command line: one sub-command per module.
 
 Exit status: 0 on success, 1 on bad input or output (one line on stderr
 naming the file and byte offset), 2 on usage errors (argparse).
@@ -16,7 +17,7 @@ COMMANDS = (info, decode, index)
 
 
 def build_parser():
-    """The argument parser with every sub-command."""
+    """Build the argument parser with every sub-command."""
     parser = argparse.ArgumentParser(
         prog='roby-log-bridge',
         description='Read Roby event logs (DRoby format 5) and bridge them to ROS 2.')

@@ -22,7 +22,7 @@ def add_parser(subparsers):
 
 
 def index_status(path):
-    """``valid``, ``stale``, ``missing`` or ``invalid: ...`` for a log's index."""
+    """Tell whether a log's index is ``valid``, ``stale``, ``missing`` or ``invalid``."""
     idx_path = index_path_for(path)
     if not os.path.exists(idx_path):
         return 'missing'

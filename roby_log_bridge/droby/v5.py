@@ -1,6 +1,7 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""Typed objects for the ``Roby::DRoby::V5`` dumps and the Roby classes they carry.
+"""
+Typed objects for the ``Roby::DRoby::V5`` dumps and the Roby classes they carry.
 
 Each class names the Ruby class it decodes (``RUBY_CLASS``) and the Marshal
 ivars of its fields in order (``IVARS``), so decoding is a positional call
@@ -143,7 +144,8 @@ class ActionArgument:
 
 @dataclass(eq=False, slots=True)
 class StateSpace:
-    """``Roby::StateSpace`` / ``Roby::StateField``: a tree of named values.
+    """
+    ``Roby::StateSpace`` / ``Roby::StateField``: a tree of named values.
 
     Its ``_dump`` payload is a Marshal dump of ``[[[name, dump], ...],
     aliases]`` whose values are dumped one by one; ``fields`` holds them

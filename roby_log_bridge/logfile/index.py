@@ -1,6 +1,7 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""Roby's ``.idx`` index files: read, validate, rebuild and write.
+"""
+Roby's ``.idx`` index files: read, validate, rebuild and write.
 
 Layout (lib/roby/droby/logfile/index.rb): u64 LE size and u32 LE mtime
 seconds and nanoseconds of the indexed log, then one size-prefixed Marshal
@@ -15,6 +16,7 @@ import re
 import struct
 from dataclasses import dataclass, field
 
+from ..droby import REGISTRY
 from ..errors import DecodeError, IndexFileError, OutputError
 from ..ruby_marshal import dumps, loads
 from ..ruby_marshal.types import Symbol
@@ -48,7 +50,7 @@ class LogIndex:
         return [entry[Symbol('pos')] for entry in self.entries]
 
     def cycle_at_time(self, time):
-        """Number of the first cycle that starts at or after ``time`` (float s)."""
+        """Return the number of the first cycle starting at or after ``time`` (float s)."""
         starts = [sec + usec / 1e6 for sec, usec in
                   (entry[Symbol('start')] for entry in self.entries)]
         return bisect.bisect_left(starts, time)
@@ -74,7 +76,7 @@ def read_index(path):
         if pos + 4 + length > len(data):
             raise IndexFileError('index ends inside an entry', path, pos)
         try:
-            entry = loads(data[pos + 4:pos + 4 + length])
+            entry = loads(data[pos + 4:pos + 4 + length], REGISTRY)
         except DecodeError as exc:
             raise IndexFileError(f'index entry cannot be decoded: {exc.message}',
                                  path, pos) from None
@@ -86,7 +88,7 @@ def read_index(path):
 
 
 def index_entry(cycle):
-    """The index entry of a decoded cycle, as Roby's Index.process_one_cycle."""
+    """Return the index entry of a decoded cycle, as Roby's Index.process_one_cycle."""
     last = cycle.messages[-1] if cycle.messages else None
     info = last.args[0] if last is not None and last.args \
         and isinstance(last.args[0], dict) else {}

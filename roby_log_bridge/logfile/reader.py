@@ -1,6 +1,7 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""Streaming reader of Roby event logs.
+"""
+Streaming reader of Roby event logs.
 
 A log is ``ROBYLOG``, a u32 LE format version, a size-prefixed Marshal dump
 of the options Hash, then one size-prefixed Marshal dump per execution cycle:
@@ -71,7 +72,8 @@ def decode_cycle(payload, registry=REGISTRY):
 
 
 class LogReader:
-    """Reads the header of a Roby log, then streams its cycles.
+    """
+    Reads the header of a Roby log, then streams its cycles.
 
     ``skip_corrupt``: a chunk that fails to decode is recorded in ``errors``
     and skipped instead of ending the iteration.
@@ -90,15 +92,16 @@ class LogReader:
 
     @property
     def plugins(self):
-        """The Roby plugins the log was written with."""
+        """Return the Roby plugins the log was written with."""
         return list(self.options.get('plugins') or [])
 
     def file_size(self):
-        """Current size of the log file."""
+        """Return the current size of the log file."""
         return os.stat(self.path).st_size
 
     def chunks(self, start_pos=None, start_index=0):
-        """Yield ``(index, pos, payload)`` for every complete chunk.
+        """
+        Yield ``(index, pos, payload)`` for every complete chunk.
 
         Raises TruncatedLog, after the last complete chunk, when the file ends
         inside a chunk.
@@ -141,7 +144,8 @@ class LogReader:
 
 
 def read_header(io, path):
-    """Read and check the prologue and options chunk of an open log file.
+    """
+    Read and check the prologue and options chunk of an open log file.
 
     Returns ``(version, options, position of the first cycle)``.
     """

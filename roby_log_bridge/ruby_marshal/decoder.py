@@ -1,6 +1,7 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""A pure-Python decoder for Ruby Marshal format 4.8.
+"""
+A pure-Python decoder for Ruby Marshal format 4.8.
 
 Object links and symbol links are numbered exactly as Ruby's marshal.c does
 (notably, a ``_dump`` object is registered *after* the instance variables of
@@ -27,7 +28,8 @@ DEFAULT_MAX_DEPTH = 200
 
 @dataclass
 class ClassRegistry:
-    """Python types for Ruby classes, by Ruby class name.
+    """
+    Python types for Ruby classes, by Ruby class name.
 
     ``objects``: ``o`` objects, factory(ivars dict); ``user_defined``: ``u``
     objects, factory(payload, ivars, load) where load decodes nested Marshal
@@ -83,7 +85,8 @@ def make_string(raw, encoding):
 
 
 def _ruby_key(h, key):
-    """Key under which to store ``key``, already equal to a key of ``h``.
+    """
+    Key under which to store ``key``, already equal to a key of ``h``.
 
     Ruby merges keys only when they are of one class and equal (``eql?``);
     Python also merges ``0``, ``0.0``, ``False`` or a Symbol and a String.

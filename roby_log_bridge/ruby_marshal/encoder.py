@@ -1,6 +1,7 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""A Ruby Marshal 4.8 writer for the values this package writes back.
+"""
+A Ruby Marshal 4.8 writer for the values this package writes back.
 
 Used for index files, whose entries are Hashes of cycle information. Symbols
 are linked as Ruby does; other repeated objects are written again (Ruby

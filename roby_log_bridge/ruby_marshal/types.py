@@ -1,6 +1,7 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""Python values for Ruby objects that have no exact Python counterpart.
+"""
+Python values for Ruby objects that have no exact Python counterpart.
 
 Mapping: nil/true/false/Integer/Float/Array map to None/bool/int/float/list;
 a Hash is a dict (``HashWithDefault`` when it has a default value); a UTF-8
@@ -67,9 +68,12 @@ class RubySet(list):
 
 @dataclass(eq=False, slots=True)
 class DistinctKey:
-    """A Hash key Python cannot use as is: unhashable (an Array or a Hash), or
-    equal in Python to another key that Ruby keeps apart (``false`` and ``0``,
-    ``1`` and ``1.0``, ``:a`` and ``"a"``). Compared by identity.
+    """
+    A Hash key that Python cannot use as is, compared by identity.
+
+    Either unhashable (an Array or a Hash), or equal in Python to another key
+    that Ruby keeps apart (``false`` and ``0``, ``1`` and ``1.0``, ``:a`` and
+    ``"a"``).
     """
 
     value: Any
@@ -167,7 +171,8 @@ class WithIvars:
 
 @dataclass(frozen=True, slots=True)
 class RubyTime:
-    """A Ruby Time, exact to the nanosecond fraction Marshal stores.
+    """
+    A Ruby Time, exact to the nanosecond fraction Marshal stores.
 
     ``sec`` is the Unix time, ``usec`` the microseconds and ``nano`` the
     nanoseconds below the microsecond (a Fraction when Ruby had one).
@@ -182,7 +187,7 @@ class RubyTime:
 
     @property
     def subsec(self):
-        """The fractional second, exact."""
+        """Return the fractional second, exact."""
         return Fraction(self.usec, 1_000_000) + Fraction(self.nano) / 1_000_000_000
 
     @property

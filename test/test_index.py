@@ -1,0 +1,84 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""Index files: ours against Roby's, checked by Ruby's Marshal; validity; seeking."""
+
+import os
+import shutil
+
+import pytest
+
+from roby_log_bridge.canonical import to_canonical
+from roby_log_bridge.errors import IndexFileError
+from roby_log_bridge.logfile import (
+    LogReader, build_index, index_path_for, read_index, write_index,
+)
+from strict import first_difference
+from test_marshal_oracle import ruby_canonical
+
+
+def test_rebuilt_index_has_the_entries_of_robys(scenario, tmp_path):
+    ours = build_index(LogReader(scenario['log']))
+    theirs = read_index(scenario['idx'])
+    assert len(ours.entries) == len(theirs.entries) == scenario['expected']['index'][
+        'cycle_count']
+    assert first_difference(to_canonical(ours.entries), to_canonical(theirs.entries)) is None
+
+
+def test_ruby_reads_our_index_as_robys(ruby, scenario, tmp_path):
+    path = tmp_path / 'ours.idx'
+    write_index(build_index(LogReader(scenario['log'])), path)
+    ours = ruby_canonical(ruby, path, 16)
+    theirs = ruby_canonical(ruby, scenario['idx'], 16)
+    assert len(ours) == len(theirs)
+    diffs = [first_difference(a, b) for a, b in zip(ours, theirs)]
+    assert not any(diffs), next(d for d in diffs if d)
+
+
+def test_validity_follows_size_and_mtime(scenario, tmp_path):
+    exp = scenario['expected']['index']
+    log = tmp_path / 'x.log'
+    shutil.copyfile(scenario['log'], log)
+    idx = read_index(scenario['idx'])
+    assert (idx.file_size, [idx.mtime_sec, idx.mtime_nsec]) == (
+        exp['file_size'], exp['file_mtime'])
+    assert not idx.valid_for(log)  # a copy has a new mtime: stale, as Roby says
+    os.utime(log, ns=(idx.mtime_sec * 10**9 + idx.mtime_nsec,) * 2)
+    assert idx.valid_for(log)
+    with open(log, 'ab') as io:
+        io.write(b'\0')
+    assert not idx.valid_for(log)
+
+
+def test_written_index_is_valid_for_its_log(scenario, tmp_path):
+    log = tmp_path / 'y.log'
+    shutil.copyfile(scenario['log'], log)
+    write_index(build_index(LogReader(log)), index_path_for(log))
+    assert read_index(tmp_path / 'y.idx').valid_for(log)
+
+
+def test_seek_by_cycle_and_time(scenario):
+    idx = read_index(scenario['idx'])
+    reader = LogReader(scenario['log'])
+    per_cycle = scenario['expected']['per_cycle']
+    k = len(per_cycle) // 2
+    cycle = next(reader.cycles(start_pos=idx.positions()[k], start_index=k))
+    assert (cycle.index, cycle.pos, len(cycle.messages)) == (
+        k, per_cycle[k]['file_pos'], per_cycle[k]['message_count'])
+    sec, usec = per_cycle[k]['info']['start']
+    assert idx.cycle_at_time(sec + usec / 1e6) == k
+    assert idx.cycle_at_time(sec + usec / 1e6 + 2e-6) == k + 1
+    assert idx.cycle_at_time(0) == 0
+
+
+@pytest.mark.parametrize('data, message', [
+    (b'short', 'shorter than its 16-byte header'),
+    (b'\0' * 16 + b'\x05\x00\x00\x00\x04\x08', 'ends inside an entry'),
+    (b'\0' * 16 + b'\x04\x00\x00\x00\x04\x08i\x06', 'index entry is not a cycle Hash'),
+])
+def test_bad_index_files(tmp_path, data, message):
+    path = tmp_path / 'bad.idx'
+    path.write_bytes(data)
+    with pytest.raises(IndexFileError, match=message):
+        read_index(path)
+    with pytest.raises(IndexFileError, match='cannot read index'):
+        read_index(tmp_path / 'missing.idx')
