@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar
 
 from ..ruby_marshal import ClassRegistry
-from ..ruby_marshal.types import RubyObject, RubyStruct
+from ..ruby_marshal.types import RubyStruct
 
 V5 = 'Roby::DRoby::V5::'
 
@@ -33,7 +33,7 @@ def _register(ruby_class, hidden_ivars=False):
     return wrap
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(unsafe_hash=True, slots=True)
 class DRobyID:
     """A droby id: ``id`` is what identifies an object; ``hash`` is Ruby noise."""
 
@@ -44,7 +44,7 @@ class DRobyID:
     hash: Any = field(default=None, compare=False)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(unsafe_hash=True, slots=True)
 class RemoteDRobyID:
     """A reference to an object of a peer (``peer_id`` nil: the log's own)."""
 
@@ -83,16 +83,16 @@ TaskEventGeneratorDump = _droby(V5 + 'TaskEventGeneratorDumper::DRoby',
                                 'remote_siblings', 'emitted', 'task', 'symbol')
 EventGeneratorDump = _droby(V5 + 'EventGeneratorDumper::DRoby', 'remote_siblings',
                             'owners', 'model', 'plan_id', 'controlable', 'emitted')
-EventDump = _droby(V5 + 'EventDumper::DRoby', 'generator', 'propagation_id',
-                   'context', 'time')
+EventDump = _droby(V5 + 'EventDumper::DRoby', 'propagation_id', 'time',
+                   'generator', 'context')
 PlanDump = _droby(V5 + 'PlanDumper::DRoby', 'plan_class', 'droby_id', 'tasks',
                   'task_events', 'free_events', 'mission_tasks', 'permanent_tasks',
                   'permanent_events', 'task_relation_graphs', 'event_relation_graphs')
 DefaultArgumentDump = _droby(V5 + 'DefaultArgumentDumper::DRoby', 'value')
 DelayedArgumentFromObjectDump = _droby(
-    V5 + 'DelayedArgumentFromObjectDumper::DRoby', 'object', 'methods', 'klass', 'weak')
-ExceptionDump = _droby(V5 + 'Builtins::ExceptionDumper::DRoby', 'message',
-                       'backtrace', 'exception_class', 'formatted_message', hidden=True)
+    V5 + 'DelayedArgumentFromObjectDumper::DRoby', 'klass', 'object', 'methods', 'weak')
+ExceptionDump = _droby(V5 + 'Builtins::ExceptionDumper::DRoby', 'formatted_message',
+                       'exception_class', 'message', 'backtrace', hidden=True)
 LocalizedErrorDump = _droby(V5 + 'LocalizedErrorDumper::DRoby', 'model',
                             'failure_point', 'fatal', 'message', 'backtrace',
                             'original_exceptions', 'formatted_message')
@@ -103,12 +103,12 @@ ExecutionExceptionDump = _droby(V5 + 'ExecutionExceptionDumper::DRoby', 'trace',
 BidirectionalGraphDump = _droby(V5 + 'BidirectionalGraphDumper::DRoby',
                                 'vertices', 'edges')
 MethodAction = _droby('Roby::Actions::Models::MethodAction',
-                      'action_interface_model', 'name', 'doc', 'arguments',
-                      'returned_type', 'returned_task_type', 'advanced')
+                      'name', 'doc', 'arguments', 'returned_type', 'advanced',
+                      'action_interface_model', 'returned_task_type')
 CoordinationAction = _droby('Roby::Actions::Models::CoordinationAction',
-                            'action_interface_model', 'name', 'doc', 'arguments',
-                            'returned_type', 'returned_task_type', 'advanced',
-                            'coordination_model')
+                            'name', 'doc', 'arguments', 'returned_type', 'advanced',
+                            'coordination_model', 'returned_task_type',
+                            'action_interface_model')
 _PREDICATE = 'Roby::EventConstraints::UnboundTaskPredicate::'
 PredicateFalse = _droby(_PREDICATE + 'False', 'compiled_predicate')
 PredicateNever = _droby(_PREDICATE + 'Never', 'predicate', 'compiled_predicate')
@@ -158,20 +158,6 @@ class StateSpace:
     aliases: Any = None
 
 
-def _objects_factory(cls):
-    order = cls.IVARS
-    count = len(order)
-
-    def make(ivars):
-        if len(ivars) == count:
-            try:
-                return cls(*map(ivars.__getitem__, order))
-            except KeyError:
-                pass
-        return RubyObject(cls.RUBY_CLASS, ivars)
-    return make
-
-
 def _struct_factory(cls):
     order = tuple(f.name for f in fields(cls))
 
@@ -203,7 +189,7 @@ OBJECT_CLASSES = (
 )
 
 REGISTRY = ClassRegistry(
-    objects={cls.RUBY_CLASS: _objects_factory(cls) for cls in OBJECT_CLASSES},
+    positional={cls.RUBY_CLASS: (cls.IVARS, cls) for cls in OBJECT_CLASSES},
     user_defined={name: _state_factory(name)
                   for name in ('Roby::StateSpace', 'Roby::StateField')},
     user_marshal={CompiledPredicate.RUBY_CLASS: CompiledPredicate},

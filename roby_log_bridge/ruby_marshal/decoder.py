@@ -31,13 +31,17 @@ class ClassRegistry:
     """
     Python types for Ruby classes, by Ruby class name.
 
-    ``objects``: ``o`` objects, factory(ivars dict); ``user_defined``: ``u``
+    ``objects``: ``o`` objects, factory(ivars dict); ``positional``: ``o``
+    objects whose ivars come in a fixed order, ``(ivar names, constructor)``
+    called with the values in that order (any other ivars: a generic
+    RubyObject); ``user_defined``: ``u``
     objects, factory(payload, ivars, load) where load decodes nested Marshal
     data within the same bounds; ``user_marshal``: ``U`` objects,
     factory(data); ``structs``: ``S`` objects, factory(members dict).
     """
 
     objects: dict = field(default_factory=dict)
+    positional: dict = field(default_factory=dict)
     user_defined: dict = field(default_factory=dict)
     user_marshal: dict = field(default_factory=dict)
     structs: dict = field(default_factory=dict)
@@ -172,6 +176,7 @@ class _Decoder:
         n = len(data)
         registry = self.registry
         obj_factories = registry.objects
+        positional = registry.positional
         max_depth = self.max_depth
         symbols = []
         objs = []
@@ -258,25 +263,31 @@ class _Decoder:
             return sym
 
         def r_ivars(depth):
-            nonlocal pos
-            count = r_count(2)
-            ivars = {}
+            return r_ivars_counted(r_long(), depth, {})
+
+        def r_ivars_counted(count, depth, ivars):
+            """Read ``count`` ivar pairs into ``ivars``."""
+            if count < 0 or 2 * count > n - pos:
+                fail(f'element count {count} exceeds the {n - pos} bytes left')
             for _ in range(count):
-                if data[pos] == 0x3B:
-                    i = data[pos + 1]
-                    if 4 < i < 128:
-                        pos += 2
-                        i -= 5
-                    else:
-                        pos += 1
-                        i = r_long()
-                    if not 0 <= i < len(symbols):
-                        fail(f'symbol link {i} to an undefined symbol')
-                    key = symbols[i]
-                else:
-                    key = r_symbol()
+                key = r_symbol()
                 ivars[key] = r_object(depth)
             return ivars
+
+        def r_plain_object(name, depth):
+            """Read an ``o`` object that has no positional Python type."""
+            make = obj_factories.get(name)
+            if make is None and name != 'Range' and name != 'Set':
+                obj = RubyObject(name)
+                append_obj(obj)
+                r_ivars_counted(r_long(), depth, obj.ivars)
+                return obj
+            idx = len(objs)
+            append_obj(_PENDING)
+            ivars = r_ivars(depth)
+            obj = make(ivars) if make else core_object(name, ivars)
+            objs[idx] = obj
+            return obj
 
         def r_encoding_ivars(depth):
             """Read String ivars: return (encoding name, other ivars)."""
@@ -361,45 +372,81 @@ class _Decoder:
                 depth += 1
                 if depth > max_depth:
                     fail(f'nesting deeper than {max_depth} levels')
-                make = obj_factories.get(name)
+                spec = positional.get(name)
+                if spec is None:
+                    return r_plain_object(name, depth)
+                order, make = spec
                 idx = len(objs)
-                if make is None and name != 'Range' and name != 'Set':
-                    obj = RubyObject(name)
-                    ivars = obj.ivars
-                    append_obj(obj)
-                else:
-                    obj = None
-                    ivars = {}
-                    append_obj(_PENDING)
+                append_obj(_PENDING)
                 count = data[pos]
                 if 4 < count < 128:
                     pos += 1
                     count -= 5
                 else:
                     count = r_long()
-                if count < 0 or 2 * count > n - pos:
-                    fail(f'element count {count} exceeds the {n - pos} bytes left')
-                for _ in range(count):
-                    if data[pos] == 0x3B:
-                        i = data[pos + 1]
-                        if 4 < i < 128:
-                            pos += 2
-                            i -= 5
-                        else:
-                            pos += 1
-                            i = r_long()
-                        if not 0 <= i < len(symbols):
+                if count != len(order):
+                    obj = RubyObject(name, r_ivars_counted(count, depth, {}))
+                    objs[idx] = obj
+                    return obj
+                values = []
+                add = values.append
+                for expected in order:
+                    if data[pos] == 0x3B and 4 < data[pos + 1] < 128:
+                        i = data[pos + 1] - 5
+                        if i >= len(symbols):
                             fail(f'symbol link {i} to an undefined symbol')
                         key = symbols[i]
+                        pos += 2
                     else:
                         key = r_symbol()
+                    if key != expected:
+                        # other order: by name if the same ivars, else generic
+                        ivars = dict(zip(order, values))
+                        ivars[key] = r_object(depth)
+                        r_ivars_counted(count - len(ivars), depth, ivars)
+                        if ivars.keys() == set(order):
+                            obj = make(*map(ivars.__getitem__, order))
+                        else:
+                            obj = RubyObject(name, ivars)
+                        objs[idx] = obj
+                        return obj
                     t = data[pos]
-                    if t == 0x69 and 4 < data[pos + 1] < 128:
-                        ivars[key] = data[pos + 1] - 5
-                        pos += 2
-                    elif t == 0x30:
-                        ivars[key] = None
+                    if t == 0x30:
+                        add(None)
                         pos += 1
+                    elif t == 0x40 or t == 0x69 or t == 0x3B:
+                        # links and fixnums of up to 3 bytes, inline: the hottest values
+                        b = data[pos + 1]
+                        if 4 < b < 128:
+                            x = b - 5
+                            end = pos + 2
+                        elif b == 1:
+                            x = data[pos + 2]
+                            end = pos + 3
+                        elif b == 2:
+                            x = data[pos + 2] | data[pos + 3] << 8
+                            end = pos + 4
+                        elif b == 3:
+                            x = data[pos + 2] | data[pos + 3] << 8 | data[pos + 4] << 16
+                            end = pos + 5
+                        else:
+                            x = -1
+                        if x < 0:
+                            add(r_object(depth))
+                        elif t == 0x69:
+                            add(x)
+                            pos = end
+                        elif t == 0x40:
+                            if x >= len(objs) or objs[x] is _PENDING:
+                                add(r_object(depth))
+                            else:
+                                add(objs[x])
+                                pos = end
+                        elif x < len(symbols):
+                            add(symbols[x])
+                            pos = end
+                        else:
+                            add(r_object(depth))
                     elif t == 0x6C and 4 < data[pos + 2] < 128:
                         end = pos + 3 + (data[pos + 2] - 5) * 2
                         if end > n:
@@ -408,13 +455,12 @@ class _Decoder:
                         if data[pos + 1] == 0x2D:
                             v = -v
                         append_obj(v)
-                        ivars[key] = v
+                        add(v)
                         pos = end
                     else:
-                        ivars[key] = r_object(depth)
-                if obj is None:
-                    obj = make(ivars) if make else core_object(name, ivars)
-                    objs[idx] = obj
+                        add(r_object(depth))
+                obj = make(*values)
+                objs[idx] = obj
                 return obj
             if c == 0x30:
                 return None
@@ -441,12 +487,42 @@ class _Decoder:
                 add = arr.append
                 for _ in range(size):
                     t = data[pos]
-                    if t == 0x69 and 4 < data[pos + 1] < 128:
-                        add(data[pos + 1] - 5)
-                        pos += 2
-                    elif t == 0x30:
+                    if t == 0x30:
                         add(None)
                         pos += 1
+                    elif t == 0x40 or t == 0x69 or t == 0x3B:
+                        # links and fixnums of up to 3 bytes, inline: the hottest values
+                        b = data[pos + 1]
+                        if 4 < b < 128:
+                            x = b - 5
+                            end = pos + 2
+                        elif b == 1:
+                            x = data[pos + 2]
+                            end = pos + 3
+                        elif b == 2:
+                            x = data[pos + 2] | data[pos + 3] << 8
+                            end = pos + 4
+                        elif b == 3:
+                            x = data[pos + 2] | data[pos + 3] << 8 | data[pos + 4] << 16
+                            end = pos + 5
+                        else:
+                            x = -1
+                        if x < 0:
+                            add(r_object(depth))
+                        elif t == 0x69:
+                            add(x)
+                            pos = end
+                        elif t == 0x40:
+                            if x >= len(objs) or objs[x] is _PENDING:
+                                add(r_object(depth))
+                            else:
+                                add(objs[x])
+                                pos = end
+                        elif x < len(symbols):
+                            add(symbols[x])
+                            pos = end
+                        else:
+                            add(r_object(depth))
                     else:
                         add(r_object(depth))
                 return arr
