@@ -12,12 +12,16 @@ setup(
     description='Roby event logs as ROS 2 data: decode, replay, convert to bags.',
     license='BSD-3-Clause',
     python_requires='>=3.10',
-    packages=find_packages(exclude=['test', 'test.*']),
-    package_data={PACKAGE: ['samples/*.log', 'samples/*.idx']},
+    packages=find_packages(exclude=['test', 'test.*', 'bench', 'msg_defs'])
+    + [f'{PACKAGE}.msg_defs'],
+    package_dir={f'{PACKAGE}.msg_defs': 'msg_defs'},
+    package_data={PACKAGE: ['samples/*.log', 'samples/*.idx'],
+                  f'{PACKAGE}.msg_defs': ['*.json']},
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
-        (f'share/{PACKAGE}/msg_defs', ['msg_defs/README.md']),
+        (f'share/{PACKAGE}/msg_defs', [
+            'msg_defs/topics.json', 'msg_defs/events.schema.json', 'msg_defs/log.schema.json']),
     ],
     install_requires=['setuptools', 'rosbags>=0.10', 'tqdm'],
     extras_require={

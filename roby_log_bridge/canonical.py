@@ -42,12 +42,17 @@ def _time(t):
     return out
 
 
-def _ivars(pairs):
-    return {str(k): to_canonical(v) for k, v in pairs}
+def _ivars(pairs, hook):
+    return {str(k): to_canonical(v, hook) for k, v in pairs}
 
 
-def to_canonical(value):  # noqa: C901 - one branch per Ruby type
-    """Return the canonical JSON-ready form of a decoded value."""
+def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
+    """
+    Return the canonical JSON-ready form of a decoded value.
+
+    ``hook``, if given, is called first for every typed Roby object (classes
+    with ``IVARS``); what it returns other than None replaces the default form.
+    """
     if value is None or value is True or value is False:
         return value
     t = type(value)
@@ -58,7 +63,7 @@ def to_canonical(value):  # noqa: C901 - one branch per Ruby type
     if t is float:
         return _float(value)
     if t is list:
-        return [to_canonical(v) for v in value]
+        return [to_canonical(v, hook) for v in value]
     if t is Symbol:
         return {'_sym': str(value)}
     if t is EncodedStr:
@@ -68,52 +73,57 @@ def to_canonical(value):  # noqa: C901 - one branch per Ruby type
     if t is EncodedBytes:
         return {'_bytes_hex': bytes(value).hex(), 'encoding': value.encoding}
     if t is dict or t is HashWithDefault:
-        out = {'_hash': [[to_canonical(k.value if type(k) is DistinctKey else k),
-                          to_canonical(v)] for k, v in value.items()]}
+        out = {'_hash': [[to_canonical(k.value if type(k) is DistinctKey else k, hook),
+                          to_canonical(v, hook)] for k, v in value.items()]}
         if t is HashWithDefault:
-            out['default'] = to_canonical(value.default)
+            out['default'] = to_canonical(value.default, hook)
         return out
     if t is RubySet:
-        return {'_set': [to_canonical(v) for v in value]}
+        return {'_set': [to_canonical(v, hook) for v in value]}
     if t is RubyTime:
         return _time(value)
     if t is Fraction:
         return {'_rational': [value.numerator, value.denominator]}
     if t is RubyRange:
-        return {'_range': [to_canonical(value.begin), to_canonical(value.end),
+        return {'_range': [to_canonical(value.begin, hook), to_canonical(value.end, hook),
                            value.exclude_end]}
     if t is RubyRegexp:
-        return {'_regexp': to_canonical(value.source), 'options': value.options}
+        return {'_regexp': to_canonical(value.source, hook), 'options': value.options}
     if t is RubyModule:
         return {'_module': value.name, 'kind': value.kind}
     if t is RubyObject:
-        return {'_object': str(value.class_name), 'ivars': _ivars(value.ivars.items())}
+        return {'_object': str(value.class_name), 'ivars': _ivars(value.ivars.items(), hook)}
     if t is RubyStruct:
         return {'_struct': str(value.class_name),
-                'members': _ivars(value.members.items())}
+                'members': _ivars(value.members.items(), hook)}
     if t is ActionArgument:
         return {'_struct': value.RUBY_CLASS, 'members': _ivars(
-            (name, getattr(value, name)) for name in value.__slots__)}
+            ((name, getattr(value, name)) for name in value.__slots__), hook)}
     if t is RubyUserDefined:
         return {'_userdef': str(value.class_name), 'payload_hex': value.payload.hex(),
-                'ivars': _ivars(value.ivars.items())}
+                'ivars': _ivars(value.ivars.items(), hook)}
     if t is StateSpace:
         return {'_userdef': value.ruby_class, 'payload_hex': value.payload.hex(),
-                'ivars': {}, 'fields': _ivars(value.fields.items())}
+                'ivars': {}, 'fields': _ivars(value.fields.items(), hook)}
     if t is RubyUserMarshal or t is CompiledPredicate:
         name = value.class_name if t is RubyUserMarshal else value.RUBY_CLASS
-        return {'_usermarshal': str(name), 'data': to_canonical(value.data)}
+        return {'_usermarshal': str(name), 'data': to_canonical(value.data, hook)}
     if t is RubyData:
-        return {'_data': str(value.class_name), 'data': to_canonical(value.data)}
+        return {'_data': str(value.class_name), 'data': to_canonical(value.data, hook)}
     if t is Extended:
         return {'_extended': [str(m) for m in value.modules],
-                'value': to_canonical(value.value)}
+                'value': to_canonical(value.value, hook)}
     if t is UserClass:
-        return {'_user_class': str(value.class_name), 'value': to_canonical(value.value)}
+        return {'_user_class': str(value.class_name), 'value': to_canonical(value.value, hook)}
     if t is WithIvars:
-        return {'_ivars': _ivars(value.ivars.items()), 'value': to_canonical(value.value)}
+        return {'_ivars': _ivars(value.ivars.items(), hook),
+                'value': to_canonical(value.value, hook)}
     ivars = getattr(t, 'IVARS', None)
     if ivars is not None:
+        if hook is not None:
+            out = hook(value)
+            if out is not None:
+                return out
         return {'_object': t.RUBY_CLASS, 'ivars': _ivars(
-            zip(ivars, (getattr(value, name) for name in t.__slots__)))}
+            zip(ivars, (getattr(value, name) for name in t.__slots__)), hook)}
     raise TypeError(f'no canonical form for {t.__name__}')

@@ -11,9 +11,9 @@ import argparse
 import sys
 
 from ..errors import RobyLogError
-from . import decode, index, info
+from . import decode, echo, index, info
 
-COMMANDS = (info, decode, index)
+COMMANDS = (info, decode, echo, index)
 
 
 def build_parser():

@@ -1,0 +1,38 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""``roby-log-bridge echo``: what the bridge would publish, as JSON Lines."""
+
+import json
+import sys
+
+from ..logfile import LogReader
+from ..mapping import Contract, Mapper
+
+
+def add_parser(subparsers):
+    """Register the sub-command."""
+    p = subparsers.add_parser(
+        'echo', help='print the ROS messages the bridge would publish',
+        description='Print one JSON object per ROS message the bridge would publish '
+                    '(like `ros2 topic echo`, without ROS): topic, type, stamp_ns, msg.')
+    p.add_argument('log', help='Roby event log file')
+    p.add_argument('--topic', action='append', dest='topics', metavar='T',
+                   help='only this topic (repeatable), e.g. /roby/events')
+    p.add_argument('--prefix', default=None, help='topic prefix (default /roby)')
+    p.set_defaults(run=run)
+
+
+def run(args):
+    """Map every cycle and print its messages."""
+    try:
+        contract = Contract(args.prefix, args.topics)
+    except ValueError as exc:
+        print(f'roby-log-bridge: error: {exc}', file=sys.stderr)
+        return 2
+    mapper = Mapper(contract)
+    out = sys.stdout
+    for cycle in LogReader(args.log).cycles():
+        for m in mapper.map_cycle(cycle):
+            out.write(json.dumps(m.to_json(), ensure_ascii=False))
+            out.write('\n')
+    return 0

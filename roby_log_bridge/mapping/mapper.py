@@ -1,0 +1,242 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+Map decoded cycles onto the contract topics, as plain data.
+
+Every message of a cycle goes to exactly one topic (events, exceptions,
+cycle, tasks, or log for everything else), so nothing is dropped. The output
+is plain dicts in ROS field names; ``ros_types`` turns them into rosbags or
+rclpy messages, so bags and nodes cannot drift apart.
+"""
+
+from dataclasses import dataclass
+import json
+import math
+
+from ..droby.v5 import EventDump, StateSpace
+from ..plan import PlanModel, Task
+from ..plan.model import ErrorReport, Fired, TaskUpdate
+from ..ruby_marshal.types import Symbol
+from .contract import Contract
+from .values import ref, Resolver, time_of
+
+OK, WARN, ERROR = 0, 1, 2
+_MODE_LEVEL = {'fatal': ERROR, 'nonfatal': WARN, 'handled': OK}
+_FAILED_STATES = ('failed', 'failed_to_start')
+
+
+@dataclass(slots=True)
+class OutMessage:
+    """One message for one topic, stamped with its Roby log time."""
+
+    topic: str
+    type: str
+    stamp_ns: int
+    msg: dict
+
+    def to_json(self):
+        """Return the echo form: ``{"topic", "type", "stamp_ns", "msg"}``."""
+        return {'topic': self.topic, 'type': self.type, 'stamp_ns': self.stamp_ns,
+                'msg': self.msg}
+
+
+def dumps(value):
+    """Serialize a payload compactly (and NaN-free: canonical JSON has no NaN)."""
+    return json.dumps(value, ensure_ascii=False, separators=(',', ':'))
+
+
+def header(sec, usec):
+    """Return a std_msgs/Header at a log time."""
+    return {'stamp': {'sec': sec, 'nanosec': usec * 1000}, 'frame_id': ''}
+
+
+def kv(key, value):
+    """Return a diagnostic_msgs/KeyValue."""
+    return {'key': key, 'value': value}
+
+
+def text(value):
+    """Return the string form of a scalar for a KeyValue."""
+    if value is True:
+        return 'true'
+    if value is False:
+        return 'false'
+    if value is None:
+        return ''
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return str(value)
+
+
+class Mapper:
+    """Maps the cycles of one log, in order, through one plan model."""
+
+    def __init__(self, contract=None, plan=None):
+        self.contract = contract or Contract()
+        self.plan = plan or PlanModel()
+        self.resolver = Resolver(self.plan)
+
+    def map_cycle(self, cycle):
+        """Return the OutMessages of one decoded cycle, in publication order."""
+        plan = self.plan
+        plan.begin_cycle(cycle.index)
+        messages = cycle.messages
+        info = _cycle_info(messages)
+        cycle_index = info.get('cycle_index')
+        out = []
+        wants = self.contract.topics
+        ended = False
+        for msg in messages:
+            rec = plan.apply(msg)
+            what = rec.what
+            if type(what) is Fired:
+                if 'events' in wants:
+                    out.append(self._event(msg, what, cycle.index, cycle_index))
+            elif type(what) is ErrorReport:
+                if 'exceptions' in wants:
+                    out.append(self._exception(msg, rec.name, what, cycle_index))
+            elif type(what) is TaskUpdate:
+                pass  # shown on the tasks topic at the end of the cycle
+            elif rec.name == 'cycle_end':
+                self._flush_tasks(out, msg.sec, msg.usec)
+                ended = True
+                if 'cycle' in wants:
+                    out.append(self._cycle(msg, info))
+            elif 'log' in wants:
+                out.append(self._log(msg, rec, cycle.index, cycle_index))
+        if not ended and messages:
+            last = messages[-1]
+            self._flush_tasks(out, last.sec, last.usec)
+        return out
+
+    def _flush_tasks(self, out, sec, usec):
+        changed = self.plan.end_cycle()
+        if changed and 'tasks' in self.contract.topics:
+            topic = self.contract['tasks']
+            out.append(OutMessage(topic.name, topic.type, sec * 10**9 + usec * 1000, {
+                'header': header(sec, usec),
+                'status': [self._task_status(t, tr) for t, tr in changed]}))
+
+    def _task_status(self, task, transitions):
+        values = [kv('id', str(task.id)), kv('model', task.model_name),
+                  kv('state', task.state), kv('mission', text(task.mission)),
+                  kv('permanent', text(task.permanent)),
+                  kv('quarantined', text(task.quarantined)),
+                  kv('finalized', text(task.finalized)),
+                  kv('transitions', dumps([list(t) for t in transitions]))]
+        json_of = self.resolver.json
+        for name, value in task.arguments.items():
+            values.append(kv(f'argument.{name}', dumps(json_of(value))))
+        return {'level': ERROR if task.state in _FAILED_STATES else OK,
+                'name': f'roby: {task.model_name} {task.id}', 'message': task.state,
+                'hardware_id': 'roby', 'values': values}
+
+    def _event(self, msg, fired, cycle, cycle_index):
+        topic = self.contract['events']
+        gen = fired.generator
+        task = getattr(gen, 'task', None)
+        if task is not None:
+            task_id, task_model, event, model = task.id, task.model_name, gen.symbol, None
+        else:
+            model = getattr(gen, 'model_name', None) or getattr(gen, 'name', None)
+            task_id, task_model, event = None, None, model
+        payload = {
+            'task_id': task_id, 'task': task_model, 'event': event,
+            'generator_id': gen.id, 'generator': model,
+            'propagation_id': fired.propagation_id, 'emitted': time_of(fired.emitted),
+            'time': msg.time, 'context': self.resolver.json(fired.context),
+            'cycle_index': cycle_index, 'cycle': cycle}
+        return OutMessage(topic.name, topic.type, msg.stamp_ns, {'data': dumps(payload)})
+
+    def _exception(self, msg, name, report, cycle_index):
+        topic = self.contract['exceptions']
+        r = self.resolver
+        dump = report.exception
+        cls = r.exception_class(dump)
+        exc = r.exception(dump)
+        point = report.failure_point or r.failure_point(dump)
+        task = report.task
+        if task is None and point is not None:
+            holder = self.plan.resolve(point.generator) if type(point) is EventDump \
+                else point
+            task = holder if isinstance(holder, Task) else getattr(holder, 'task', None)
+        involved = [t for t in report.involved if isinstance(t, Task)]
+        level = _MODE_LEVEL.get(report.mode, ERROR) if name == 'exception_notification' \
+            else ERROR
+        values = [
+            kv('kind', name), kv('mode', report.mode), kv('exception_class', cls),
+            kv('message', exc['message']), kv('handled', text(report.handled)),
+            kv('failure_point', dumps(exc.get('failure_point'))),
+            kv('task_id', text(task.id if task is not None else None)),
+            kv('task_model', task.model_name if task is not None else ''),
+            kv('involved_task_ids', dumps([t.id for t in involved])),
+            kv('involved_models', dumps([t.model_name for t in involved])),
+            kv('trace', dumps([ref(t) for t in report.trace])),
+            kv('original_exceptions', dumps(exc.get('original_exceptions', []))),
+            kv('cycle_index', text(cycle_index))]
+        return OutMessage(topic.name, topic.type, msg.stamp_ns, {
+            'header': header(msg.sec, msg.usec),
+            'status': [{'level': level, 'name': f'roby: {cls}', 'message': exc['message'],
+                        'hardware_id': 'roby', 'values': values}]})
+
+    def _cycle(self, msg, info):
+        topic = self.contract['cycle']
+        values = []
+        _flatten(values, '', info, self.resolver.json)
+        return OutMessage(topic.name, topic.type, msg.stamp_ns, {
+            'header': header(msg.sec, msg.usec),
+            'status': [{'level': OK, 'name': 'roby: cycle',
+                        'message': f"cycle {info.get('cycle_index')}",
+                        'hardware_id': 'roby', 'values': values}]})
+
+    def _log(self, msg, rec, cycle, cycle_index):
+        topic = self.contract['log']
+        if rec.name == 'merged_plan' and len(msg.args) > 1:
+            args = [self.resolver.json(msg.args[0]), self._merged_summary(msg.args[1])]
+        else:
+            args = self.resolver.json(msg.args)
+        payload = {'name': rec.name, 'time': msg.time, 'cycle': cycle,
+                   'cycle_index': cycle_index, 'args': args}
+        return OutMessage(topic.name, topic.type, msg.stamp_ns, {'data': dumps(payload)})
+
+    def _merged_summary(self, dump):
+        plan = self.plan
+        json_of = self.resolver.json
+        tasks = []
+        for rid in (getattr(dump, 'tasks', None) or [])[::2]:
+            task = plan.resolve(rid)
+            entry = ref(task) or json_of(rid)
+            if isinstance(task, Task):
+                entry = dict(entry, arguments={str(k): json_of(v)
+                                               for k, v in task.arguments.items()})
+            tasks.append(entry)
+        free_ids = (getattr(dump, 'free_events', None) or [])[::2]
+        free = [ref(plan.resolve(rid)) for rid in free_ids]
+        return {'_merged_plan': True, 'tasks': tasks, 'free_events': free,
+                'task_event_count': len(getattr(dump, 'task_events', None) or []) // 2}
+
+
+def _cycle_info(messages):
+    if messages and messages[-1].name == 'cycle_end' and messages[-1].args \
+            and isinstance(messages[-1].args[0], dict):
+        return messages[-1].args[0]
+    return {}
+
+
+def _flatten(values, prefix, value, json_of):
+    """Append the KeyValues of a cycle_end info tree, keys joined with '.'."""
+    if isinstance(value, StateSpace):
+        value = value.fields
+    if isinstance(value, dict):
+        for key, item in value.items():
+            name = f'{prefix}.{key}' if prefix else str(key)
+            if name == 'start' and isinstance(item, list) and len(item) == 2:
+                values.append(kv(name, text(item[0] + item[1] / 1e6)))
+            else:
+                _flatten(values, name, item, json_of)
+        return
+    if value is None or isinstance(value, (bool, int, float)) \
+            or (isinstance(value, str) and not isinstance(value, Symbol)):
+        values.append(kv(prefix, text(value)))
+    else:
+        values.append(kv(prefix, dumps(json_of(value))))

@@ -1,0 +1,114 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""JSON forms of decoded values with Roby references resolved through the plan."""
+
+from ..canonical import to_canonical
+from ..droby import v5
+from ..plan import FreeEvent, Model, Task, TaskEvent, Unknown
+from ..ruby_marshal.types import RubyTime
+
+
+def ref(obj):
+    """Return the JSON reference of a plan object (expected.json's conventions)."""
+    t = type(obj)
+    if t is Task:
+        return {'_task': obj.id, 'model': obj.model_name}
+    if t is TaskEvent:
+        return {'_task_event': obj.id, 'task': obj.task.id, 'model': obj.task.model_name,
+                'symbol': obj.symbol}
+    if t is FreeEvent:
+        return {'_free_event': obj.id, 'model': obj.model_name}
+    if t is Model:
+        return {'_model': obj.name}
+    if t is Unknown:
+        return {'_droby_id': obj.id, 'unknown': True}
+    return None
+
+
+def time_of(value):
+    """Return float seconds of a Ruby Time, None for anything else."""
+    return value.to_float() if isinstance(value, RubyTime) else None
+
+
+_PREFIX = 'Roby::DRoby::V5::'
+
+
+class Resolver:
+    """Turns decoded values into JSON, resolving droby references in a plan."""
+
+    def __init__(self, plan):
+        self.plan = plan
+
+    def json(self, value):
+        """Return the JSON form of value (canonical, references resolved)."""
+        return to_canonical(value, self._hook)
+
+    def exception_class(self, dump):
+        """Return the Ruby class name of an exception dump."""
+        t = type(dump)
+        if t is v5.LocalizedErrorDump:
+            return self._name(dump.model)
+        if t is v5.ExceptionDump:
+            return self._name(dump.exception_class)
+        if t is v5.PlanningFailedErrorDump:
+            return 'Roby::PlanningFailedError'
+        return str(getattr(dump, 'class_name', type(dump).__name__))
+
+    def exception_message(self, dump):
+        """Return the message of an exception dump."""
+        if type(dump) is v5.PlanningFailedErrorDump:
+            return self.exception_class(dump)
+        message = getattr(dump, 'message', None)
+        return str(message) if message is not None else self.exception_class(dump)
+
+    def failure_point(self, dump):
+        """Return the plan object an exception dump points at, or None."""
+        if type(dump) is v5.PlanningFailedErrorDump:
+            return self.plan.resolve(dump.planned_task)
+        point = getattr(dump, 'failure_point', None)
+        return self.plan.resolve(point) if point is not None else None
+
+    def original_exceptions(self, dump):
+        """Return the exceptions an exception dump wraps."""
+        if type(dump) is v5.PlanningFailedErrorDump:
+            return [dump.failure_reason] if dump.failure_reason is not None else []
+        return list(getattr(dump, 'original_exceptions', None) or [])
+
+    def exception(self, dump):
+        """Return the JSON form of an exception dump, as expected.json's ``_exception``."""
+        out = {'_exception': self.exception_class(dump),
+               'message': self.exception_message(dump)}
+        point = self.failure_point(dump)
+        if point is not None:
+            out['failure_point'] = ref(point) or self.json(point)
+        originals = self.original_exceptions(dump)
+        if originals:
+            out['original_exceptions'] = [self.exception(e) for e in originals]
+        return out
+
+    def _name(self, model_ref):
+        model = self.plan.model(model_ref) if model_ref is not None else None
+        return getattr(model, 'name', None) or '<unknown>'
+
+    def _hook(self, value):
+        t = type(value)
+        if t is v5.DRobyID or t is v5.RemoteDRobyID or t is v5.TaskDump \
+                or t is v5.TaskEventGeneratorDump or t is v5.EventGeneratorDump:
+            return ref(self.plan.resolve(value))
+        if t is v5.TaskModelDump or t is v5.DRobyModel or t is v5.DRobyClass \
+                or t is v5.DRobyConstant:
+            return {'_model': self.plan.model(value).name}
+        if t is v5.EventDump:
+            when = value.time
+            return {'_emitted': ref(self.plan.resolve(value.generator)),
+                    'propagation_id': value.propagation_id,
+                    'time': [when.sec, when.usec] if isinstance(when, RubyTime)
+                    else self.json(when)}
+        if t is v5.DefaultArgumentDump:
+            return {'_default_argument': self.json(value.value)}
+        if t is v5.DelayedArgumentFromObjectDump:
+            return {'_delayed_argument': self.json(value.object),
+                    'methods': self.json(value.methods)}
+        if t in (v5.ExceptionDump, v5.LocalizedErrorDump, v5.PlanningFailedErrorDump):
+            return self.exception(value)
+        return None

@@ -1,0 +1,78 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The rebuilt plan objects, identified by their droby id."""
+
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass(eq=False, slots=True)
+class Model:
+    """A task model, event model or exception class, by name."""
+
+    id: Any
+    name: str
+    supermodel: Any = None
+    provided: list = field(default_factory=list)
+    arguments: list = field(default_factory=list)
+    events: list = field(default_factory=list)
+
+
+@dataclass(eq=False, slots=True)
+class Task:
+    """A task: model, arguments, flags and the state derived from its events."""
+
+    id: int
+    model: Any
+    arguments: dict
+    first_cycle: int
+    state: str = 'pending'
+    mission: bool = False
+    permanent: bool = False
+    mission_ever: bool = False
+    permanent_ever: bool = False
+    emitted: set = field(default_factory=set)
+    garbage: bool = False
+    quarantined: bool = False
+    finalized: bool = False
+    last_cycle: int = 0
+    transitions: list = field(default_factory=list)
+
+    @property
+    def model_name(self):
+        """Return the name of the task's model."""
+        return self.model.name
+
+
+@dataclass(eq=False, slots=True)
+class TaskEvent:
+    """An event generator of a task, named by its symbol."""
+
+    id: int
+    task: Task
+    symbol: str
+    controllable: Any = None
+
+
+@dataclass(eq=False, slots=True)
+class FreeEvent:
+    """An event generator that belongs to no task."""
+
+    id: int
+    model: Any
+    controllable: Any = None
+    permanent: bool = False
+    garbage: bool = False
+
+    @property
+    def model_name(self):
+        """Return the name of the generator's model."""
+        return self.model.name
+
+
+@dataclass(eq=False, slots=True)
+class Unknown:
+    """An id the log refers to but never introduced (or already finalized)."""
+
+    id: Any
+    name: str = '<unknown>'

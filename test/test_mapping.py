@@ -1,0 +1,194 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The plan model and topic contract against Roby's own plan rebuilder (expected.json)."""
+
+import collections
+import json
+import struct
+
+import pytest
+
+from mapped import mapped, payloads, statuses
+from roby_log_bridge.droby.v5 import DRobyID
+from roby_log_bridge.logfile import LogReader
+from roby_log_bridge.logfile.reader import Message
+from roby_log_bridge.mapping import Contract
+from roby_log_bridge.plan import PlanModel, Unknown
+
+# messages shown on a dedicated topic; every other name goes to /roby/log
+ON_TOPICS = {'generator_fired', 'exception_notification', 'generator_emit_failed',
+             'task_failed_to_start', 'cycle_end', 'task_status_change',
+             'task_arguments_updated'}
+
+
+@pytest.fixture
+def out(scenario):
+    return mapped(scenario['log'])
+
+
+def test_events_equal_generator_fired(scenario, out):
+    got = payloads(out, '/roby/events')
+    exp = scenario['expected']['generator_fired']
+    assert len(got) == len(exp)
+    for g, e in zip(got, exp):
+        if '_task_event' in e:
+            assert (g['task_id'], g['task'], g['event']) == (e['task'], e['model'], e['symbol'])
+            assert g['generator'] is None
+        else:
+            assert (g['task_id'], g['task'], g['generator']) == (None, None, e['model'])
+        assert g['generator_id'] == e['generator_id']
+        assert g['propagation_id'] == e['propagation_id']
+        sec, usec = e['emitted_time']
+        assert abs(g['emitted'] - (sec + usec / 1e6)) < 1e-6
+        sec, usec = e['time']
+        assert g['time'] == sec + usec / 1e6
+        assert g['cycle'] == e['cycle']
+
+
+def test_event_stamps_are_log_times(scenario, out):
+    exp = [m['time'] for cycle in scenario['expected']['messages'] for m in cycle
+           if m['name'] == 'generator_fired']
+    stamps = [m.stamp_ns for m in out if m.topic == '/roby/events']
+    assert stamps == [sec * 10**9 + usec * 1000 for sec, usec in exp]
+
+
+def test_final_task_states(scenario, out):
+    last = {}
+    for s in statuses(out, '/roby/tasks'):
+        last[int(s['values']['id'])] = s
+        assert s['name'] == f"roby: {s['values']['model']} {s['values']['id']}"
+        assert '/' not in s['name']
+        assert s['level'] == (2 if s['message'] in ('failed', 'failed_to_start') else 0)
+    exp = scenario['expected']['final_tasks']
+    assert sorted(last) == sorted(t['id'] for t in exp)
+    for t in exp:
+        s = last[t['id']]['values']
+        assert (s['model'], s['state']) == (t['model'], t['state']), t['id']
+        assert (s['mission'], s['permanent']) == (
+            json.dumps(t['mission']), json.dumps(t['permanent'])), t['id']
+
+
+def test_state_transitions(scenario, out):
+    """Each task's transitions, in order (tasks are grouped per cycle on /roby/tasks)."""
+    got = collections.defaultdict(list)
+    for s in statuses(out, '/roby/tasks'):
+        for frm, to, event in json.loads(s['values']['transitions']):
+            if to != 'failed_to_start':
+                got[int(s['values']['id'])].append((frm, to, event))
+    exp = collections.defaultdict(list)
+    for t in scenario['expected']['task_state_changes']:
+        exp[t['task']].append((t['from'], t['to'], t['event']))
+    assert got == exp
+    failed_to_start = [int(s['values']['id']) for s in statuses(out, '/roby/tasks')
+                       if s['message'] == 'failed_to_start']
+    assert set(failed_to_start) == {e['task'] for e in scenario['expected']['failed_to_start']}
+
+
+def test_arguments_on_tasks(scenario, out):
+    last = {int(s['values']['id']): s['values'] for s in statuses(out, '/roby/tasks')}
+    for t in scenario['expected']['final_tasks']:
+        args = {k[len('argument.'):]: v for k, v in last[t['id']].items()
+                if k.startswith('argument.')}
+        names = [k['_sym'] for k, _ in t['arguments']['_hash']]
+        assert sorted(args) == sorted(names), t['id']
+
+
+def test_exceptions(scenario, out):
+    got = statuses(out, '/roby/exceptions')
+    exp = scenario['expected']
+    expected = sorted(
+        [('exception_notification', e['mode'], e['exception_class'], e['message'])
+         for e in exp['exceptions']]
+        + [('generator_emit_failed', 'emit_failed', e['error']['_exception'],
+            e['error']['message']) for e in exp['emit_failed']]
+        + [('task_failed_to_start', 'failed_to_start', e['reason']['_exception'],
+            e['reason']['message']) for e in exp['failed_to_start']])
+    assert sorted((s['values']['kind'], s['values']['mode'], s['values']['exception_class'],
+                   s['values']['message']) for s in got) == expected
+    level = {'fatal': 2, 'nonfatal': 1, 'handled': 0}
+    for s in got:
+        if s['values']['kind'] == 'exception_notification':
+            assert s['level'] == level[s['values']['mode']]
+        else:
+            assert s['level'] == 2
+    notifications = [s['values'] for s in got if s['values']['kind'] == 'exception_notification']
+    for s, e in zip(notifications, exp['exceptions']):
+        assert json.loads(s['involved_task_ids']) == [r['_task'] for r in e['involved']]
+        assert json.loads(s['original_exceptions']) == e['exception'].get(
+            'original_exceptions', [])
+        assert json.loads(s['failure_point']) == e['exception'].get('failure_point')
+
+
+def test_log_carries_every_other_message(scenario, out):
+    got = collections.Counter(p['name'] for p in payloads(out, '/roby/log'))
+    exp = {k: v for k, v in scenario['expected']['message_counts'].items()
+           if k not in ON_TOPICS}
+    assert got == exp
+
+
+def test_cycle_topic(scenario, out):
+    got = statuses(out, '/roby/cycle')
+    per_cycle = scenario['expected']['per_cycle']
+    assert len(got) == len(per_cycle)
+    for s, p in zip(got, per_cycle):
+        v = s['values']
+        info = p['info']
+        assert int(v['cycle_index']) == info['cycle_index']
+        assert float(v['end']) == info['end']
+        assert float(v['start']) == info['start'][0] + info['start'][1] / 1e6
+        assert int(v['gc.count']) == info['gc']['count']
+        assert {k for k in v if not k.startswith(('gc.', 'state.'))} == {
+            k for k in info if k not in ('gc', 'state')}
+
+
+def test_every_message_lands_on_one_topic(scenario, out):
+    per_topic = collections.Counter(m.topic for m in out)
+    exp = scenario['expected']['message_counts']
+    assert per_topic['/roby/events'] == exp.get('generator_fired', 0)
+    assert per_topic['/roby/cycle'] == exp['cycle_end']
+    assert per_topic['/roby/exceptions'] == sum(
+        exp.get(k, 0) for k in ('exception_notification', 'generator_emit_failed',
+                                'task_failed_to_start'))
+
+
+OLD = {b'task_status_change': b'notify_plan_status_change',
+       b'garbage_task': b'garbage', b'garbage_event': b'garbage',
+       b'generator_propagate_events': b'generator_propagate_event'}
+
+
+def old_vocabulary_copy(src, dst):
+    """Rewrite the message-name Symbols of every chunk into the 2016 names."""
+    data = src.read_bytes()
+    reader = LogReader(src)
+    out = bytearray(data[:reader.data_pos])
+    for _, _, payload in reader.chunks():
+        for new, old in OLD.items():
+            payload = payload.replace(b':' + bytes([len(new) + 5]) + new,
+                                      b':' + bytes([len(old) + 5]) + old)
+        out += struct.pack('<I', len(payload)) + payload
+    dst.write_bytes(bytes(out))
+
+
+def test_old_vocabulary_gives_the_same_topics(scenario, tmp_path, out):
+    old = tmp_path / 'old.log'
+    old_vocabulary_copy(scenario['log'], old)
+    names = {str(m.name) for c in LogReader(old).cycles() for m in c.messages}
+    assert not names & {'task_status_change', 'garbage_task', 'garbage_event',
+                        'generator_propagate_events'}
+    assert [m.to_json() for m in mapped(old)] == [m.to_json() for m in out]
+
+
+def test_unknown_reference_is_a_counted_placeholder():
+    plan = PlanModel()
+    rec = plan.apply(Message('task_status_change', 1, 0, [DRobyID(999, 0), 'mission']))
+    assert plan.unknown_refs == 1
+    placeholder = plan.resolve(DRobyID(999, 0))
+    assert isinstance(placeholder, Unknown) and placeholder.id == 999
+    assert rec.name == 'task_status_change'
+
+
+def test_prefix_and_topic_selection(scenario):
+    contract = Contract('/robot1/roby', ['/robot1/roby/events'])
+    assert [t.name for t in contract] == ['/robot1/roby/events']
+    with pytest.raises(ValueError, match='unknown topics'):
+        Contract(None, ['/nope'])
