@@ -26,6 +26,7 @@ def test_info_json_matches_expected(scenario):
     assert info['messages'] == exp['message_count']
     assert info['messages_by_name'] == exp['message_counts']
     assert info['tasks_seen'] == len(exp['final_tasks'])
+    assert info['unknown_references'] == 0
     counts = [p['message_count'] for p in exp['per_cycle']]
     assert info['messages_per_cycle']['max'] == max(counts)
     assert info['plugins'] == [] and info['format_version'] == 5

@@ -10,6 +10,7 @@ import os
 from ..errors import IndexFileError
 from ..logfile import LogReader, index_path_for, read_index
 from ..logfile.reader import FORMAT_VERSION
+from ..plan import PlanModel
 
 
 def add_parser(subparsers):
@@ -36,21 +37,21 @@ def index_status(path):
 def summarize(path):
     """Read the whole log once and return the summary as a dict."""
     reader = LogReader(path)
+    plan = PlanModel()
     counts = collections.Counter()
     per_cycle = []
-    tasks = set()
     first = last = None
     for cycle in reader.cycles():
         per_cycle.append(len(cycle.messages))
+        plan.begin_cycle(cycle.index)
         for msg in cycle.messages:
             counts[str(msg.name)] += 1
+            plan.apply(msg)
+        plan.end_cycle()
+        if cycle.messages:
             if first is None:
-                first = msg.time
-            last = msg.time
-            if msg.name == 'merged_plan' and len(msg.args) > 1:
-                dump = msg.args[1]
-                ids = getattr(dump, 'tasks', None) or []
-                tasks.update(getattr(i, 'id', None) for i in ids[::2])
+                first = cycle.messages[0].time
+            last = cycle.messages[-1].time
     return {
         'file': path, 'format_version': FORMAT_VERSION, 'plugins': reader.plugins,
         'file_size': reader.file_size(), 'cycles': len(per_cycle),
@@ -61,7 +62,8 @@ def summarize(path):
         'messages_per_cycle': {
             'min': min(per_cycle, default=0), 'max': max(per_cycle, default=0),
             'mean': sum(per_cycle) / len(per_cycle) if per_cycle else 0.0},
-        'tasks_seen': len(tasks - {None}),
+        'tasks_seen': plan.tasks_seen,
+        'unknown_references': plan.unknown_refs,
         'index': index_status(path),
     }
 
@@ -86,7 +88,8 @@ def run(args):
         ('Messages', s['messages']), ('Start', _when(s['start'])),
         ('End', _when(s['end'])), ('Duration', f"{s['duration']:.3f} s"),
         ('Per cycle', f"min {mpc['min']} / mean {mpc['mean']:.1f} / max {mpc['max']}"),
-        ('Tasks seen', s['tasks_seen']), ('Index', s['index']),
+        ('Tasks seen', s['tasks_seen']),
+        ('Unknown refs', s['unknown_references']), ('Index', s['index']),
     ]
     for key, value in lines:
         print(f'{key + ":":<16}{value}')

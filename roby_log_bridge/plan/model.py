@@ -107,6 +107,7 @@ class PlanModel:
         self.objects = {}
         self.models = {}
         self.unknown_refs = 0
+        self.tasks_seen = 0
         self.cycle = 0
         self._changed = {}
         self._finalized = []
@@ -238,6 +239,8 @@ class PlanModel:
                 else 'finished'
         if flags.get('mission'):
             task.mission = task.mission_ever = True
+        if ident not in self.objects:
+            self.tasks_seen += 1
         self.objects[ident] = task
         self._touch(task)
 
