@@ -11,9 +11,9 @@ import argparse
 import sys
 
 from ..errors import RobyLogError
-from . import decode, echo, index, info
+from . import convert, decode, echo, index, info
 
-COMMANDS = (info, decode, echo, index)
+COMMANDS = (info, decode, echo, convert, index)
 
 
 def build_parser():

@@ -1,0 +1,99 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+A bag as a sink for mapped messages, never half-written.
+
+The bag is written under a temporary directory beside the output and moved
+to its name only once closed, so an existing output is never replaced by a
+partial one, and a closed bag (also after an interruption) is always valid.
+"""
+
+import os
+import pathlib
+import shutil
+import tempfile
+
+from rosbags.interfaces import (
+    Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime,
+)
+from rosbags.rosbag2 import Writer, WriterError
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
+
+from ..errors import OutputError
+from ..ros_types import RosbagsBuilder
+
+STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+_INFINITE = QosTime(9223372036, 854775807)
+_RELIABILITY = {'reliable': QosReliability.RELIABLE, 'best_effort': QosReliability.BEST_EFFORT}
+_DURABILITY = {'volatile': QosDurability.VOLATILE,
+               'transient_local': QosDurability.TRANSIENT_LOCAL}
+_HISTORY = {'keep_last': QosHistory.KEEP_LAST, 'keep_all': QosHistory.KEEP_ALL}
+
+
+def rosbags_qos(spec):
+    """Return the rosbags Qos of a msg_defs QoS profile."""
+    return Qos(_HISTORY[spec['history']], spec['depth'], _RELIABILITY[spec['reliability']],
+               _DURABILITY[spec['durability']], _INFINITE, _INFINITE,
+               QosLiveliness.AUTOMATIC, _INFINITE, False)
+
+
+class BagSink:
+    """Writes OutMessages of the contract's topics into one bag."""
+
+    def __init__(self, path, contract, storage='mcap', compress=False, overwrite=False):
+        self.path = pathlib.Path(path)
+        self.contract = contract
+        if self.path.exists() and not overwrite:
+            raise OutputError('output exists (use --overwrite to replace it)', self.path)
+        parent = self.path.parent
+        if not parent.is_dir():
+            raise OutputError('output directory does not exist', parent)
+        try:
+            self._tmp = pathlib.Path(tempfile.mkdtemp(prefix=f'.{self.path.name}.',
+                                                      suffix='.partial', dir=parent))
+        except OSError as exc:
+            raise OutputError(f'cannot write here: {exc.strerror}', parent) from None
+        self.builder = RosbagsBuilder()
+        self.writer = Writer(self._tmp / self.path.name, version=9,
+                             storage_plugin=STORAGES[storage])
+        if compress:
+            mode = CompressionMode.STORAGE if storage == 'mcap' else CompressionMode.MESSAGE
+            self.writer.set_compression(mode, CompressionFormat.ZSTD)
+        self.storage = storage
+        self.counts = {}
+        self._connections = {}
+        self._open()
+
+    def _open(self):
+        try:
+            self.writer.open()
+        except (WriterError, OSError) as exc:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            raise OutputError(f'cannot create bag: {exc}', self.path) from None
+        for topic in self.contract:
+            self._connections[topic.name] = self.writer.add_connection(
+                topic.name, topic.type, typestore=self.builder.typestore,
+                offered_qos_profiles=[rosbags_qos(topic.qos)])
+            self.counts[topic.name] = 0
+
+    def write(self, out):
+        """Write one OutMessage at its log time."""
+        data = self.builder.serialize(out.type, out.msg)
+        self.writer.write(self._connections[out.topic], out.stamp_ns, data)
+        self.counts[out.topic] += 1
+
+    def close(self):
+        """Close the bag and move it to its name (replacing an old one if allowed)."""
+        self.writer.close()
+        if self.path.exists():
+            shutil.rmtree(self.path) if self.path.is_dir() else self.path.unlink()
+        os.replace(self._tmp / self.path.name, self.path)
+        shutil.rmtree(self._tmp, ignore_errors=True)
+
+    def abort(self):
+        """Drop the partial bag (used when nothing could be converted)."""
+        try:
+            self.writer.close()
+        except Exception:  # noqa: BLE001 - the partial bag is dropped anyway
+            pass
+        shutil.rmtree(self._tmp, ignore_errors=True)

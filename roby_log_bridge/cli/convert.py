@@ -1,0 +1,126 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""``roby-log-bridge convert``: Roby logs -> a ROS 2 bag (MCAP or sqlite3)."""
+
+import datetime
+import os
+import signal
+import sys
+
+from ..bag import STORAGES
+from ..convert import convert, select_topics
+from ..errors import OutputError
+
+
+def add_parser(subparsers):
+    """Register the sub-command."""
+    p = subparsers.add_parser(
+        'convert', help='write a ROS 2 bag with the topics the bridge publishes',
+        description='Convert Roby event logs into one ROS 2 bag (rosbag2 version 9) '
+                    'holding exactly the messages `echo` prints. Several LOGs are '
+                    'merged into ONE bag, in the order given (each rebuilt with a plan '
+                    'of its own). Damaged input: a valid bag of every complete cycle, '
+                    'exit 1. SIGINT/SIGTERM: a valid bag of what was converted, exit 130.')
+    p.add_argument('logs', nargs='+', metavar='LOG', help='Roby event log file(s)')
+    p.add_argument('-o', '--output', required=True, metavar='OUT', help='bag directory')
+    p.add_argument('--storage', choices=sorted(STORAGES), default='mcap',
+                   help='storage plugin (default: mcap, as in Jazzy)')
+    p.add_argument('--compress', action='store_true',
+                   help='zstd compression (MCAP: chunks; sqlite3: messages)')
+    p.add_argument('--topics', nargs='+', metavar='T', help='only these topics')
+    p.add_argument('--exclude-topics', nargs='+', metavar='T', help='not these topics')
+    p.add_argument('--prefix', default=None, help='topic prefix (default /roby)')
+    p.add_argument('--start', type=float, metavar='S',
+                   help='skip messages earlier than S seconds after the log start')
+    p.add_argument('--end', type=float, metavar='S',
+                   help='skip messages later than S seconds after the log start')
+    p.add_argument('--overwrite', action='store_true', help='replace an existing output')
+    p.add_argument('--no-progress', action='store_true', help='no progress bar')
+    p.set_defaults(run=run)
+
+
+class _StopRequest:
+    """SIGINT/SIGTERM -> finish the current cycle, close the bag, exit 130."""
+
+    def __init__(self):
+        self.signum = None
+
+    def __call__(self, signum, frame):
+        self.signum = signum
+
+    def requested(self):
+        return self.signum is not None
+
+
+def _progress_bar(logs, enabled):
+    if not enabled:
+        return None, None
+    from tqdm import tqdm
+    total = sum(os.path.getsize(p) for p in logs)
+    bar = tqdm(total=total, unit='B', unit_scale=True, desc='converting', file=sys.stderr)
+    return bar, bar.update
+
+
+def _when(ns):
+    if ns is None:
+        return '-'
+    t = datetime.datetime.fromtimestamp(ns / 1e9, datetime.timezone.utc)
+    return f'{t.isoformat()} ({ns / 1e9:.6f})'
+
+
+def _bag_size(path):
+    return sum(f.stat().st_size for f in path.rglob('*') if f.is_file())
+
+
+def print_summary(s, out):
+    """Print a summary in the style of ``ros2 bag info``, plus the throughput."""
+    duration = (s.last_ns - s.first_ns) / 1e9 if s.first_ns is not None else 0.0
+    print(f"Files:             {', '.join(sorted(p.name for p in s.path.iterdir()))}", file=out)
+    print(f'Bag size:          {_bag_size(s.path) / 2**20:.2f} MiB', file=out)
+    print(f'Storage id:        {s.storage}', file=out)
+    print(f'Duration:          {duration:.6f}s', file=out)
+    print(f'Start:             {_when(s.first_ns)}', file=out)
+    print(f'End:               {_when(s.last_ns)}', file=out)
+    print(f'Messages:          {s.messages}', file=out)
+    for i, (topic, count) in enumerate(s.counts.items()):
+        head = 'Topic information: ' if i == 0 else ' ' * 19
+        print(f'{head}Topic: {topic} | Type: {s.types[topic]} | Count: {count} | '
+              'Serialization Format: cdr', file=out)
+    rate = s.roby_messages / s.seconds if s.seconds else 0.0
+    print(f'Converted {s.cycles} cycles ({s.roby_messages} Roby messages) in '
+          f'{s.seconds:.2f} s: {rate:,.0f} Roby messages/s', file=out)
+
+
+def run(args):
+    """Convert, with a progress bar on a terminal; return the exit status."""
+    try:
+        contract = select_topics(args.prefix, args.topics, args.exclude_topics)
+    except ValueError as exc:
+        print(f'roby-log-bridge: error: {exc}', file=sys.stderr)
+        return 2
+    if not os.access(os.path.dirname(os.path.abspath(args.output)), os.W_OK):
+        raise OutputError('output directory is not writable',
+                          os.path.dirname(os.path.abspath(args.output)))
+    stop = _StopRequest()
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    bar, progress = _progress_bar(args.logs, sys.stderr.isatty() and not args.no_progress)
+    try:
+        summary = convert(args.logs, args.output, storage=args.storage,
+                          compress=args.compress, contract=contract, start=args.start,
+                          end=args.end, overwrite=args.overwrite, progress=progress,
+                          should_stop=stop.requested)
+    finally:
+        if bar is not None:
+            bar.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    print_summary(summary, sys.stdout)
+    if summary.interrupted:
+        print(f'roby-log-bridge: interrupted by signal {stop.signum}: the bag holds the '
+              f'{summary.cycles} cycles converted so far', file=sys.stderr)
+        return 130
+    if summary.error is not None:
+        print(f'roby-log-bridge: error: {summary.error}; the bag holds the '
+              f'{summary.cycles} complete cycles before it', file=sys.stderr)
+        return 1
+    return 0

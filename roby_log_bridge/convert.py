@@ -1,0 +1,97 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+Roby logs -> one ROS 2 bag, through the same mapping as ``echo`` and the nodes.
+
+Several logs go into one bag, in the order given, each through a plan model
+of its own (droby ids belong to one Roby run). Damaged input still gives a
+valid bag of every complete cycle before the damage; so does a stop request.
+"""
+
+from dataclasses import dataclass, field
+import time
+
+from .bag import BagSink
+from .errors import RobyLogError
+from .logfile import LogReader
+from .mapping import Contract, Mapper
+
+
+@dataclass
+class Summary:
+    """What a conversion wrote."""
+
+    path: object
+    storage: str
+    cycles: int = 0
+    roby_messages: int = 0
+    counts: dict = field(default_factory=dict)
+    types: dict = field(default_factory=dict)
+    first_ns: int = None
+    last_ns: int = None
+    seconds: float = 0.0
+    interrupted: bool = False
+    error: RobyLogError = None
+
+    @property
+    def messages(self):
+        """Return the number of ROS messages written."""
+        return sum(self.counts.values())
+
+
+def select_topics(prefix=None, topics=None, exclude=None):
+    """Return the contract with only ``topics`` (if given) and without ``exclude``."""
+    contract = Contract(prefix, topics)
+    if exclude:
+        names = [t.name for t in contract]
+        drop = {Contract(prefix, exclude)[k].name for k in Contract(prefix, exclude).topics}
+        contract = Contract(prefix, [n for n in names if n not in drop] or ['-'])
+    return contract
+
+
+def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=None,
+            end=None, overwrite=False, progress=None, should_stop=None):
+    """
+    Convert logs into the bag ``out``; return a Summary.
+
+    ``start``/``end`` select messages by seconds from the first log's first
+    message. ``progress(nbytes)`` is called after each cycle; ``should_stop()``
+    is polled between cycles. Bad input stops the conversion after the last
+    good cycle: the bag is closed and the error returned in the Summary.
+    """
+    contract = contract or Contract()
+    readers = [LogReader(log) for log in logs]   # bad headers fail before any output
+    sink = BagSink(out, contract, storage=storage, compress=compress, overwrite=overwrite)
+    summary = Summary(sink.path, storage, types={t.name: t.type for t in contract})
+    began = time.perf_counter()
+    origin = None
+    try:
+        for reader in readers:
+            mapper = Mapper(contract)
+            for cycle in reader.cycles():
+                if origin is None and cycle.messages:
+                    origin = cycle.messages[0].stamp_ns
+                summary.cycles += 1
+                summary.roby_messages += len(cycle.messages)
+                for m in mapper.map_cycle(cycle):
+                    offset = (m.stamp_ns - origin) / 1e9
+                    if (start is None or offset >= start) and (end is None or offset <= end):
+                        sink.write(m)
+                        summary.first_ns = m.stamp_ns if summary.first_ns is None \
+                            else min(summary.first_ns, m.stamp_ns)
+                        summary.last_ns = m.stamp_ns if summary.last_ns is None \
+                            else max(summary.last_ns, m.stamp_ns)
+                if progress is not None:
+                    progress(4 + cycle.size)
+                if should_stop is not None and should_stop():
+                    summary.interrupted = True
+                    break
+            if summary.interrupted:
+                break
+    except RobyLogError as exc:
+        summary.error = exc
+    finally:
+        sink.close()
+        summary.counts = dict(sink.counts)
+        summary.seconds = time.perf_counter() - began
+    return summary

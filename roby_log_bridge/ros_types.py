@@ -1,0 +1,85 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+Build ROS message objects from the mapping's plain dicts.
+
+One generic walk over the message definitions, for two targets: rosbags
+typestore classes (bags) and rclpy message classes (nodes). Both get the same
+plain data, so what a bag holds and what a node publishes cannot drift apart.
+rclpy is imported only when the rclpy builder is used.
+"""
+
+import importlib
+
+from rosbags.typesys import get_typestore, Stores
+from rosbags.typesys.store import Nodetype
+
+TYPESTORE = Stores.ROS2_JAZZY
+
+
+def jazzy_typestore():
+    """Return the rosbags typestore of ROS 2 Jazzy (never LATEST, which is Kilted)."""
+    return get_typestore(TYPESTORE)
+
+
+class RosbagsBuilder:
+    """Plain dict -> rosbags message object, CDR bytes."""
+
+    def __init__(self, typestore=None):
+        self.typestore = typestore or jazzy_typestore()
+        self._fields = {}
+
+    def build(self, msgtype, plain):
+        """Return the typestore object of type msgtype holding plain."""
+        fields = self._fields.get(msgtype)
+        if fields is None:
+            fields = self._fields[msgtype] = self.typestore.fielddefs[msgtype][1]
+        kwargs = {}
+        for name, (node, spec) in fields:
+            value = plain[name]
+            if node == Nodetype.NAME:
+                value = self.build(spec, value)
+            elif node == Nodetype.SEQUENCE or node == Nodetype.ARRAY:
+                inner_node, inner = spec[0]
+                if inner_node == Nodetype.NAME:
+                    value = [self.build(inner, v) for v in value]
+            kwargs[name] = value
+        return self.typestore.types[msgtype](**kwargs)
+
+    def serialize(self, msgtype, plain):
+        """Return the CDR serialization of plain as msgtype."""
+        return self.typestore.serialize_cdr(self.build(msgtype, plain), msgtype)
+
+
+class RclpyBuilder:
+    """Plain dict -> rclpy message instance."""
+
+    def __init__(self):
+        self._classes = {}
+
+    def message_class(self, msgtype):
+        """Return the rclpy class of ``pkg/msg/Name`` (or ``pkg/Name``)."""
+        cls = self._classes.get(msgtype)
+        if cls is None:
+            parts = msgtype.split('/')
+            package, name = parts[0], parts[-1]
+            cls = getattr(importlib.import_module(f'{package}.msg'), name)
+            self._classes[msgtype] = cls
+        return cls
+
+    def build(self, msgtype, plain):
+        """Return an rclpy message of type msgtype holding plain."""
+        cls = self.message_class(msgtype)
+        msg = cls()
+        for name, ftype in cls.get_fields_and_field_types().items():
+            value = plain[name]
+            if ftype.startswith('sequence<'):
+                inner = ftype[len('sequence<'):-1]
+                if '/' in inner:
+                    value = [self.build(inner, v) for v in value]
+            elif '/' in ftype:
+                value = self.build(ftype, value)
+            elif ftype in ('octet', 'byte'):
+                value = bytes([value])
+            setattr(msg, name, value)
+        return msg

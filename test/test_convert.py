@@ -1,0 +1,232 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The converter, verified with readers we did not write: mcap + mcap-ros2, rosbags."""
+
+import dataclasses
+import fcntl
+import json
+import os
+import pty
+import signal
+import struct
+import subprocess
+import sys
+import termios
+import time
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+import pytest
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import get_typestore, Stores
+import yaml
+
+from conftest import DATA
+from logtools import repeat_log
+
+
+def cli(*args, **kw):
+    return subprocess.run([sys.executable, '-m', 'roby_log_bridge', *map(str, args)],
+                          capture_output=True, text=True, **kw)
+
+
+def plain(msg):
+    """Return a decoded ROS message (any reader) as the mapping's plain dicts."""
+    if isinstance(msg, list):
+        return [plain(m) for m in msg]
+    if dataclasses.is_dataclass(msg):
+        # fields only: ROS constants are UPPER_CASE, and rosbags adds __msgtype__
+        names = [f.name for f in dataclasses.fields(msg)
+                 if f.name != '__msgtype__' and not f.name.isupper()]
+    else:
+        names = getattr(type(msg), '__slots__', None)
+    if names is None:
+        return msg
+    return {n: plain(getattr(msg, n)) for n in names}
+
+
+def echo(log, *extra):
+    out = cli('echo', log, *extra)
+    assert out.returncode == 0, out.stderr
+    return [json.loads(line) for line in out.stdout.splitlines()]
+
+
+def read_mcap(bag):
+    [path] = [p for p in bag.iterdir() if p.suffix == '.mcap']
+    with open(path, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True)
+        msgs = [{'topic': c.topic, 'type': s.name, 'stamp_ns': m.log_time,
+                 'msg': plain(ros)} for s, c, m, ros in reader.iter_decoded_messages(
+                     log_time_order=False)]
+        summary = reader.get_summary()
+    return msgs, summary
+
+
+def read_rosbags(bag):
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bag) as reader:
+        return [{'topic': c.topic, 'type': c.msgtype, 'stamp_ns': t,
+                 'msg': plain(store.deserialize_cdr(raw, c.msgtype))}
+                for c, t, raw in reader.messages()]
+
+
+def by_topic(msgs):
+    out = {}
+    for m in msgs:
+        out.setdefault(m['topic'], []).append(m)
+    return out
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_bag_holds_exactly_what_echo_prints(scenario, tmp_path, storage):
+    bag = tmp_path / 'bag'
+    out = cli('convert', scenario['log'], '-o', bag, '--storage', storage)
+    assert out.returncode == 0, out.stderr
+    got = read_mcap(bag)[0] if storage == 'mcap' else read_rosbags(bag)
+    assert by_topic(got) == by_topic(echo(scenario['log']))
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert meta['version'] == 9
+    assert meta['storage_identifier'] == storage
+    assert meta['message_count'] == len(got)
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in meta['topics_with_message_count']}
+    topics = by_topic(got)
+    assert counts == {k: len(topics.get(k, [])) for k in counts}
+    assert set(counts) == {'/roby/events', '/roby/tasks', '/roby/exceptions',
+                           '/roby/cycle', '/roby/log'}
+    qos = meta['topics_with_message_count'][0]['topic_metadata']['offered_qos_profiles']
+    assert qos[0]['reliability'] == 'reliable' and qos[0]['depth'] == 1000
+    assert 'Topic information: Topic: /roby/events' in out.stdout
+    assert f"Messages:          {len(got)}" in out.stdout
+
+
+def test_compression(tmp_path):
+    log = DATA / 'events' / 'events.log'
+    bag = tmp_path / 'z'
+    assert cli('convert', log, '-o', bag, '--compress').returncode == 0
+    msgs, summary = read_mcap(bag)
+    assert {c.compression for c in summary.chunk_indexes} == {'zstd'}
+    assert by_topic(msgs) == by_topic(echo(log))
+    bag = tmp_path / 'zs'
+    assert cli('convert', log, '-o', bag, '--compress', '--storage', 'sqlite3').returncode == 0
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert (meta['compression_mode'], meta['compression_format']) == ('message', 'zstd')
+    assert by_topic(read_rosbags(bag)) == by_topic(echo(log))
+
+
+def test_topic_selection_and_time_window(tmp_path):
+    log = DATA / 'basic' / 'basic.log'
+    bag = tmp_path / 'sel'
+    assert cli('convert', log, '-o', bag, '--topics', '/roby/events', '/roby/tasks'
+               ).returncode == 0
+    assert set(by_topic(read_mcap(bag)[0])) == {'/roby/events', '/roby/tasks'}
+    bag = tmp_path / 'ex'
+    assert cli('convert', log, '-o', bag, '--exclude-topics', '/roby/log').returncode == 0
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert {t['topic_metadata']['name'] for t in meta['topics_with_message_count']} == {
+        '/roby/events', '/roby/tasks', '/roby/exceptions', '/roby/cycle'}
+    all_msgs = echo(log)
+    t0 = all_msgs[0]['stamp_ns']
+    bag = tmp_path / 'win'
+    assert cli('convert', log, '-o', bag, '--start', '0.5', '--end', '1.0').returncode == 0
+    want = [m for m in all_msgs if 0.5 <= (m['stamp_ns'] - t0) / 1e9 <= 1.0]
+    assert 0 < len(want) < len(all_msgs)
+    assert by_topic(read_mcap(bag)[0]) == by_topic(want)
+
+
+def test_several_logs_make_one_bag(tmp_path):
+    logs = [DATA / 'basic' / 'basic.log', DATA / 'failure' / 'failure.log']
+    bag = tmp_path / 'two'
+    assert cli('convert', *logs, '-o', bag).returncode == 0
+    got = by_topic(read_mcap(bag)[0])
+    want = by_topic(echo(logs[0]) + echo(logs[1]))
+    assert got == want
+
+
+def test_existing_output_is_kept_without_overwrite(tmp_path):
+    log = DATA / 'basic' / 'basic.log'
+    bag = tmp_path / 'bag'
+    assert cli('convert', log, '-o', bag).returncode == 0
+    before = sorted(p.name for p in bag.iterdir())
+    out = cli('convert', DATA / 'events' / 'events.log', '-o', bag)
+    assert out.returncode == 1 and 'exists' in out.stderr
+    assert sorted(p.name for p in bag.iterdir()) == before
+    assert by_topic(read_mcap(bag)[0]) == by_topic(echo(log))
+    out = cli('convert', DATA / 'events' / 'events.log', '-o', bag, '--overwrite')
+    assert out.returncode == 0
+    assert by_topic(read_mcap(bag)[0]) == by_topic(echo(DATA / 'events' / 'events.log'))
+    assert [p.name for p in tmp_path.iterdir()] == ['bag']   # no temporary left
+
+
+def test_unwritable_output_fails_before_any_work(tmp_path):
+    blocker = tmp_path / 'file'
+    blocker.write_text('x')
+    for target in (blocker / 'bag', tmp_path / 'missing' / 'bag'):
+        out = cli('convert', DATA / 'basic' / 'basic.log', '-o', target)
+        assert out.returncode == 1
+        assert len(out.stderr.strip().splitlines()) == 1
+        assert str(target.parent) in out.stderr
+    bad = tmp_path / 'bad.log'
+    bad.write_text('not a log')
+    out = cli('convert', bad, '-o', tmp_path / 'never')
+    assert out.returncode == 1 and 'ROBYLOG' in out.stderr
+    assert not (tmp_path / 'never').exists()
+
+
+def test_truncated_input_gives_a_bag_of_the_complete_cycles(tmp_path):
+    data = (DATA / 'failure' / 'failure.log').read_bytes()
+    exp = json.loads((DATA / 'failure' / 'expected.json').read_text())['per_cycle']
+    cut = exp[6]['file_pos'] + 100
+    log = tmp_path / 'cut.log'
+    log.write_bytes(data[:cut])
+    bag = tmp_path / 'bag'
+    out = cli('convert', log, '-o', bag)
+    assert out.returncode == 1
+    assert f"at byte {exp[6]['file_pos']}" in out.stderr
+    got = read_mcap(bag)[0]
+    cycles = [m for m in got if m['topic'] == '/roby/cycle']
+    assert len(cycles) == 6
+    whole = tmp_path / 'whole.log'
+    whole.write_bytes(data[:exp[6]['file_pos']])
+    assert by_topic(got) == by_topic(echo(whole))
+
+
+def test_sigint_leaves_a_valid_bag(tmp_path):
+    log = repeat_log(DATA / 'actions' / 'actions.log', tmp_path / 'big.log', 150)
+    bag = tmp_path / 'bag'
+    proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
+                             '-o', str(bag)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(2.5)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert 'interrupted' in stderr
+    msgs, summary = read_mcap(bag)
+    cycles = sum(1 for m in msgs if m['topic'] == '/roby/cycle')
+    assert 0 < cycles < 150 * 18
+    assert summary.statistics.message_count == len(msgs)
+    assert len(read_rosbags(bag)) == len(msgs)
+
+
+def test_progress_bar_only_on_a_terminal(tmp_path):
+    log = DATA / 'basic' / 'basic.log'
+    out = cli('convert', log, '-o', tmp_path / 'quiet')
+    assert out.stderr == ''
+    master, slave = pty.openpty()
+    # a terminal has a size (a fresh pty is 0x0, where tqdm draws nothing)
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack('HHHH', 24, 80, 0, 0))
+    proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
+                             '-o', str(tmp_path / 'tty')], stdout=subprocess.PIPE,
+                            stderr=slave)
+    os.close(slave)
+    proc.communicate(timeout=60)
+    seen = b''
+    try:
+        while chunk := os.read(master, 4096):
+            seen += chunk
+    except OSError:
+        pass
+    os.close(master)
+    assert proc.returncode == 0
+    assert b'converting' in seen and b'100%' in seen
