@@ -20,6 +20,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
+        (f'lib/{PACKAGE}', ['bin/replay', 'bin/convert']),
         (f'share/{PACKAGE}/msg_defs', [
             'msg_defs/topics.json', 'msg_defs/events.schema.json', 'msg_defs/log.schema.json']),
     ],

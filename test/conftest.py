@@ -35,3 +35,12 @@ def ruby():
         pytest.fail('ruby is required: it is the oracle of the Marshal tests '
                     '(apt-get install ruby)')
     return path
+
+
+@pytest.fixture(scope='session')
+def ros():
+    """Initialize rclpy once for the session (DDS on loopback, see above)."""
+    import rclpy
+    rclpy.init()
+    yield rclpy
+    rclpy.try_shutdown()

@@ -11,9 +11,9 @@ import argparse
 import sys
 
 from ..errors import RobyLogError
-from . import convert, decode, echo, index, info
+from . import convert, decode, echo, index, info, replay
 
-COMMANDS = (info, decode, echo, convert, index)
+COMMANDS = (info, decode, echo, convert, index, replay)
 
 
 def build_parser():

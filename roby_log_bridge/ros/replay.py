@@ -1,0 +1,246 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+The replay node: ``ros2 run roby_log_bridge replay --ros-args -p log_file:=LOG``.
+
+Publishes a Roby log onto the contract topics at its log-time offsets scaled
+by ``rate``, with the controls of ``ros2 bag play``: rate (changeable while
+playing), loop, start offset, start paused, pause / resume / toggle / play
+next services, and /clock. The bridge is the time source: it runs on the
+monotonic clock, never on sim time.
+"""
+
+import math
+import threading
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (
+    FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
+    SetParametersResult,
+)
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+
+from ..mapping import Contract
+from ..playback import LogClock, Player
+from ..ros_types import RclpyBuilder
+from .qos import qos_profile
+
+NAME = 'roby_log_bridge: replay'
+
+
+def _descriptor(description, kind, read_only=True, **ranges):
+    return ParameterDescriptor(description=description, type=kind, read_only=read_only,
+                               **ranges)
+
+
+PARAMETERS = (
+    ('log_file', '', _descriptor('Roby event log to play', ParameterType.PARAMETER_STRING)),
+    ('rate', 1.0, _descriptor(
+        'playback rate: log seconds per wall second; 0 = as fast as possible',
+        ParameterType.PARAMETER_DOUBLE, read_only=False,
+        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1000.0)])),
+    ('loop', False, _descriptor('restart at the end of the log', ParameterType.PARAMETER_BOOL)),
+    ('start_offset', 0.0, _descriptor(
+        'seconds into the log to start at', ParameterType.PARAMETER_DOUBLE,
+        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)])),
+    ('start_paused', False, _descriptor('start paused (see ~/resume, ~/play_next)',
+                                        ParameterType.PARAMETER_BOOL)),
+    ('publish_clock', False, _descriptor('publish log time on /clock',
+                                         ParameterType.PARAMETER_BOOL)),
+    ('clock_frequency', 100.0, _descriptor(
+        '/clock publication frequency (Hz)', ParameterType.PARAMETER_DOUBLE,
+        floating_point_range=[FloatingPointRange(from_value=0.1, to_value=10000.0)])),
+    ('topic_prefix', '/roby', _descriptor('prefix of the contract topics',
+                                          ParameterType.PARAMETER_STRING)),
+    ('topics', [''], _descriptor('only these topics (empty: all)',
+                                 ParameterType.PARAMETER_STRING_ARRAY)),
+    ('wait_for_subscribers', 0, _descriptor(
+        'before playing, wait for this many subscribers on <prefix>/events',
+        ParameterType.PARAMETER_INTEGER,
+        integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)])),
+)
+
+
+class ReplayNode(Node):
+    """Publishes one Roby log; ``finished`` and ``exit_code`` tell the main loop."""
+
+    def __init__(self, **kwargs):
+        super().__init__('roby_replay', **kwargs)
+        for name, default, descriptor in PARAMETERS:
+            self.declare_parameter(name, default, descriptor)
+        p = {name: self.get_parameter(name).value for name, _, _ in PARAMETERS}
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.exit_code = 0
+        self.finished = False
+        if not p['log_file']:
+            raise ValueError('parameter log_file is required')
+        topics = [t for t in p['topics'] if t]
+        self.contract = Contract(p['topic_prefix'], topics or None)
+        self.builder = RclpyBuilder()
+        self.pubs = {t.name: self.create_publisher(self.builder.message_class(t.type), t.name,
+                                                   qos_profile(t.qos))
+                     for t in self.contract}
+        self.clock = LogClock(p['rate'], paused=p['start_paused'])
+        self.player = Player(p['log_file'], self.contract, self.clock, self._publish,
+                             loop=p['loop'], start_offset=p['start_offset'],
+                             on_loop=self._announce_loop)
+        self.log_file = p['log_file']
+        self.wait_for = p['wait_for_subscribers']
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(1.0, self._publish_diagnostics)
+        if p['publish_clock']:
+            self.clock_pub = self.create_publisher(Clock, '/clock',
+                                                   qos_profile(self.contract.clock_qos))
+            self.create_timer(1.0 / p['clock_frequency'], self._publish_clock)
+        for name, handler in (('pause', self._srv_pause), ('resume', self._srv_resume),
+                              ('toggle_paused', self._srv_toggle),
+                              ('play_next', self._srv_play_next)):
+            self.create_service(Trigger, f'~/{name}', handler)
+        self._thread = None
+        self._stopping = False
+        self._waiting = self.create_timer(0.05, self._maybe_start)
+        self._last_cycles = (0, self.get_clock().now())
+
+    # -- playing -------------------------------------------------------------
+
+    def _maybe_start(self):
+        events = self.pubs.get(self.contract['events'].name) \
+            if 'events' in self.contract else None
+        if self.wait_for and events is not None \
+                and events.get_subscription_count() < self.wait_for:
+            return
+        self._waiting.cancel()
+        self._thread = threading.Thread(target=self._play, name='roby-replay', daemon=True)
+        self._thread.start()
+
+    def _play(self):
+        self.player.run()
+        if self._stopping or not self.context.ok():
+            self.finished = True   # a signal shut the context down: nothing to report
+            return
+        if self.player.state.error is not None:
+            self.get_logger().error(str(self.player.state.error))
+            self.exit_code = 1
+        try:
+            for pub in self.pubs.values():
+                pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5))
+        except Exception:  # noqa: BLE001 - the context went away meanwhile (a signal)
+            pass
+        self.finished = True
+
+    def _publish(self, out):
+        self.pubs[out.topic].publish(self.builder.build(out.type, out.msg))
+
+    def _announce_loop(self, loops):
+        self.get_logger().info(f'end of {self.log_file}: restarting (loop {loops})')
+        self._publish_diagnostics()
+
+    def stop(self):
+        """Stop playing and wait for the player thread."""
+        self._stopping = True
+        self.player.stop()
+        if self._thread is not None:
+            self._thread.join(timeout=5)
+
+    # -- controls ------------------------------------------------------------
+
+    def _on_set_parameters(self, params):
+        for param in params:
+            if param.name == 'rate':
+                rate = param.value
+                if not isinstance(rate, float) or math.isnan(rate) or rate < 0:
+                    return SetParametersResult(
+                        successful=False, reason='rate must be a float >= 0 (0: as fast '
+                                                 'as possible)')
+        for param in params:
+            if param.name == 'rate':
+                self.clock.set_rate(param.value)
+        return SetParametersResult(successful=True)
+
+    def _srv_pause(self, request, response):
+        self.clock.pause()
+        response.success, response.message = True, 'paused'
+        return response
+
+    def _srv_resume(self, request, response):
+        self.clock.resume()
+        response.success, response.message = True, 'playing'
+        return response
+
+    def _srv_toggle(self, request, response):
+        if self.clock.paused:
+            return self._srv_resume(request, response)
+        return self._srv_pause(request, response)
+
+    def _srv_play_next(self, request, response):
+        response.success = self.clock.step()
+        response.message = 'next message released' if response.success \
+            else 'play_next works only while paused'
+        return response
+
+    # -- clock and health ----------------------------------------------------
+
+    def _publish_clock(self):
+        now = self.clock.now()
+        if now is not None:
+            msg = Clock()
+            msg.clock.sec, msg.clock.nanosec = divmod(now, 1_000_000_000)
+            self.clock_pub.publish(msg)
+
+    def _publish_diagnostics(self):
+        state = self.player.state
+        stamp = self.get_clock().now()
+        cycles, then = self._last_cycles
+        dt = (stamp - then).nanoseconds / 1e9
+        rate = (state.cycles - cycles) / dt if dt > 0 else 0.0
+        self._last_cycles = (state.cycles, stamp)
+        if state.error is not None:
+            level, message = DiagnosticStatus.ERROR, f'error: {state.error}'
+        elif state.finished:
+            level, message = DiagnosticStatus.OK, 'finished'
+        else:
+            level = DiagnosticStatus.OK
+            message = 'paused' if self.clock.paused else (
+                'playing' if self._thread is not None else 'waiting for subscribers')
+        position = (state.position_ns - state.origin_ns) / 1e9 \
+            if state.position_ns is not None else 0.0
+        values = {'log_file': self.log_file, 'position': f'{position:.6f}',
+                  'log_time': f'{(state.position_ns or 0) / 1e9:.6f}',
+                  'cycle': str(state.cycles), 'cycles_per_s': f'{rate:.1f}',
+                  'messages_published': str(state.published), 'lag': f'{state.last_lag:.6f}',
+                  'errors': '1' if state.error is not None else '0',
+                  'rate': str(self.clock.rate), 'paused': str(self.clock.paused).lower(),
+                  'loops': str(state.loops)}
+        msg = DiagnosticArray()
+        msg.header.stamp = stamp.to_msg()
+        msg.status = [DiagnosticStatus(
+            level=level, name=NAME, message=message, hardware_id=self.log_file,
+            values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+        self.diag_pub.publish(msg)
+
+
+def main(args=None):
+    """Run the replay node until the end of the log (or a signal); return the exit code."""
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = ReplayNode()
+        while rclpy.ok() and not node.finished:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        code = node.exit_code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    except ValueError as exc:
+        print(f'replay: error: {exc}')
+        code = 2
+    finally:
+        if node is not None:
+            node.stop()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,236 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The replay node, with real rclpy and DDS on loopback: a subscriber in this process."""
+
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import time
+
+import pytest
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+
+from conftest import DATA
+from rostools import Collector
+
+pytestmark = pytest.mark.ros
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def echo(log):
+    out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'echo', str(log)],
+                         capture_output=True, text=True, check=True)
+    return [json.loads(line) for line in out.stdout.splitlines()]
+
+
+def replay(log, *options, node_name=None):
+    cmd = [sys.executable, '-m', 'roby_log_bridge', 'replay', str(log), *map(str, options)]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def per_topic(pairs):
+    out = {}
+    for topic, msg in pairs:
+        out.setdefault(topic, []).append(msg)
+    return out
+
+
+@pytest.fixture
+def collector(ros, request):
+    c = Collector(f'test_collector_{os.getpid()}')
+    yield c
+    c.close()
+
+
+def test_rate0_delivers_exactly_what_echo_prints(collector, scenario):
+    expected = echo(scenario['log'])
+    proc = replay(scenario['log'], '--rate', 0, '--wait-for-subscribers', 1)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert collector.wait_for(len(expected), timeout=30)
+    time.sleep(0.2)
+    got = per_topic((t, m) for t, m, _ in collector.received)
+    assert got == per_topic((m['topic'], m['msg']) for m in expected)
+
+
+def duration_at(collector, log, rate):
+    expected = echo(log)
+    proc = replay(log, '--rate', rate, '--wait-for-subscribers', 1)
+    proc.communicate(timeout=120)
+    assert proc.returncode == 0
+    assert collector.wait_for(len(expected), timeout=30)
+    times = collector.times()
+    log_span = (expected[-1]['stamp_ns'] - expected[0]['stamp_ns']) / 1e9
+    return max(times) - min(times), log_span
+
+
+def test_rate_1_takes_the_log_duration(collector):
+    took, span = duration_at(collector, DATA / 'basic' / 'basic.log', 1.0)
+    assert abs(took - span) <= 0.05 * span, (took, span)
+
+
+def test_rate_2_halves_it(collector):
+    took, span = duration_at(collector, DATA / 'basic' / 'basic.log', 2.0)
+    assert abs(took - span / 2) <= 0.05 * span / 2, (took, span)
+
+
+def call(node, name, srv=Trigger, request=None, timeout=10.0):
+    import rclpy
+    client = node.create_client(srv, name)
+    assert client.wait_for_service(timeout_sec=timeout), name
+    future = client.call_async(request or srv.Request())
+    end = time.monotonic() + timeout
+    while not future.done() and time.monotonic() < end:
+        time.sleep(0.01)
+    node.destroy_client(client)
+    assert future.done(), name
+    del rclpy
+    return future.result()
+
+
+def test_pause_resume_play_next(collector):
+    log = DATA / 'basic' / 'basic.log'
+    total = len(echo(log))
+    proc = replay(log, '--rate', 1, '--start-paused', '--wait-for-subscribers', 1)
+    try:
+        time.sleep(1.5)
+        assert collector.messages() == []
+        assert call(collector.node, '/roby_replay/play_next').success
+        assert collector.wait_for(1, timeout=5)
+        time.sleep(0.5)
+        assert len(collector.messages()) == 1
+        assert call(collector.node, '/roby_replay/toggle_paused').message == 'playing'
+        assert collector.wait_for(5, timeout=5)
+        assert call(collector.node, '/roby_replay/pause').success
+        time.sleep(0.3)
+        frozen = len(collector.messages())
+        time.sleep(0.8)
+        assert len(collector.messages()) == frozen < total
+        assert not call(collector.node, '/roby_replay/resume').message == 'paused'
+        assert not call(collector.node, '/roby_replay/play_next').success  # not paused
+        proc.communicate(timeout=30)
+        assert proc.returncode == 0
+        assert collector.wait_for(total, timeout=10)
+    finally:
+        proc.kill()
+
+
+def set_rate(node, value, kind=ParameterType.PARAMETER_DOUBLE):
+    req = SetParameters.Request()
+    pv = ParameterValue(type=kind)
+    if kind == ParameterType.PARAMETER_DOUBLE:
+        pv.double_value = value
+    else:
+        pv.string_value = value
+    req.parameters = [Parameter(name='rate', value=pv)]
+    return call(node, '/roby_replay/set_parameters', SetParameters, req).results[0]
+
+
+def test_rate_changes_while_playing(collector):
+    log = DATA / 'scheduler' / 'scheduler.log'
+    total = len(echo(log))
+    proc = replay(log, '--rate', 0.05, '--wait-for-subscribers', 1)
+    try:
+        assert collector.wait_for(3, timeout=20)
+        bad = set_rate(collector.node, -1.0)
+        assert not bad.successful and bad.reason
+        assert not set_rate(collector.node, 'fast', ParameterType.PARAMETER_STRING).successful
+        start = time.monotonic()
+        assert set_rate(collector.node, 0.0).successful
+        proc.communicate(timeout=30)
+        assert proc.returncode == 0
+        assert collector.wait_for(total, timeout=10)
+        assert time.monotonic() - start < 5  # at rate 0.05 it would take ~30 s
+    finally:
+        proc.kill()
+
+
+def test_clock_follows_log_time(ros):
+    log = DATA / 'basic' / 'basic.log'
+    expected = echo(log)
+    c = Collector(f'clock_{os.getpid()}', topics=['/roby/events'], extra=[
+        (Clock, '/clock', QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))])
+    try:
+        proc = replay(log, '--rate', 1, '--clock', 50, '--wait-for-subscribers', 1)
+        proc.communicate(timeout=60)
+        assert proc.returncode == 0
+        clock = [m['clock']['sec'] * 10**9 + m['clock']['nanosec']
+                 for m in c.messages('/clock')]
+        assert len(clock) > 20
+        assert clock == sorted(clock)
+        assert expected[0]['stamp_ns'] <= clock[0]
+        assert clock[-1] - expected[-1]['stamp_ns'] < 0.05e9   # held at the end
+        received = c.received
+        for topic, msg, at in received:
+            if topic == '/roby/events':   # /clock near each event's log time
+                event_ns = round(json.loads(msg['data'])['time'] * 1e9)
+                near = [m['clock']['sec'] * 10**9 + m['clock']['nanosec']
+                        for t, m, r in received if t == '/clock' and abs(r - at) < 0.05]
+                assert near and min(abs(n - event_ns) for n in near) < 0.1e9
+    finally:
+        c.close()
+
+
+def test_truncated_log_publishes_complete_cycles_then_fails(collector, tmp_path):
+    data = (DATA / 'basic' / 'basic.log').read_bytes()
+    exp = json.loads((DATA / 'basic' / 'expected.json').read_text())['per_cycle']
+    log = tmp_path / 'cut.log'
+    log.write_bytes(data[:exp[5]['file_pos'] + 7])
+    whole = tmp_path / 'whole.log'
+    whole.write_bytes(data[:exp[5]['file_pos']])
+    expected = echo(whole)
+    proc = replay(log, '--rate', 0, '--wait-for-subscribers', 1)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    assert f"at byte {exp[5]['file_pos']}" in err
+    assert collector.wait_for(len(expected), timeout=10)
+    assert len(collector.messages()) == len(expected)
+
+
+def test_sigint_shuts_down_cleanly(collector):
+    proc = replay(DATA / 'scheduler' / 'scheduler.log', '--rate', 0.1,
+                  '--wait-for-subscribers', 1)
+    assert collector.wait_for(2, timeout=20)
+    proc.send_signal(2)
+    _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0, err
+    assert 'Traceback' not in err
+
+
+def test_colcon_build_and_ros2_run_resolution(tmp_path):
+    ws = tmp_path / 'ws'
+    shutil.copytree(ROOT, ws / 'src' / 'roby_log_bridge',
+                    ignore=shutil.ignore_patterns('.venv', '.git', 'build', 'install', 'log',
+                                                  'out', '__pycache__', '*.egg-info'))
+    colcon = pathlib.Path(sys.executable).parent / 'colcon'
+    out = subprocess.run([str(colcon), 'build', '--packages-select', 'roby_log_bridge'],
+                         cwd=ws, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout + out.stderr
+    env = dict(os.environ, AMENT_PREFIX_PATH=str(ws / 'install' / 'roby_log_bridge'))
+    find = ('from ament_index_python.packages import get_package_prefix; import os; '
+            "p = os.path.join(get_package_prefix('roby_log_bridge'), 'lib', "
+            "'roby_log_bridge'); print(p)")
+    libdir = pathlib.Path(subprocess.run([sys.executable, '-c', find], env=env,
+                                         capture_output=True, text=True,
+                                         check=True).stdout.strip())
+    for exe in ('replay', 'convert'):
+        assert os.access(libdir / exe, os.X_OK), exe
+    log = DATA / 'basic' / 'basic.log'
+    env['PATH'] = f'{pathlib.Path(sys.executable).parent}:{env["PATH"]}'
+    env['PYTHONPATH'] = ''
+    run = subprocess.run([str(libdir / 'replay'), '--ros-args', '-p', f'log_file:={log}',
+                          '-p', 'rate:=0.0'], env=env, capture_output=True, text=True,
+                         timeout=120, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    bag = tmp_path / 'bag'
+    run = subprocess.run([str(libdir / 'convert'), str(log), '-o', str(bag)], env=env,
+                         capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert (bag / 'metadata.yaml').exists()
