@@ -150,14 +150,21 @@ class PlayerState:
 
 
 class Player:
-    """Plays one log through a contract into ``publish(OutMessage)``."""
+    """
+    Plays one log through a contract into ``publish``.
+
+    ``prepare(OutMessage)``, if given, is applied to a whole cycle's messages
+    before waiting for the first one is due (the node builds its ROS messages
+    there), and ``publish`` then gets what it returned.
+    """
 
     def __init__(self, path, contract, clock, publish, loop=False, start_offset=0.0,
-                 on_loop=None, lag_samples=None):
+                 on_loop=None, lag_samples=None, prepare=None):
         self.path = path
         self.contract = contract
         self.clock = clock
         self.publish = publish
+        self.prepare = prepare
         self.loop = loop
         self.start_offset_ns = int(start_offset * 1e9)
         self.on_loop = on_loop
@@ -195,12 +202,12 @@ class Player:
                 state.origin_ns = cycle.messages[0].stamp_ns
                 start = state.origin_ns + self.start_offset_ns
                 self.clock.start(start)
-            for m in outs:
-                if m.stamp_ns < start:
-                    continue
+            prepare = self.prepare
+            ready = [(m, prepare(m) if prepare else m) for m in outs if m.stamp_ns >= start]
+            for m, item in ready:
                 if not self.clock.wait_until(m.stamp_ns) or self._stop.is_set():
                     return False
-                self.publish(m)
+                self.publish(item)
                 state.published += 1
                 state.position_ns = m.stamp_ns
                 state.last_lag = self.clock.lateness(m.stamp_ns)

@@ -178,6 +178,14 @@ def test_old_vocabulary_gives_the_same_topics(scenario, tmp_path, out):
     assert [m.to_json() for m in mapped(old)] == [m.to_json() for m in out]
 
 
+def test_every_reference_of_the_corpus_resolves(scenario):
+    from roby_log_bridge.mapping import Mapper
+    mapper = Mapper()
+    for cycle in LogReader(scenario['log']).cycles():
+        mapper.map_cycle(cycle)
+    assert mapper.plan.unknown_refs == 0
+
+
 def test_unknown_reference_is_a_counted_placeholder():
     plan = PlanModel()
     rec = plan.apply(Message('task_status_change', 1, 0, [DRobyID(999, 0), 'mission']))

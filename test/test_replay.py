@@ -234,3 +234,67 @@ def test_colcon_build_and_ros2_run_resolution(tmp_path):
                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     assert (bag / 'metadata.yaml').exists()
+
+
+def test_loop_restarts_and_is_announced(ros):
+    from diagnostic_msgs.msg import DiagnosticArray
+    log = DATA / 'basic' / 'basic.log'
+    total = len(echo(log))
+    c = Collector(f'loop_{os.getpid()}', extra=[
+        (DiagnosticArray, '/diagnostics', QoSProfile(depth=100))])
+    proc = replay(log, '--rate', 0, '--loop', '--wait-for-subscribers', 1)
+    try:
+        assert c.wait_for(2 * total + 1, timeout=60, topic=None)
+        end = time.monotonic() + 10
+        loops = 0
+        while time.monotonic() < end and loops < 1:
+            for d in c.messages('/diagnostics'):
+                values = {v['key']: v['value'] for v in d['status'][0]['values']}
+                loops = max(loops, int(values['loops']))
+            time.sleep(0.1)
+        assert loops >= 1
+        assert proc.poll() is None   # looping until stopped
+    finally:
+        proc.send_signal(2)
+        proc.communicate(timeout=20)
+        c.close()
+    assert proc.returncode == 0
+    events = [json.loads(m['data']) for m in c.messages('/roby/events')]
+    first = [e['generator_id'] for e in events[:12]]
+    assert [e['generator_id'] for e in events[12:24]] == first   # the same log again
+
+
+def test_start_offset(collector):
+    log = DATA / 'basic' / 'basic.log'
+    expected = echo(log)
+    origin = expected[0]['stamp_ns']
+    # the plan is rebuilt from the start, but only what is after the offset is sent
+    want = [m for m in expected if m['stamp_ns'] >= origin + 0.7e9]
+    proc = replay(log, '--rate', 0, '--start-offset', 0.7, '--wait-for-subscribers', 1)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 0
+    assert collector.wait_for(len(want), timeout=10)
+    time.sleep(0.3)
+    got = per_topic((t, m) for t, m, _ in collector.received)
+    assert got == per_topic((m['topic'], m['msg']) for m in want)
+
+
+def test_diagnostics_report_the_node_health(ros):
+    from diagnostic_msgs.msg import DiagnosticArray
+    c = Collector(f'diag_{os.getpid()}', topics=['/roby/events'], extra=[
+        (DiagnosticArray, '/diagnostics', QoSProfile(depth=100))])
+    proc = replay(DATA / 'scheduler' / 'scheduler.log', '--rate', 0.5,
+                  '--wait-for-subscribers', 1)
+    try:
+        assert c.wait_for(3, timeout=20, topic='/diagnostics')
+    finally:
+        proc.send_signal(2)
+        proc.communicate(timeout=20)
+        c.close()
+    status = c.messages('/diagnostics')[-1]['status'][0]
+    assert status['name'] == 'roby_log_bridge: replay' and status['level'] == 0
+    values = {v['key']: v['value'] for v in status['values']}
+    assert {'position', 'cycles_per_s', 'lag', 'errors', 'messages_published', 'rate',
+            'paused', 'loops', 'log_file'} <= set(values)
+    assert float(values['position']) > 0 and values['errors'] == '0'
+    assert values['rate'] == '0.5'

@@ -15,7 +15,7 @@ import math
 
 from ..droby.v5 import EventDump, StateSpace
 from ..plan import PlanModel, Task
-from ..plan.model import ErrorReport, Fired, TaskUpdate
+from ..plan.model import droby_id, ErrorReport, Fired, TaskUpdate
 from ..ruby_marshal.types import Symbol
 from .contract import Contract
 from .values import ref, Resolver, time_of
@@ -193,6 +193,10 @@ class Mapper:
         topic = self.contract['log']
         if rec.name == 'merged_plan' and len(msg.args) > 1:
             args = [self.resolver.json(msg.args[0]), self._merged_summary(msg.args[1])]
+        elif rec.name.startswith('timepoint') and msg.args \
+                and droby_id(msg.args[0]) is not None:
+            # [thread id, thread name, timepoint name]: a thread, not a plan object
+            args = [{'_thread': droby_id(msg.args[0])}, *self.resolver.json(msg.args[1:])]
         else:
             args = self.resolver.json(msg.args)
         payload = {'name': rec.name, 'time': msg.time, 'cycle': cycle,

@@ -4,7 +4,7 @@
 
 from ..canonical import to_canonical
 from ..droby import v5
-from ..plan import FreeEvent, Model, Task, TaskEvent, Unknown
+from ..plan import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
 from ..ruby_marshal.types import RubyTime
 
 
@@ -20,6 +20,8 @@ def ref(obj):
         return {'_free_event': obj.id, 'model': obj.model_name}
     if t is Model:
         return {'_model': obj.name}
+    if t is Plan:
+        return {'_plan': obj.id, 'kind': obj.kind}
     if t is Unknown:
         return {'_droby_id': obj.id, 'unknown': True}
     return None

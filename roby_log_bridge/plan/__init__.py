@@ -3,6 +3,6 @@
 """The plan model: Roby's plan rebuilt from decoded cycles."""
 
 from .model import PlanModel
-from .objects import FreeEvent, Model, Task, TaskEvent, Unknown
+from .objects import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
 
-__all__ = ['FreeEvent', 'Model', 'PlanModel', 'Task', 'TaskEvent', 'Unknown']
+__all__ = ['FreeEvent', 'Model', 'Plan', 'PlanModel', 'Task', 'TaskEvent', 'Unknown']

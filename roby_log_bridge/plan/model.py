@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..droby import v5
-from .objects import FreeEvent, Model, Task, TaskEvent, Unknown
+from .objects import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
 
 # The seed document's names (Roby, January to March 2016) -> current names.
 OLD_NAMES = {
@@ -199,10 +199,20 @@ class PlanModel:
             task.last_cycle = self.cycle
             self._changed[task.id] = task
 
+    def _on_register_executable_plan(self, args):
+        ident = droby_id(args[0])
+        if ident is not None:
+            self.models[ident] = Plan(ident)
+        return None
+
     def _on_merged_plan(self, args):
         dump = args[1]
         if not isinstance(dump, v5.PlanDump):
             return None
+        ident = droby_id(dump.droby_id)
+        if ident is not None and ident not in self.models:
+            kind = self.model(dump.plan_class).name if dump.plan_class is not None else None
+            self.models[ident] = Plan(ident, kind or 'Roby::Plan')
         tasks = dump.tasks or []
         for rid, tdump in zip(tasks[::2], tasks[1::2]):
             self._add_task(droby_id(rid), tdump)
@@ -217,6 +227,10 @@ class PlanModel:
             ident = droby_id(rid)
             self.objects[ident] = FreeEvent(ident, self.model(fdump.model),
                                             fdump.controlable)
+        for graphs in (dump.task_relation_graphs, dump.event_relation_graphs):
+            for graph in graphs or []:
+                if isinstance(graph, list) and graph:
+                    self.model(graph[0])   # the relation: referred to by id later
         for ref in dump.mission_tasks or []:
             self._set_status(self.resolve(ref), 'mission')
         for ref in dump.permanent_tasks or []:
@@ -366,10 +380,10 @@ class PlanModel:
 
 
 _ARITY = {
-    'merged_plan': 2, 'task_status_change': 2, 'event_status_change': 2,
-    'task_arguments_updated': 3, 'generator_fired': 1, 'task_failed_to_start': 2,
-    'generator_emit_failed': 2, 'exception_notification': 4, 'garbage_task': 2,
-    'garbage_event': 2, 'quarantined_task': 2, 'finalized_task': 2,
+    'register_executable_plan': 1, 'merged_plan': 2, 'task_status_change': 2,
+    'event_status_change': 2, 'task_arguments_updated': 3, 'generator_fired': 1,
+    'task_failed_to_start': 2, 'generator_emit_failed': 2, 'exception_notification': 4,
+    'garbage_task': 2, 'garbage_event': 2, 'quarantined_task': 2, 'finalized_task': 2,
     'finalized_event': 2,
 }
 

@@ -71,6 +71,14 @@ class FreeEvent:
 
 
 @dataclass(eq=False, slots=True)
+class Plan:
+    """A plan: the executable plan, or a transaction merged into it."""
+
+    id: Any
+    kind: str = 'Roby::ExecutablePlan'
+
+
+@dataclass(eq=False, slots=True)
 class Unknown:
     """An id the log refers to but never introduced (or already finalized)."""
 

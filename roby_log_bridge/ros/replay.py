@@ -27,6 +27,7 @@ from std_srvs.srv import Trigger
 from ..mapping import Contract
 from ..playback import LogClock, Player
 from ..ros_types import RclpyBuilder
+from .publish import publish_reliably
 from .qos import qos_profile
 
 NAME = 'roby_log_bridge: replay'
@@ -87,7 +88,7 @@ class ReplayNode(Node):
         self.clock = LogClock(p['rate'], paused=p['start_paused'])
         self.player = Player(p['log_file'], self.contract, self.clock, self._publish,
                              loop=p['loop'], start_offset=p['start_offset'],
-                             on_loop=self._announce_loop)
+                             on_loop=self._announce_loop, prepare=self._prepare)
         self.log_file = p['log_file']
         self.wait_for = p['wait_for_subscribers']
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -132,8 +133,11 @@ class ReplayNode(Node):
             pass
         self.finished = True
 
-    def _publish(self, out):
-        self.pubs[out.topic].publish(self.builder.build(out.type, out.msg))
+    def _prepare(self, out):
+        return self.pubs[out.topic], self.builder.build(out.type, out.msg)
+
+    def _publish(self, item):
+        publish_reliably(*item)
 
     def _announce_loop(self, loops):
         self.get_logger().info(f'end of {self.log_file}: restarting (loop {loops})')

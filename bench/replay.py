@@ -1,0 +1,176 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+Benchmark: replay at rate 0 against a bare rclpy publishing loop; rate-1 jitter.
+
+In one run: (1) the replay node at rate 0 on the log, (2) a bare rclpy loop
+publishing the same messages, built beforehand, on the same topics and QoS;
+both to one counting subscriber in another process. The ratio of their times
+is the bridge's overhead (target: at most 1.3x). (3) the replay node at rate
+1 on the log's first cycles: p50 / p99 of publish time minus due time.
+DDS stays on loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, own domain).
+Usage: python bench/replay.py [LOG or LOG.xz] [--cycles N] [--jitter-cycles N]
+"""
+
+import argparse
+import os
+import pathlib
+import statistics
+import struct
+import subprocess
+import sys
+import threading
+import time
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 50))
+
+from common import long_log, OUT  # noqa: E402
+
+COUNTER = r'''
+import sys, time, rclpy
+from rclpy.qos import QoSProfile, HistoryPolicy, ReliabilityPolicy
+from roby_log_bridge.mapping import Contract
+from roby_log_bridge.ros_types import RclpyBuilder
+rclpy.init()
+node = rclpy.create_node('bench_counter')
+qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+count = [0]
+def cb(msg):
+    count[0] += 1
+b = RclpyBuilder()
+for t in sorted(Contract(), key=lambda t: t.key == 'events'):
+    node.create_subscription(b.message_class(t.type), t.name, cb, qos)
+expected = int(sys.argv[1])
+last = time.monotonic()
+while count[0] < expected and time.monotonic() - last < 30:
+    n = count[0]
+    rclpy.spin_once(node, timeout_sec=0.1)
+    if count[0] != n:
+        last = time.monotonic()
+print(count[0], flush=True)
+'''
+
+
+def head_of(log, cycles):
+    """Return a log holding the first ``cycles`` cycles of log (real chunks)."""
+    from roby_log_bridge.logfile import LogReader
+    reader = LogReader(log)
+    out = OUT / f'{log.stem}-first{cycles}.log'
+    with open(out, 'wb') as f:
+        f.write(log.read_bytes()[:reader.data_pos])
+        for index, _, payload in reader.chunks():
+            if index >= cycles:
+                break
+            f.write(struct.pack('<I', len(payload)) + payload)
+    return out
+
+
+def outs_of(log):
+    from roby_log_bridge.logfile import LogReader
+    from roby_log_bridge.mapping import Mapper
+    mapper = Mapper()
+    return [m for c in LogReader(log).cycles() for m in mapper.map_cycle(c)]
+
+
+def counter(expected):
+    return subprocess.Popen([sys.executable, '-c', COUNTER, str(expected)],
+                            stdout=subprocess.PIPE, text=True)
+
+
+def wait_matched(pubs, timeout=20):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if all(p.get_subscription_count() for p in pubs):
+            return
+        time.sleep(0.05)
+    raise RuntimeError('the counting subscriber was not matched')
+
+
+def bare_loop(log, rclpy, subscriber=True):
+    """Time publishing pre-built messages in a plain loop (the reference)."""
+    from roby_log_bridge.mapping import Contract
+    from roby_log_bridge.ros.publish import publish_reliably
+    from roby_log_bridge.ros.qos import qos_profile
+    from roby_log_bridge.ros_types import RclpyBuilder
+    outs = outs_of(log)
+    builder = RclpyBuilder()
+    built = [(m.topic, builder.build(m.type, m.msg)) for m in outs]
+    node = rclpy.create_node('bench_bare')
+    pubs = {t.name: node.create_publisher(builder.message_class(t.type), t.name,
+                                          qos_profile(t.qos)) for t in Contract()}
+    sub = counter(len(built)) if subscriber else None
+    if sub:
+        wait_matched(pubs.values())
+    start = time.perf_counter()
+    for topic, msg in built:
+        publish_reliably(pubs[topic], msg)   # the same backpressure as the node
+    elapsed = time.perf_counter() - start
+    received = int(sub.communicate()[0]) if sub else None
+    node.destroy_node()
+    return elapsed, len(built), received
+
+
+def bridge(log, rclpy, rate, lag_samples=None, subscriber=True):
+    """Time the replay node (in this process, as `replay` runs it) on the log."""
+    from rclpy.parameter import Parameter
+    from roby_log_bridge.ros.replay import ReplayNode
+    sub = counter(len(outs_of(log))) if subscriber else None
+    node = ReplayNode(parameter_overrides=[
+        Parameter('log_file', value=str(log)), Parameter('rate', value=float(rate)),
+        Parameter('wait_for_subscribers', value=1 if sub else 0)])
+    if lag_samples is not None:
+        node.player.lag_samples = lag_samples
+    started = threading.Event()
+    original = node.player.run
+
+    def timed_run():
+        started.t0 = time.perf_counter()
+        original()
+        started.t1 = time.perf_counter()
+    node.player.run = timed_run
+    while not node.finished:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    node.destroy_node()
+    received = int(sub.communicate()[0]) if sub else None
+    return started.t1 - started.t0, node.player.state.published, received
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument('log', nargs='?')
+    parser.add_argument('--cycles', type=int, default=500,
+                        help='the first N cycles of the log (default 500; 0: all)')
+    parser.add_argument('--jitter-cycles', type=int, default=300)
+    args = parser.parse_args()
+    log = long_log(args.log)
+    if args.cycles:
+        log = head_of(log, args.cycles)
+    import rclpy
+    rclpy.init()
+    results = {}
+    try:
+        for sub in (True, False):
+            results[sub] = (bare_loop(log, rclpy, sub), bridge(log, rclpy, 0, subscriber=sub))
+        lags = []
+        bridge(head_of(long_log(args.log), args.jitter_cycles), rclpy, 1.0, lags,
+               subscriber=False)
+    finally:
+        rclpy.try_shutdown()
+    print(f'log: {log}')
+    for sub, label in ((True, 'with a subscriber in another process (end to end)'),
+                       (False, 'without subscribers (publishing cost only)')):
+        (bare, n_bare, got_bare), (ours, n_ours, got_ours) = results[sub]
+        got = f' (subscriber got {got_bare} / {got_ours})' if sub else ''
+        print(f'{label}: bare rclpy loop {n_bare / bare:,.0f} msg/s, replay node rate 0 '
+              f'{n_ours / ours:,.0f} msg/s{got}: bridge overhead {ours / bare:.2f}x '
+              '(target 1.3x)')
+    lags_ms = sorted(x * 1e3 for x in lags)
+    p99 = lags_ms[int(len(lags_ms) * 0.99) - 1]
+    print(f'rate 1 jitter over {len(lags_ms)} messages ({args.jitter_cycles} cycles): '
+          f'p50 {statistics.median(lags_ms):.3f} ms, p99 {p99:.3f} ms')
+
+
+if __name__ == '__main__':
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+    main()
