@@ -20,7 +20,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
-        (f'lib/{PACKAGE}', ['bin/replay', 'bin/convert']),
+        (f'lib/{PACKAGE}', ['bin/replay', 'bin/convert', 'bin/tail']),
         (f'share/{PACKAGE}/msg_defs', [
             'msg_defs/topics.json', 'msg_defs/events.schema.json', 'msg_defs/log.schema.json']),
     ],
@@ -35,5 +35,6 @@ setup(
         'console_scripts': [
             f'roby-log-bridge = {PACKAGE}.cli:main',
         ],
+        'pytest11': [f'{PACKAGE} = {PACKAGE}.testing'],
     },
 )

@@ -17,6 +17,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 from common import BENCH, long_log, ruby_decode_seconds
@@ -25,14 +26,34 @@ sys.path.insert(0, str(BENCH.parent / 'test'))
 from logtools import repeat_log  # noqa: E402
 
 
+def rss_mb():
+    """Return this process's current resident set size in MB."""
+    with open('/proc/self/statm') as f:
+        return int(f.read().split()[1]) * resource.getpagesize() / 2**20
+
+
 def child(log, out):
-    """Convert in this process; print seconds and peak RSS as JSON."""
+    """
+    Convert in this process; print seconds and peak RSS as JSON.
+
+    The peak is sampled from /proc (every 50 ms) rather than taken from
+    ru_maxrss, which Linux carries over from the parent across exec.
+    """
     from roby_log_bridge.convert import convert
+    peak = [rss_mb()]
+    done = threading.Event()
+
+    def sample():
+        while not done.wait(0.05):
+            peak[0] = max(peak[0], rss_mb())
+    threading.Thread(target=sample, daemon=True).start()
     start = time.perf_counter()
     summary = convert([log], out)
     seconds = time.perf_counter() - start
+    done.set()
+    peak[0] = max(peak[0], rss_mb())
     print(json.dumps({'seconds': seconds, 'messages': summary.messages,
-                      'peak_rss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+                      'peak_rss_mb': peak[0]}))
 
 
 def measure(log, workdir):

@@ -11,9 +11,9 @@ import argparse
 import sys
 
 from ..errors import RobyLogError
-from . import convert, decode, echo, index, info, replay
+from . import convert, decode, echo, index, info, replay, tail
 
-COMMANDS = (info, decode, echo, convert, index, replay)
+COMMANDS = (info, decode, echo, convert, index, replay, tail)
 
 
 def build_parser():

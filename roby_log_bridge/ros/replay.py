@@ -18,16 +18,13 @@ from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
     SetParametersResult,
 )
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from ..mapping import Contract
 from ..playback import LogClock, Player
-from ..ros_types import RclpyBuilder
-from .publish import publish_reliably
+from .common import ContractPublishers, run
 from .qos import qos_profile
 
 NAME = 'roby_log_bridge: replay'
@@ -81,14 +78,11 @@ class ReplayNode(Node):
             raise ValueError('parameter log_file is required')
         topics = [t for t in p['topics'] if t]
         self.contract = Contract(p['topic_prefix'], topics or None)
-        self.builder = RclpyBuilder()
-        self.pubs = {t.name: self.create_publisher(self.builder.message_class(t.type), t.name,
-                                                   qos_profile(t.qos))
-                     for t in self.contract}
+        self.out = ContractPublishers(self, self.contract)
         self.clock = LogClock(p['rate'], paused=p['start_paused'])
-        self.player = Player(p['log_file'], self.contract, self.clock, self._publish,
+        self.player = Player(p['log_file'], self.contract, self.clock, self.out.publish,
                              loop=p['loop'], start_offset=p['start_offset'],
-                             on_loop=self._announce_loop, prepare=self._prepare)
+                             on_loop=self._announce_loop, prepare=self.out.prepare)
         self.log_file = p['log_file']
         self.wait_for = p['wait_for_subscribers']
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -109,10 +103,8 @@ class ReplayNode(Node):
     # -- playing -------------------------------------------------------------
 
     def _maybe_start(self):
-        events = self.pubs.get(self.contract['events'].name) \
-            if 'events' in self.contract else None
-        if self.wait_for and events is not None \
-                and events.get_subscription_count() < self.wait_for:
+        if self.wait_for and 'events' in self.contract \
+                and self.out.subscribers('events') < self.wait_for:
             return
         self._waiting.cancel()
         self._thread = threading.Thread(target=self._play, name='roby-replay', daemon=True)
@@ -127,17 +119,10 @@ class ReplayNode(Node):
             self.get_logger().error(str(self.player.state.error))
             self.exit_code = 1
         try:
-            for pub in self.pubs.values():
-                pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5))
+            self.out.wait_for_all_acked()
         except Exception:  # noqa: BLE001 - the context went away meanwhile (a signal)
             pass
         self.finished = True
-
-    def _prepare(self, out):
-        return self.pubs[out.topic], self.builder.build(out.type, out.msg)
-
-    def _publish(self, item):
-        publish_reliably(*item)
 
     def _announce_loop(self, loops):
         self.get_logger().info(f'end of {self.log_file}: restarting (loop {loops})')
@@ -229,22 +214,4 @@ class ReplayNode(Node):
 
 def main(args=None):
     """Run the replay node until the end of the log (or a signal); return the exit code."""
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = ReplayNode()
-        while rclpy.ok() and not node.finished:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        code = node.exit_code
-    except (KeyboardInterrupt, ExternalShutdownException):
-        code = 0
-    except ValueError as exc:
-        print(f'replay: error: {exc}')
-        code = 2
-    finally:
-        if node is not None:
-            node.stop()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run(ReplayNode, args)

@@ -1,0 +1,42 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""``roby-log-bridge tail``: the tail node with command-line options."""
+
+from .replay import _yaml_string
+
+
+def add_parser(subparsers):
+    """Register the sub-command."""
+    p = subparsers.add_parser(
+        'tail', help='publish a log while Roby writes it (the tail node)',
+        description='Follow a log file, the newest *-events.log of a Roby log '
+                    'directory, or (--server) Roby\'s log server, and publish every cycle '
+                    'as soon as it is complete. Needs rclpy (the ros extra).')
+    p.add_argument('path', nargs='?', default='', help='log file or log directory')
+    p.add_argument('--server', default='', metavar='HOST:PORT',
+                   help="connect to Roby's log server (default port 20200)")
+    p.add_argument('--prefix', default='/roby', help='topic prefix (default /roby)')
+    p.add_argument('--topics', nargs='+', metavar='T', help='only these topics')
+    p.set_defaults(run=run)
+
+
+def ros_arguments(args):
+    """Return the ``--ros-args`` list equivalent to the options."""
+    server = args.server
+    if server and ':' not in server:
+        server += ':20200'
+    out = ['--ros-args', '-p', f'path:={_yaml_string(args.path)}',
+           '-p', f'server:={_yaml_string(server)}',
+           '-p', f'topic_prefix:={_yaml_string(args.prefix)}']
+    if args.topics:
+        out += ['-p', 'topics:=[' + ','.join(_yaml_string(t) for t in args.topics) + ']']
+    return out
+
+
+def run(args):
+    """Run the node (rclpy is imported only here)."""
+    if not args.path and not args.server:
+        print('roby-log-bridge: error: give a PATH or --server HOST:PORT')
+        return 2
+    from ..ros.tail import main
+    return main(['roby-log-bridge-tail', *ros_arguments(args)])

@@ -1,0 +1,63 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""What every bridge node shares: the contract's publishers and the main loop."""
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+
+from ..ros_types import RclpyBuilder
+from .publish import publish_reliably
+from .qos import qos_profile
+
+
+class ContractPublishers:
+    """One publisher per contract topic, with its QoS from msg_defs."""
+
+    def __init__(self, node, contract):
+        self.builder = RclpyBuilder()
+        self.contract = contract
+        self.pubs = {t.name: node.create_publisher(self.builder.message_class(t.type),
+                                                   t.name, qos_profile(t.qos))
+                     for t in contract}
+
+    def prepare(self, out):
+        """Build the ROS message of an OutMessage: (publisher, message)."""
+        return self.pubs[out.topic], self.builder.build(out.type, out.msg)
+
+    def publish(self, item):
+        """Publish a prepared (publisher, message), with backpressure."""
+        publish_reliably(*item)
+
+    def subscribers(self, key):
+        """Return the number of subscribers matched on a contract topic."""
+        if key not in self.contract:
+            return 0
+        return self.pubs[self.contract[key].name].get_subscription_count()
+
+    def wait_for_all_acked(self, seconds=5.0):
+        """Wait until subscribers acknowledged everything (end of playback)."""
+        for pub in self.pubs.values():
+            pub.wait_for_all_acked(rclpy.duration.Duration(seconds=seconds))
+
+
+def run(node_class, args=None):
+    """Run a bridge node until it finishes or a signal; return the exit code."""
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = node_class()
+        while rclpy.ok() and not node.finished:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        code = node.exit_code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    except ValueError as exc:
+        print(f'{node_class.__name__}: error: {exc}')
+        code = 2
+    finally:
+        if node is not None:
+            node.stop()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

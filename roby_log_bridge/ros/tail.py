@@ -1,0 +1,140 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+The tail node: ``ros2 run roby_log_bridge tail --ros-args -p path:=LOG_OR_DIR``.
+
+Publishes every cycle of a log as soon as Roby has written it completely,
+following a file or the newest log of a directory (``path``), or Roby's log
+server (``server`` = HOST:PORT). Runs until stopped.
+"""
+
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.node import Node
+
+from ..live import LogFollower, NewLog, ServerSource, Status
+from ..logfile.reader import Cycle
+from ..mapping import Contract, Mapper
+from .common import ContractPublishers, run
+
+NAME = 'roby_log_bridge: tail'
+
+
+def _descriptor(description, kind, **ranges):
+    return ParameterDescriptor(description=description, type=kind, read_only=True, **ranges)
+
+
+PARAMETERS = (
+    ('path', '', _descriptor('log file or Roby log directory to follow',
+                             ParameterType.PARAMETER_STRING)),
+    ('server', '', _descriptor("Roby log server HOST:PORT (instead of 'path')",
+                               ParameterType.PARAMETER_STRING)),
+    ('poll_period', 0.05, _descriptor(
+        'longest wait between two looks at the file (inotify wakes up earlier)',
+        ParameterType.PARAMETER_DOUBLE,
+        floating_point_range=[FloatingPointRange(from_value=0.001, to_value=10.0)])),
+    ('topic_prefix', '/roby', _descriptor('prefix of the contract topics',
+                                          ParameterType.PARAMETER_STRING)),
+    ('topics', [''], _descriptor('only these topics (empty: all)',
+                                 ParameterType.PARAMETER_STRING_ARRAY)),
+)
+
+
+def make_source(path, server, poll):
+    """Return the live source for the parameters (a follower or a server client)."""
+    if server:
+        host, _, port = server.rpartition(':')
+        if not host or not port.isdigit():
+            raise ValueError(f"server must be HOST:PORT, got '{server}'")
+        return ServerSource(host, int(port))
+    if not path:
+        raise ValueError("parameter 'path' or 'server' is required")
+    return LogFollower(path, poll=poll)
+
+
+class TailNode(Node):
+    """Publishes cycles as they appear; ``finished`` only after a stop."""
+
+    def __init__(self, **kwargs):
+        super().__init__('roby_tail', **kwargs)
+        for name, default, descriptor in PARAMETERS:
+            self.declare_parameter(name, default, descriptor)
+        p = {name: self.get_parameter(name).value for name, _, _ in PARAMETERS}
+        self.source = make_source(p['path'], p['server'], p['poll_period'])
+        self.source_name = p['server'] or p['path']
+        topics = [t for t in p['topics'] if t]
+        self.contract = Contract(p['topic_prefix'], topics or None)
+        self.out = ContractPublishers(self, self.contract)
+        self.exit_code = 0
+        self.finished = False
+        self.state = 'starting'
+        self.log = ''
+        self.logs = 0
+        self.cycles = 0
+        self.published = 0
+        self.errors = 0
+        self.lag = 0.0
+        self._stop = False
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(1.0, self._publish_diagnostics)
+        self._thread = threading.Thread(target=self._follow, name='roby-tail', daemon=True)
+        self._thread.start()
+
+    def _follow(self):
+        mapper = Mapper(self.contract)
+        try:
+            for item in self.source.items(lambda: self._stop):
+                if isinstance(item, Cycle):
+                    for out in mapper.map_cycle(item):
+                        self.out.publish(self.out.prepare(out))
+                        self.published += 1
+                    self.cycles += 1
+                    if item.messages:
+                        self.lag = time.time() - item.messages[-1].time
+                elif isinstance(item, NewLog):
+                    mapper = Mapper(self.contract)
+                    self.log, self.logs = item.name, self.logs + 1
+                    self.get_logger().info(f'following {item.name} ({item.reason})')
+                    self._publish_diagnostics()
+                elif isinstance(item, Status):
+                    self.state = item.state
+                    if item.state == 'error':
+                        self.errors += 1
+                        self.get_logger().error(item.detail)
+                    self._publish_diagnostics(item.detail)
+        except Exception as exc:  # noqa: BLE001 - a stopped context ends the thread
+            if not self._stop and self.context.ok():
+                self.get_logger().error(str(exc))
+                self.exit_code = 1
+                self.finished = True
+
+    def stop(self):
+        """Stop following and wait for the thread."""
+        self._stop = True
+        self._thread.join(timeout=5)
+
+    def _publish_diagnostics(self, detail=''):
+        level = DiagnosticStatus.ERROR if self.state in ('error', 'disconnected') \
+            else DiagnosticStatus.OK
+        values = {'source': self.source_name, 'state': self.state, 'log': self.log,
+                  'logs': str(self.logs), 'cycles': str(self.cycles),
+                  'messages_published': str(self.published), 'errors': str(self.errors),
+                  'lag': f'{self.lag:.6f}'}
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [DiagnosticStatus(
+            level=level, name=NAME, message=detail or self.state,
+            hardware_id=self.source_name,
+            values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+        try:
+            self.diag_pub.publish(msg)
+        except Exception:  # noqa: BLE001 - called from the follower thread at shutdown
+            pass
+
+
+def main(args=None):
+    """Run the tail node until a signal; return the exit code."""
+    return run(TailNode, args)

@@ -1,0 +1,264 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""Live bridging: tail a log being written, Roby's log server, and rig helpers."""
+
+import json
+import os
+import pathlib
+import socket
+import struct
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from conftest import DATA
+from logtools import write_live
+from roby_log_bridge.live import LogFollower, NewLog
+from roby_log_bridge.logfile import LogReader
+from roby_log_bridge.logfile.reader import Cycle
+from roby_log_bridge.ruby_marshal import dumps
+from roby_log_bridge.ruby_marshal.types import Symbol
+from roby_log_bridge.testing import RobyRig
+from rostools import Collector
+
+pytestmark = pytest.mark.ros
+
+
+def echo(log):
+    out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'echo', str(log)],
+                         capture_output=True, text=True, check=True)
+    return [json.loads(line) for line in out.stdout.splitlines()]
+
+
+def per_topic(pairs):
+    out = {}
+    for topic, msg in pairs:
+        out.setdefault(topic, []).append(msg)
+    return out
+
+
+def expected_of(*logs):
+    return per_topic((m['topic'], m['msg']) for log in logs for m in echo(log))
+
+
+def tail(*args, collector=None):
+    proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', *map(str, args)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if collector is not None:   # as a rig does: let discovery finish before Roby writes
+        assert collector.wait_for_publishers()
+    return proc
+
+
+def stop(proc):
+    proc.send_signal(2)
+    _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0, err
+    return err
+
+
+@pytest.fixture
+def collector(ros):
+    c = Collector(f'live_{os.getpid()}')
+    yield c
+    c.close()
+
+
+def received(collector):
+    return per_topic((t, m) for t, m, _ in collector.received)
+
+
+def total(expected):
+    return sum(len(v) for v in expected.values())
+
+
+def test_follower_never_yields_a_partial_cycle(tmp_path):
+    """The follower alone: cycles as written, split chunks waited for."""
+    src = DATA / 'events' / 'events.log'
+    dst = tmp_path / 'run.log'
+    writer = threading.Thread(target=write_live, args=(src, dst, 0.01, 2))
+    writer.start()
+    got = []
+    follower = LogFollower(dst, poll=0.01)
+    done = lambda: not writer.is_alive() and len(got) >= 10  # noqa: E731
+    for item in follower.items(done):
+        if isinstance(item, Cycle):
+            got.append((item.index, item.pos, len(item.messages)))
+    writer.join()
+    assert got == [(c.index, c.pos, len(c.messages)) for c in LogReader(src).cycles()]
+
+
+def test_tail_publishes_a_growing_log_once(collector, scenario, tmp_path):
+    dst = tmp_path / 'run.log'
+    expected = expected_of(scenario['log'])
+    proc = tail(dst, collector=collector)
+    try:
+        write_live(scenario['log'], dst, pace=0.01)
+        assert collector.wait_for(total(expected), timeout=30)
+        time.sleep(0.3)   # nothing more may come: none twice
+    finally:
+        stop(proc)
+    assert received(collector) == expected
+
+
+def test_truncation_and_a_new_log_in_the_directory(collector, tmp_path):
+    first, second, third = (DATA / n / f'{n}.log' for n in ('basic', 'events', 'failure'))
+    log = tmp_path / 'roby-events.log'
+    proc = tail(tmp_path, collector=collector)
+    try:
+        write_live(first, log, pace=0.005)
+        assert collector.wait_for(total(expected_of(first)), timeout=30)
+        log.write_bytes(b'')   # truncated: then a new log in the same file
+        write_live(second, log, pace=0.005)
+        assert collector.wait_for(total(expected_of(first, second)), timeout=30)
+        time.sleep(0.05)
+        newer = tmp_path / 'roby2-events.log'   # Roby restarted: a newer log
+        write_live(third, newer, pace=0.005)
+        want = expected_of(first, second, third)
+        assert collector.wait_for(total(want), timeout=30)
+        time.sleep(0.3)
+    finally:
+        err = stop(proc)
+    assert received(collector) == want
+    assert 'file truncated' in err and 'switched to a newer log' in err
+
+
+class RobyLogServer:
+    """
+    A test server speaking Roby's log server protocol byte for byte.
+
+    Pieces are ``piece`` bytes (Roby: 512 KiB) so that they cut chunks.
+    """
+
+    def __init__(self, path, piece=700):
+        self.path = path
+        self.piece = piece
+        self.sock = socket.socket()
+        self.sock.bind(('127.0.0.1', 0))
+        self.sock.listen()
+        self.port = self.sock.getsockname()[1]
+        self.clients = []
+
+    @staticmethod
+    def framed(value):
+        data = dumps(value)
+        return struct.pack('<I', len(data)) + data
+
+    def accept_and_send_initial(self, upto):
+        client, _ = self.sock.accept()
+        data = self.path.read_bytes()[11:upto]
+        pieces = [data[i:i + self.piece] for i in range(0, len(data), self.piece)]
+        client.sendall(self.framed([Symbol('log_server_connection_init'), len(data)]))
+        for p in pieces:
+            client.sendall(p)
+            time.sleep(0.002)
+        client.sendall(self.framed(Symbol('log_server_connection_init_done')))
+        self.clients.append(client)
+        return client
+
+    def close(self):
+        for c in self.clients:
+            c.close()
+        self.sock.close()
+
+
+def test_server_mode_reassembles_and_reconnects(collector):
+    log = DATA / 'scheduler' / 'scheduler.log'
+    ends = [c.pos + 4 + c.size for c in LogReader(log).cycles()]
+    data = log.read_bytes()
+    server = RobyLogServer(log)
+    proc = tail('--server', f'127.0.0.1:{server.port}', collector=collector)
+    try:
+        client = server.accept_and_send_initial(ends[5])
+        for a, b in zip(ends[5:10], ends[6:11]):   # live appends, in pieces too
+            time.sleep(0.02)
+            client.sendall(data[a:a + 3])
+            time.sleep(0.01)
+            client.sendall(data[a + 3:b])
+        time.sleep(0.3)
+        client.close()   # the server goes away ...
+        server.clients.clear()
+        client = server.accept_and_send_initial(len(data))   # ... and comes back
+        want = expected_of(log)
+        assert collector.wait_for(total(want), timeout=30)
+        time.sleep(0.3)
+    finally:
+        stop(proc)
+        server.close()
+    assert received(collector) == want
+
+
+def test_rig_waits_for_success_on_a_live_log(ros, tmp_path):
+    """An example rig: Roby writes a log while the test waits on its events."""
+    log = tmp_path / 'basic-events.log'
+    with RobyRig(log) as rig:
+        writer = threading.Thread(target=write_live,
+                                  args=(DATA / 'basic' / 'basic.log', log, 0.05))
+        writer.start()
+        event = rig.wait_for_event(task='Demo::Worker', event='success', timeout=20)
+        assert event['task_id'] in (29, 40)
+        mission = rig.wait_for_task_state(model='Demo::Mission', state='success', timeout=20)
+        assert mission['mission'] in ('true', 'false')
+        writer.join()
+        rig.expect_no_exception(within=0.2)
+        with pytest.raises(AssertionError, match='timed out'):
+            rig.wait_for_event(task='Demo::Worker', event='failed', timeout=0.5)
+
+
+def test_rig_asserts_on_an_exception(roby_rig, tmp_path):
+    log = tmp_path / 'failure-events.log'
+    rig = roby_rig(log)
+    writer = threading.Thread(target=write_live,
+                              args=(DATA / 'failure' / 'failure.log', log, 0.02))
+    writer.start()
+    error = rig.wait_for_exception('Roby::ChildFailedError', mode='fatal', timeout=20)
+    assert error['task_model'] in ('Demo::Motor', 'Demo::Supervisor')
+    writer.join()
+    with pytest.raises(AssertionError, match='Roby exception'):
+        rig.expect_no_exception(mode='fatal', within=0.5)
+    rig.expect_no_exception(exception_class='Roby::NoSuchError')
+
+
+def test_a_file_that_is_not_a_log_is_reported_and_waited_on(tmp_path):
+    from roby_log_bridge.live import Status
+    path = tmp_path / 'x-events.log'
+    path.write_bytes(b'this is not a Roby log at all')
+    follower = LogFollower(path, poll=0.01)
+    items = []
+    start = time.monotonic()
+    for item in follower.items(lambda: time.monotonic() - start > 0.5):
+        items.append(item)
+        if len(items) == 2:
+            write_live(DATA / 'basic' / 'basic.log', path, pace=0)   # replaced by a log
+    errors = [i for i in items if isinstance(i, Status) and i.state == 'error']
+    assert len(errors) == 1 and 'ROBYLOG' in errors[0].detail
+    assert sum(isinstance(i, Cycle) for i in items) == 14
+
+
+def test_follower_polls_without_inotify(tmp_path):
+    src = DATA / 'basic' / 'basic.log'
+    dst = tmp_path / 'p.log'
+    writer = threading.Thread(target=write_live, args=(src, dst, 0.01))
+    writer.start()
+    follower = LogFollower(dst, poll=0.01, use_inotify=False)
+    assert not follower.watch.uses_inotify
+    items = []
+    for item in follower.items(lambda: not writer.is_alive() and len(items) > 14):
+        items.append(item)
+    writer.join()
+    assert isinstance(items[0], NewLog)
+    assert [i.index for i in items if isinstance(i, Cycle)] == list(range(14))
+
+
+def test_inotify_is_used_on_linux(tmp_path):
+    follower = LogFollower(tmp_path / 'x.log')
+    assert follower.watch.uses_inotify == sys.platform.startswith('linux')
+    follower.watch.close()
+
+
+def test_pytest_plugin_is_registered():
+    out = subprocess.run([sys.executable, '-m', 'pytest', '--fixtures', '-p', 'no:cacheprovider',
+                          str(pathlib.Path(__file__))], capture_output=True, text=True)
+    assert 'roby_rig' in out.stdout
