@@ -191,14 +191,15 @@ def test_truncated_input_gives_a_bag_of_the_complete_cycles(tmp_path):
     assert by_topic(got) == by_topic(echo(whole))
 
 
-def test_sigint_leaves_a_valid_bag(tmp_path):
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_leaves_a_valid_bag(tmp_path, signum):
     log = repeat_log(DATA / 'actions' / 'actions.log', tmp_path / 'big.log', 150)
     bag = tmp_path / 'bag'
     proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
                              '-o', str(bag)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     time.sleep(2.5)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signum)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     assert 'interrupted' in stderr
