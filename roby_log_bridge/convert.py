@@ -43,9 +43,11 @@ def select_topics(prefix=None, topics=None, exclude=None):
     """Return the contract with only ``topics`` (if given) and without ``exclude``."""
     contract = Contract(prefix, topics)
     if exclude:
-        names = [t.name for t in contract]
-        drop = {Contract(prefix, exclude)[k].name for k in Contract(prefix, exclude).topics}
-        contract = Contract(prefix, [n for n in names if n not in drop] or ['-'])
+        drop = {t.name for t in Contract(prefix, exclude)}
+        keep = [t.name for t in contract if t.name not in drop]
+        if not keep:
+            raise ValueError('every topic is excluded')
+        contract = Contract(prefix, keep)
     return contract
 
 

@@ -11,7 +11,6 @@ rclpy messages, so bags and nodes cannot drift apart.
 
 from dataclasses import dataclass
 import json
-import math
 
 from ..droby.v5 import EventDump, StateSpace
 from ..plan import PlanModel, Task
@@ -63,8 +62,6 @@ def text(value):
         return 'false'
     if value is None:
         return ''
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
     return str(value)
 
 

@@ -486,6 +486,8 @@ class _Decoder:
                 append_obj(arr)
                 add = arr.append
                 for _ in range(size):
+                    # the leaf fast path, also in the positional ivar loop below:
+                    # written twice on purpose: it saves a call per value on the hot path
                     t = data[pos]
                     if t == 0x30:
                         add(None)
