@@ -32,7 +32,6 @@ class Fired:
     propagation_id: Any
     emitted: Any
     context: Any
-    transition: Any = None
 
 
 @dataclass(slots=True)
@@ -57,20 +56,15 @@ class TaskUpdate:
 
 
 @dataclass(slots=True)
-class Other:
-    """Any other message: its name (current vocabulary) and resolved arguments."""
-
-    args: list
-
-
-@dataclass(slots=True)
 class Record:
-    """One message in human terms: name, log time, its cycle and what it meant."""
+    """
+    One message in human terms: its name (current vocabulary), what it meant.
+
+    ``what`` is a Fired, ErrorReport or TaskUpdate, or None for a message
+    with no meaning of its own on a topic (it goes to the log topic).
+    """
 
     name: str
-    sec: int
-    usec: int
-    cycle: int
     what: Any
 
 
@@ -187,9 +181,7 @@ class PlanModel:
                 else 'garbage_event'
         handler = getattr(self, '_on_' + name, None)
         what = handler(args) if handler is not None and _valid(name, args) else None
-        if what is None:
-            what = Other(args)
-        return Record(name, msg.sec, msg.usec, self.cycle, what)
+        return Record(name, what)
 
     def _arg_object(self, args, i):
         return self.resolve(args[i]) if len(args) > i else None
@@ -295,10 +287,9 @@ class PlanModel:
         if not isinstance(event, v5.EventDump):
             return None
         generator = self.resolve(event.generator)
-        fired = Fired(generator, event.propagation_id, event.time, event.context)
         if isinstance(generator, TaskEvent):
-            fired.transition = self._transition(generator.task, generator.symbol)
-        return fired
+            self._transition(generator.task, generator.symbol)
+        return Fired(generator, event.propagation_id, event.time, event.context)
 
     def _transition(self, task, symbol):
         task.emitted.add(symbol)
@@ -308,11 +299,9 @@ class PlanModel:
         elif symbol == 'stop' and before in ('pending', 'running'):
             task.state = ('success' if 'success' in task.emitted else
                           'failed' if 'failed' in task.emitted else 'finished')
-        if task.state == before:
-            return None
-        self._touch(task)
-        task.transitions.append((before, task.state, symbol))
-        return (before, task.state)
+        if task.state != before:
+            self._touch(task)
+            task.transitions.append((before, task.state, symbol))
 
     def _on_task_failed_to_start(self, args):
         task = self.resolve(args[0])
