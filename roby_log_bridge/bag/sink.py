@@ -47,7 +47,7 @@ class BagSink:
             raise OutputError('output exists (use --overwrite to replace it)', self.path)
         parent = self.path.parent
         if not parent.is_dir():
-            raise OutputError('output directory does not exist', parent)
+            raise OutputError('output directory does not exist or is not a directory', parent)
         try:
             self._tmp = pathlib.Path(tempfile.mkdtemp(prefix=f'.{self.path.name}.',
                                                       suffix='.partial', dir=parent))
@@ -88,12 +88,4 @@ class BagSink:
         if self.path.exists():
             shutil.rmtree(self.path) if self.path.is_dir() else self.path.unlink()
         os.replace(self._tmp / self.path.name, self.path)
-        shutil.rmtree(self._tmp, ignore_errors=True)
-
-    def abort(self):
-        """Drop the partial bag (used when nothing could be converted)."""
-        try:
-            self.writer.close()
-        except Exception:  # noqa: BLE001 - the partial bag is dropped anyway
-            pass
         shutil.rmtree(self._tmp, ignore_errors=True)

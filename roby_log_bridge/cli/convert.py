@@ -9,7 +9,6 @@ import sys
 
 from ..bag import STORAGES
 from ..convert import convert, select_topics
-from ..errors import OutputError
 
 
 def add_parser(subparsers):
@@ -98,9 +97,6 @@ def run(args):
     except ValueError as exc:
         print(f'roby-log-bridge: error: {exc}', file=sys.stderr)
         return 2
-    if not os.access(os.path.dirname(os.path.abspath(args.output)), os.W_OK):
-        raise OutputError('output directory is not writable',
-                          os.path.dirname(os.path.abspath(args.output)))
     stop = _StopRequest()
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     bar, progress = _progress_bar(args.logs, sys.stderr.isatty() and not args.no_progress)
