@@ -56,6 +56,7 @@ class RclpyBuilder:
 
     def __init__(self):
         self._classes = {}
+        self._fields = {}
 
     def message_class(self, msgtype):
         """Return the rclpy class of ``pkg/msg/Name`` (or ``pkg/Name``)."""
@@ -65,13 +66,13 @@ class RclpyBuilder:
             package, name = parts[0], parts[-1]
             cls = getattr(importlib.import_module(f'{package}.msg'), name)
             self._classes[msgtype] = cls
+            self._fields[msgtype] = tuple(cls.get_fields_and_field_types().items())
         return cls
 
     def build(self, msgtype, plain):
         """Return an rclpy message of type msgtype holding plain."""
-        cls = self.message_class(msgtype)
-        msg = cls()
-        for name, ftype in cls.get_fields_and_field_types().items():
+        msg = self.message_class(msgtype)()
+        for name, ftype in self._fields[msgtype]:
             value = plain[name]
             if ftype.startswith('sequence<'):
                 inner = ftype[len('sequence<'):-1]

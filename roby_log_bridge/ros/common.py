@@ -2,12 +2,52 @@
 
 """What every bridge node shares: the contract's publishers and the main loop."""
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
+from ..mapping import Contract
 from ..ros_types import RclpyBuilder
 from .publish import publish_reliably
 from .qos import qos_profile
+
+
+def descriptor(description, kind, read_only=True, **ranges):
+    """Return a ParameterDescriptor (read-only unless said otherwise)."""
+    return ParameterDescriptor(description=description, type=kind, read_only=read_only,
+                               **ranges)
+
+
+CONTRACT_PARAMETERS = (
+    ('topic_prefix', '/roby', descriptor('prefix of the contract topics',
+                                         ParameterType.PARAMETER_STRING)),
+    ('topics', [''], descriptor('only these topics (empty: all)',
+                                ParameterType.PARAMETER_STRING_ARRAY)),
+)
+
+
+def declare_parameters(node, table):
+    """Declare ``(name, default, descriptor)`` parameters; return their values by name."""
+    for name, default, desc in table:
+        node.declare_parameter(name, default, desc)
+    return {name: node.get_parameter(name).value for name, _, _ in table}
+
+
+def contract_of(params):
+    """Return the Contract that the ``topic_prefix`` and ``topics`` parameters select."""
+    topics = [t for t in params['topics'] if t]
+    return Contract(params['topic_prefix'], topics or None)
+
+
+def diagnostic_array(stamp, level, name, message, hardware_id, values):
+    """Return a /diagnostics message with one status whose values are a dict of str."""
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp.to_msg()
+    msg.status = [DiagnosticStatus(
+        level=level, name=name, message=message, hardware_id=hardware_id,
+        values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+    return msg
 
 
 class ContractPublishers:

@@ -13,54 +13,46 @@ monotonic clock, never on sim time.
 import math
 import threading
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import (
-    FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
-    SetParametersResult,
+    FloatingPointRange, IntegerRange, ParameterType, SetParametersResult,
 )
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from ..mapping import Contract
 from ..playback import LogClock, Player
-from .common import ContractPublishers, run
+from .common import (
+    CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
+    diagnostic_array, run,
+)
 from .qos import qos_profile
 
 NAME = 'roby_log_bridge: replay'
 
 
-def _descriptor(description, kind, read_only=True, **ranges):
-    return ParameterDescriptor(description=description, type=kind, read_only=read_only,
-                               **ranges)
-
-
 PARAMETERS = (
-    ('log_file', '', _descriptor('Roby event log to play', ParameterType.PARAMETER_STRING)),
-    ('rate', 1.0, _descriptor(
+    ('log_file', '', descriptor('Roby event log to play', ParameterType.PARAMETER_STRING)),
+    ('rate', 1.0, descriptor(
         'playback rate: log seconds per wall second; 0 = as fast as possible',
         ParameterType.PARAMETER_DOUBLE, read_only=False,
         floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1000.0)])),
-    ('loop', False, _descriptor('restart at the end of the log', ParameterType.PARAMETER_BOOL)),
-    ('start_offset', 0.0, _descriptor(
+    ('loop', False, descriptor('restart at the end of the log', ParameterType.PARAMETER_BOOL)),
+    ('start_offset', 0.0, descriptor(
         'seconds into the log to start at', ParameterType.PARAMETER_DOUBLE,
         floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)])),
-    ('start_paused', False, _descriptor('start paused (see ~/resume, ~/play_next)',
+    ('start_paused', False, descriptor('start paused (see ~/resume, ~/play_next)',
+                                       ParameterType.PARAMETER_BOOL)),
+    ('publish_clock', False, descriptor('publish log time on /clock',
                                         ParameterType.PARAMETER_BOOL)),
-    ('publish_clock', False, _descriptor('publish log time on /clock',
-                                         ParameterType.PARAMETER_BOOL)),
-    ('clock_frequency', 100.0, _descriptor(
+    ('clock_frequency', 100.0, descriptor(
         '/clock publication frequency (Hz)', ParameterType.PARAMETER_DOUBLE,
         floating_point_range=[FloatingPointRange(from_value=0.1, to_value=10000.0)])),
-    ('topic_prefix', '/roby', _descriptor('prefix of the contract topics',
-                                          ParameterType.PARAMETER_STRING)),
-    ('topics', [''], _descriptor('only these topics (empty: all)',
-                                 ParameterType.PARAMETER_STRING_ARRAY)),
-    ('wait_for_subscribers', 0, _descriptor(
+    ('wait_for_subscribers', 0, descriptor(
         'before playing, wait for this many subscribers on <prefix>/events',
         ParameterType.PARAMETER_INTEGER,
         integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)])),
-)
+) + CONTRACT_PARAMETERS
 
 
 class ReplayNode(Node):
@@ -68,16 +60,13 @@ class ReplayNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('roby_replay', **kwargs)
-        for name, default, descriptor in PARAMETERS:
-            self.declare_parameter(name, default, descriptor)
-        p = {name: self.get_parameter(name).value for name, _, _ in PARAMETERS}
+        p = declare_parameters(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.exit_code = 0
         self.finished = False
         if not p['log_file']:
             raise ValueError('parameter log_file is required')
-        topics = [t for t in p['topics'] if t]
-        self.contract = Contract(p['topic_prefix'], topics or None)
+        self.contract = contract_of(p)
         self.out = ContractPublishers(self, self.contract)
         self.clock = LogClock(p['rate'], paused=p['start_paused'])
         self.player = Player(p['log_file'], self.contract, self.clock, self.out.publish,
@@ -204,12 +193,8 @@ class ReplayNode(Node):
                   'errors': '1' if state.error is not None else '0',
                   'rate': str(self.clock.rate), 'paused': str(self.clock.paused).lower(),
                   'loops': str(state.loops)}
-        msg = DiagnosticArray()
-        msg.header.stamp = stamp.to_msg()
-        msg.status = [DiagnosticStatus(
-            level=level, name=NAME, message=message, hardware_id=self.log_file,
-            values=[KeyValue(key=k, value=v) for k, v in values.items()])]
-        self.diag_pub.publish(msg)
+        self.diag_pub.publish(diagnostic_array(stamp, level, NAME, message, self.log_file,
+                                               values))
 
 
 def main(args=None):

@@ -11,36 +11,31 @@ server (``server`` = HOST:PORT). Runs until stopped.
 import threading
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rcl_interfaces.msg import FloatingPointRange, ParameterType
 from rclpy.node import Node
 
 from ..live import LogFollower, NewLog, ServerSource, Status
 from ..logfile.reader import Cycle
-from ..mapping import Contract, Mapper
-from .common import ContractPublishers, run
+from ..mapping import Mapper
+from .common import (
+    CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
+    diagnostic_array, run,
+)
 
 NAME = 'roby_log_bridge: tail'
 
 
-def _descriptor(description, kind, **ranges):
-    return ParameterDescriptor(description=description, type=kind, read_only=True, **ranges)
-
-
 PARAMETERS = (
-    ('path', '', _descriptor('log file or Roby log directory to follow',
-                             ParameterType.PARAMETER_STRING)),
-    ('server', '', _descriptor("Roby log server HOST:PORT (instead of 'path')",
-                               ParameterType.PARAMETER_STRING)),
-    ('poll_period', 0.05, _descriptor(
+    ('path', '', descriptor('log file or Roby log directory to follow',
+                            ParameterType.PARAMETER_STRING)),
+    ('server', '', descriptor("Roby log server HOST:PORT (instead of 'path')",
+                              ParameterType.PARAMETER_STRING)),
+    ('poll_period', 0.05, descriptor(
         'longest wait between two looks at the file (inotify wakes up earlier)',
         ParameterType.PARAMETER_DOUBLE,
         floating_point_range=[FloatingPointRange(from_value=0.001, to_value=10.0)])),
-    ('topic_prefix', '/roby', _descriptor('prefix of the contract topics',
-                                          ParameterType.PARAMETER_STRING)),
-    ('topics', [''], _descriptor('only these topics (empty: all)',
-                                 ParameterType.PARAMETER_STRING_ARRAY)),
-)
+) + CONTRACT_PARAMETERS
 
 
 def make_source(path, server, poll):
@@ -60,13 +55,10 @@ class TailNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('roby_tail', **kwargs)
-        for name, default, descriptor in PARAMETERS:
-            self.declare_parameter(name, default, descriptor)
-        p = {name: self.get_parameter(name).value for name, _, _ in PARAMETERS}
+        p = declare_parameters(self, PARAMETERS)
         self.source = make_source(p['path'], p['server'], p['poll_period'])
         self.source_name = p['server'] or p['path']
-        topics = [t for t in p['topics'] if t]
-        self.contract = Contract(p['topic_prefix'], topics or None)
+        self.contract = contract_of(p)
         self.out = ContractPublishers(self, self.contract)
         self.exit_code = 0
         self.finished = False
@@ -123,12 +115,8 @@ class TailNode(Node):
                   'logs': str(self.logs), 'cycles': str(self.cycles),
                   'messages_published': str(self.published), 'errors': str(self.errors),
                   'lag': f'{self.lag:.6f}'}
-        msg = DiagnosticArray()
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.status = [DiagnosticStatus(
-            level=level, name=NAME, message=detail or self.state,
-            hardware_id=self.source_name,
-            values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+        msg = diagnostic_array(self.get_clock().now(), level, NAME, detail or self.state,
+                               self.source_name, values)
         try:
             self.diag_pub.publish(msg)
         except Exception:  # noqa: BLE001 - called from the follower thread at shutdown
