@@ -13,14 +13,12 @@ nothing of the old file is yielded twice. Given a directory, the newest
 
 import os
 import pathlib
-import struct
 
 from ..errors import CorruptChunk, DecodeError, RobyLogError, TruncatedLog
 from ..logfile.reader import Cycle, decode_cycle, PROLOGUE_SIZE, read_header
+from .framing import complete_chunks
 from .items import NewLog, Status
 from .watch import DirectoryWatch
-
-_SIZE = struct.Struct('<I')
 
 
 def newest_log(directory):
@@ -103,18 +101,12 @@ class LogFollower:
         with open(target, 'rb') as io:
             io.seek(self._pos)
             data = io.read(size - self._pos)
-        offset = 0
-        while len(data) - offset >= 4:
-            (length,) = _SIZE.unpack_from(data, offset)
-            if len(data) - offset - 4 < length:
-                break   # half written: read again when the file grows
-            payload = data[offset + 4:offset + 4 + length]
-            pos = self._pos + offset
-            index = self._index
-            offset += 4 + length
-            self._index += 1
+        base = self._pos
+        for end, payload in complete_chunks(data):
+            pos, index = self._pos, self._index
+            self._pos, self._index = base + end, index + 1
             try:
-                cycle = Cycle(index, pos, length, decode_cycle(payload))
+                cycle = Cycle(index, pos, len(payload), decode_cycle(payload))
             except DecodeError as exc:
                 err = CorruptChunk(f'cycle {index} cannot be decoded: {exc.message}',
                                    str(target), pos + 4 + (exc.offset or 0), index)
@@ -122,7 +114,6 @@ class LogFollower:
                 yield Status('error', str(err))
                 continue
             yield cycle
-        self._pos += offset
 
 
 __all__ = ['LogFollower', 'newest_log']

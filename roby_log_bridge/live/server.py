@@ -15,17 +15,16 @@ is a NewLog.
 
 import hashlib
 import socket
-import struct
 import time
 
 from ..errors import DecodeError
 from ..logfile.reader import Cycle, decode_cycle
 from ..ruby_marshal import loads
+from .framing import complete_chunks
 from .items import NewLog, Status
 
 INIT = 'log_server_connection_init'
 INIT_DONE = 'log_server_connection_init_done'
-_SIZE = struct.Struct('<I')
 
 
 class ServerSource:
@@ -75,15 +74,10 @@ class ServerSource:
                 yield Status('disconnected', 'the server closed the connection')
                 return
             buf += data
-            offset = 0
-            while len(buf) - offset >= 4:
-                (length,) = _SIZE.unpack_from(buf, offset)
-                if len(buf) - offset - 4 < length:
-                    break
-                payload = bytes(buf[offset + 4:offset + 4 + length])
-                offset += 4 + length
+            consumed = 0
+            for consumed, payload in complete_chunks(buf):
                 yield from self._chunk(payload, state)
-            del buf[:offset]
+            del buf[:consumed]
 
     def _chunk(self, payload, state):
         if not state['init']:
