@@ -4,17 +4,11 @@
 
 import json
 import shutil
-import subprocess
-import sys
 
 import pytest
 
+from mapped import cli
 from roby_log_bridge.logfile import read_index
-
-
-def cli(*args, **kw):
-    return subprocess.run([sys.executable, '-m', 'roby_log_bridge', *map(str, args)],
-                          capture_output=True, text=True, **kw)
 
 
 def test_info_json_matches_expected(scenario):

@@ -22,12 +22,8 @@ from rosbags.typesys import get_typestore, Stores
 import yaml
 
 from conftest import DATA
+from mapped import cli, echo
 from logtools import repeat_log
-
-
-def cli(*args, **kw):
-    return subprocess.run([sys.executable, '-m', 'roby_log_bridge', *map(str, args)],
-                          capture_output=True, text=True, **kw)
 
 
 def plain(msg):
@@ -43,12 +39,6 @@ def plain(msg):
     if names is None:
         return msg
     return {n: plain(getattr(msg, n)) for n in names}
-
-
-def echo(log, *extra):
-    out = cli('echo', log, *extra)
-    assert out.returncode == 0, out.stderr
-    return [json.loads(line) for line in out.stdout.splitlines()]
 
 
 def read_mcap(bag):

@@ -2,7 +2,6 @@
 
 """Live bridging: tail a log being written, Roby's log server, and rig helpers."""
 
-import json
 import os
 import pathlib
 import socket
@@ -15,6 +14,7 @@ import time
 import pytest
 
 from conftest import DATA
+from mapped import echo, per_topic
 from logtools import write_live
 from roby_log_bridge.live import LogFollower, NewLog
 from roby_log_bridge.logfile import LogReader
@@ -25,19 +25,6 @@ from roby_log_bridge.testing import RobyRig
 from rostools import Collector
 
 pytestmark = pytest.mark.ros
-
-
-def echo(log):
-    out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'echo', str(log)],
-                         capture_output=True, text=True, check=True)
-    return [json.loads(line) for line in out.stdout.splitlines()]
-
-
-def per_topic(pairs):
-    out = {}
-    for topic, msg in pairs:
-        out.setdefault(topic, []).append(msg)
-    return out
 
 
 def expected_of(*logs):

@@ -18,28 +18,16 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from conftest import DATA
+from mapped import echo, per_topic
 from rostools import Collector
 
 pytestmark = pytest.mark.ros
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def echo(log):
-    out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'echo', str(log)],
-                         capture_output=True, text=True, check=True)
-    return [json.loads(line) for line in out.stdout.splitlines()]
-
-
 def replay(log, *options, node_name=None):
     cmd = [sys.executable, '-m', 'roby_log_bridge', 'replay', str(log), *map(str, options)]
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
-def per_topic(pairs):
-    out = {}
-    for topic, msg in pairs:
-        out.setdefault(topic, []).append(msg)
-    return out
 
 
 @pytest.fixture
