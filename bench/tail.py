@@ -42,7 +42,8 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         dst = os.path.join(tmp, 'live-events.log')
         subs = Subscriptions('bench_tail', topics=['/roby/cycle'])
-        proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', dst],
+        proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', dst,
+                                 '--wait-for-subscribers', '1'],
                                 stderr=subprocess.DEVNULL)
         try:
             assert subs.wait_for_publishers()

@@ -118,9 +118,7 @@ class Subscriptions:
         """Wait until every subscribed contract topic has a matched publisher."""
         def matched():
             return all(self.node.count_publishers(t.name) >= 1 for t in self.contract)
-        ok = self.wait_until(matched, timeout)
-        time.sleep(0.3)   # discovery is seen a little before matching completes
-        return bool(ok)
+        return bool(self.wait_until(matched, timeout))
 
     def close(self):
         """Stop spinning and destroy the node."""
@@ -151,8 +149,9 @@ class RobyRig:
         """
         Subscribe, then start the bridge; return self.
 
-        A tail bridge is waited for until its publishers are discovered, so
-        that what Roby writes next is not lost to discovery.
+        The bridge is started with ``--wait-for-subscribers 1``: it reads the
+        log only once our subscriptions are matched, so nothing Roby writes
+        meanwhile is lost to discovery.
         """
         self.subs = Subscriptions(self.name, prefix=self.prefix)
         cmd = [sys.executable, '-m', 'roby_log_bridge', self.mode]
@@ -160,14 +159,11 @@ class RobyRig:
             cmd += ['--server', self.source]
         else:
             cmd.append(self.source)
-        if self.mode == 'replay' and '--wait-for-subscribers' not in self.options:
-            cmd += ['--wait-for-subscribers', '1']
+        if '--wait-for-subscribers' not in self.options:
+            cmd += ['--wait-for-subscribers', '1']   # the bridge waits for our subscriptions
         cmd += ['--prefix', self.prefix, *self.options]
         self.process = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                         text=True)
-        if self.mode == 'tail' and not self.subs.wait_for_publishers():
-            self.stop()
-            raise RuntimeError('the bridge did not come up')
         return self
 
     def stop(self):

@@ -31,12 +31,11 @@ def expected_of(*logs):
     return per_topic((m['topic'], m['msg']) for log in logs for m in echo(log))
 
 
-def tail(*args, collector=None):
-    proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', *map(str, args)],
+def tail(*args):
+    """Start a tail bridge that reads only once our subscriptions are matched."""
+    return subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', *map(str, args),
+                             '--wait-for-subscribers', '1'],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    if collector is not None:   # as a rig does: let discovery finish before Roby writes
-        assert collector.wait_for_publishers()
-    return proc
 
 
 def stop(proc):
@@ -80,7 +79,7 @@ def test_follower_never_yields_a_partial_cycle(tmp_path):
 def test_tail_publishes_a_growing_log_once(collector, scenario, tmp_path):
     dst = tmp_path / 'run.log'
     expected = expected_of(scenario['log'])
-    proc = tail(dst, collector=collector)
+    proc = tail(dst)
     try:
         write_live(scenario['log'], dst, pace=0.01)
         assert collector.wait_for(total(expected), timeout=30)
@@ -93,7 +92,7 @@ def test_tail_publishes_a_growing_log_once(collector, scenario, tmp_path):
 def test_truncation_and_a_new_log_in_the_directory(collector, tmp_path):
     first, second, third = (DATA / n / f'{n}.log' for n in ('basic', 'events', 'failure'))
     log = tmp_path / 'roby-events.log'
-    proc = tail(tmp_path, collector=collector)
+    proc = tail(tmp_path)
     try:
         write_live(first, log, pace=0.005)
         assert collector.wait_for(total(expected_of(first)), timeout=30)
@@ -156,7 +155,7 @@ def test_server_mode_reassembles_and_reconnects(collector):
     ends = [c.pos + 4 + c.size for c in LogReader(log).cycles()]
     data = log.read_bytes()
     server = RobyLogServer(log)
-    proc = tail('--server', f'127.0.0.1:{server.port}', collector=collector)
+    proc = tail('--server', f'127.0.0.1:{server.port}')
     try:
         client = server.accept_and_send_initial(ends[5])
         for a, b in zip(ends[5:10], ends[6:11]):   # live appends, in pieces too

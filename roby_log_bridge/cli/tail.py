@@ -17,6 +17,8 @@ def add_parser(subparsers):
                    help="connect to Roby's log server (default port 20200)")
     p.add_argument('--prefix', default='/roby', help='topic prefix (default /roby)')
     p.add_argument('--topics', nargs='+', metavar='T', help='only these topics')
+    p.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+                   help='wait for N subscribers on <prefix>/events before reading')
     p.set_defaults(run=run)
 
 
@@ -27,7 +29,8 @@ def ros_arguments(args):
         server += ':20200'
     out = ['--ros-args', '-p', f'path:={_yaml_string(args.path)}',
            '-p', f'server:={_yaml_string(server)}',
-           '-p', f'topic_prefix:={_yaml_string(args.prefix)}']
+           '-p', f'topic_prefix:={_yaml_string(args.prefix)}',
+           '-p', f'wait_for_subscribers:={args.wait_for_subscribers}']
     if args.topics:
         out += ['-p', 'topics:=[' + ','.join(_yaml_string(t) for t in args.topics) + ']']
     return out

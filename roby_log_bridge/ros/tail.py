@@ -12,7 +12,7 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rcl_interfaces.msg import FloatingPointRange, ParameterType
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterType
 from rclpy.node import Node
 
 from ..live import LogFollower, NewLog, ServerSource, Status
@@ -35,6 +35,11 @@ PARAMETERS = (
         'longest wait between two looks at the file (inotify wakes up earlier)',
         ParameterType.PARAMETER_DOUBLE,
         floating_point_range=[FloatingPointRange(from_value=0.001, to_value=10.0)])),
+    ('wait_for_subscribers', 0, descriptor(
+        'before reading, wait for this many subscribers on <prefix>/events (nothing '
+        'is lost meanwhile: the log is read from its start)',
+        ParameterType.PARAMETER_INTEGER,
+        integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)])),
 ) + CONTRACT_PARAMETERS
 
 
@@ -58,6 +63,7 @@ class TailNode(Node):
         p = declare_parameters(self, PARAMETERS)
         self.source = make_source(p['path'], p['server'], p['poll_period'])
         self.source_name = p['server'] or p['path']
+        self.wait_for = p['wait_for_subscribers']
         self.contract = contract_of(p)
         self.out = ContractPublishers(self, self.contract)
         self.exit_code = 0
@@ -77,6 +83,10 @@ class TailNode(Node):
 
     def _follow(self):
         mapper = Mapper(self.contract)
+        if self.wait_for and 'events' in self.contract:
+            self.state = 'waiting for subscribers'
+            while not self._stop and self.out.subscribers('events') < self.wait_for:
+                time.sleep(0.02)
         try:
             for item in self.source.items(lambda: self._stop):
                 if isinstance(item, Cycle):
