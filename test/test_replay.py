@@ -2,6 +2,8 @@
 
 """The replay node, with real rclpy and DDS on loopback: a subscriber in this process."""
 
+import contextlib
+import gc
 import json
 import os
 import pathlib
@@ -48,12 +50,29 @@ def test_rate0_delivers_exactly_what_echo_prints(collector, scenario):
     assert got == per_topic((m['topic'], m['msg']) for m in expected)
 
 
+@contextlib.contextmanager
+def no_gc_pauses():
+    """
+    Keep this (observing) process's garbage collector out of a timed window.
+
+    By the replay tests, pytest holds a large heap; a full collection in the
+    subscriber's process would delay reception and be blamed on the bridge.
+    """
+    gc.collect()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
+
+
 def duration_at(collector, log, rate):
     expected = echo(log)
-    proc = replay(log, '--rate', rate, '--wait-for-subscribers', 1)
-    proc.communicate(timeout=120)
-    assert proc.returncode == 0
-    assert collector.wait_for(len(expected), timeout=30)
+    with no_gc_pauses():
+        proc = replay(log, '--rate', rate, '--wait-for-subscribers', 1)
+        proc.communicate(timeout=120)
+        assert proc.returncode == 0
+        assert collector.wait_for(len(expected), timeout=30)
     times = collector.times()
     log_span = (expected[-1]['stamp_ns'] - expected[0]['stamp_ns']) / 1e9
     return max(times) - min(times), log_span
