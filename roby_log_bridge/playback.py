@@ -178,6 +178,7 @@ class Player:
         self.lag_samples = lag_samples
         self.state = PlayerState()
         self._stop = threading.Event()
+        self._stop_producer = False
 
     def stop(self):
         """Ask the player to finish now (this also wakes it up)."""
@@ -202,8 +203,7 @@ class Player:
     def _play_once(self):
         """Play the log once; a producer thread prepares cycles ahead of time."""
         ahead = queue.Queue(maxsize=self.LOOKAHEAD)
-        done = threading.Event()   # this pass is over: the producer stops too
-        producer = threading.Thread(target=self._produce, args=(ahead, done), daemon=True,
+        producer = threading.Thread(target=self._produce, args=(ahead,), daemon=True,
                                     name='roby-playback-prepare')
         producer.start()
         state = self.state
@@ -228,15 +228,16 @@ class Player:
                         self.lag_samples.append(state.last_lag)
                 state.cycles += 1
         finally:
-            done.set()
+            self._stop_producer = True
             while producer.is_alive():   # unblock a producer waiting on a full queue
                 try:
                     ahead.get_nowait()
                 except queue.Empty:
                     producer.join(timeout=0.05)
 
-    def _produce(self, ahead, done):
+    def _produce(self, ahead):
         """Decode, map and prepare cycles into ``ahead`` (bounded: memory stays flat)."""
+        self._stop_producer = False
         mapper = Mapper(self.contract)
         start = None
         prepare = self.prepare
@@ -249,14 +250,14 @@ class Player:
                     start = first = self.state.origin_ns + self.start_offset_ns
                 ready = [(m, prepare(m) if prepare else m) for m in outs
                          if m.stamp_ns >= start]
-                if not self._put(ahead, done, (first, ready)):
+                if not self._put(ahead, (first, ready)):
                     return
-            self._put(ahead, done, _END)
+            self._put(ahead, _END)
         except BaseException as exc:  # noqa: BLE001 - handed to the playing thread
-            self._put(ahead, done, exc)
+            self._put(ahead, exc)
 
-    def _put(self, ahead, done, item):
-        while not (self._stop.is_set() or done.is_set()):
+    def _put(self, ahead, item):
+        while not (self._stop.is_set() or self._stop_producer):
             try:
                 ahead.put(item, timeout=0.1)
                 return True
