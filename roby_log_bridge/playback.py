@@ -11,7 +11,6 @@ over both.
 """
 
 from dataclasses import dataclass
-import queue
 import threading
 import time
 
@@ -154,16 +153,10 @@ class Player:
     """
     Plays one log through a contract into ``publish``.
 
-    A producer thread decodes, maps and prepares up to ``LOOKAHEAD`` cycles
-    ahead, so that a cycle's processing does not delay its messages (Roby's
-    cycles follow each other with no idle time in between).
-
     ``prepare(OutMessage)``, if given, is applied to a whole cycle's messages
     before waiting for the first one is due (the node builds its ROS messages
     there), and ``publish`` then gets what it returned.
     """
-
-    LOOKAHEAD = 2
 
     def __init__(self, path, contract, clock, publish, loop=False, start_offset=0.0,
                  on_loop=None, lag_samples=None, prepare=None):
@@ -178,7 +171,6 @@ class Player:
         self.lag_samples = lag_samples
         self.state = PlayerState()
         self._stop = threading.Event()
-        self._stop_producer = False
 
     def stop(self):
         """Ask the player to finish now (this also wakes it up)."""
@@ -201,69 +193,25 @@ class Player:
             self.state.finished = True
 
     def _play_once(self):
-        """Play the log once; a producer thread prepares cycles ahead of time."""
-        ahead = queue.Queue(maxsize=self.LOOKAHEAD)
-        producer = threading.Thread(target=self._produce, args=(ahead,), daemon=True,
-                                    name='roby-playback-prepare')
-        producer.start()
-        state = self.state
-        try:
-            while True:
-                item = ahead.get()
-                if item is _END:
-                    return True
-                if isinstance(item, BaseException):
-                    raise item
-                start, ready = item
-                if start is not None:   # the first cycle of this pass
-                    self.clock.start(start)
-                for m, prepared in ready:
-                    if not self.clock.wait_until(m.stamp_ns) or self._stop.is_set():
-                        return False
-                    self.publish(prepared)
-                    state.published += 1
-                    state.position_ns = m.stamp_ns
-                    state.last_lag = self.clock.lateness(m.stamp_ns)
-                    if self.lag_samples is not None:
-                        self.lag_samples.append(state.last_lag)
-                state.cycles += 1
-        finally:
-            self._stop_producer = True
-            while producer.is_alive():   # unblock a producer waiting on a full queue
-                try:
-                    ahead.get_nowait()
-                except queue.Empty:
-                    producer.join(timeout=0.05)
-
-    def _produce(self, ahead):
-        """Decode, map and prepare cycles into ``ahead`` (bounded: memory stays flat)."""
-        self._stop_producer = False
         mapper = Mapper(self.contract)
         start = None
-        prepare = self.prepare
-        try:
-            for cycle in LogReader(self.path).cycles():
-                outs = mapper.map_cycle(cycle)
-                first = None
-                if start is None and cycle.messages:
-                    self.state.origin_ns = cycle.messages[0].stamp_ns
-                    start = first = self.state.origin_ns + self.start_offset_ns
-                ready = [(m, prepare(m) if prepare else m) for m in outs
-                         if m.stamp_ns >= start]
-                if not self._put(ahead, (first, ready)):
-                    return
-            self._put(ahead, _END)
-        except BaseException as exc:  # noqa: BLE001 - handed to the playing thread
-            self._put(ahead, exc)
-
-    def _put(self, ahead, item):
-        while not (self._stop.is_set() or self._stop_producer):
-            try:
-                ahead.put(item, timeout=0.1)
-                return True
-            except queue.Full:
-                continue
-        return False
-
-
-_END = object()
+        state = self.state
+        for cycle in LogReader(self.path).cycles():
+            outs = mapper.map_cycle(cycle)
+            if start is None and cycle.messages:
+                state.origin_ns = cycle.messages[0].stamp_ns
+                start = state.origin_ns + self.start_offset_ns
+                self.clock.start(start)
+            prepare = self.prepare
+            ready = [(m, prepare(m) if prepare else m) for m in outs if m.stamp_ns >= start]
+            for m, item in ready:
+                if not self.clock.wait_until(m.stamp_ns) or self._stop.is_set():
+                    return False
+                self.publish(item)
+                state.published += 1
+                state.position_ns = m.stamp_ns
+                state.last_lag = self.clock.lateness(m.stamp_ns)
+                if self.lag_samples is not None:
+                    self.lag_samples.append(state.last_lag)
+            state.cycles += 1
+        return True
