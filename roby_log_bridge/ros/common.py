@@ -74,6 +74,20 @@ class ContractPublishers:
             return 0
         return self.pubs[self.contract[key].name].get_subscription_count()
 
+    def ready(self, node, key, count):
+        """
+        Tell whether subscribers are matched enough to start publishing.
+
+        That is: ``count`` subscribers matched on the topic ``key``, and on
+        every topic each subscriber that discovery has seen matched too.
+        Matching follows discovery: publishing before it completes would lose
+        the first messages of the topics a subscriber is still being matched on.
+        """
+        if self.subscribers(key) < count:
+            return False
+        return all(pub.get_subscription_count() >= node.count_subscribers(name)
+                   for name, pub in self.pubs.items())
+
     def wait_for_all_acked(self, seconds=5.0):
         """Wait until subscribers acknowledged everything (end of playback)."""
         for pub in self.pubs.values():

@@ -93,7 +93,7 @@ class ReplayNode(Node):
 
     def _maybe_start(self):
         if self.wait_for and 'events' in self.contract \
-                and self.out.subscribers('events') < self.wait_for:
+                and not self.out.ready(self, 'events', self.wait_for):
             return
         self._waiting.cancel()
         self._thread = threading.Thread(target=self._play, name='roby-replay', daemon=True)

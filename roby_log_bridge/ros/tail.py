@@ -85,7 +85,7 @@ class TailNode(Node):
         mapper = Mapper(self.contract)
         if self.wait_for and 'events' in self.contract:
             self.state = 'waiting for subscribers'
-            while not self._stop and self.out.subscribers('events') < self.wait_for:
+            while not self._stop and not self.out.ready(self, 'events', self.wait_for):
                 time.sleep(0.02)
         try:
             for item in self.source.items(lambda: self._stop):
