@@ -112,6 +112,97 @@ def _encode_wrapped(value, encoding):
     return None
 
 
+def split_encoding(ivars):
+    """Pop a String's encoding ivars (``E``, ``encoding``): (encoding name, rest)."""
+    encoding = None
+    if 'E' in ivars:
+        flag = ivars.pop('E')
+        encoding = 'UTF-8' if flag is True else 'US-ASCII'
+    if 'encoding' in ivars:
+        encoding = _text(ivars.pop('encoding'))
+    return encoding, ivars
+
+
+def string_value(raw, ivars):
+    """Return a String from its bytes and ivars (encoding, maybe others)."""
+    encoding, extra = split_encoding(ivars)
+    value = make_string(raw, encoding)
+    return WithIvars(value, extra) if extra else value
+
+
+def symbol_value(raw, ivars):
+    """Return a Symbol from its bytes and ivars (its encoding; others dropped, as Ruby)."""
+    encoding = split_encoding(ivars)[0]
+    if encoding is None:
+        return Symbol(raw.decode('latin-1'))
+    text = make_string(raw, encoding)
+    return Symbol(raw.decode('latin-1') if isinstance(text, bytes) else text)
+
+
+def regexp_value(raw, options, ivars):
+    """Return a Regexp from its source bytes, option flags and ivars."""
+    encoding, extra = split_encoding(ivars)
+    obj = RubyRegexp(make_string(raw, encoding), options)
+    return WithIvars(obj, extra) if extra else obj
+
+
+def wrap_ivars(inner, ivars):
+    """Return a value read under ``I`` other than a String, Symbol or Regexp."""
+    encoding, extra = split_encoding(ivars)
+    outer = _encode_wrapped(inner, encoding)
+    if outer is not None:
+        return WithIvars(outer, extra) if extra else outer
+    if encoding is not None:
+        if encoding in ('UTF-8', 'US-ASCII'):
+            extra['E'] = encoding == 'UTF-8'
+        else:
+            extra['encoding'] = encoding
+    return WithIvars(inner, extra)
+
+
+def extend(module, value):
+    """Return ``value`` extended with ``module`` (type ``e``, possibly repeated)."""
+    if isinstance(value, Extended):
+        return Extended([module] + value.modules, value.value)
+    return Extended([module], value)
+
+
+def user_marshal_value(name, value, factories):
+    """Return a ``U`` object: a Rational, a registered class, or a generic one."""
+    if name == 'Rational' and isinstance(value, list) and len(value) == 2 \
+            and all(type(x) is int for x in value) and value[1] != 0:
+        return Fraction(value[0], value[1])
+    make = factories.get(name)
+    return make(value) if make else RubyUserMarshal(name, value)
+
+
+def core_object(name, ivars):
+    """Return an ``o`` object of a core class (Range, Set) or a generic one."""
+    if name == 'Range' and set(ivars) == {'begin', 'end', 'excl'}:
+        return RubyRange(ivars['begin'], ivars['end'], bool(ivars['excl']))
+    h = ivars.get('@hash')
+    if name == 'Set' and len(ivars) == 1 and isinstance(h, dict):
+        return RubySet(k.value if isinstance(k, DistinctKey) else k for k in h)
+    return RubyObject(name, ivars)
+
+
+def parse_float(raw):
+    """Return the Float of a ``f`` payload; ValueError if it is not one."""
+    text = raw.split(b'\0', 1)[0]
+    if text == b'nan':
+        return float('nan')
+    if text == b'inf':
+        return float('inf')
+    if text == b'-inf':
+        return float('-inf')
+    if b'_' not in text:
+        try:
+            return float(text)
+        except ValueError:
+            pass
+    raise ValueError(f'invalid float {text!r}')
+
+
 def make_time(payload, ivars):
     """Decode the 8-byte payload of Time#_dump plus its ivars."""
     if len(payload) != 8:
@@ -142,6 +233,11 @@ def make_time(payload, ivars):
 def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH):
     """Decode one Marshal dump (bytes) and return its value."""
     return _load(bytes(data), registry or _EMPTY_REGISTRY, max_depth, 0)
+
+
+def nested_loader(registry, max_depth, depth):
+    """Return a loader of nested Marshal data (a ``_dump`` payload) at ``depth``."""
+    return lambda payload: _load(bytes(payload), registry, max_depth, depth)
 
 
 def _load(data, registry, max_depth, base_depth):
@@ -249,16 +345,7 @@ class _Decoder:
             raw = r_bytes()
             idx = len(symbols)
             symbols.append(None)
-            encoding = None
-            if has_ivars:
-                encoding, _ = r_encoding_ivars(depth)
-            if encoding is None:
-                text = raw.decode('latin-1')
-            else:
-                text = make_string(raw, encoding)
-                if isinstance(text, bytes):
-                    text = raw.decode('latin-1')
-            sym = Symbol(text)
+            sym = symbol_value(raw, r_ivars(depth) if has_ivars else {})
             symbols[idx] = sym
             return sym
 
@@ -289,25 +376,9 @@ class _Decoder:
             objs[idx] = obj
             return obj
 
-        def r_encoding_ivars(depth):
-            """Read String ivars: return (encoding name, other ivars)."""
-            ivars = r_ivars(depth)
-            encoding = None
-            if 'E' in ivars:
-                flag = ivars.pop('E')
-                encoding = 'UTF-8' if flag is True else 'US-ASCII'
-            if 'encoding' in ivars:
-                encoding = _text(ivars.pop('encoding'))
-            return encoding, ivars
-
         def check_depth(depth):
             if depth > max_depth:
                 fail(f'nesting deeper than {max_depth} levels')
-
-        def load_nested(payload):
-            return _load(payload, registry, max_depth, depth_now[0] + 1)
-
-        depth_now = [self.base_depth]
 
         def r_object(depth):  # noqa: C901
             nonlocal pos
@@ -562,7 +633,10 @@ class _Decoder:
                 return r_userdef(depth + 1, False)
             if c == 0x66:  # f float
                 raw = r_bytes()
-                v = parse_float(raw)
+                try:
+                    v = parse_float(raw)
+                except ValueError as exc:
+                    fail(str(exc))
                 append_obj(v)
                 return v
             if c == 0x55:  # U marshal_dump
@@ -572,13 +646,7 @@ class _Decoder:
                 idx = len(objs)
                 append_obj(_PENDING)
                 value = r_object(depth)
-                if name == 'Rational' and isinstance(value, list) \
-                        and len(value) == 2 and all(type(x) is int for x in value) \
-                        and value[1] != 0:
-                    obj = Fraction(value[0], value[1])
-                else:
-                    make = registry.user_marshal.get(name)
-                    obj = make(value) if make else RubyUserMarshal(name, value)
+                obj = user_marshal_value(name, value, registry.user_marshal)
                 objs[idx] = obj
                 return obj
             if c == 0x63 or c == 0x6D or c == 0x4D:  # c m M
@@ -612,9 +680,7 @@ class _Decoder:
                 return r_regexp(False, depth)
             if c == 0x65:  # e extended
                 module = r_symbol()
-                return wrap_next(depth, lambda v: (
-                    Extended([module] + v.modules, v.value)
-                    if isinstance(v, Extended) else Extended([module], v)))
+                return wrap_next(depth, lambda v: extend(module, v))
             if c == 0x43:  # C user class
                 name = r_symbol()
                 return wrap_next(depth, lambda v: UserClass(name, v))
@@ -648,10 +714,7 @@ class _Decoder:
                 raw = r_bytes()
                 idx = len(objs)
                 append_obj(raw)
-                encoding, extra = r_encoding_ivars(depth)
-                value = make_string(raw, encoding)
-                if extra:
-                    value = WithIvars(value, extra)
+                value = string_value(raw, r_ivars(depth))
                 objs[idx] = value
                 return value
             if t == 0x75:
@@ -665,18 +728,7 @@ class _Decoder:
                 return r_regexp(True, depth)
             idx = len(objs)
             inner = r_object(depth)
-            encoding, extra = r_encoding_ivars(depth)
-            outer = _encode_wrapped(inner, encoding)
-            if outer is not None:
-                if extra:
-                    outer = WithIvars(outer, extra)
-            else:
-                if encoding is not None:
-                    extra['E' if encoding in ('UTF-8', 'US-ASCII')
-                          else 'encoding'] = (
-                        encoding == 'UTF-8' if encoding in ('UTF-8', 'US-ASCII')
-                        else encoding)
-                outer = WithIvars(inner, extra)
+            outer = wrap_ivars(inner, r_ivars(depth))
             if idx < len(objs) and objs[idx] is inner:
                 objs[idx] = outer
             return outer
@@ -688,10 +740,7 @@ class _Decoder:
             pos += 1
             idx = len(objs)
             append_obj(_PENDING)
-            encoding, extra = r_encoding_ivars(depth) if has_ivars else (None, {})
-            obj = RubyRegexp(make_string(raw, encoding), options)
-            if extra:
-                obj = WithIvars(obj, extra)
+            obj = regexp_value(raw, options, r_ivars(depth) if has_ivars else {})
             objs[idx] = obj
             return obj
 
@@ -707,34 +756,9 @@ class _Decoder:
                 if make is None:
                     obj = RubyUserDefined(name, payload, ivars)
                 else:
-                    depth_now[0] = self.base_depth + depth
-                    obj = make(payload, ivars, load_nested)
+                    obj = make(payload, ivars, nested_loader(registry, max_depth, depth + 1))
             append_obj(obj)
             return obj
-
-        def core_object(name, ivars):
-            if name == 'Range' and set(ivars) == {'begin', 'end', 'excl'}:
-                return RubyRange(ivars['begin'], ivars['end'], bool(ivars['excl']))
-            h = ivars.get('@hash')
-            if name == 'Set' and len(ivars) == 1 and isinstance(h, dict):
-                return RubySet(k.value if isinstance(k, DistinctKey) else k
-                               for k in h)
-            return RubyObject(name, ivars)
-
-        def parse_float(raw):
-            text = raw.split(b'\0', 1)[0]
-            if text == b'nan':
-                return float('nan')
-            if text == b'inf':
-                return float('inf')
-            if text == b'-inf':
-                return float('-inf')
-            if b'_' in text:
-                fail(f'invalid float {text!r}')
-            try:
-                return float(text)
-            except ValueError:
-                fail(f'invalid float {text!r}')
 
         if n < 2:
             fail('data too short for a Marshal header')
