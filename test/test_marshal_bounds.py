@@ -5,11 +5,17 @@
 import pytest
 
 from roby_log_bridge.errors import DecodeError
-from roby_log_bridge.ruby_marshal import DEFAULT_MAX_DEPTH, dumps, loads
+from roby_log_bridge.ruby_marshal import DEFAULT_MAX_DEPTH, dumps, IMPLEMENTATIONS, make_loads
 from roby_log_bridge.ruby_marshal.types import Symbol
 
 
-def test_length_larger_than_data_is_refused_without_allocating():
+@pytest.fixture(params=IMPLEMENTATIONS)
+def loads(request):
+    """Each test runs with the compiled decoder and with the pure-Python one."""
+    return make_loads(implementation=request.param)
+
+
+def test_length_larger_than_data_is_refused_without_allocating(loads):
     # a String claiming 2**31 bytes, and an Array claiming 2**30 elements
     with pytest.raises(DecodeError, match='exceeds'):
         loads(b'\x04\x08"\x04\x00\x00\x00\x80abc')
@@ -17,7 +23,7 @@ def test_length_larger_than_data_is_refused_without_allocating():
         loads(b'\x04\x08[\x04\x00\x00\x00\x40i\x06')
 
 
-def test_deep_nesting_is_refused():
+def test_deep_nesting_is_refused(loads):
     deep = b'\x04\x08' + b'[\x06' * (DEFAULT_MAX_DEPTH + 5) + b'0'
     with pytest.raises(DecodeError, match='nesting deeper'):
         loads(deep)
@@ -35,12 +41,12 @@ def test_deep_nesting_is_refused():
     (b'\x04\x08i\x06i\x06', 'bytes left after'),
     (b'\x04\x08f\x081_0', 'invalid float'),
 ])
-def test_malformed_data_raises_decode_error(data, message):
+def test_malformed_data_raises_decode_error(loads, data, message):
     with pytest.raises(DecodeError, match=message):
         loads(data)
 
 
-def test_unknown_class_is_generic_and_nothing_runs():
+def test_unknown_class_is_generic_and_nothing_runs(loads):
     # an object of a class we do not know: decoded as data, never instantiated
     data = b'\x04\x08o:\x11Kernel::Evil\x06:\x09@cmdI"\x0brm -rf\x06:\x06ET'
     obj = loads(data)
@@ -48,7 +54,7 @@ def test_unknown_class_is_generic_and_nothing_runs():
     assert obj.ivars == {'@cmd': 'rm -rf'}
 
 
-def test_encoder_round_trip():
+def test_encoder_round_trip(loads):
     value = {Symbol('a'): [1, -1, 122, 123, -124, 2**40, -(2**70), 1.5, -0.0, None,
                            True, 'é', b'\x00\xff', Symbol('a')], 'k': {Symbol('b'): 0}}
     assert loads(dumps(value)) == value

@@ -11,7 +11,7 @@ import pytest
 from conftest import DATA, ORACLE, SCENARIOS
 from roby_log_bridge.canonical import to_canonical
 from roby_log_bridge.droby import REGISTRY
-from roby_log_bridge.ruby_marshal import loads
+from roby_log_bridge.ruby_marshal import IMPLEMENTATIONS, make_loads
 from strict import first_difference
 
 
@@ -35,16 +35,19 @@ def ruby_canonical(ruby, path, offset, classes=None):
     return [json.loads(line) for line in out.stdout.splitlines()]
 
 
-def ours(chunk):
-    return json.loads(json.dumps(to_canonical(loads(chunk, REGISTRY))))
+def ours(chunk, loads):
+    return json.loads(json.dumps(to_canonical(loads(chunk))))
 
 
 def assert_all_equal(expected, chunk_list):
+    """Both decoders, the compiled one and the pure-Python one, must give Ruby's values."""
     assert len(expected) == len(chunk_list)
-    diffs = [(i, first_difference(e, ours(c)))
-             for i, (e, c) in enumerate(zip(expected, chunk_list))]
-    diffs = [d for d in diffs if d[1]]
-    assert not diffs, f'{len(diffs)} chunks differ, first: {diffs[0]}'
+    for implementation in IMPLEMENTATIONS:
+        loads = make_loads(REGISTRY, implementation=implementation)
+        diffs = [(i, first_difference(e, ours(c, loads)))
+                 for i, (e, c) in enumerate(zip(expected, chunk_list))]
+        diffs = [d for d in diffs if d[1]]
+        assert not diffs, f'{implementation}: {len(diffs)} chunks differ, first: {diffs[0]}'
 
 
 @pytest.mark.parametrize('name', SCENARIOS)
@@ -67,7 +70,8 @@ def test_stress_corpus_covers_every_type(ruby, tmp_path):
     """The generated corpus must really contain each Marshal type it claims to."""
     corpus = tmp_path / 'stress.bin'
     subprocess.run([ruby, str(ORACLE / 'stress.rb'), str(corpus), '1500', '1'], check=True)
-    text = json.dumps([ours(c) for c in chunks(corpus, 0)])
+    loads = make_loads(REGISTRY, implementation='python')
+    text = json.dumps([ours(c, loads) for c in chunks(corpus, 0)])
     for tag in ('"_sym"', '"_str"', '"_bytes_hex"', '"_hash"', '"default"', '"_set"',
                 '"_time"', '"subsec"', '"_range"', '"_rational"', '"_regexp"',
                 '"_module"', '"_object"', '"_struct"', '"_usermarshal"', '"_extended"',

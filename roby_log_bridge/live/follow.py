@@ -15,7 +15,7 @@ import os
 import pathlib
 
 from ..errors import CorruptChunk, DecodeError, RobyLogError, TruncatedLog
-from ..logfile.reader import Cycle, decode_cycle, PROLOGUE_SIZE, read_header
+from ..logfile.reader import Cycle, cycle_decoder, PROLOGUE_SIZE, read_header
 from .framing import complete_chunks
 from .items import NewLog, Status
 from .watch import DirectoryWatch
@@ -37,6 +37,7 @@ class LogFollower:
         self.watch = DirectoryWatch(self.path if self.directory_mode else self.path.parent,
                                     use_inotify)
         self.errors = []
+        self._decode = cycle_decoder()
         self._file = None
         self._ident = None
         self._pos = None
@@ -106,7 +107,7 @@ class LogFollower:
             pos, index = self._pos, self._index
             self._pos, self._index = base + end, index + 1
             try:
-                cycle = Cycle(index, pos, len(payload), decode_cycle(payload))
+                cycle = Cycle(index, pos, len(payload), self._decode(payload))
             except DecodeError as exc:
                 err = CorruptChunk(f'cycle {index} cannot be decoded: {exc.message}',
                                    str(target), pos + 4 + (exc.offset or 0), index)

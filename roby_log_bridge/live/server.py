@@ -18,7 +18,7 @@ import socket
 import time
 
 from ..errors import DecodeError
-from ..logfile.reader import Cycle, decode_cycle
+from ..logfile.reader import Cycle, cycle_decoder
 from ..ruby_marshal import loads
 from .framing import complete_chunks
 from .items import NewLog, Status
@@ -36,6 +36,7 @@ class ServerSource:
         self.backoff = backoff
         self.timeout = timeout
         self.errors = []
+        self._decode = cycle_decoder()
         self._log_key = None
         self._seen = 0
 
@@ -103,7 +104,7 @@ class ServerSource:
         if index < self._seen:
             return   # sent again after a reconnection
         try:
-            cycle = Cycle(index, None, len(payload), decode_cycle(payload))
+            cycle = Cycle(index, None, len(payload), self._decode(payload))
         except DecodeError as exc:
             self.errors.append(exc)
             yield Status('error', f'cycle {index} cannot be decoded: {exc.message}')

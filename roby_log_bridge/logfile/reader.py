@@ -18,7 +18,7 @@ from ..errors import (
     CorruptChunk, DecodeError, NotARobyLog, RobyLogError, TruncatedLog,
     UnsupportedVersion,
 )
-from ..ruby_marshal import loads
+from ..ruby_marshal import loads, make_loads
 
 MAGIC = b'ROBYLOG'
 FORMAT_VERSION = 5
@@ -56,9 +56,14 @@ class Cycle:
     messages: list
 
 
-def decode_cycle(payload, registry=REGISTRY):
-    """Decode one cycle chunk into its list of Messages."""
-    value = loads(payload, registry)
+def cycle_decoder(registry=REGISTRY):
+    """Return ``decode(payload)``: one cycle chunk into its list of Messages."""
+    loads_chunk = make_loads(registry)
+    return lambda payload: messages_of(loads_chunk(payload))
+
+
+def messages_of(value):
+    """Check a decoded cycle chunk and return its list of Messages."""
     if not isinstance(value, list) or len(value) % 4:
         raise DecodeError('chunk is not a flat array of name, sec, usec, args')
     messages = []
@@ -82,6 +87,7 @@ class LogReader:
     def __init__(self, path, registry=REGISTRY, skip_corrupt=False):
         self.path = os.fspath(path)
         self.registry = registry
+        self._decode = cycle_decoder(registry)
         self.skip_corrupt = skip_corrupt
         self.errors = []
         try:
@@ -132,7 +138,7 @@ class LogReader:
         """Yield every complete cycle, decoded, in file order."""
         for index, pos, payload in self.chunks(start_pos, start_index):
             try:
-                messages = decode_cycle(payload, self.registry)
+                messages = self._decode(payload)
             except DecodeError as exc:
                 err = CorruptChunk(f'cycle {index} cannot be decoded: {exc.message}',
                                    self.path, pos + 4 + (exc.offset or 0), index)

@@ -1,8 +1,45 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""Ruby Marshal 4.8: decoding (``loads``) and encoding (``dumps``)."""
+"""
+Ruby Marshal 4.8: decoding (``loads``, ``make_loads``) and encoding (``dumps``).
 
-from .decoder import ClassRegistry, DEFAULT_MAX_DEPTH, loads
+Two decoders give the same objects: the compiled one (``compiled.py``), used
+when it was built, and the pure-Python one (``decoder.py``), the fallback.
+``ROBY_LOG_BRIDGE_DECODER=python`` (or ``c``) forces one of them.
+"""
+
+import os
+
+from . import compiled, decoder
+from .decoder import ClassRegistry, DEFAULT_MAX_DEPTH
 from .encoder import dumps
 
-__all__ = ['ClassRegistry', 'DEFAULT_MAX_DEPTH', 'dumps', 'loads']
+IMPLEMENTATIONS = ('c', 'python')
+_EMPTY_REGISTRY = ClassRegistry()
+
+
+def default_implementation():
+    """Return the decoder to use: the environment's choice, else the fastest built."""
+    chosen = os.environ.get('ROBY_LOG_BRIDGE_DECODER')
+    if chosen:
+        if chosen not in IMPLEMENTATIONS:
+            raise ValueError(f'ROBY_LOG_BRIDGE_DECODER={chosen!r}: expected c or python')
+        return chosen
+    return 'c' if compiled.AVAILABLE else 'python'
+
+
+def make_loads(registry=None, max_depth=DEFAULT_MAX_DEPTH, implementation=None):
+    """Return ``loads(data)`` for many dumps decoded with one registry."""
+    registry = registry or _EMPTY_REGISTRY
+    if (implementation or default_implementation()) == 'c':
+        return compiled.make_loads(registry, max_depth)
+    return lambda data: decoder.loads(data, registry, max_depth)
+
+
+def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH):
+    """Decode one Marshal dump (bytes) and return its value."""
+    return make_loads(registry, max_depth)(data)
+
+
+__all__ = ['ClassRegistry', 'DEFAULT_MAX_DEPTH', 'IMPLEMENTATIONS', 'default_implementation',
+           'dumps', 'loads', 'make_loads']

@@ -53,7 +53,7 @@ class _Pending:
     __slots__ = ()
 
 
-_PENDING = _Pending()
+PENDING = _Pending()
 _EMPTY_REGISTRY = ClassRegistry()
 
 
@@ -88,7 +88,7 @@ def make_string(raw, encoding):
         return EncodedBytes(raw, encoding)
 
 
-def _ruby_key(h, key):
+def ruby_key(h, key):
     """
     Key under which to store ``key``, already equal to a key of ``h``.
 
@@ -252,7 +252,7 @@ def _load(data, registry, max_depth, base_depth):
     except RecursionError:
         raise DecodeError('nesting exceeds the recursion limit',
                           offset=decoder.pos) from None
-    except (ValueError, TypeError, OverflowError) as exc:
+    except (ValueError, TypeError, OverflowError, ZeroDivisionError) as exc:
         raise DecodeError(f'invalid Marshal data: {exc}',
                           offset=decoder.pos) from None
 
@@ -370,7 +370,7 @@ class _Decoder:
                 r_ivars_counted(r_long(), depth, obj.ivars)
                 return obj
             idx = len(objs)
-            append_obj(_PENDING)
+            append_obj(PENDING)
             ivars = r_ivars(depth)
             obj = make(ivars) if make else core_object(name, ivars)
             objs[idx] = obj
@@ -410,7 +410,7 @@ class _Decoder:
                 if not 0 <= i < len(objs):
                     fail(f'object link {i} to an undefined object')
                 obj = objs[i]
-                if obj is _PENDING:
+                if obj is PENDING:
                     fail(f'object link {i} into an object still being decoded')
                 return obj
             if c == 0x6C:  # l bignum
@@ -448,7 +448,7 @@ class _Decoder:
                     return r_plain_object(name, depth)
                 order, make = spec
                 idx = len(objs)
-                append_obj(_PENDING)
+                append_obj(PENDING)
                 count = data[pos]
                 if 4 < count < 128:
                     pos += 1
@@ -508,7 +508,7 @@ class _Decoder:
                             add(x)
                             pos = end
                         elif t == 0x40:
-                            if x >= len(objs) or objs[x] is _PENDING:
+                            if x >= len(objs) or objs[x] is PENDING:
                                 add(r_object(depth))
                             else:
                                 add(objs[x])
@@ -586,7 +586,7 @@ class _Decoder:
                             add(x)
                             pos = end
                         elif t == 0x40:
-                            if x >= len(objs) or objs[x] is _PENDING:
+                            if x >= len(objs) or objs[x] is PENDING:
                                 add(r_object(depth))
                             else:
                                 add(objs[x])
@@ -616,7 +616,7 @@ class _Decoder:
                     value = r_object(depth)
                     try:
                         if key in h:
-                            key = _ruby_key(h, key)
+                            key = ruby_key(h, key)
                     except TypeError:
                         key = DistinctKey(key)
                     h[key] = value
@@ -644,7 +644,7 @@ class _Decoder:
                 depth += 1
                 check_depth(depth)
                 idx = len(objs)
-                append_obj(_PENDING)
+                append_obj(PENDING)
                 value = r_object(depth)
                 obj = user_marshal_value(name, value, registry.user_marshal)
                 objs[idx] = obj
@@ -669,7 +669,7 @@ class _Decoder:
                         key = r_symbol()
                         obj.members[key] = r_object(depth)
                     return obj
-                append_obj(_PENDING)
+                append_obj(PENDING)
                 members = {}
                 for _ in range(size):
                     key = r_symbol()
@@ -739,7 +739,7 @@ class _Decoder:
             options = data[pos]
             pos += 1
             idx = len(objs)
-            append_obj(_PENDING)
+            append_obj(PENDING)
             obj = regexp_value(raw, options, r_ivars(depth) if has_ivars else {})
             objs[idx] = obj
             return obj

@@ -1,0 +1,1570 @@
+/*
+ * Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+ *
+ * The compiled Ruby Marshal 4.8 decoder: the pure-Python decoder
+ * (decoder.py) in C, producing exactly its objects. The hot types (nil,
+ * booleans, integers, links, symbols, arrays, hashes, strings, typed
+ * objects) are decoded here; rare ones call the same Python helpers the pure
+ * decoder uses, so the two cannot drift apart. Every length is checked
+ * against what remains of the data before anything is allocated, nesting is
+ * bounded, and every failure is a Python DecodeError: never a crash.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <structmember.h>
+#include <string.h>
+
+/* Python helpers, fetched by name from the namespace given to Decoder(). */
+enum {
+    H_SYMBOL, H_PENDING, H_DECODE_ERROR, H_MAKE_STRING, H_MAKE_TIME, H_RUBY_KEY,
+    H_DISTINCT_KEY, H_HASH_WITH_DEFAULT, H_RUBY_OBJECT, H_CORE_OBJECT,
+    H_RUBY_USER_DEFINED, H_USER_MARSHAL_VALUE, H_RUBY_MODULE, H_RUBY_STRUCT,
+    H_STRING_VALUE, H_SYMBOL_VALUE, H_REGEXP_VALUE, H_WRAP_IVARS, H_EXTEND,
+    H_USER_CLASS, H_RUBY_DATA, H_PARSE_FLOAT, H_NESTED_LOADER, H_RUBY_SET, H_RUBY_TIME,
+    H_COUNT
+};
+static const char *const HELPER_NAMES[H_COUNT] = {
+    "Symbol", "PENDING", "DecodeError", "make_string", "make_time", "ruby_key",
+    "DistinctKey", "HashWithDefault", "RubyObject", "core_object",
+    "RubyUserDefined", "user_marshal_value", "RubyModule", "RubyStruct",
+    "string_value", "symbol_value", "regexp_value", "wrap_ivars", "extend",
+    "UserClass", "RubyData", "parse_float", "nested_loader", "RubySet", "RubyTime",
+};
+
+/* Symbols without ivars are immutable: one object per name, across chunks. */
+#define SYMBOL_CACHE_MAX 8192
+/* Positional classes with more ivars than this take the generic path. */
+#define MAX_POSITIONAL 32
+/* A hard cap on C recursion, whatever max_depth the caller asks for. */
+#define MAX_FRAMES 3000
+
+typedef struct {
+    PyObject_HEAD
+    PyObject *registry;
+    PyObject *positional, *objects, *user_defined, *user_marshal, *structs;
+    PyObject *h[H_COUNT];
+    PyObject *symbol_cache;       /* bytes -> Symbol */
+    PyObject *str_E, *str_ivars, *str_members, *str_data, *str_default;
+    PyObject *str_time, *str_range, *str_set, *kind_class, *kind_module,
+             *kind_old_module;
+    PyObject *user_marshal_slots; /* factory -> slot offsets, for U objects */
+    PyObject *time_slots;         /* RubyTime's slot offsets */
+    PyObject *hash_default_slot;  /* HashWithDefault.default's offset */
+    PyObject *str_hash, *str_rational, *empty_tuple;
+    PyObject *time_ivars[5];      /* nano_num nano_den submicro offset zone */
+    int max_depth;
+    int frames;                   /* C frames in use, nested loads included */
+    int max_frames;
+} Decoder;
+
+typedef struct {
+    Decoder *dec;
+    const unsigned char *data;
+    Py_ssize_t n, pos;
+    PyObject *symbols;            /* list */
+    PyObject *objs;               /* list */
+} State;
+
+/* ---------------------------------------------------------------- errors */
+
+static PyObject *
+fail(State *st, const char *fmt, ...)
+{
+    va_list va;
+    va_start(va, fmt);
+    PyObject *msg = PyUnicode_FromFormatV(fmt, va);
+    va_end(va);
+    if (msg == NULL)
+        return NULL;
+    Py_ssize_t at = st->pos < st->n ? st->pos : st->n;
+    PyObject *offset = PyLong_FromSsize_t(at);
+    PyObject *kw = offset ? Py_BuildValue("{s:O}", "offset", offset) : NULL;
+    PyObject *args = kw ? PyTuple_Pack(1, msg) : NULL;
+    PyObject *exc = args ? PyObject_Call(st->dec->h[H_DECODE_ERROR], args, kw) : NULL;
+    if (exc != NULL)
+        PyErr_SetObject((PyObject *)Py_TYPE(exc), exc);
+    Py_XDECREF(exc);
+    Py_XDECREF(args);
+    Py_XDECREF(kw);
+    Py_XDECREF(offset);
+    Py_DECREF(msg);
+    return NULL;
+}
+
+#define NEED(st, k) \
+    do { if ((st)->n - (st)->pos < (k)) return fail((st), "unexpected end of Marshal data"); } while (0)
+
+/* --------------------------------------------------------------- scalars */
+
+/* Read a Marshal long; 0 on success, -1 with an error set. */
+static int
+r_long(State *st, long long *out)
+{
+    if (st->pos >= st->n) {
+        fail(st, "unexpected end of Marshal data");
+        return -1;
+    }
+    int c = (signed char)st->data[st->pos++];
+    if (c == 0) {
+        *out = 0;
+        return 0;
+    }
+    if (c > 4) {
+        *out = c - 5;
+        return 0;
+    }
+    if (c < -4) {
+        *out = c + 5;
+        return 0;
+    }
+    int len = c > 0 ? c : -c;
+    if (st->n - st->pos < len) {
+        fail(st, "integer runs past the end of the data");
+        return -1;
+    }
+    unsigned long long x = 0;
+    for (int i = 0; i < len; i++)
+        x |= (unsigned long long)st->data[st->pos + i] << (8 * i);
+    st->pos += len;
+    if (c > 0)
+        *out = (long long)x;
+    else
+        *out = (long long)x - (1LL << (8 * len));
+    return 0;
+}
+
+/* Read a length-prefixed byte run: pointer and length into the data. */
+static int
+r_span(State *st, const unsigned char **ptr, Py_ssize_t *len)
+{
+    long long size;
+    if (r_long(st, &size) < 0)
+        return -1;
+    if (size < 0 || size > st->n - st->pos) {
+        fail(st, "length %lld exceeds the %zd bytes left", size, st->n - st->pos);
+        return -1;
+    }
+    *ptr = st->data + st->pos;
+    *len = (Py_ssize_t)size;
+    st->pos += (Py_ssize_t)size;
+    return 0;
+}
+
+static PyObject *
+r_bytes(State *st)
+{
+    const unsigned char *p;
+    Py_ssize_t len;
+    if (r_span(st, &p, &len) < 0)
+        return NULL;
+    return PyBytes_FromStringAndSize((const char *)p, len);
+}
+
+/* An element count whose elements take at least per_item bytes each. */
+static int
+r_count(State *st, int per_item, long long *out)
+{
+    if (r_long(st, out) < 0)
+        return -1;
+    if (*out < 0 || *out * per_item > st->n - st->pos) {
+        fail(st, "element count %lld exceeds the %zd bytes left", *out, st->n - st->pos);
+        return -1;
+    }
+    return 0;
+}
+
+static int
+append_obj(State *st, PyObject *obj)
+{
+    return PyList_Append(st->objs, obj);
+}
+
+/* Replace an object-table slot (the list keeps its own reference). */
+static int
+set_obj(State *st, Py_ssize_t idx, PyObject *obj)
+{
+    Py_INCREF(obj);
+    return PyList_SetItem(st->objs, idx, obj);
+}
+
+/* A new instance of tp with its slots (at offsets) set to values, stolen. */
+static PyObject *
+fill_slots(PyObject *type, PyObject *offsets, PyObject **values, Py_ssize_t count)
+{
+    PyTypeObject *tp = (PyTypeObject *)type;
+    const Py_ssize_t *at = (const Py_ssize_t *)PyBytes_AS_STRING(offsets);
+    PyObject *obj = tp->tp_alloc(tp, 0);
+    if (obj == NULL) {
+        for (Py_ssize_t k = 0; k < count; k++)
+            Py_DECREF(values[k]);
+        return NULL;
+    }
+    for (Py_ssize_t k = 0; k < count; k++)
+        *(PyObject **)((char *)obj + at[k]) = values[k];
+    return obj;
+}
+
+static int
+enter(State *st)
+{
+    if (++st->dec->frames > st->dec->max_frames) {
+        --st->dec->frames;
+        fail(st, "nesting exceeds the recursion limit");
+        return -1;
+    }
+    return 0;
+}
+
+#define LEAVE(st) (--(st)->dec->frames)
+
+static int
+check_depth(State *st, int depth)
+{
+    if (depth > st->dec->max_depth) {
+        fail(st, "nesting deeper than %d levels", st->dec->max_depth);
+        return -1;
+    }
+    return 0;
+}
+
+/* --------------------------------------------------------------- symbols */
+
+static PyObject *r_object(State *st, int depth);
+static PyObject *r_ivars(State *st, int depth);
+
+/* A Symbol without ivars (type ':'), through the cache. */
+static PyObject *
+r_symreal_plain(State *st)
+{
+    const unsigned char *p;
+    Py_ssize_t len;
+    if (r_span(st, &p, &len) < 0)
+        return NULL;
+    Decoder *dec = st->dec;
+    PyObject *key = PyBytes_FromStringAndSize((const char *)p, len);
+    if (key == NULL)
+        return NULL;
+    PyObject *sym = PyDict_GetItemWithError(dec->symbol_cache, key);
+    if (sym != NULL) {
+        Py_INCREF(sym);
+    } else if (PyErr_Occurred()) {
+        Py_DECREF(key);
+        return NULL;
+    } else {
+        PyObject *text = PyUnicode_DecodeLatin1((const char *)p, len, NULL);
+        sym = text ? PyObject_CallOneArg(dec->h[H_SYMBOL], text) : NULL;
+        Py_XDECREF(text);
+        if (sym != NULL && PyDict_GET_SIZE(dec->symbol_cache) < SYMBOL_CACHE_MAX
+                && PyDict_SetItem(dec->symbol_cache, key, sym) < 0)
+            Py_CLEAR(sym);
+    }
+    Py_DECREF(key);
+    if (sym != NULL && PyList_Append(st->symbols, sym) < 0)
+        Py_CLEAR(sym);
+    return sym;
+}
+
+/* A Symbol with ivars (its encoding), registered before them, as Ruby. */
+static PyObject *
+r_symreal_ivars(State *st, int depth)
+{
+    if (enter(st) < 0)
+        return NULL;
+    PyObject *raw = r_bytes(st), *sym = NULL, *ivars = NULL;
+    Py_ssize_t idx = PyList_GET_SIZE(st->symbols);
+    if (raw == NULL || PyList_Append(st->symbols, Py_None) < 0)
+        goto done;
+    ivars = r_ivars(st, depth);
+    if (ivars == NULL)
+        goto done;
+    sym = PyObject_CallFunctionObjArgs(st->dec->h[H_SYMBOL_VALUE], raw, ivars, NULL);
+    if (sym != NULL) {
+        Py_INCREF(sym);
+        if (PyList_SetItem(st->symbols, idx, sym) < 0)
+            Py_CLEAR(sym);
+    }
+done:
+    LEAVE(st);
+    Py_XDECREF(raw);
+    Py_XDECREF(ivars);
+    return sym;
+}
+
+static PyObject *
+symbol_link(State *st)
+{
+    long long i;
+    if (r_long(st, &i) < 0)
+        return NULL;
+    if (i < 0 || i >= PyList_GET_SIZE(st->symbols))
+        return fail(st, "symbol link %lld to an undefined symbol", i);
+    PyObject *sym = PyList_GET_ITEM(st->symbols, i);
+    Py_INCREF(sym);
+    return sym;
+}
+
+/* A Symbol where only a Symbol may be (a class name, an ivar name). */
+static PyObject *
+r_symbol(State *st)
+{
+    NEED(st, 1);
+    unsigned char c = st->data[st->pos++];
+    if (c == ';')
+        return symbol_link(st);
+    if (c == ':')
+        return r_symreal_plain(st);
+    if (c == 'I' && st->pos < st->n && st->data[st->pos] == ':') {
+        st->pos++;
+        return r_symreal_ivars(st, 0);
+    }
+    return fail(st, "expected a Symbol, got type byte 0x%02x", c);
+}
+
+/* ----------------------------------------------------------------- ivars */
+
+/* Read count ivar pairs into the dict ivars. */
+static int
+r_ivars_into(State *st, long long count, int depth, PyObject *ivars)
+{
+    if (count < 0 || 2 * count > st->n - st->pos) {
+        fail(st, "element count %lld exceeds the %zd bytes left", count, st->n - st->pos);
+        return -1;
+    }
+    for (long long k = 0; k < count; k++) {
+        PyObject *key = r_symbol(st);
+        if (key == NULL)
+            return -1;
+        PyObject *value = r_object(st, depth);
+        if (value == NULL) {
+            Py_DECREF(key);
+            return -1;
+        }
+        int rc = PyDict_SetItem(ivars, key, value);
+        Py_DECREF(key);
+        Py_DECREF(value);
+        if (rc < 0)
+            return -1;
+    }
+    return 0;
+}
+
+static PyObject *
+r_ivars(State *st, int depth)
+{
+    long long count;
+    if (r_long(st, &count) < 0)
+        return NULL;
+    PyObject *ivars = PyDict_New();
+    if (ivars != NULL && r_ivars_into(st, count, depth, ivars) < 0)
+        Py_CLEAR(ivars);
+    return ivars;
+}
+
+/* --------------------------------------------------------------- objects */
+
+/* A Set (its elements are the keys of its @hash); NULL, no error: not one. */
+static PyObject *
+core_set(Decoder *dec, PyObject *name, PyObject *ivars)
+{
+    if (PyDict_GET_SIZE(ivars) != 1 || PyUnicode_Compare(name, dec->str_set) != 0)
+        return NULL;
+    PyObject *h = PyDict_GetItemWithError(ivars, dec->str_hash);
+    if (h == NULL || !PyDict_Check(h))
+        return NULL;
+    PyTypeObject *tp = (PyTypeObject *)dec->h[H_RUBY_SET];
+    PyObject *set = tp->tp_alloc(tp, 0), *key, *value;
+    Py_ssize_t i = 0;
+    while (set != NULL && PyDict_Next(h, &i, &key, &value)) {
+        PyObject *item = Py_IS_TYPE(key, (PyTypeObject *)dec->h[H_DISTINCT_KEY])
+            ? PyObject_GetAttrString(key, "value") : (Py_INCREF(key), key);
+        if (item == NULL || PyList_Append(set, item) < 0)
+            Py_CLEAR(set);
+        Py_XDECREF(item);
+    }
+    return set;
+}
+
+/* An 'o' object of a class without a positional Python type. */
+static PyObject *
+r_plain_object(State *st, PyObject *name, int depth)
+{
+    Decoder *dec = st->dec;
+    PyObject *make = PyDict_GetItemWithError(dec->objects, name);
+    if (make == NULL && PyErr_Occurred())
+        return NULL;
+    if (make == NULL && PyUnicode_Compare(name, dec->str_range) != 0
+            && PyUnicode_Compare(name, dec->str_set) != 0) {
+        if (PyErr_Occurred())
+            return NULL;
+        PyObject *obj = PyObject_CallOneArg(dec->h[H_RUBY_OBJECT], name);
+        if (obj == NULL)
+            return NULL;
+        PyObject *ivars = PyObject_GetAttr(obj, dec->str_ivars);
+        long long count;
+        if (ivars == NULL || append_obj(st, obj) < 0 || r_long(st, &count) < 0
+                || r_ivars_into(st, count, depth, ivars) < 0) {
+            Py_XDECREF(ivars);
+            Py_DECREF(obj);
+            return NULL;
+        }
+        Py_DECREF(ivars);
+        return obj;
+    }
+    if (PyErr_Occurred())
+        return NULL;
+    Py_ssize_t idx = PyList_GET_SIZE(st->objs);
+    if (append_obj(st, dec->h[H_PENDING]) < 0)
+        return NULL;
+    PyObject *ivars = r_ivars(st, depth);
+    if (ivars == NULL)
+        return NULL;
+    PyObject *obj = make ? PyObject_CallOneArg(make, ivars)
+        : core_set(dec, name, ivars);
+    if (obj == NULL && !make && !PyErr_Occurred())
+        obj = PyObject_CallFunctionObjArgs(dec->h[H_CORE_OBJECT], name, ivars, NULL);
+    Py_DECREF(ivars);
+    if (obj != NULL && set_obj(st, idx, obj) < 0)
+        Py_CLEAR(obj);
+    return obj;
+}
+
+/*
+ * An 'o' object of a positional class: its ivars in the declared order give
+ * the constructor's arguments. Another order with the same ivars is matched
+ * by name; other ivars make a generic RubyObject.
+ */
+static PyObject *
+r_positional(State *st, PyObject *name, PyObject *spec, int depth)
+{
+    Decoder *dec = st->dec;
+    PyObject *order = PyTuple_GET_ITEM(spec, 0), *make = PyTuple_GET_ITEM(spec, 1);
+    Py_ssize_t norder = PyTuple_GET_SIZE(order);
+    Py_ssize_t idx = PyList_GET_SIZE(st->objs);
+    PyObject *values[MAX_POSITIONAL];
+    Py_ssize_t got = 0;
+    PyObject *obj = NULL, *ivars = NULL;
+    long long count;
+
+    if (append_obj(st, dec->h[H_PENDING]) < 0 || r_long(st, &count) < 0)
+        return NULL;
+    if (count != norder || norder > MAX_POSITIONAL) {
+        ivars = PyDict_New();
+        if (ivars == NULL || r_ivars_into(st, count, depth, ivars) < 0)
+            goto done;
+        PyObject *args = PyTuple_Pack(2, name, ivars);
+        obj = args ? PyObject_Call(dec->h[H_RUBY_OBJECT], args, NULL) : NULL;
+        Py_XDECREF(args);
+        goto done;
+    }
+    for (; got < norder; got++) {
+        PyObject *key = r_symbol(st);
+        if (key == NULL)
+            goto done;
+        PyObject *expected = PyTuple_GET_ITEM(order, got);
+        int same = key == expected || PyUnicode_Compare(key, expected) == 0;
+        if (!same && PyErr_Occurred()) {
+            Py_DECREF(key);
+            goto done;
+        }
+        if (!same) {
+            /* another order: collect by name */
+            ivars = PyDict_New();
+            if (ivars == NULL) {
+                Py_DECREF(key);
+                goto done;
+            }
+            for (Py_ssize_t k = 0; k < got; k++)
+                if (PyDict_SetItem(ivars, PyTuple_GET_ITEM(order, k), values[k]) < 0) {
+                    Py_DECREF(key);
+                    goto done;
+                }
+            PyObject *value = r_object(st, depth);
+            int rc = value ? PyDict_SetItem(ivars, key, value) : -1;
+            Py_DECREF(key);
+            Py_XDECREF(value);
+            if (rc < 0 || r_ivars_into(st, count - PyDict_GET_SIZE(ivars), depth, ivars) < 0)
+                goto done;
+            int all = PyDict_GET_SIZE(ivars) == norder;
+            for (Py_ssize_t k = 0; all && k < norder; k++) {
+                int has = PyDict_Contains(ivars, PyTuple_GET_ITEM(order, k));
+                if (has < 0)
+                    goto done;
+                all = has;
+            }
+            if (all) {
+                PyObject *args = PyTuple_New(norder);
+                if (args == NULL)
+                    goto done;
+                for (Py_ssize_t k = 0; k < norder; k++) {
+                    PyObject *v = PyDict_GetItem(ivars, PyTuple_GET_ITEM(order, k));
+                    Py_INCREF(v);
+                    PyTuple_SET_ITEM(args, k, v);
+                }
+                obj = PyObject_Call(make, args, NULL);
+                Py_DECREF(args);
+            } else {
+                PyObject *args = PyTuple_Pack(2, name, ivars);
+                obj = args ? PyObject_Call(dec->h[H_RUBY_OBJECT], args, NULL) : NULL;
+                Py_XDECREF(args);
+            }
+            goto done;
+        }
+        Py_DECREF(key);
+        values[got] = r_object(st, depth);
+        if (values[got] == NULL)
+            goto done;
+    }
+    if (PyTuple_GET_ITEM(spec, 2) != Py_None) {
+        /* a plain slots dataclass: fill its slots, as its __init__ would */
+        obj = fill_slots(make, PyTuple_GET_ITEM(spec, 2), values, norder);
+        got = 0;  /* fill_slots took the values */
+    } else {
+        obj = PyObject_Vectorcall(make, values, norder, NULL);
+    }
+done:
+    for (Py_ssize_t k = 0; k < got; k++)
+        Py_DECREF(values[k]);
+    Py_XDECREF(ivars);
+    if (obj != NULL && set_obj(st, idx, obj) < 0)
+        Py_CLEAR(obj);
+    return obj;
+}
+
+static PyObject *
+r_object_o(State *st, int depth)
+{
+    PyObject *name = r_symbol(st);
+    if (name == NULL)
+        return NULL;
+    PyObject *obj = NULL;
+    if (check_depth(st, depth + 1) == 0) {
+        PyObject *spec = PyDict_GetItemWithError(st->dec->positional, name);
+        if (spec != NULL)
+            obj = r_positional(st, name, spec, depth + 1);
+        else if (!PyErr_Occurred())
+            obj = r_plain_object(st, name, depth + 1);
+    }
+    Py_DECREF(name);
+    return obj;
+}
+
+/* ------------------------------------------------------------ containers */
+
+static PyObject *
+r_array(State *st, int depth)
+{
+    long long size;
+    if (r_long(st, &size) < 0)
+        return NULL;
+    if (size < 0 || size > st->n - st->pos)
+        return fail(st, "element count %lld exceeds the %zd bytes left",
+                    size, st->n - st->pos);
+    if (check_depth(st, depth + 1) < 0)
+        return NULL;
+    PyObject *arr = PyList_New((Py_ssize_t)size);
+    if (arr == NULL)
+        return NULL;
+    /* filled with None first: the list may be linked to while it is read */
+    for (Py_ssize_t k = 0; k < size; k++) {
+        Py_INCREF(Py_None);
+        PyList_SET_ITEM(arr, k, Py_None);
+    }
+    if (append_obj(st, arr) < 0) {
+        Py_DECREF(arr);
+        return NULL;
+    }
+    for (Py_ssize_t k = 0; k < size; k++) {
+        PyObject *item = r_object(st, depth + 1);
+        if (item == NULL) {
+            Py_DECREF(arr);
+            return NULL;
+        }
+        PyObject *old = PyList_GET_ITEM(arr, k);
+        PyList_SET_ITEM(arr, k, item);
+        Py_DECREF(old);
+    }
+    return arr;
+}
+
+static PyObject *
+r_hash(State *st, int depth, int with_default)
+{
+    Decoder *dec = st->dec;
+    long long size;
+    if (r_count(st, 2, &size) < 0 || check_depth(st, depth + 1) < 0)
+        return NULL;
+    PyObject *h;
+    Py_ssize_t default_at = 0;
+    if (!with_default) {
+        h = PyDict_New();
+    } else if (dec->hash_default_slot != Py_None) {
+        /* HashWithDefault(): an empty dict subclass whose default slot is None */
+        PyTypeObject *tp = (PyTypeObject *)dec->h[H_HASH_WITH_DEFAULT];
+        default_at = *(const Py_ssize_t *)PyBytes_AS_STRING(dec->hash_default_slot);
+        h = tp->tp_new(tp, dec->empty_tuple, NULL);
+        if (h != NULL) {
+            Py_INCREF(Py_None);
+            *(PyObject **)((char *)h + default_at) = Py_None;
+        }
+    } else {
+        h = PyObject_CallNoArgs(dec->h[H_HASH_WITH_DEFAULT]);
+    }
+    if (h == NULL)
+        return NULL;
+    if (append_obj(st, h) < 0)
+        goto error;
+    for (long long k = 0; k < size; k++) {
+        PyObject *key = r_object(st, depth + 1);
+        if (key == NULL)
+            goto error;
+        PyObject *value = r_object(st, depth + 1);
+        if (value == NULL) {
+            Py_DECREF(key);
+            goto error;
+        }
+        int has = PyDict_Contains(h, key);
+        PyObject *stored = NULL;
+        if (has < 0 && PyErr_ExceptionMatches(PyExc_TypeError)) {
+            PyErr_Clear();
+            stored = PyObject_CallOneArg(dec->h[H_DISTINCT_KEY], key);
+        } else if (has > 0) {
+            stored = PyObject_CallFunctionObjArgs(dec->h[H_RUBY_KEY], h, key, NULL);
+        } else if (has == 0) {
+            stored = key;
+            Py_INCREF(key);
+        }
+        Py_DECREF(key);
+        int rc = stored ? PyDict_SetItem(h, stored, value) : -1;
+        Py_XDECREF(stored);
+        Py_DECREF(value);
+        if (rc < 0)
+            goto error;
+    }
+    if (with_default) {
+        PyObject *value = r_object(st, depth + 1);
+        if (value == NULL)
+            goto error;
+        if (default_at) {
+            PyObject **slot = (PyObject **)((char *)h + default_at);
+            Py_XSETREF(*slot, value);
+        } else {
+            int rc = PyObject_SetAttr(h, dec->str_default, value);
+            Py_DECREF(value);
+            if (rc < 0)
+                goto error;
+        }
+    }
+    return h;
+error:
+    Py_DECREF(h);
+    return NULL;
+}
+
+/* ----------------------------------------------------- strings and ivars */
+
+/* 'I"': a String and its ivars; the common case, UTF-8, without a detour. */
+static PyObject *
+r_string_ivars(State *st, int depth)
+{
+    Decoder *dec = st->dec;
+    const unsigned char *p;
+    Py_ssize_t len;
+    long long count;
+    if (r_span(st, &p, &len) < 0)
+        return NULL;
+    Py_ssize_t idx = PyList_GET_SIZE(st->objs);
+    PyObject *raw = NULL, *ivars = NULL, *value = NULL, *key = NULL;
+    if (append_obj(st, Py_None) < 0 || r_long(st, &count) < 0)
+        return NULL;
+    if (count == 1) {
+        key = r_symbol(st);
+        if (key == NULL)
+            return NULL;
+        if (st->pos < st->n && st->data[st->pos] == 'T'
+                && PyUnicode_Compare(key, dec->str_E) == 0) {
+            st->pos++;
+            Py_DECREF(key);
+            value = PyUnicode_DecodeUTF8((const char *)p, len, NULL);
+            if (value == NULL) {
+                if (!PyErr_ExceptionMatches(PyExc_UnicodeDecodeError))
+                    return NULL;
+                PyErr_Clear();
+                raw = PyBytes_FromStringAndSize((const char *)p, len);
+                PyObject *utf8 = PyUnicode_FromString("UTF-8");
+                value = raw && utf8 ? PyObject_CallFunctionObjArgs(
+                    dec->h[H_MAKE_STRING], raw, utf8, NULL) : NULL;
+                Py_XDECREF(utf8);
+                Py_XDECREF(raw);
+            }
+            if (value != NULL && set_obj(st, idx, value) < 0)
+                Py_CLEAR(value);
+            return value;
+        }
+        if (PyErr_Occurred())
+            goto done;
+    }
+    /* the bytes stand in the table while the ivars are read, as in Ruby */
+    raw = PyBytes_FromStringAndSize((const char *)p, len);
+    ivars = PyDict_New();
+    if (raw == NULL || ivars == NULL || set_obj(st, idx, raw) < 0)
+        goto done;
+    if (key != NULL) {
+        PyObject *v = r_object(st, depth);
+        int rc = v ? PyDict_SetItem(ivars, key, v) : -1;
+        Py_XDECREF(v);
+        if (rc < 0)
+            goto done;
+        count--;
+    }
+    if (r_ivars_into(st, count, depth, ivars) < 0)
+        goto done;
+    value = PyObject_CallFunctionObjArgs(dec->h[H_STRING_VALUE], raw, ivars, NULL);
+    if (value != NULL && set_obj(st, idx, value) < 0)
+        Py_CLEAR(value);
+done:
+    Py_XDECREF(key);
+    Py_XDECREF(raw);
+    Py_XDECREF(ivars);
+    return value;
+}
+
+static PyObject *
+r_regexp(State *st, int has_ivars, int depth)
+{
+    PyObject *raw = r_bytes(st), *ivars = NULL, *obj = NULL, *options = NULL;
+    if (raw == NULL)
+        return NULL;
+    if (st->pos >= st->n) {
+        Py_DECREF(raw);
+        return fail(st, "unexpected end of Marshal data");
+    }
+    options = PyLong_FromLong(st->data[st->pos++]);
+    Py_ssize_t idx = PyList_GET_SIZE(st->objs);
+    if (options == NULL || append_obj(st, st->dec->h[H_PENDING]) < 0)
+        goto done;
+    ivars = has_ivars ? r_ivars(st, depth) : PyDict_New();
+    if (ivars == NULL)
+        goto done;
+    obj = PyObject_CallFunctionObjArgs(st->dec->h[H_REGEXP_VALUE], raw, options, ivars, NULL);
+    if (obj != NULL && set_obj(st, idx, obj) < 0)
+        Py_CLEAR(obj);
+done:
+    Py_DECREF(raw);
+    Py_XDECREF(options);
+    Py_XDECREF(ivars);
+    return obj;
+}
+
+static long long
+days_from_civil(long long y, long long m, long long d)
+{
+    y -= m <= 2;
+    long long era = (y >= 0 ? y : y - 399) / 400;
+    long long yoe = y - era * 400;
+    long long doy = (153 * (m + (m > 2 ? -3 : 9)) + 2) / 5 + d - 1;
+    long long doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    return era * 146097 + doe - 719468;
+}
+
+/*
+ * Time#_dump as make_time() decodes it, for the ivars Ruby writes (integer
+ * nanosecond fraction, offset, zone). NULL without an error: let make_time
+ * do it (other ivars, a fractional nanosecond, a bad payload).
+ */
+static PyObject *
+fast_time(Decoder *dec, PyObject *payload, PyObject *ivars)
+{
+    if (dec->time_slots == Py_None || PyBytes_GET_SIZE(payload) != 8)
+        return NULL;
+    PyObject *found[5] = {NULL, NULL, NULL, NULL, NULL}, *key, *value;
+    Py_ssize_t i = 0;
+    while (PyDict_Next(ivars, &i, &key, &value)) {
+        int k = 0;
+        while (k < 5 && PyUnicode_Compare(key, dec->time_ivars[k]) != 0)
+            k++;
+        if (k == 5)
+            return NULL;
+        found[k] = value;
+    }
+    PyObject *num = found[0], *den = found[1], *offset = found[3], *zone = found[4];
+    long long n = 0, d = 1;
+    if (num != NULL) {
+        if (!PyLong_CheckExact(num) || (den != NULL && !PyLong_CheckExact(den)))
+            return NULL;
+        int overflow = 0;
+        n = PyLong_AsLongLongAndOverflow(num, &overflow);
+        if (den != NULL && !overflow)
+            d = PyLong_AsLongLongAndOverflow(den, &overflow);
+        if (overflow || PyErr_Occurred() || n < 0 || d <= 0 || n % d) {
+            PyErr_Clear();
+            return NULL;
+        }
+    }
+    if (offset != NULL && !PyLong_CheckExact(offset))
+        return NULL;
+    const unsigned char *b = (const unsigned char *)PyBytes_AS_STRING(payload);
+    unsigned long p = b[0] | b[1] << 8 | b[2] << 16 | (unsigned long)b[3] << 24;
+    unsigned long q = b[4] | b[5] << 8 | b[6] << 16 | (unsigned long)b[7] << 24;
+    long long sec, usec;
+    int utc = 0;
+    if (!(p & 0x80000000UL)) {
+        sec = (long long)p;
+        usec = (long long)q;
+    } else {
+        utc = (p & 0x40000000UL) != 0;
+        long long days = days_from_civil(((p >> 14) & 0xFFFF) + 1900, ((p >> 10) & 0xF) + 1,
+                                         (p >> 5) & 0x1F);
+        sec = days * 86400 + (long long)(p & 0x1F) * 3600 + (long long)((q >> 26) & 0x3F) * 60
+            + (long long)((q >> 20) & 0x3F);
+        usec = q & 0xFFFFF;
+    }
+    PyObject *values[6];
+    values[0] = PyLong_FromLongLong(sec);
+    values[1] = PyLong_FromLongLong(usec);
+    values[2] = PyLong_FromLongLong(n / d);
+    values[3] = PyBool_FromLong(utc);
+    if (utc || offset == NULL)
+        values[4] = PyLong_FromLong(0);
+    else {
+        Py_INCREF(offset);
+        values[4] = offset;
+    }
+    if (utc && zone == NULL)
+        values[5] = PyUnicode_FromString("UTC");
+    else if (zone != NULL && PyBytes_Check(zone))
+        values[5] = PyUnicode_DecodeLatin1(PyBytes_AS_STRING(zone), PyBytes_GET_SIZE(zone),
+                                           NULL);
+    else {
+        values[5] = zone ? zone : Py_None;
+        Py_INCREF(values[5]);
+    }
+    for (int k = 0; k < 6; k++)
+        if (values[k] == NULL) {
+            for (int j = 0; j < 6; j++)
+                Py_XDECREF(values[j]);
+            return NULL;
+        }
+    return fill_slots(dec->h[H_RUBY_TIME], dec->time_slots, values, 6);
+}
+
+/* 'u': an object dumped with _dump, registered after its payload's ivars. */
+static PyObject *
+r_userdef(State *st, int depth, int has_ivars)
+{
+    Decoder *dec = st->dec;
+    if (check_depth(st, depth) < 0)
+        return NULL;
+    PyObject *name = r_symbol(st), *payload = NULL, *ivars = NULL, *obj = NULL;
+    if (name == NULL || (payload = r_bytes(st)) == NULL)
+        goto done;
+    ivars = has_ivars ? r_ivars(st, depth) : PyDict_New();
+    if (ivars == NULL)
+        goto done;
+    if (PyUnicode_Compare(name, dec->str_time) == 0) {
+        obj = fast_time(dec, payload, ivars);
+        if (obj == NULL && !PyErr_Occurred())
+            obj = PyObject_CallFunctionObjArgs(dec->h[H_MAKE_TIME], payload, ivars, NULL);
+    } else if (!PyErr_Occurred()) {
+        PyObject *make = PyDict_GetItemWithError(dec->user_defined, name);
+        if (make != NULL) {
+            PyObject *load = PyObject_CallFunction(dec->h[H_NESTED_LOADER], "Oi",
+                                                   (PyObject *)dec, depth + 1);
+            if (load != NULL)
+                obj = PyObject_CallFunctionObjArgs(make, payload, ivars, load, NULL);
+            Py_XDECREF(load);
+        } else if (!PyErr_Occurred()) {
+            obj = PyObject_CallFunctionObjArgs(dec->h[H_RUBY_USER_DEFINED], name,
+                                               payload, ivars, NULL);
+        }
+    }
+    if (obj != NULL && append_obj(st, obj) < 0)
+        Py_CLEAR(obj);
+done:
+    Py_XDECREF(name);
+    Py_XDECREF(payload);
+    Py_XDECREF(ivars);
+    return obj;
+}
+
+/* Read the next object, then register wrap(inner) in its table slot. */
+static PyObject *
+wrap_next(State *st, int depth, PyObject *wrap, PyObject *first)
+{
+    if (check_depth(st, depth + 1) < 0)
+        return NULL;
+    Py_ssize_t idx = PyList_GET_SIZE(st->objs);
+    PyObject *inner = r_object(st, depth + 1);
+    if (inner == NULL)
+        return NULL;
+    PyObject *outer = PyObject_CallFunctionObjArgs(wrap, first, inner, NULL);
+    if (outer != NULL && idx < PyList_GET_SIZE(st->objs)
+            && PyList_GET_ITEM(st->objs, idx) == inner && set_obj(st, idx, outer) < 0)
+        Py_CLEAR(outer);
+    Py_DECREF(inner);
+    return outer;
+}
+
+/* 'I': an object followed by its ivars. */
+static PyObject *
+r_with_ivars(State *st, int depth)
+{
+    if (check_depth(st, depth) < 0)
+        return NULL;
+    NEED(st, 1);
+    unsigned char t = st->data[st->pos];
+    if (t == '"') {
+        st->pos++;
+        return r_string_ivars(st, depth);
+    }
+    if (t == 'u') {
+        st->pos++;
+        return r_userdef(st, depth, 1);
+    }
+    if (t == ':') {
+        st->pos++;
+        return r_symreal_ivars(st, depth);
+    }
+    if (t == '/') {
+        st->pos++;
+        return r_regexp(st, 1, depth);
+    }
+    Py_ssize_t idx = PyList_GET_SIZE(st->objs);
+    PyObject *inner = r_object(st, depth);
+    if (inner == NULL)
+        return NULL;
+    PyObject *ivars = r_ivars(st, depth), *outer = NULL;
+    if (ivars != NULL)
+        outer = PyObject_CallFunctionObjArgs(st->dec->h[H_WRAP_IVARS], inner, ivars, NULL);
+    if (outer != NULL && idx < PyList_GET_SIZE(st->objs)
+            && PyList_GET_ITEM(st->objs, idx) == inner && set_obj(st, idx, outer) < 0)
+        Py_CLEAR(outer);
+    Py_DECREF(inner);
+    Py_XDECREF(ivars);
+    return outer;
+}
+
+/* ------------------------------------------------------------ the switch */
+
+static PyObject *
+r_link(State *st)
+{
+    long long i;
+    if (r_long(st, &i) < 0)
+        return NULL;
+    if (i < 0 || i >= PyList_GET_SIZE(st->objs))
+        return fail(st, "object link %lld to an undefined object", i);
+    PyObject *obj = PyList_GET_ITEM(st->objs, i);
+    if (obj == st->dec->h[H_PENDING])
+        return fail(st, "object link %lld into an object still being decoded", i);
+    Py_INCREF(obj);
+    return obj;
+}
+
+static PyObject *
+r_bignum(State *st)
+{
+    NEED(st, 1);
+    unsigned char sign = st->data[st->pos++];
+    long long words;
+    if (r_long(st, &words) < 0)
+        return NULL;
+    if (words < 0 || words * 2 > st->n - st->pos)
+        return fail(st, "bignum length %lld exceeds the %zd bytes left",
+                    words * 2, st->n - st->pos);
+    PyObject *v = _PyLong_FromByteArray(st->data + st->pos, (size_t)(words * 2), 1, 0);
+    st->pos += (Py_ssize_t)(words * 2);
+    if (v != NULL && sign == '-') {
+        PyObject *neg = PyNumber_Negative(v);
+        Py_DECREF(v);
+        v = neg;
+    }
+    if (v != NULL && append_obj(st, v) < 0)
+        Py_CLEAR(v);
+    return v;
+}
+
+static PyObject *
+r_float(State *st)
+{
+    const unsigned char *p;
+    Py_ssize_t len;
+    if (r_span(st, &p, &len) < 0)
+        return NULL;
+    /* plain decimal text, as Ruby writes finite floats: strtod gives float(text) */
+    int plain = len > 0 && len < 64;
+    char text[64];
+    for (Py_ssize_t k = 0; plain && k < len; k++) {
+        plain = strchr("0123456789.-+e", p[k]) != NULL && p[k] != 0;
+        text[k] = (char)p[k];
+    }
+    if (plain) {
+        char *end;
+        text[len] = 0;
+        double d = PyOS_string_to_double(text, &end, NULL);
+        if (d == -1.0 && PyErr_Occurred())
+            PyErr_Clear();
+        else if (end == text + len) {
+            PyObject *v = PyFloat_FromDouble(d);
+            if (v != NULL && append_obj(st, v) < 0)
+                Py_CLEAR(v);
+            return v;
+        }
+    }
+    PyObject *raw = PyBytes_FromStringAndSize((const char *)p, len);
+    if (raw == NULL)
+        return NULL;
+    PyObject *v = PyObject_CallOneArg(st->dec->h[H_PARSE_FLOAT], raw);
+    Py_DECREF(raw);
+    if (v == NULL) {
+        if (!PyErr_ExceptionMatches(PyExc_ValueError))
+            return NULL;
+        PyObject *type, *value, *tb;
+        PyErr_Fetch(&type, &value, &tb);
+        PyObject *msg = value ? PyObject_Str(value) : NULL;
+        Py_XDECREF(type);
+        Py_XDECREF(value);
+        Py_XDECREF(tb);
+        if (msg == NULL)
+            return NULL;
+        fail(st, "%U", msg);
+        Py_DECREF(msg);
+        return NULL;
+    }
+    if (append_obj(st, v) < 0)
+        Py_CLEAR(v);
+    return v;
+}
+
+static PyObject *
+r_user_marshal(State *st, int depth)
+{
+    PyObject *name = r_symbol(st), *value = NULL, *obj = NULL;
+    if (name == NULL || check_depth(st, depth + 1) < 0)
+        goto done;
+    Py_ssize_t idx = PyList_GET_SIZE(st->objs);
+    if (append_obj(st, st->dec->h[H_PENDING]) < 0)
+        goto done;
+    value = r_object(st, depth + 1);
+    if (value == NULL)
+        goto done;
+    PyObject *make = PyDict_GetItemWithError(st->dec->user_marshal, name);
+    PyObject *slots = make ? PyDict_GetItemWithError(st->dec->user_marshal_slots, make) : NULL;
+    if (PyErr_Occurred())
+        goto done;
+    if (slots != NULL && PyBytes_GET_SIZE(slots) == sizeof(Py_ssize_t)
+            && PyUnicode_Compare(name, st->dec->str_rational) != 0) {
+        obj = fill_slots(make, slots, &value, 1);
+        value = NULL;  /* fill_slots took it */
+    } else {
+        obj = PyObject_CallFunctionObjArgs(st->dec->h[H_USER_MARSHAL_VALUE], name, value,
+                                           st->dec->user_marshal, NULL);
+    }
+    if (obj != NULL && set_obj(st, idx, obj) < 0)
+        Py_CLEAR(obj);
+done:
+    Py_XDECREF(name);
+    Py_XDECREF(value);
+    return obj;
+}
+
+static PyObject *
+r_module(State *st, unsigned char c)
+{
+    Decoder *dec = st->dec;
+    const unsigned char *p;
+    Py_ssize_t len;
+    if (r_span(st, &p, &len) < 0)
+        return NULL;
+    PyObject *name = PyUnicode_DecodeLatin1((const char *)p, len, NULL);
+    if (name == NULL)
+        return NULL;
+    PyObject *kind = c == 'c' ? dec->kind_class : c == 'm' ? dec->kind_module
+        : dec->kind_old_module;
+    PyObject *obj = PyObject_CallFunctionObjArgs(dec->h[H_RUBY_MODULE], name, kind, NULL);
+    Py_DECREF(name);
+    if (obj != NULL && append_obj(st, obj) < 0)
+        Py_CLEAR(obj);
+    return obj;
+}
+
+static PyObject *
+r_struct(State *st, int depth)
+{
+    Decoder *dec = st->dec;
+    long long size;
+    PyObject *name = r_symbol(st), *obj = NULL, *members = NULL;
+    if (name == NULL || r_count(st, 2, &size) < 0 || check_depth(st, depth + 1) < 0)
+        goto done;
+    PyObject *make = PyDict_GetItemWithError(dec->structs, name);
+    if (make == NULL && PyErr_Occurred())
+        goto done;
+    Py_ssize_t idx = PyList_GET_SIZE(st->objs);
+    if (make == NULL) {
+        PyObject *made = PyObject_CallOneArg(dec->h[H_RUBY_STRUCT], name);
+        if (made == NULL)
+            goto done;
+        members = PyObject_GetAttr(made, dec->str_members);
+        if (members == NULL || append_obj(st, made) < 0) {
+            Py_DECREF(made);
+            goto done;
+        }
+        obj = made;
+    } else {
+        members = PyDict_New();
+        if (members == NULL || append_obj(st, dec->h[H_PENDING]) < 0)
+            goto done;
+    }
+    for (long long k = 0; k < size; k++) {
+        PyObject *key = r_symbol(st);
+        PyObject *value = key ? r_object(st, depth + 1) : NULL;
+        int rc = value ? PyDict_SetItem(members, key, value) : -1;
+        Py_XDECREF(key);
+        Py_XDECREF(value);
+        if (rc < 0) {
+            Py_CLEAR(obj);
+            goto done;
+        }
+    }
+    if (make != NULL) {
+        obj = PyObject_CallOneArg(make, members);
+        if (obj != NULL && set_obj(st, idx, obj) < 0)
+            Py_CLEAR(obj);
+    }
+done:
+    Py_XDECREF(name);
+    Py_XDECREF(members);
+    return obj;
+}
+
+static PyObject *
+r_data(State *st, int depth)
+{
+    PyObject *name = r_symbol(st), *obj = NULL;
+    if (name == NULL || check_depth(st, depth + 1) < 0)
+        goto done;
+    obj = PyObject_CallOneArg(st->dec->h[H_RUBY_DATA], name);
+    if (obj == NULL || append_obj(st, obj) < 0) {
+        Py_CLEAR(obj);
+        goto done;
+    }
+    PyObject *data = r_object(st, depth + 1);
+    if (data == NULL || PyObject_SetAttr(obj, st->dec->str_data, data) < 0)
+        Py_CLEAR(obj);
+    Py_XDECREF(data);
+done:
+    Py_XDECREF(name);
+    return obj;
+}
+
+static PyObject *
+r_object_inner(State *st, int depth)
+{
+    NEED(st, 1);
+    unsigned char c = st->data[st->pos++];
+    long long v;
+    switch (c) {
+    case '0':
+        Py_RETURN_NONE;
+    case 'T':
+        Py_RETURN_TRUE;
+    case 'F':
+        Py_RETURN_FALSE;
+    case 'i':
+        if (r_long(st, &v) < 0)
+            return NULL;
+        return PyLong_FromLongLong(v);
+    case ';':
+        return symbol_link(st);
+    case '@':
+        return r_link(st);
+    case ':':
+        return r_symreal_plain(st);
+    case '[':
+        return r_array(st, depth);
+    case 'o':
+        return r_object_o(st, depth);
+    case 'I':
+        return r_with_ivars(st, depth + 1);
+    case '"': {
+        PyObject *raw = r_bytes(st);
+        if (raw != NULL && append_obj(st, raw) < 0)
+            Py_CLEAR(raw);
+        return raw;
+    }
+    case 'l':
+        return r_bignum(st);
+    case '{':
+    case '}':
+        return r_hash(st, depth, c == '}');
+    case 'f':
+        return r_float(st);
+    case 'u':
+        return r_userdef(st, depth + 1, 0);
+    case 'U':
+        return r_user_marshal(st, depth);
+    case 'c':
+    case 'm':
+    case 'M':
+        return r_module(st, c);
+    case 'S':
+        return r_struct(st, depth);
+    case '/':
+        return r_regexp(st, 0, depth);
+    case 'e': {
+        PyObject *module = r_symbol(st);
+        if (module == NULL)
+            return NULL;
+        PyObject *obj = wrap_next(st, depth, st->dec->h[H_EXTEND], module);
+        Py_DECREF(module);
+        return obj;
+    }
+    case 'C': {
+        PyObject *name = r_symbol(st);
+        if (name == NULL)
+            return NULL;
+        PyObject *obj = wrap_next(st, depth, st->dec->h[H_USER_CLASS], name);
+        Py_DECREF(name);
+        return obj;
+    }
+    case 'd':
+        return r_data(st, depth);
+    default:
+        st->pos--;
+        return fail(st, "unknown Marshal type byte 0x%02x", c);
+    }
+}
+
+static PyObject *
+r_object(State *st, int depth)
+{
+    if (enter(st) < 0)
+        return NULL;
+    PyObject *obj = r_object_inner(st, depth);
+    LEAVE(st);
+    return obj;
+}
+
+/* --------------------------------------------------------- Decoder type */
+
+static PyObject *
+decode(Decoder *dec, const unsigned char *data, Py_ssize_t n, int base_depth)
+{
+    State st = {dec, data, n, 0, NULL, NULL};
+    PyObject *value = NULL;
+    if ((st.symbols = PyList_New(0)) == NULL || (st.objs = PyList_New(0)) == NULL)
+        goto done;
+    if (n < 2) {
+        fail(&st, "data too short for a Marshal header");
+        goto done;
+    }
+    if (data[0] != 4 || data[1] > 8) {
+        fail(&st, "unsupported Marshal version %d.%d", data[0], data[1]);
+        goto done;
+    }
+    st.pos = 2;
+    /* decoded values are young and acyclic: collecting them mid-chunk is wasted work */
+    int gc_was_enabled = PyGC_Disable();
+    value = r_object(&st, base_depth);
+    if (gc_was_enabled)
+        PyGC_Enable();
+    if (value != NULL && st.pos != n) {
+        Py_CLEAR(value);
+        fail(&st, "%zd bytes left after the Marshal data", n - st.pos);
+    }
+done:
+    if (value == NULL && PyErr_Occurred()
+            && !PyErr_ExceptionMatches(dec->h[H_DECODE_ERROR])
+            && (PyErr_ExceptionMatches(PyExc_ValueError)
+                || PyErr_ExceptionMatches(PyExc_TypeError)
+                || PyErr_ExceptionMatches(PyExc_OverflowError)
+                || PyErr_ExceptionMatches(PyExc_ZeroDivisionError)
+                || PyErr_ExceptionMatches(PyExc_RecursionError))) {
+        /* a helper refused the data: the same DecodeError as the pure decoder */
+        PyObject *type, *exc, *tb;
+        PyErr_Fetch(&type, &exc, &tb);
+        PyErr_NormalizeException(&type, &exc, &tb);
+        PyObject *msg = exc ? PyObject_Str(exc) : NULL;
+        if (msg != NULL) {
+            fail(&st, "invalid Marshal data: %U", msg);
+            Py_DECREF(msg);
+        }
+        Py_XDECREF(type);
+        Py_XDECREF(exc);
+        Py_XDECREF(tb);
+    }
+    Py_XDECREF(st.symbols);
+    Py_XDECREF(st.objs);
+    return value;
+}
+
+static PyObject *
+Decoder_loads(Decoder *self, PyObject *args)
+{
+    Py_buffer buf;
+    int base_depth = 0;
+    if (!PyArg_ParseTuple(args, "y*|i:loads", &buf, &base_depth))
+        return NULL;
+    PyObject *value = decode(self, buf.buf, buf.len, base_depth);
+    PyBuffer_Release(&buf);
+    return value;
+}
+
+static int
+Decoder_traverse(Decoder *self, visitproc visit, void *arg)
+{
+    Py_VISIT(self->registry);
+    Py_VISIT(self->positional);
+    Py_VISIT(self->objects);
+    Py_VISIT(self->user_defined);
+    Py_VISIT(self->user_marshal);
+    Py_VISIT(self->structs);
+    Py_VISIT(self->symbol_cache);
+    Py_VISIT(self->user_marshal_slots);
+    for (int i = 0; i < H_COUNT; i++)
+        Py_VISIT(self->h[i]);
+    return 0;
+}
+
+static int
+Decoder_clear(Decoder *self)
+{
+    Py_CLEAR(self->registry);
+    Py_CLEAR(self->positional);
+    Py_CLEAR(self->objects);
+    Py_CLEAR(self->user_defined);
+    Py_CLEAR(self->user_marshal);
+    Py_CLEAR(self->structs);
+    Py_CLEAR(self->symbol_cache);
+    Py_CLEAR(self->user_marshal_slots);
+    Py_CLEAR(self->time_slots);
+    Py_CLEAR(self->hash_default_slot);
+    Py_CLEAR(self->str_hash);
+    Py_CLEAR(self->str_rational);
+    Py_CLEAR(self->empty_tuple);
+    for (int k = 0; k < 5; k++)
+        Py_CLEAR(self->time_ivars[k]);
+    for (int i = 0; i < H_COUNT; i++)
+        Py_CLEAR(self->h[i]);
+    Py_CLEAR(self->str_E);
+    Py_CLEAR(self->str_ivars);
+    Py_CLEAR(self->str_members);
+    Py_CLEAR(self->str_data);
+    Py_CLEAR(self->str_default);
+    Py_CLEAR(self->str_time);
+    Py_CLEAR(self->str_range);
+    Py_CLEAR(self->str_set);
+    Py_CLEAR(self->kind_class);
+    Py_CLEAR(self->kind_module);
+    Py_CLEAR(self->kind_old_module);
+    return 0;
+}
+
+static void
+Decoder_dealloc(Decoder *self)
+{
+    PyObject_GC_UnTrack(self);
+    Decoder_clear(self);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+static PyObject *
+dict_attr(PyObject *obj, const char *name)
+{
+    PyObject *v = PyObject_GetAttrString(obj, name);
+    if (v != NULL && !PyDict_Check(v)) {
+        PyErr_Format(PyExc_TypeError, "registry.%s must be a dict", name);
+        Py_CLEAR(v);
+    }
+    return v;
+}
+
+/* The byte offsets of a slots class's fields, as a bytes object; NULL if any is not a slot. */
+static PyObject *
+slot_offsets(PyObject *make, PyObject *names)
+{
+    if (!PyType_Check(make) || !PyTuple_Check(names))
+        return NULL;
+    Py_ssize_t k, count = PyTuple_GET_SIZE(names);
+    PyObject *out = PyBytes_FromStringAndSize(NULL, count * (Py_ssize_t)sizeof(Py_ssize_t));
+    if (out == NULL)
+        return NULL;
+    Py_ssize_t *offsets = (Py_ssize_t *)PyBytes_AS_STRING(out);
+    for (k = 0; k < count; k++) {
+        PyObject *descr = PyDict_GetItemWithError(((PyTypeObject *)make)->tp_dict,
+                                                  PyTuple_GET_ITEM(names, k));
+        if (descr == NULL || !Py_IS_TYPE(descr, &PyMemberDescr_Type)
+                || ((PyMemberDescrObject *)descr)->d_member->type != T_OBJECT_EX
+                || (((PyMemberDescrObject *)descr)->d_member->flags & READONLY)) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        offsets[k] = ((PyMemberDescrObject *)descr)->d_member->offset;
+    }
+    return out;
+}
+
+/* The slot offsets of a factory named in slot_fields (by itself), or None. */
+static PyObject *
+offsets_or_none(PyObject *make, PyObject *slot_fields)
+{
+    PyObject *names = PyDict_GetItemWithError(slot_fields, make);
+    PyObject *offsets = names ? slot_offsets(make, names) : NULL;
+    if (offsets == NULL && !PyErr_Occurred())
+        Py_RETURN_NONE;
+    return offsets;
+}
+
+/* factory -> slot offsets for the U factories that have them. */
+static PyObject *
+user_marshal_slots(PyObject *user_marshal, PyObject *slot_fields)
+{
+    PyObject *out = PyDict_New(), *name, *make;
+    Py_ssize_t i = 0;
+    while (out != NULL && PyDict_Next(user_marshal, &i, &name, &make)) {
+        PyObject *offsets = offsets_or_none(make, slot_fields);
+        if (offsets == NULL || (offsets != Py_None && PyDict_SetItem(out, make, offsets) < 0))
+            Py_CLEAR(out);
+        Py_XDECREF(offsets);
+    }
+    return out;
+}
+
+/* registry.positional as name -> (order, make, slot offsets or None). */
+static PyObject *
+positional_specs(PyObject *registry, PyObject *slot_fields)
+{
+    PyObject *positional = dict_attr(registry, "positional");
+    PyObject *out = positional ? PyDict_New() : NULL;
+    PyObject *name, *spec;
+    Py_ssize_t i = 0;
+    while (out != NULL && PyDict_Next(positional, &i, &name, &spec)) {
+        if (!PyTuple_Check(spec) || PyTuple_GET_SIZE(spec) != 2
+                || !PyTuple_Check(PyTuple_GET_ITEM(spec, 0))) {
+            PyErr_SetString(PyExc_TypeError, "registry.positional values: (ivars, make)");
+            Py_CLEAR(out);
+            break;
+        }
+        PyObject *order = PyTuple_GET_ITEM(spec, 0), *make = PyTuple_GET_ITEM(spec, 1);
+        PyObject *offsets = offsets_or_none(make, slot_fields);
+        if (offsets != NULL && offsets != Py_None
+                && PyBytes_GET_SIZE(offsets) != PyTuple_GET_SIZE(order) * (Py_ssize_t)sizeof(Py_ssize_t))
+            Py_SETREF(offsets, Py_NewRef(Py_None));
+        if (offsets == NULL) {
+            Py_CLEAR(out);
+            break;
+        }
+        PyObject *entry = PyTuple_Pack(3, order, make, offsets);
+        Py_DECREF(offsets);
+        if (entry == NULL || PyDict_SetItem(out, name, entry) < 0)
+            Py_CLEAR(out);
+        Py_XDECREF(entry);
+    }
+    Py_XDECREF(positional);
+    return out;
+}
+
+static int
+Decoder_init(Decoder *self, PyObject *args, PyObject *kwds)
+{
+    static char *kwlist[] = {"registry", "helpers", "max_depth", "slot_fields", NULL};
+    PyObject *registry, *helpers, *slot_fields;
+    int max_depth;
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OOiO!:Decoder", kwlist, &registry,
+                                     &helpers, &max_depth, &PyDict_Type, &slot_fields))
+        return -1;
+    Decoder_clear(self);
+    Py_INCREF(registry);
+    self->registry = registry;
+    self->max_depth = max_depth;
+    self->max_frames = max_depth < (MAX_FRAMES - 100) / 2 ? 2 * max_depth + 100 : MAX_FRAMES;
+    self->frames = 0;
+    if (!(self->positional = positional_specs(registry, slot_fields))
+            || !(self->objects = dict_attr(registry, "objects"))
+            || !(self->user_defined = dict_attr(registry, "user_defined"))
+            || !(self->user_marshal = dict_attr(registry, "user_marshal"))
+            || !(self->structs = dict_attr(registry, "structs")))
+        return -1;
+    for (int i = 0; i < H_COUNT; i++)
+        if (!(self->h[i] = PyObject_GetAttrString(helpers, HELPER_NAMES[i])))
+            return -1;
+    /* the decoder builds these itself: they must be what it takes them for */
+    if (!PyType_Check(self->h[H_RUBY_SET])
+            || !PyType_IsSubtype((PyTypeObject *)self->h[H_RUBY_SET], &PyList_Type)
+            || !PyType_Check(self->h[H_HASH_WITH_DEFAULT])
+            || !PyType_IsSubtype((PyTypeObject *)self->h[H_HASH_WITH_DEFAULT], &PyDict_Type)
+            || !PyType_Check(self->h[H_DISTINCT_KEY]) || !PyType_Check(self->h[H_RUBY_TIME])) {
+        PyErr_SetString(PyExc_TypeError,
+                        "helpers: RubySet, HashWithDefault, DistinctKey, RubyTime must be "
+                        "the types of ruby_marshal.types");
+        return -1;
+    }
+    static const char *const time_ivars[5] = {
+        "nano_num", "nano_den", "submicro", "offset", "zone"};
+    for (int k = 0; k < 5; k++)
+        if (!(self->time_ivars[k] = PyUnicode_InternFromString(time_ivars[k])))
+            return -1;
+    if (!(self->user_marshal_slots = user_marshal_slots(self->user_marshal, slot_fields))
+            || !(self->time_slots = offsets_or_none(self->h[H_RUBY_TIME], slot_fields))
+            || !(self->hash_default_slot = offsets_or_none(self->h[H_HASH_WITH_DEFAULT],
+                                                           slot_fields))
+            || !(self->empty_tuple = PyTuple_New(0))
+            || !(self->str_hash = PyUnicode_InternFromString("@hash"))
+            || !(self->str_rational = PyUnicode_InternFromString("Rational")))
+        return -1;
+    if (!(self->symbol_cache = PyDict_New())
+            || !(self->str_E = PyUnicode_InternFromString("E"))
+            || !(self->str_ivars = PyUnicode_InternFromString("ivars"))
+            || !(self->str_members = PyUnicode_InternFromString("members"))
+            || !(self->str_data = PyUnicode_InternFromString("data"))
+            || !(self->str_default = PyUnicode_InternFromString("default"))
+            || !(self->str_time = PyUnicode_InternFromString("Time"))
+            || !(self->str_range = PyUnicode_InternFromString("Range"))
+            || !(self->str_set = PyUnicode_InternFromString("Set"))
+            || !(self->kind_class = PyUnicode_InternFromString("class"))
+            || !(self->kind_module = PyUnicode_InternFromString("module"))
+            || !(self->kind_old_module = PyUnicode_InternFromString("old_module")))
+        return -1;
+    return 0;
+}
+
+static PyMethodDef Decoder_methods[] = {
+    {"loads", (PyCFunction)Decoder_loads, METH_VARARGS,
+     "loads(data, base_depth=0): decode one Marshal dump."},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyTypeObject DecoderType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "roby_log_bridge.ruby_marshal._cdecoder.Decoder",
+    .tp_doc = "Decoder(registry, helpers, max_depth): the compiled Marshal decoder.",
+    .tp_basicsize = sizeof(Decoder),
+    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Decoder_init,
+    .tp_dealloc = (destructor)Decoder_dealloc,
+    .tp_traverse = (traverseproc)Decoder_traverse,
+    .tp_clear = (inquiry)Decoder_clear,
+    .tp_methods = Decoder_methods,
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_cdecoder",
+    "The compiled Ruby Marshal decoder (see compiled.py).", -1, NULL,
+};
+
+PyMODINIT_FUNC
+PyInit__cdecoder(void)
+{
+    if (PyType_Ready(&DecoderType) < 0)
+        return NULL;
+    PyObject *m = PyModule_Create(&module);
+    if (m == NULL)
+        return NULL;
+    Py_INCREF(&DecoderType);
+    if (PyModule_AddObject(m, "Decoder", (PyObject *)&DecoderType) < 0) {
+        Py_DECREF(&DecoderType);
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}

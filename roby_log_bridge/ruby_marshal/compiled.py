@@ -1,0 +1,70 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+The compiled decoder (the ``_cdecoder`` C extension), when it was built.
+
+It decodes the hot types itself and calls the pure decoder's helpers for the
+rare ones, so both produce the same objects. ``pip install`` and colcon build
+it when a C compiler is there; without one, ``AVAILABLE`` is False and the
+pure-Python decoder is used.
+"""
+
+import dataclasses
+from types import SimpleNamespace
+
+from ..errors import DecodeError
+from . import decoder, types
+
+try:
+    from ._cdecoder import Decoder as _CDecoder
+except ImportError:  # not built: no compiler when the package was installed
+    _CDecoder = None
+
+AVAILABLE = _CDecoder is not None
+
+
+def _nested_loader(compiled, depth):
+    return lambda payload: compiled.loads(payload, depth)
+
+
+_HELPERS = SimpleNamespace(
+    Symbol=types.Symbol, PENDING=decoder.PENDING, DecodeError=DecodeError,
+    make_string=decoder.make_string, make_time=decoder.make_time,
+    ruby_key=decoder.ruby_key, DistinctKey=types.DistinctKey,
+    HashWithDefault=types.HashWithDefault, RubyObject=types.RubyObject,
+    core_object=decoder.core_object, RubyUserDefined=types.RubyUserDefined,
+    user_marshal_value=decoder.user_marshal_value, RubyModule=types.RubyModule,
+    RubyStruct=types.RubyStruct, string_value=decoder.string_value,
+    symbol_value=decoder.symbol_value, regexp_value=decoder.regexp_value,
+    wrap_ivars=decoder.wrap_ivars, extend=decoder.extend, UserClass=types.UserClass,
+    RubyData=types.RubyData, parse_float=decoder.parse_float,
+    nested_loader=_nested_loader, RubySet=types.RubySet, RubyTime=types.RubyTime,
+)
+
+
+def slot_fields(make):
+    """
+    Field names of a class whose ``__init__`` only stores its arguments in slots.
+
+    Such objects are built by filling the slots directly: the same object,
+    without running the generated ``__init__``. None for any other factory.
+    """
+    if not (isinstance(make, type) and dataclasses.is_dataclass(make)) \
+            or hasattr(make, '__post_init__') or '__slots__' not in make.__dict__:
+        return None
+    fields = dataclasses.fields(make)
+    if not all(f.init for f in fields):
+        return None
+    return tuple(f.name for f in fields)
+
+
+def make_loads(registry, max_depth):
+    """Return ``loads(data)`` of one compiled decoder (it caches Symbols across calls)."""
+    if not AVAILABLE:
+        raise RuntimeError('the compiled Marshal decoder was not built')
+    makes = [make for _, make in registry.positional.values()]
+    makes += [*registry.user_marshal.values(), types.RubyTime]
+    slots = {make: slot_fields(make) for make in makes}
+    slots = {make: fields for make, fields in slots.items() if fields is not None}
+    slots[types.HashWithDefault] = ('default',)
+    return _CDecoder(registry, _HELPERS, max_depth, slots).loads

@@ -1,0 +1,139 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The compiled decoder against the pure-Python one: same objects, same refusals."""
+
+import dataclasses
+import os
+import pathlib
+import random
+import subprocess
+import sys
+
+import pytest
+
+from conftest import DATA, ORACLE, SCENARIOS
+from roby_log_bridge.droby import REGISTRY
+from roby_log_bridge.errors import DecodeError
+from roby_log_bridge.ruby_marshal import compiled, default_implementation, make_loads
+from test_marshal_oracle import chunks
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def structure(value, seen=None):
+    """Everything about a decoded value: types, fields, and which objects are shared."""
+    seen = {} if seen is None else seen
+    if value is None or type(value) in (bool, int, float):
+        return (type(value).__name__, repr(value))
+    if isinstance(value, (str, bytes)):
+        return (type(value).__name__, bytes(value) if isinstance(value, bytes) else str(value),
+                getattr(value, 'encoding', None))
+    if id(value) in seen:
+        return ('shared', seen[id(value)])
+    seen[id(value)] = len(seen)
+    name = type(value).__name__
+    if isinstance(value, list):
+        return (name, [structure(v, seen) for v in value])
+    if isinstance(value, dict):
+        items = [(structure(k, seen), structure(v, seen)) for k, v in value.items()]
+        return (name, items, structure(getattr(value, 'default', None), seen))
+    if dataclasses.is_dataclass(value):
+        return (name, [(f.name, structure(getattr(value, f.name), seen))
+                       for f in dataclasses.fields(value)])
+    return (name, repr(value))
+
+
+@pytest.fixture(scope='module')
+def both():
+    return (make_loads(REGISTRY, implementation='c'),
+            make_loads(REGISTRY, implementation='python'))
+
+
+def outcome(loads, data):
+    try:
+        return structure(loads(data))
+    except DecodeError:
+        return 'DecodeError'
+
+
+def test_the_compiled_decoder_is_built_and_the_default():
+    assert compiled.AVAILABLE, 'the C extension was not built (pip install needs a compiler)'
+    assert default_implementation() == 'c'
+
+
+@pytest.mark.parametrize('name', SCENARIOS)
+def test_same_objects_on_every_corpus_chunk(both, name):
+    c, py = both
+    for chunk in chunks(DATA / name / f'{name}.log', 11):
+        assert structure(c(chunk)) == structure(py(chunk))
+
+
+def test_same_objects_on_the_stress_corpus(ruby, tmp_path, both):
+    c, py = both
+    corpus = tmp_path / 'stress.bin'
+    subprocess.run([ruby, str(ORACLE / 'stress.rb'), str(corpus), '1500', '7'], check=True)
+    for chunk in chunks(corpus, 0):
+        assert structure(c(chunk)) == structure(py(chunk))
+
+
+def test_corrupted_chunks_give_the_same_outcome(both):
+    """Random byte damage: both decode the same objects, or both refuse with DecodeError."""
+    c, py = both
+    sources = [ch for name in SCENARIOS for ch in chunks(DATA / name / f'{name}.log', 11)]
+    rng = random.Random(14122026)
+    refused = 0
+    for _ in range(3000):
+        data = bytearray(rng.choice(sources))
+        for _ in range(rng.randint(1, 3)):
+            data[rng.randrange(len(data))] = rng.randrange(256)
+        got = outcome(c, bytes(data))
+        assert got == outcome(py, bytes(data))
+        refused += got == 'DecodeError'
+    assert refused > 300
+
+
+def test_every_truncation_is_a_decode_error(both):
+    c, py = both
+    chunk = chunks(DATA / 'failure' / 'failure.log', 11)[1]
+    for end in range(len(chunk)):
+        for loads in (c, py):
+            with pytest.raises(DecodeError):
+                loads(chunk[:end])
+
+
+def test_nesting_without_depth_is_bounded(both):
+    """Ivars of Symbols in key position do not count as depth: the C stack is still capped."""
+    nested = b'\x04\x08o' + b'I:\x06a\x06' * 100_000 + b'0'
+    for loads in both:
+        with pytest.raises(DecodeError):
+            loads(nested)
+    with pytest.raises(DecodeError, match='nesting'):
+        both[0](b'\x04\x08' + b'[\x06' * 1_000_000 + b'0')
+
+
+def test_the_environment_can_force_the_pure_decoder(monkeypatch):
+    monkeypatch.setenv('ROBY_LOG_BRIDGE_DECODER', 'python')
+    assert default_implementation() == 'python'
+    monkeypatch.setenv('ROBY_LOG_BRIDGE_DECODER', 'fortran')
+    with pytest.raises(ValueError, match='ROBY_LOG_BRIDGE_DECODER'):
+        default_implementation()
+
+
+def test_without_a_compiler_the_package_installs_and_decodes(tmp_path):
+    """CC=false: the extension is skipped, and the pure-Python decoder does the work."""
+    env = dict(os.environ, CC='false', LDSHARED='false')
+    built = subprocess.run([sys.executable, 'setup.py', 'build', '--build-base',
+                            str(tmp_path / 'build'), '--build-lib', str(tmp_path / 'lib')],
+                           env=env, check=True, capture_output=True, text=True, cwd=ROOT)
+    assert 'building extension "roby_log_bridge.ruby_marshal._cdecoder" failed' in built.stderr
+    assert (tmp_path / 'lib' / 'roby_log_bridge' / 'ruby_marshal' / 'decoder.py').exists()
+    assert not list((tmp_path / 'lib').rglob('_cdecoder*.so'))
+    env = dict(os.environ, PYTHONPATH=str(tmp_path / 'lib'))
+    env.pop('ROBY_LOG_BRIDGE_DECODER', None)
+    script = ('import roby_log_bridge.ruby_marshal as m, roby_log_bridge.cli as cli;'
+              'print(m.default_implementation()); cli.main(["info", "--json", %r])'
+              % str(DATA / 'basic' / 'basic.log'))
+    out = subprocess.run([sys.executable, '-c', script], env=env, cwd=tmp_path,
+                         capture_output=True, text=True, check=True).stdout
+    assert out.startswith('python\n')
+    assert '"cycles"' in out
