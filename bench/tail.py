@@ -41,7 +41,8 @@ def main():
     written = {}
     with tempfile.TemporaryDirectory() as tmp:
         dst = os.path.join(tmp, 'live-events.log')
-        subs = Subscriptions('bench_tail', topics=['/roby/cycle'])
+        # --wait-for-subscribers counts subscribers of /roby/events
+        subs = Subscriptions('bench_tail', topics=['/roby/cycle', '/roby/events'])
         proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', dst,
                                  '--wait-for-subscribers', '1'],
                                 stderr=subprocess.DEVNULL)
