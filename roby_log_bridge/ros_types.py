@@ -15,6 +15,8 @@ from rosbags.typesys import get_typestore, Stores
 from rosbags.typesys.store import Nodetype
 
 TYPESTORE = Stores.ROS2_JAZZY
+STRING = 'std_msgs/msg/String'
+_CDR_LE = b'\x00\x01\x00\x00'
 
 
 def jazzy_typestore():
@@ -48,6 +50,11 @@ class RosbagsBuilder:
 
     def serialize(self, msgtype, plain):
         """Return the CDR serialization of plain as msgtype."""
+        if msgtype == STRING:
+            # most messages: header, uint32 size with the NUL, the UTF-8 bytes, NUL
+            # (byte for byte the typestore's, tested), without building an object
+            data = plain['data'].encode()
+            return b''.join((_CDR_LE, (len(data) + 1).to_bytes(4, 'little'), data, b'\0'))
         return self.typestore.serialize_cdr(self.build(msgtype, plain), msgtype)
 
 

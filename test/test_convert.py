@@ -221,3 +221,16 @@ def test_progress_bar_only_on_a_terminal(tmp_path):
     os.close(master)
     assert proc.returncode == 0
     assert b'converting' in seen and b'100%' in seen
+
+
+def test_string_fast_path_is_byte_for_byte_the_typestores(scenario):
+    """std_msgs/String is written without the typestore: the bytes must be its bytes."""
+    from roby_log_bridge.ros_types import RosbagsBuilder, STRING
+    builder = RosbagsBuilder()
+    store = builder.typestore
+    texts = ['', 'a', 'ab', 'abc', 'abcd', 'é€𝄞', 'nul\0inside']
+    texts += [m['msg']['data'] for m in echo(scenario['log']) if m['type'] == STRING]
+    assert len(texts) > 20
+    for text in texts:
+        expected = store.serialize_cdr(store.types[STRING](data=text), STRING)
+        assert builder.serialize(STRING, {'data': text}) == bytes(expected)

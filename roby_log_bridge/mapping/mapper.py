@@ -39,9 +39,8 @@ class OutMessage:
                 'msg': self.msg}
 
 
-def dumps(value):
-    """Serialize a payload compactly (and NaN-free: canonical JSON has no NaN)."""
-    return json.dumps(value, ensure_ascii=False, separators=(',', ':'))
+# Payloads are compact JSON (NaN-free: canonical JSON has no NaN); one encoder serves all.
+dumps = json.JSONEncoder(ensure_ascii=False, separators=(',', ':')).encode
 
 
 def header(sec, usec):
