@@ -33,7 +33,8 @@ def make_loads(registry=None, max_depth=DEFAULT_MAX_DEPTH, implementation=None):
     registry = registry or _EMPTY_REGISTRY
     if (implementation or default_implementation()) == 'c':
         return compiled.make_loads(registry, max_depth)
-    return lambda data: decoder.loads(data, registry, max_depth)
+    symbol_cache = {}
+    return lambda data: decoder.loads(data, registry, max_depth, symbol_cache)
 
 
 def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH):

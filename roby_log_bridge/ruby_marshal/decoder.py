@@ -24,6 +24,7 @@ from .types import (
 )
 
 DEFAULT_MAX_DEPTH = 200
+SYMBOL_CACHE_MAX = 8192
 
 
 @dataclass
@@ -221,18 +222,27 @@ def make_time(payload, ivars):
     nano = 0
     num = ivars.get('nano_num')
     if num is not None:
-        nano = Fraction(num, ivars.get('nano_den', 1))
-        if nano.denominator == 1:
-            nano = nano.numerator
+        den = ivars.get('nano_den', 1)
+        if type(num) is int and type(den) is int and den > 0 and num % den == 0:
+            nano = num // den   # the usual case: whole nanoseconds, no Fraction
+        else:
+            nano = Fraction(num, den)
+            if nano.denominator == 1:
+                nano = nano.numerator
     offset = 0 if utc else ivars.get('offset', 0)
     zone = ivars.get('zone')
     zone = 'UTC' if utc and zone is None else _text(zone)
     return RubyTime(sec, usec, nano, utc, offset, zone)
 
 
-def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH):
-    """Decode one Marshal dump (bytes) and return its value."""
-    return _load(bytes(data), registry or _EMPTY_REGISTRY, max_depth, 0)
+def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH, symbol_cache=None):
+    """
+    Decode one Marshal dump (bytes) and return its value.
+
+    ``symbol_cache``: a dict kept by the caller across dumps, to share the
+    Symbols (immutable) of their names instead of building them again.
+    """
+    return _load(bytes(data), registry or _EMPTY_REGISTRY, max_depth, 0, symbol_cache)
 
 
 def nested_loader(registry, max_depth, depth):
@@ -240,8 +250,8 @@ def nested_loader(registry, max_depth, depth):
     return lambda payload: _load(bytes(payload), registry, max_depth, depth)
 
 
-def _load(data, registry, max_depth, base_depth):
-    decoder = _Decoder(data, registry, max_depth, base_depth)
+def _load(data, registry, max_depth, base_depth, symbol_cache=None):
+    decoder = _Decoder(data, registry, max_depth, base_depth, symbol_cache)
     try:
         return decoder.run()
     except DecodeError:
@@ -260,11 +270,12 @@ def _load(data, registry, max_depth, base_depth):
 class _Decoder:
     """State of one decoding run; ``run`` builds the reading closures."""
 
-    def __init__(self, data, registry, max_depth, base_depth):
+    def __init__(self, data, registry, max_depth, base_depth, symbol_cache):
         self.data = data
         self.registry = registry
         self.max_depth = max_depth
         self.base_depth = base_depth
+        self.symbol_cache = {} if symbol_cache is None else symbol_cache
         self.pos = 0
 
     def run(self):  # noqa: C901 - one closure per Marshal type, on purpose
@@ -275,6 +286,7 @@ class _Decoder:
         positional = registry.positional
         max_depth = self.max_depth
         symbols = []
+        symbol_cache = self.symbol_cache
         objs = []
         append_obj = objs.append
         from_bytes = int.from_bytes
@@ -335,17 +347,29 @@ class _Decoder:
                     fail(f'symbol link {i} to an undefined symbol')
                 return symbols[i]
             if c == 0x3A:
-                return r_symreal(False, 0)
+                return r_plain_symbol()
             if c == 0x49 and data[pos] == 0x3A:
                 pos += 1
-                return r_symreal(True, 0)
+                return r_symreal(0)
             fail(f'expected a Symbol, got type byte 0x{c:02x}')
 
-        def r_symreal(has_ivars, depth):
+        def r_plain_symbol():
+            """A Symbol without ivars: Latin-1 text, shared through the cache."""
+            raw = r_bytes()
+            sym = symbol_cache.get(raw)
+            if sym is None:
+                sym = Symbol(raw.decode('latin-1'))
+                if len(symbol_cache) < SYMBOL_CACHE_MAX:
+                    symbol_cache[raw] = sym
+            symbols.append(sym)
+            return sym
+
+        def r_symreal(depth):
+            """A Symbol with ivars (its encoding), registered before them."""
             raw = r_bytes()
             idx = len(symbols)
             symbols.append(None)
-            sym = symbol_value(raw, r_ivars(depth) if has_ivars else {})
+            sym = symbol_value(raw, r_ivars(depth))
             symbols[idx] = sym
             return sym
 
@@ -600,7 +624,7 @@ class _Decoder:
                         add(r_object(depth))
                 return arr
             if c == 0x3A:  # : symbol
-                return r_symreal(False, depth)
+                return r_plain_symbol()
             if c == 0x54:
                 return True
             if c == 0x46:
@@ -722,7 +746,7 @@ class _Decoder:
                 return r_userdef(depth, True)
             if t == 0x3A:
                 pos += 1
-                return r_symreal(True, depth)
+                return r_symreal(depth)
             if t == 0x2F:
                 pos += 1
                 return r_regexp(True, depth)
