@@ -886,6 +886,20 @@ done:
     return obj;
 }
 
+/*
+ * A wrapper takes the table slot of the object it wraps, if that object was
+ * registered at idx. Consumes the references to inner and outer; returns outer.
+ */
+static PyObject *
+rewrap(State *st, Py_ssize_t idx, PyObject *inner, PyObject *outer)
+{
+    if (outer != NULL && idx < PyList_GET_SIZE(st->objs)
+            && PyList_GET_ITEM(st->objs, idx) == inner && set_obj(st, idx, outer) < 0)
+        Py_CLEAR(outer);
+    Py_DECREF(inner);
+    return outer;
+}
+
 /* Read the next object, then register wrap(inner) in its table slot. */
 static PyObject *
 wrap_next(State *st, int depth, PyObject *wrap, PyObject *first)
@@ -896,12 +910,7 @@ wrap_next(State *st, int depth, PyObject *wrap, PyObject *first)
     PyObject *inner = r_object(st, depth + 1);
     if (inner == NULL)
         return NULL;
-    PyObject *outer = PyObject_CallFunctionObjArgs(wrap, first, inner, NULL);
-    if (outer != NULL && idx < PyList_GET_SIZE(st->objs)
-            && PyList_GET_ITEM(st->objs, idx) == inner && set_obj(st, idx, outer) < 0)
-        Py_CLEAR(outer);
-    Py_DECREF(inner);
-    return outer;
+    return rewrap(st, idx, inner, PyObject_CallFunctionObjArgs(wrap, first, inner, NULL));
 }
 
 /* 'I': an object followed by its ivars. */
@@ -935,12 +944,8 @@ r_with_ivars(State *st, int depth)
     PyObject *ivars = r_ivars(st, depth), *outer = NULL;
     if (ivars != NULL)
         outer = PyObject_CallFunctionObjArgs(st->dec->h[H_WRAP_IVARS], inner, ivars, NULL);
-    if (outer != NULL && idx < PyList_GET_SIZE(st->objs)
-            && PyList_GET_ITEM(st->objs, idx) == inner && set_obj(st, idx, outer) < 0)
-        Py_CLEAR(outer);
-    Py_DECREF(inner);
     Py_XDECREF(ivars);
-    return outer;
+    return rewrap(st, idx, inner, outer);
 }
 
 /* ------------------------------------------------------------ the switch */
