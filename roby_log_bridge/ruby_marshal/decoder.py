@@ -354,7 +354,7 @@ class _Decoder:
             fail(f'expected a Symbol, got type byte 0x{c:02x}')
 
         def r_plain_symbol():
-            """A Symbol without ivars: Latin-1 text, shared through the cache."""
+            """Read a Symbol without ivars: Latin-1 text, shared through the cache."""
             raw = r_bytes()
             sym = symbol_cache.get(raw)
             if sym is None:
@@ -365,7 +365,7 @@ class _Decoder:
             return sym
 
         def r_symreal(depth):
-            """A Symbol with ivars (its encoding), registered before them."""
+            """Read a Symbol with ivars (its encoding), registered before them."""
             raw = r_bytes()
             idx = len(symbols)
             symbols.append(None)
