@@ -16,7 +16,50 @@ from rosbags.typesys.store import Nodetype
 
 TYPESTORE = Stores.ROS2_JAZZY
 STRING = 'std_msgs/msg/String'
+DIAGNOSTIC_ARRAY = 'diagnostic_msgs/msg/DiagnosticArray'
 _CDR_LE = b'\x00\x01\x00\x00'
+_PAD = (b'', b'\0\0\0', b'\0\0', b'\0')
+
+
+def _put_string(out, text):
+    """Append a CDR string (4-aligned uint32 size with the NUL, UTF-8 bytes, NUL)."""
+    data = text.encode()
+    out += _PAD[len(out) % 4]
+    out += (len(data) + 1).to_bytes(4, 'little')
+    out += data
+    out += b'\0'
+
+
+def _put_uint32(out, value):
+    out += _PAD[len(out) % 4]
+    out += value.to_bytes(4, 'little')
+
+
+def diagnostic_array_cdr(plain):
+    """
+    Return the CDR bytes of a diagnostic_msgs/DiagnosticArray (plain dicts).
+
+    Only 4-byte alignment occurs in it (int32, uint32, strings), and the
+    encapsulation header is 4 bytes, so alignment is by the buffer's length.
+    """
+    out = bytearray(_CDR_LE)
+    header = plain['header']
+    out += header['stamp']['sec'].to_bytes(4, 'little', signed=True)
+    out += header['stamp']['nanosec'].to_bytes(4, 'little')
+    _put_string(out, header['frame_id'])
+    statuses = plain['status']
+    _put_uint32(out, len(statuses))
+    for status in statuses:
+        out.append(status['level'])
+        _put_string(out, status['name'])
+        _put_string(out, status['message'])
+        _put_string(out, status['hardware_id'])
+        values = status['values']
+        _put_uint32(out, len(values))
+        for kv in values:
+            _put_string(out, kv['key'])
+            _put_string(out, kv['value'])
+    return bytes(out)
 
 
 def jazzy_typestore():
@@ -51,10 +94,12 @@ class RosbagsBuilder:
     def serialize(self, msgtype, plain):
         """Return the CDR serialization of plain as msgtype."""
         if msgtype == STRING:
-            # most messages: header, uint32 size with the NUL, the UTF-8 bytes, NUL
-            # (byte for byte the typestore's, tested), without building an object
+            # most messages: header, uint32 size with the NUL, the UTF-8 bytes, NUL;
+            # this and the DiagnosticArrays are byte for byte the typestore's (tested)
             data = plain['data'].encode()
             return b''.join((_CDR_LE, (len(data) + 1).to_bytes(4, 'little'), data, b'\0'))
+        if msgtype == DIAGNOSTIC_ARRAY:
+            return diagnostic_array_cdr(plain)
         return self.typestore.serialize_cdr(self.build(msgtype, plain), msgtype)
 
 

@@ -234,3 +234,17 @@ def test_string_fast_path_is_byte_for_byte_the_typestores(scenario):
     for text in texts:
         expected = store.serialize_cdr(store.types[STRING](data=text), STRING)
         assert builder.serialize(STRING, {'data': text}) == bytes(expected)
+
+
+def test_diagnostic_array_fast_path_is_byte_for_byte_the_typestores(scenario):
+    from roby_log_bridge.ros_types import DIAGNOSTIC_ARRAY, RosbagsBuilder
+    builder = RosbagsBuilder()
+    store = builder.typestore
+    header = {'stamp': {'sec': -5, 'nanosec': 7}, 'frame_id': 'é'}
+    status = {'level': 2, 'name': 'n', 'message': 'abc', 'hardware_id': '', 'values': []}
+    arrays = [{'header': header, 'status': []}, {'header': header, 'status': [status] * 3}]
+    arrays += [m['msg'] for m in echo(scenario['log']) if m['type'] == DIAGNOSTIC_ARRAY]
+    assert len(arrays) > 3
+    for plain in arrays:
+        expected = store.serialize_cdr(builder.build(DIAGNOSTIC_ARRAY, plain), DIAGNOSTIC_ARRAY)
+        assert builder.serialize(DIAGNOSTIC_ARRAY, plain) == bytes(expected)
