@@ -215,11 +215,13 @@ def test_colcon_build_and_ros2_run_resolution(tmp_path):
     ws = tmp_path / 'ws'
     shutil.copytree(ROOT, ws / 'src' / 'roby_log_bridge',
                     ignore=shutil.ignore_patterns('.venv', '.git', 'build', 'install', 'log',
-                                                  'out', '__pycache__', '*.egg-info'))
+                                                  'out', '__pycache__', '*.egg-info', '*.so'))
     colcon = pathlib.Path(sys.executable).parent / 'colcon'
     out = subprocess.run([str(colcon), 'build', '--packages-select', 'roby_log_bridge'],
                          cwd=ws, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stdout + out.stderr
+    # colcon compiled the C decoder with the system's compiler, as ROS users get it
+    assert list((ws / 'install').rglob('_cdecoder*.so'))
     env = dict(os.environ, AMENT_PREFIX_PATH=str(ws / 'install' / 'roby_log_bridge'))
     find = ('from ament_index_python.packages import get_package_prefix; import os; '
             "p = os.path.join(get_package_prefix('roby_log_bridge'), 'lib', "
