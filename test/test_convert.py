@@ -183,19 +183,23 @@ def test_truncated_input_gives_a_bag_of_the_complete_cycles(tmp_path):
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_leaves_a_valid_bag(tmp_path, signum):
-    log = repeat_log(DATA / 'actions' / 'actions.log', tmp_path / 'big.log', 150)
+    # about 12 s of converting: the signal comes 1 s after the bag was opened
+    log = repeat_log(DATA / 'actions' / 'actions.log', tmp_path / 'big.log', 600)
     bag = tmp_path / 'bag'
     proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
                              '-o', str(bag)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    time.sleep(2.5)
+    deadline = time.monotonic() + 30
+    while not list(tmp_path.glob('.bag.*.partial')) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)
     proc.send_signal(signum)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     assert 'interrupted' in stderr
     msgs, summary = read_mcap(bag)
     cycles = sum(1 for m in msgs if m['topic'] == '/roby/cycle')
-    assert 0 < cycles < 150 * 18
+    assert 0 < cycles < 600 * 18
     assert summary.statistics.message_count == len(msgs)
     assert len(read_rosbags(bag)) == len(msgs)
 
