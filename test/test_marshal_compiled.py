@@ -137,6 +137,15 @@ def test_without_a_compiler_the_package_installs_and_decodes(tmp_path):
                          capture_output=True, text=True, check=True).stdout
     assert out.startswith('python\n')
     assert '"cycles"' in out
+    # the whole mapping without any compiled part prints what the compiled build prints
+    log = str(DATA / 'failure' / 'failure.log')
+    script = ('import roby_log_bridge.mapping.encoding as e, roby_log_bridge.cli as cli;'
+              'assert not e.AVAILABLE; cli.main(["echo", %r])' % log)
+    pure = subprocess.run([sys.executable, '-c', script], env=env, cwd=tmp_path,
+                          capture_output=True, text=True, check=True).stdout
+    built = subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'echo', log],
+                           capture_output=True, text=True, check=True).stdout
+    assert pure == built and len(pure.splitlines()) > 50
 
 
 def test_no_memory_is_leaked_by_decoding_or_refusing():

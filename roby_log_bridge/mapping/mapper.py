@@ -10,13 +10,12 @@ rclpy messages, so bags and nodes cannot drift apart.
 """
 
 from dataclasses import dataclass
-import json
-
 from ..droby.v5 import EventDump, StateSpace
 from ..plan import PlanModel, Task
 from ..plan.model import droby_id, ErrorReport, Fired, TaskUpdate
 from ..ruby_marshal.types import Symbol
 from .contract import Contract
+from .encoding import dumps
 from .values import ref, Resolver, time_of
 
 OK, WARN, ERROR = 0, 1, 2
@@ -37,10 +36,6 @@ class OutMessage:
         """Return the echo form: ``{"topic", "type", "stamp_ns", "msg"}``."""
         return {'topic': self.topic, 'type': self.type, 'stamp_ns': self.stamp_ns,
                 'msg': self.msg}
-
-
-# Payloads are compact JSON (NaN-free: canonical JSON has no NaN); one encoder serves all.
-dumps = json.JSONEncoder(ensure_ascii=False, separators=(',', ':')).encode
 
 
 def header(sec, usec):
@@ -120,9 +115,9 @@ class Mapper:
                   kv('quarantined', text(task.quarantined)),
                   kv('finalized', text(task.finalized)),
                   kv('transitions', dumps([list(t) for t in transitions]))]
-        json_of = self.resolver.json
+        json_text = self.resolver.json_text
         for name, value in task.arguments.items():
-            values.append(kv(f'argument.{name}', dumps(json_of(value))))
+            values.append(kv(f'argument.{name}', json_text(value)))
         return {'level': ERROR if task.state in _FAILED_STATES else OK,
                 'name': f'roby: {task.model_name} {task.id}', 'message': task.state,
                 'hardware_id': 'roby', 'values': values}
@@ -178,7 +173,7 @@ class Mapper:
     def _cycle(self, msg, info):
         topic = self.contract['cycle']
         values = []
-        _flatten(values, '', info, self.resolver.json)
+        _flatten(values, '', info, self.resolver.json_text)
         return OutMessage(topic.name, topic.type, msg.stamp_ns, {
             'header': header(msg.sec, msg.usec),
             'status': [{'level': OK, 'name': 'roby: cycle',
@@ -194,10 +189,11 @@ class Mapper:
             # [thread id, thread name, timepoint name]: a thread, not a plan object
             args = [{'_thread': droby_id(msg.args[0])}, *self.resolver.json(msg.args[1:])]
         else:
-            args = self.resolver.json(msg.args)
-        payload = {'name': rec.name, 'time': msg.time, 'cycle': cycle,
-                   'cycle_index': cycle_index, 'args': args}
-        return OutMessage(topic.name, topic.type, msg.stamp_ns, {'data': dumps(payload)})
+            args = None   # the common case: the arguments' JSON written in one pass
+        head = {'name': rec.name, 'time': msg.time, 'cycle': cycle, 'cycle_index': cycle_index}
+        args_text = self.resolver.json_text(msg.args) if args is None else dumps(args)
+        data = f'{dumps(head)[:-1]},"args":{args_text}}}'   # = dumps(dict(head, args=...))
+        return OutMessage(topic.name, topic.type, msg.stamp_ns, {'data': data})
 
     def _merged_summary(self, dump):
         plan = self.plan
@@ -223,7 +219,7 @@ def _cycle_info(messages):
     return {}
 
 
-def _flatten(values, prefix, value, json_of):
+def _flatten(values, prefix, value, json_text):
     """Append the KeyValues of a cycle_end info tree, keys joined with '.'."""
     if isinstance(value, StateSpace):
         value = value.fields
@@ -233,10 +229,10 @@ def _flatten(values, prefix, value, json_of):
             if name == 'start' and isinstance(item, list) and len(item) == 2:
                 values.append(kv(name, text(item[0] + item[1] / 1e6)))
             else:
-                _flatten(values, name, item, json_of)
+                _flatten(values, name, item, json_text)
         return
     if value is None or isinstance(value, (bool, int, float)) \
             or (isinstance(value, str) and not isinstance(value, Symbol)):
         values.append(kv(prefix, text(value)))
     else:
-        values.append(kv(prefix, dumps(json_of(value))))
+        values.append(kv(prefix, json_text(value)))

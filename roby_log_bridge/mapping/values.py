@@ -6,6 +6,7 @@ from ..canonical import to_canonical
 from ..droby import v5
 from ..plan import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
 from ..ruby_marshal.types import RubyTime
+from .encoding import json_encoder
 
 
 def ref(obj):
@@ -40,10 +41,15 @@ class Resolver:
 
     def __init__(self, plan):
         self.plan = plan
+        self._encode = json_encoder()
 
     def json(self, value):
         """Return the JSON form of value (canonical, references resolved)."""
         return to_canonical(value, self._hook)
+
+    def json_text(self, value):
+        """Return ``dumps(self.json(value))``, the compact JSON text, in one pass."""
+        return self._encode(value, self._hook)
 
     def exception_class(self, dump):
         """Return the Ruby class name of an exception dump."""

@@ -1,0 +1,50 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+Compact JSON text of canonical values, the payloads of the String topics.
+
+``json_encoder()`` gives ``encode(value, hook)``, equal to
+``dumps(to_canonical(value, hook))``: the compiled ``_cjson`` extension when
+it was built (one pass, no intermediate dicts), else that Python expression.
+"""
+
+import json
+
+from ..canonical import to_canonical
+from ..droby.v5 import OBJECT_CLASSES
+from ..ruby_marshal.types import DistinctKey, HashWithDefault, Symbol
+
+try:
+    from ._cjson import Encoder as _CEncoder
+except ImportError:  # not built: no compiler when the package was installed
+    _CEncoder = None
+
+AVAILABLE = _CEncoder is not None
+
+# Payloads are compact JSON (NaN-free: canonical JSON has no NaN); one encoder serves all.
+dumps = json.JSONEncoder(ensure_ascii=False, separators=(',', ':')).encode
+
+
+def python_json(value, hook=None):
+    """Return ``dumps(to_canonical(value, hook))``: the canonical form as compact JSON."""
+    return dumps(to_canonical(value, hook))
+
+
+def json_encoder():
+    """
+    Return ``encode(value, hook)``, equal to ``python_json``: compiled when built.
+
+    A value the compiled encoder refuses (a string with a lone surrogate, say)
+    is left to the Python walk, whose result or error is then the answer.
+    """
+    if not AVAILABLE:
+        return python_json
+    encode = _CEncoder(Symbol, DistinctKey, HashWithDefault, frozenset(OBJECT_CLASSES),
+                       to_canonical).encode
+
+    def compiled(value, hook=None):
+        try:
+            return encode(value, hook)
+        except (TypeError, ValueError, RecursionError):
+            return python_json(value, hook)
+    return compiled

@@ -1,0 +1,107 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The compiled canonical JSON encoder against the Python walk + json.dumps."""
+
+import math
+import subprocess
+
+import pytest
+
+from conftest import DATA, ORACLE, SCENARIOS
+from roby_log_bridge.droby import REGISTRY
+from roby_log_bridge.logfile import LogReader
+from roby_log_bridge.mapping import encoding, Mapper
+from roby_log_bridge.mapping.encoding import json_encoder, python_json
+from roby_log_bridge.ruby_marshal import make_loads
+from roby_log_bridge.ruby_marshal.types import DistinctKey, HashWithDefault, Symbol
+from test_marshal_oracle import chunks
+
+
+@pytest.fixture(scope='module')
+def encode():
+    assert encoding.AVAILABLE, 'the _cjson extension was not built'
+    return json_encoder()
+
+
+@pytest.mark.parametrize('name', SCENARIOS)
+def test_every_message_of_the_corpus(encode, name):
+    """Arguments of every message, raw and with references resolved through the plan."""
+    mapper = Mapper()
+    count = 0
+    for cycle in LogReader(DATA / name / f'{name}.log').cycles():
+        for msg in cycle.messages:
+            for hook in (None, mapper.resolver._hook):
+                assert encode(msg.args, hook) == python_json(msg.args, hook)
+                count += 1
+        mapper.map_cycle(cycle)
+    assert count > 100
+
+
+def test_every_type_of_the_stress_corpus(encode, ruby, tmp_path):
+    corpus = tmp_path / 'stress.bin'
+    subprocess.run([ruby, str(ORACLE / 'stress.rb'), str(corpus), '1500', '3'], check=True)
+    loads = make_loads(REGISTRY)
+    for chunk in chunks(corpus, 0):
+        value = loads(chunk)
+        assert encode(value) == python_json(value)
+
+
+@pytest.mark.parametrize('value', [
+    None, True, False, 0, -1, 2**70, -(2**64), 0.1, 1e300, -2.5e-300, 1.0, float('nan'),
+    float('inf'), float('-inf'), -0.0, '', 'plain', 'quote " and \\ backslash',
+    'controls \b\f\n\r\t \x00 \x01 \x1f \x7f', 'é€𝄞 \u2028', Symbol('sym'), Symbol('é"'),
+    [[], [[]], {}], {Symbol('a'): [1, 2.5], 'b': None, 3: {}},
+    {DistinctKey(0): 'zero', DistinctKey(False): 'false', DistinctKey([1]): 'list'},
+    HashWithDefault({'k': 1}, default=Symbol('d')), [True, 1, 1.0, Symbol('1'), '1'],
+])
+def test_edge_values(encode, value):
+    assert encode(value) == python_json(value)
+
+
+def test_what_the_compiled_encoder_refuses_goes_to_python(encode):
+    lone = '\ud800 lone surrogate'
+    assert encode([lone]) == python_json([lone])
+    deep = []
+    for _ in range(5000):
+        deep = [deep]
+    for walk in (encode, python_json):   # too deep for both: the same error, no crash
+        with pytest.raises(RecursionError):
+            walk(deep)
+    with pytest.raises(TypeError, match='no canonical form'):
+        encode(object())
+
+
+def test_hook_results_are_plain_json(encode):
+    """What the hook returns is already canonical: Symbols in it are plain strings."""
+    def hook(value):
+        return {'ref': Symbol('x'), 'n': [math.pi, True, None]}
+    dump = REGISTRY.positional['Roby::DRoby::V5::DRobyID'][1](7, 1234)
+    assert encode([dump], hook) == python_json([dump], hook)
+    assert encode([dump], hook) == '[{"ref":"x","n":[3.141592653589793,true,null]}]'
+
+
+def test_no_memory_is_leaked(encode):
+    """Reference leaks in C show as memory that grows with each round of the same work."""
+    import gc
+    import tracemalloc
+    mapper = Mapper()
+    cycles = list(LogReader(DATA / 'failure' / 'failure.log').cycles())
+    values = [m.args for c in cycles for m in c.messages]
+
+    def one_round():
+        for value in values:
+            encode(value, mapper.resolver._hook)
+            encode(value)
+        encode(['\ud800'])   # refused by C, done by Python
+        gc.collect()
+        return tracemalloc.get_traced_memory()[0]
+
+    tracemalloc.start()
+    try:
+        one_round()
+        before = one_round()
+        for _ in range(8):
+            after = one_round()
+    finally:
+        tracemalloc.stop()
+    assert after - before < 32 * 1024, f'{after - before} bytes more after 8 rounds'
