@@ -11,21 +11,27 @@ from conftest import DATA, ORACLE, SCENARIOS
 from roby_log_bridge.droby import REGISTRY
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.mapping import encoding, Mapper
-from roby_log_bridge.mapping.encoding import json_encoder, python_json
+from roby_log_bridge.mapping.encoding import json_encoder, python_json, python_json_in
 from roby_log_bridge.ruby_marshal import make_loads
 from roby_log_bridge.ruby_marshal.types import DistinctKey, HashWithDefault, Symbol
 from test_marshal_oracle import chunks
 
 
 @pytest.fixture(scope='module')
-def encode():
+def encoders():
     assert encoding.AVAILABLE, 'the _cjson extension was not built'
     return json_encoder()
 
 
+@pytest.fixture(scope='module')
+def encode(encoders):
+    return encoders[0]
+
+
 @pytest.mark.parametrize('name', SCENARIOS)
-def test_every_message_of_the_corpus(encode, name):
+def test_every_message_of_the_corpus(encoders, name):
     """Arguments of every message, raw and with references resolved through the plan."""
+    encode, encode_in = encoders
     mapper = Mapper()
     count = 0
     for cycle in LogReader(DATA / name / f'{name}.log').cycles():
@@ -33,6 +39,9 @@ def test_every_message_of_the_corpus(encode, name):
             for hook in (None, mapper.resolver._hook):
                 assert encode(msg.args, hook) == python_json(msg.args, hook)
                 count += 1
+            head = {'name': msg.name, 'time': msg.time, 'cycle': cycle.index}
+            assert encode_in(head, 'args', msg.args, mapper.resolver._hook) \
+                == python_json_in(head, 'args', msg.args, mapper.resolver._hook)
         mapper.map_cycle(cycle)
     assert count > 100
 
@@ -105,3 +114,12 @@ def test_no_memory_is_leaked(encode):
     finally:
         tracemalloc.stop()
     assert after - before < 32 * 1024, f'{after - before} bytes more after 8 rounds'
+
+
+@pytest.mark.parametrize('head', [{}, {'a': 1}, {'name': Symbol('n'), 'x': [1.5, None]}])
+def test_encode_in_adds_the_key_last(encoders, head):
+    encode_in = encoders[1]
+    value = [Symbol('s'), {1: 2}]
+    assert encode_in(head, 'args', value) == python_json_in(head, 'args', value)
+    with pytest.raises(ValueError):
+        encode_in({'args': 1}, 'args', value)

@@ -330,6 +330,41 @@ canonical(Encoder *enc, Out *out, PyObject *v, PyObject *hook)
     return rc;
 }
 
+/* json.dumps(dict(head, key=to_canonical(value, hook))), key not in head. */
+static PyObject *
+Encoder_encode_in(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 4 || !PyDict_Check(args[0]) || !PyUnicode_Check(args[1])) {
+        PyErr_SetString(PyExc_TypeError, "encode_in(head: dict, key: str, value, hook)");
+        return NULL;
+    }
+    int has = PyDict_Contains(args[0], args[1]);
+    if (has != 0) {
+        if (has > 0)
+            PyErr_SetString(PyExc_ValueError, "key already in head");
+        return NULL;
+    }
+    Out out = {NULL, 0, 0, 0};
+    PyObject *text = NULL;
+    int rc = plain(self, &out, args[0]);
+    if (rc == 0) {
+        out.len--;   /* the head's closing brace */
+        rc = PyDict_GET_SIZE(args[0]) ? put(&out, ",", 1) : 0;
+    }
+    if (rc == 0)
+        rc = put_string(&out, args[1]);
+    if (rc == 0)
+        rc = put(&out, ":", 1);
+    if (rc == 0)
+        rc = canonical(self, &out, args[2], args[3]);
+    if (rc == 0)
+        rc = put(&out, "}", 1);
+    if (rc == 0)
+        text = PyUnicode_DecodeUTF8(out.buf, out.len, NULL);
+    PyMem_Free(out.buf);
+    return text;
+}
+
 static PyObject *
 Encoder_encode(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -401,6 +436,8 @@ Encoder_dealloc(Encoder *self)
 static PyMethodDef Encoder_methods[] = {
     {"encode", (PyCFunction)(void (*)(void))Encoder_encode, METH_FASTCALL,
      "encode(value, hook): json.dumps(to_canonical(value, hook)), compact."},
+    {"encode_in", (PyCFunction)(void (*)(void))Encoder_encode_in, METH_FASTCALL,
+     "encode_in(head, key, value, hook): json.dumps(dict(head, key=to_canonical(...)))."},
     {NULL, NULL, 0, NULL},
 };
 

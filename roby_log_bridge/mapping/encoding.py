@@ -30,21 +30,35 @@ def python_json(value, hook=None):
     return dumps(to_canonical(value, hook))
 
 
+def python_json_in(head, key, value, hook=None):
+    """Return the JSON of ``head`` (plain data) with ``key``: the canonical form of value."""
+    if key in head:
+        raise ValueError('key already in head')
+    return dumps(dict(head, **{key: to_canonical(value, hook)}))
+
+
 def json_encoder():
     """
-    Return ``encode(value, hook)``, equal to ``python_json``: compiled when built.
+    Return ``(encode, encode_in)``, equal to ``python_json`` and ``python_json_in``.
 
-    A value the compiled encoder refuses (a string with a lone surrogate, say)
-    is left to the Python walk, whose result or error is then the answer.
+    They are compiled when built. A value the compiled encoder refuses (a
+    string with a lone surrogate, say) is left to the Python walk, whose
+    result or error is then the answer.
     """
     if not AVAILABLE:
-        return python_json
-    encode = _CEncoder(Symbol, DistinctKey, HashWithDefault, frozenset(OBJECT_CLASSES),
-                       to_canonical).encode
+        return python_json, python_json_in
+    encoder = _CEncoder(Symbol, DistinctKey, HashWithDefault, frozenset(OBJECT_CLASSES),
+                        to_canonical)
 
-    def compiled(value, hook=None):
+    def encode(value, hook=None):
         try:
-            return encode(value, hook)
+            return encoder.encode(value, hook)
         except (TypeError, ValueError, RecursionError):
             return python_json(value, hook)
-    return compiled
+
+    def encode_in(head, key, value, hook=None):
+        try:
+            return encoder.encode_in(head, key, value, hook)
+        except (TypeError, ValueError, RecursionError):
+            return python_json_in(head, key, value, hook)
+    return encode, encode_in

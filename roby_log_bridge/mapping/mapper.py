@@ -189,10 +189,10 @@ class Mapper:
             # [thread id, thread name, timepoint name]: a thread, not a plan object
             args = [{'_thread': droby_id(msg.args[0])}, *self.resolver.json(msg.args[1:])]
         else:
-            args = None   # the common case: the arguments' JSON written in one pass
+            args = None   # the common case: the whole payload written in one pass
         head = {'name': rec.name, 'time': msg.time, 'cycle': cycle, 'cycle_index': cycle_index}
-        args_text = self.resolver.json_text(msg.args) if args is None else dumps(args)
-        data = f'{dumps(head)[:-1]},"args":{args_text}}}'   # = dumps(dict(head, args=...))
+        data = self.resolver.json_text_in(head, 'args', msg.args) if args is None \
+            else dumps(dict(head, args=args))
         return OutMessage(topic.name, topic.type, msg.stamp_ns, {'data': data})
 
     def _merged_summary(self, dump):

@@ -41,7 +41,7 @@ class Resolver:
 
     def __init__(self, plan):
         self.plan = plan
-        self._encode = json_encoder()
+        self._encode, self._encode_in = json_encoder()
 
     def json(self, value):
         """Return the JSON form of value (canonical, references resolved)."""
@@ -50,6 +50,10 @@ class Resolver:
     def json_text(self, value):
         """Return ``dumps(self.json(value))``, the compact JSON text, in one pass."""
         return self._encode(value, self._hook)
+
+    def json_text_in(self, head, key, value):
+        """Return ``dumps(dict(head, key=self.json(value)))``, in one pass."""
+        return self._encode_in(head, key, value, self._hook)
 
     def exception_class(self, dump):
         """Return the Ruby class name of an exception dump."""
