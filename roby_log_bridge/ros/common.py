@@ -88,10 +88,18 @@ class ContractPublishers:
         return all(pub.get_subscription_count() >= node.count_subscribers(name)
                    for name, pub in self.pubs.items())
 
-    def wait_for_all_acked(self, seconds=5.0):
-        """Wait until subscribers acknowledged everything (end of playback)."""
+    def wait_for_all_acked(self, keep_waiting):
+        """
+        Wait until subscribers acknowledged everything (end of playback).
+
+        However slow a reliable subscriber is, it gets every message: the wait
+        ends early only when ``keep_waiting()`` turns false (a signal). A
+        subscriber that vanished stops counting once discovery drops it.
+        """
+        step = rclpy.duration.Duration(seconds=0.5)
         for pub in self.pubs.values():
-            pub.wait_for_all_acked(rclpy.duration.Duration(seconds=seconds))
+            while not pub.wait_for_all_acked(step) and keep_waiting():
+                pass
 
 
 def run(node_class, args=None):

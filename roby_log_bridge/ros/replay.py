@@ -108,7 +108,8 @@ class ReplayNode(Node):
             self.get_logger().error(str(self.player.state.error))
             self.exit_code = 1
         try:
-            self.out.wait_for_all_acked()
+            self.out.wait_for_all_acked(
+                lambda: not self._stopping and self.context.ok())
         except Exception:  # noqa: BLE001 - the context went away meanwhile (a signal)
             pass
         self.finished = True
