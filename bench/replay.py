@@ -17,7 +17,6 @@ import os
 import pathlib
 import statistics
 import struct
-import subprocess
 import sys
 import threading
 import time
@@ -25,31 +24,10 @@ import time
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 50))
 
-from common import long_log, OUT  # noqa: E402
+from common import BENCH, long_log, OUT  # noqa: E402
 
-COUNTER = r'''
-import sys, time, rclpy
-from rclpy.qos import QoSProfile, HistoryPolicy, ReliabilityPolicy
-from roby_log_bridge.mapping import Contract
-from roby_log_bridge.ros_types import RclpyBuilder
-rclpy.init()
-node = rclpy.create_node('bench_counter')
-qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-count = [0]
-def cb(msg):
-    count[0] += 1
-b = RclpyBuilder()
-for t in sorted(Contract(), key=lambda t: t.key == 'events'):
-    node.create_subscription(b.message_class(t.type), t.name, cb, qos)
-expected = int(sys.argv[1])
-last = time.monotonic()
-while count[0] < expected and time.monotonic() - last < 30:
-    n = count[0]
-    rclpy.spin_once(node, timeout_sec=0.1)
-    if count[0] != n:
-        last = time.monotonic()
-print(count[0], flush=True)
-'''
+sys.path.insert(0, str(BENCH.parent / 'test'))
+from rostools import counting_subscriber, final_count  # noqa: E402
 
 
 def head_of(log, cycles):
@@ -73,11 +51,6 @@ def outs_of(log):
     return [m for c in LogReader(log).cycles() for m in mapper.map_cycle(c)]
 
 
-def counter(expected):
-    return subprocess.Popen([sys.executable, '-c', COUNTER, str(expected)],
-                            stdout=subprocess.PIPE, text=True)
-
-
 def wait_matched(pubs, timeout=20):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -99,14 +72,14 @@ def bare_loop(log, rclpy, subscriber=True):
     node = rclpy.create_node('bench_bare')
     pubs = {t.name: node.create_publisher(builder.message_class(t.type), t.name,
                                           qos_profile(t.qos)) for t in Contract()}
-    sub = counter(len(built)) if subscriber else None
+    sub = counting_subscriber(len(built)) if subscriber else None
     if sub:
         wait_matched(pubs.values())
     start = time.perf_counter()
     for topic, msg in built:
         publish_reliably(pubs[topic], msg)   # the same backpressure as the node
     elapsed = time.perf_counter() - start
-    received = int(sub.communicate()[0]) if sub else None
+    received = final_count(sub) if sub else None
     node.destroy_node()
     return elapsed, len(built), received
 
@@ -115,7 +88,7 @@ def bridge(log, rclpy, rate, lag_samples=None, subscriber=True):
     """Time the replay node (in this process, as `replay` runs it) on the log."""
     from rclpy.parameter import Parameter
     from roby_log_bridge.ros.replay import ReplayNode
-    sub = counter(len(outs_of(log))) if subscriber else None
+    sub = counting_subscriber(len(outs_of(log))) if subscriber else None
     node = ReplayNode(parameter_overrides=[
         Parameter('log_file', value=str(log)), Parameter('rate', value=float(rate)),
         Parameter('wait_for_subscribers', value=1 if sub else 0)])
@@ -132,7 +105,7 @@ def bridge(log, rclpy, rate, lag_samples=None, subscriber=True):
     while not node.finished:
         rclpy.spin_once(node, timeout_sec=0.05)
     node.destroy_node()
-    received = int(sub.communicate()[0]) if sub else None
+    received = final_count(sub) if sub else None
     return started.t1 - started.t0, node.player.state.published, received
 
 

@@ -8,6 +8,7 @@ import subprocess
 import pytest
 
 from conftest import DATA, ORACLE, SCENARIOS
+from memtools import growth_over_rounds
 from roby_log_bridge.droby import REGISTRY
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.mapping import encoding, Mapper
@@ -91,29 +92,17 @@ def test_hook_results_are_plain_json(encode):
 
 def test_no_memory_is_leaked(encode):
     """Reference leaks in C show as memory that grows with each round of the same work."""
-    import gc
-    import tracemalloc
     mapper = Mapper()
     cycles = list(LogReader(DATA / 'failure' / 'failure.log').cycles())
     values = [m.args for c in cycles for m in c.messages]
 
-    def one_round():
+    def work():
         for value in values:
             encode(value, mapper.resolver._hook)
             encode(value)
         encode(['\ud800'])   # refused by C, done by Python
-        gc.collect()
-        return tracemalloc.get_traced_memory()[0]
-
-    tracemalloc.start()
-    try:
-        one_round()
-        before = one_round()
-        for _ in range(8):
-            after = one_round()
-    finally:
-        tracemalloc.stop()
-    assert after - before < 32 * 1024, f'{after - before} bytes more after 8 rounds'
+    growth = growth_over_rounds(work)
+    assert growth < 32 * 1024, f'{growth} bytes more after 8 rounds'
 
 
 @pytest.mark.parametrize('head', [{}, {'a': 1}, {'name': Symbol('n'), 'x': [1.5, None]}])

@@ -12,6 +12,7 @@ import sys
 import pytest
 
 from conftest import DATA, ORACLE, SCENARIOS
+from memtools import growth_over_rounds
 from roby_log_bridge.droby import REGISTRY
 from roby_log_bridge.errors import DecodeError
 from roby_log_bridge.ruby_marshal import compiled, default_implementation, make_loads
@@ -150,8 +151,6 @@ def test_without_a_compiler_the_package_installs_and_decodes(tmp_path):
 
 def test_no_memory_is_leaked_by_decoding_or_refusing():
     """Reference leaks in C show as memory that grows with each round of the same work."""
-    import gc
-    import tracemalloc
     sources = [ch for name in SCENARIOS for ch in chunks(DATA / name / f'{name}.log', 11)]
     rng = random.Random(7)
     damaged = []
@@ -160,22 +159,12 @@ def test_no_memory_is_leaked_by_decoding_or_refusing():
         data[rng.randrange(len(data))] = rng.randrange(256)
         damaged.append(bytes(data))
 
-    def one_round():
+    def work():
         loads = make_loads(REGISTRY, implementation='c')
         for data in sources + damaged:
             try:
                 loads(data)
             except DecodeError:
                 pass
-        gc.collect()
-        return tracemalloc.get_traced_memory()[0]
-
-    tracemalloc.start()
-    try:
-        one_round()
-        before = one_round()
-        for _ in range(8):
-            after = one_round()
-    finally:
-        tracemalloc.stop()
-    assert after - before < 64 * 1024, f'{after - before} bytes more after 8 rounds'
+    growth = growth_over_rounds(work)
+    assert growth < 64 * 1024, f'{growth} bytes more after 8 rounds'

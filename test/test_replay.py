@@ -21,7 +21,7 @@ from std_srvs.srv import Trigger
 
 from conftest import DATA
 from mapped import echo, per_topic
-from rostools import Collector
+from rostools import Collector, counting_subscriber, final_count
 
 pytestmark = pytest.mark.ros
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -309,40 +309,13 @@ def test_diagnostics_report_the_node_health(ros):
     assert values['rate'] == '0.5'
 
 
-STOPPABLE_SUBSCRIBER = r'''
-import sys, time, rclpy
-from rclpy.qos import QoSProfile, HistoryPolicy, ReliabilityPolicy
-from roby_log_bridge.mapping import Contract
-from roby_log_bridge.ros_types import RclpyBuilder
-rclpy.init()
-node = rclpy.create_node('stoppable_subscriber')
-qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-count = [0]
-def cb(msg):
-    count[0] += 1
-    if count[0] == 1:
-        print('first', flush=True)
-b = RclpyBuilder()
-for t in sorted(Contract(), key=lambda t: t.key == 'events'):
-    node.create_subscription(b.message_class(t.type), t.name, cb, qos)
-expected, last = int(sys.argv[1]), time.monotonic()
-while count[0] < expected and time.monotonic() - last < 20:
-    n = count[0]
-    rclpy.spin_once(node, timeout_sec=0.1)
-    if count[0] != n:
-        last = time.monotonic()
-print(count[0], flush=True)
-'''
-
-
 def test_a_stalled_reliable_subscriber_still_gets_everything(ros, tmp_path):
     """It stops reading for 7 s in the middle of a rate-0 replay: the node waits for its acks."""
     import signal
     from logtools import repeat_log
     log = repeat_log(DATA / 'actions' / 'actions.log', tmp_path / 'many.log', 20)
     expected = len(echo(log))
-    sub = subprocess.Popen([sys.executable, '-c', STOPPABLE_SUBSCRIBER, str(expected)],
-                           stdout=subprocess.PIPE, text=True)
+    sub = counting_subscriber(expected)
     try:
         proc = replay(log, '--rate', 0, '--wait-for-subscribers', 1)
         assert sub.stdout.readline() == 'first\n'
@@ -351,6 +324,6 @@ def test_a_stalled_reliable_subscriber_still_gets_everything(ros, tmp_path):
         sub.send_signal(signal.SIGCONT)
         _, err = proc.communicate(timeout=120)
         assert proc.returncode == 0, err
-        assert int(sub.communicate(timeout=60)[0]) == expected
+        assert final_count(sub) == expected
     finally:
         sub.kill()
