@@ -80,7 +80,8 @@ def droby_id(obj):
     if t is v5.DRobyID:
         return obj.id
     if t is v5.RemoteDRobyID:
-        return droby_id(obj.droby_id)
+        inner = obj.droby_id   # a DRobyID, in every log seen: no recursion then
+        return inner.id if type(inner) is v5.DRobyID else droby_id(inner)
     return None
 
 
@@ -112,7 +113,7 @@ class PlanModel:
         """Return the plan object, model or value a dumped reference denotes."""
         t = type(obj)
         if t is v5.DRobyID or t is v5.RemoteDRobyID:
-            ident = droby_id(obj)
+            ident = obj.id if t is v5.DRobyID else droby_id(obj)
             found = self.objects.get(ident)
             if found is None:
                 found = self.models.get(ident)
