@@ -168,3 +168,20 @@ def test_no_memory_is_leaked_by_decoding_or_refusing():
                 pass
     growth = growth_over_rounds(work)
     assert growth < 64 * 1024, f'{growth} bytes more after 8 rounds'
+
+
+@pytest.mark.parametrize('slots', [True, False])
+def test_a_positional_class_of_many_ivars_is_typed_in_both(slots):
+    """More ivars than the C decoder gathers on its stack: still the typed object."""
+    from roby_log_bridge.ruby_marshal import ClassRegistry
+    names = [f'f{i}' for i in range(40)]
+    cls = dataclasses.make_dataclass('Big', names, eq=False, slots=slots)
+    ivars = tuple('@' + n for n in names)
+    registry = ClassRegistry(positional={'Big': (ivars, cls)})
+    data = b'\x04\x08o:\x08Big' + bytes([40 + 5]) + b''.join(
+        b':' + bytes([len(iv) + 5]) + iv.encode() + b'i' + bytes([i + 5])
+        for i, iv in enumerate(ivars))
+    for implementation in ('c', 'python'):
+        obj = make_loads(registry, implementation=implementation)(data)
+        assert type(obj) is cls
+        assert [getattr(obj, n) for n in names] == list(range(40))

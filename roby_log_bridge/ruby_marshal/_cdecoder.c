@@ -21,7 +21,7 @@ enum {
     H_RUBY_USER_DEFINED, H_USER_MARSHAL_VALUE, H_RUBY_MODULE, H_RUBY_STRUCT,
     H_STRING_VALUE, H_SYMBOL_VALUE, H_REGEXP_VALUE, H_WRAP_IVARS, H_EXTEND,
     H_USER_CLASS, H_RUBY_DATA, H_PARSE_FLOAT, H_NESTED_LOADER, H_RUBY_SET, H_RUBY_TIME,
-    H_COUNT
+    H_SYMBOL_CACHE_MAX, H_COUNT
 };
 static const char *const HELPER_NAMES[H_COUNT] = {
     "Symbol", "PENDING", "DecodeError", "make_string", "make_time", "ruby_key",
@@ -29,11 +29,10 @@ static const char *const HELPER_NAMES[H_COUNT] = {
     "RubyUserDefined", "user_marshal_value", "RubyModule", "RubyStruct",
     "string_value", "symbol_value", "regexp_value", "wrap_ivars", "extend",
     "UserClass", "RubyData", "parse_float", "nested_loader", "RubySet", "RubyTime",
+    "SYMBOL_CACHE_MAX",
 };
 
-/* Symbols without ivars are immutable: one object per name, across chunks. */
-#define SYMBOL_CACHE_MAX 8192
-/* Positional classes with more ivars than this take the generic path. */
+/* Constructor arguments of up to this many ivars are gathered on the stack. */
 #define MAX_POSITIONAL 32
 /* A hard cap on C recursion, whatever max_depth the caller asks for. */
 #define MAX_FRAMES 3000
@@ -43,7 +42,8 @@ typedef struct {
     PyObject *registry;
     PyObject *positional, *objects, *user_defined, *user_marshal, *structs;
     PyObject *h[H_COUNT];
-    PyObject *symbol_cache;       /* bytes -> Symbol */
+    PyObject *symbol_cache;       /* bytes -> Symbol: Symbols are immutable, shared */
+    Py_ssize_t symbol_cache_max;  /* the pure decoder's bound */
     PyObject *str_E, *str_ivars, *str_members, *str_data, *str_default;
     PyObject *str_time, *str_range, *str_set, *kind_class, *kind_module,
              *kind_old_module;
@@ -254,7 +254,7 @@ r_symreal_plain(State *st)
         PyObject *text = PyUnicode_DecodeLatin1((const char *)p, len, NULL);
         sym = text ? PyObject_CallOneArg(dec->h[H_SYMBOL], text) : NULL;
         Py_XDECREF(text);
-        if (sym != NULL && PyDict_GET_SIZE(dec->symbol_cache) < SYMBOL_CACHE_MAX
+        if (sym != NULL && PyDict_GET_SIZE(dec->symbol_cache) < dec->symbol_cache_max
                 && PyDict_SetItem(dec->symbol_cache, key, sym) < 0)
             Py_CLEAR(sym);
     }
@@ -440,20 +440,24 @@ r_positional(State *st, PyObject *name, PyObject *spec, int depth)
     PyObject *order = PyTuple_GET_ITEM(spec, 0), *make = PyTuple_GET_ITEM(spec, 1);
     Py_ssize_t norder = PyTuple_GET_SIZE(order);
     Py_ssize_t idx = PyList_GET_SIZE(st->objs);
-    PyObject *values[MAX_POSITIONAL];
+    PyObject *stack[MAX_POSITIONAL], **values = stack;
     Py_ssize_t got = 0;
     PyObject *obj = NULL, *ivars = NULL;
     long long count;
 
     if (append_obj(st, dec->h[H_PENDING]) < 0 || r_long(st, &count) < 0)
         return NULL;
-    if (count != norder || norder > MAX_POSITIONAL) {
+    if (count != norder) {
         ivars = PyDict_New();
         if (ivars == NULL || r_ivars_into(st, count, depth, ivars) < 0)
             goto done;
         PyObject *args = PyTuple_Pack(2, name, ivars);
         obj = args ? PyObject_Call(dec->h[H_RUBY_OBJECT], args, NULL) : NULL;
         Py_XDECREF(args);
+        goto done;
+    }
+    if (norder > MAX_POSITIONAL && (values = PyMem_New(PyObject *, norder)) == NULL) {
+        PyErr_NoMemory();
         goto done;
     }
     for (; got < norder; got++) {
@@ -524,6 +528,8 @@ r_positional(State *st, PyObject *name, PyObject *spec, int depth)
 done:
     for (Py_ssize_t k = 0; k < got; k++)
         Py_DECREF(values[k]);
+    if (values != stack)
+        PyMem_Free(values);
     Py_XDECREF(ivars);
     if (obj != NULL && set_obj(st, idx, obj) < 0)
         Py_CLEAR(obj);
@@ -1503,6 +1509,9 @@ Decoder_init(Decoder *self, PyObject *args, PyObject *kwds)
                         "the types of ruby_marshal.types");
         return -1;
     }
+    self->symbol_cache_max = PyLong_AsSsize_t(self->h[H_SYMBOL_CACHE_MAX]);
+    if (self->symbol_cache_max == -1 && PyErr_Occurred())
+        return -1;
     static const char *const time_ivars[5] = {
         "nano_num", "nano_den", "submicro", "offset", "zone"};
     for (int k = 0; k < 5; k++)

@@ -39,6 +39,7 @@ _HELPERS = SimpleNamespace(
     wrap_ivars=decoder.wrap_ivars, extend=decoder.extend, UserClass=types.UserClass,
     RubyData=types.RubyData, parse_float=decoder.parse_float,
     nested_loader=_nested_loader, RubySet=types.RubySet, RubyTime=types.RubyTime,
+    SYMBOL_CACHE_MAX=decoder.SYMBOL_CACHE_MAX,
 )
 
 
