@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 from ..droby import REGISTRY
 from ..errors import DecodeError, IndexFileError, OutputError
-from ..ruby_marshal import dumps, loads
+from ..ruby_marshal import dumps, make_loads
 from ..ruby_marshal.types import Symbol
 
 _HEADER = struct.Struct('<QLL')
@@ -68,6 +68,7 @@ def read_index(path):
         raise IndexFileError('index file shorter than its 16-byte header', path, 0)
     size, sec, nsec = _HEADER.unpack_from(data)
     index = LogIndex(size, sec, nsec)
+    loads = make_loads(REGISTRY)   # one decoder for every entry
     pos = _HEADER.size
     while pos < len(data):
         if pos + 4 > len(data):
@@ -76,7 +77,7 @@ def read_index(path):
         if pos + 4 + length > len(data):
             raise IndexFileError('index ends inside an entry', path, pos)
         try:
-            entry = loads(data[pos + 4:pos + 4 + length], REGISTRY)
+            entry = loads(data[pos + 4:pos + 4 + length])
         except DecodeError as exc:
             raise IndexFileError(f'index entry cannot be decoded: {exc.message}',
                                  path, pos) from None

@@ -11,11 +11,10 @@ when it was built, and the pure-Python one (``decoder.py``), the fallback.
 import os
 
 from . import compiled, decoder
-from .decoder import ClassRegistry, DEFAULT_MAX_DEPTH
+from .decoder import ClassRegistry, DEFAULT_MAX_DEPTH, EMPTY_REGISTRY
 from .encoder import dumps
 
 IMPLEMENTATIONS = ('c', 'python')
-_EMPTY_REGISTRY = ClassRegistry()
 
 
 def default_implementation():
@@ -30,7 +29,7 @@ def default_implementation():
 
 def make_loads(registry=None, max_depth=DEFAULT_MAX_DEPTH, implementation=None):
     """Return ``loads(data)`` for many dumps decoded with one registry."""
-    registry = registry or _EMPTY_REGISTRY
+    registry = registry or EMPTY_REGISTRY
     if (implementation or default_implementation()) == 'c':
         return compiled.make_loads(registry, max_depth)
     symbol_cache = {}

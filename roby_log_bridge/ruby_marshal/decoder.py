@@ -55,7 +55,7 @@ class _Pending:
 
 
 PENDING = _Pending()
-_EMPTY_REGISTRY = ClassRegistry()
+EMPTY_REGISTRY = ClassRegistry()
 
 
 def _days_from_civil(y, m, d):
@@ -242,7 +242,7 @@ def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH, symbol_cache=None):
     ``symbol_cache``: a dict kept by the caller across dumps, to share the
     Symbols (immutable) of their names instead of building them again.
     """
-    return _load(bytes(data), registry or _EMPTY_REGISTRY, max_depth, 0, symbol_cache)
+    return _load(bytes(data), registry or EMPTY_REGISTRY, max_depth, 0, symbol_cache)
 
 
 def nested_loader(registry, max_depth, depth):
