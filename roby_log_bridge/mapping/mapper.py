@@ -10,6 +10,7 @@ rclpy messages, so bags and nodes cannot drift apart.
 """
 
 from dataclasses import dataclass
+
 from ..droby.v5 import EventDump, StateSpace
 from ..plan import PlanModel, Task
 from ..plan.model import droby_id, ErrorReport, Fired, TaskUpdate
@@ -182,17 +183,17 @@ class Mapper:
 
     def _log(self, msg, rec, cycle, cycle_index):
         topic = self.contract['log']
+        head = {'name': rec.name, 'time': msg.time, 'cycle': cycle, 'cycle_index': cycle_index}
         if rec.name == 'merged_plan' and len(msg.args) > 1:
             args = [self.resolver.json(msg.args[0]), self._merged_summary(msg.args[1])]
+            data = dumps(dict(head, args=args))
         elif rec.name.startswith('timepoint') and msg.args \
                 and droby_id(msg.args[0]) is not None:
             # [thread id, thread name, timepoint name]: a thread, not a plan object
             args = [{'_thread': droby_id(msg.args[0])}, *self.resolver.json(msg.args[1:])]
-        else:
-            args = None   # the common case: the whole payload written in one pass
-        head = {'name': rec.name, 'time': msg.time, 'cycle': cycle, 'cycle_index': cycle_index}
-        data = self.resolver.json_text_in(head, 'args', msg.args) if args is None \
-            else dumps(dict(head, args=args))
+            data = dumps(dict(head, args=args))
+        else:   # the common case: the whole payload written in one pass
+            data = self.resolver.json_text_in(head, 'args', msg.args)
         return OutMessage(topic.name, topic.type, msg.stamp_ns, {'data': data})
 
     def _merged_summary(self, dump):
