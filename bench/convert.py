@@ -5,11 +5,16 @@ Benchmark: convert long.log to MCAP, against Ruby's decode-only time of the same
 
 Prints the conversion time divided by Ruby's decode-only time (measured in
 the same run), and the peak memory of converting long.log and a synthetic log
-three times longer made from its real cycles: the peak must not grow.
-Usage: python bench/convert.py [LOG or LOG.xz] [--times N]
+three times longer made from its real cycles: the peak must not grow. Also
+the floor that rosbags sets: the time its Writer takes to write the same
+messages, already serialized (read back from the bag, reading not timed).
+Each round times Ruby, the conversion and that floor back to back; ratios
+are of the best time of each (this machine's speed drifts between runs).
+Usage: python bench/convert.py [LOG or LOG.xz] [--times N] [--rounds N]
 """
 
 import argparse
+import itertools
 import json
 import pathlib
 import resource
@@ -56,33 +61,77 @@ def child(log, out):
                       'peak_rss_mb': peak[0]}))
 
 
-def measure(log, workdir):
+def writer_floor(bag, out, batch=20000):
+    """Print the seconds rosbags' Writer takes to write the messages of ``bag`` again."""
+    from rosbags.rosbag2 import Reader, Writer
+    from roby_log_bridge.bag.sink import STORAGES
+    seconds = 0.0
+    with Reader(bag) as reader, Writer(out, version=9,
+                                       storage_plugin=STORAGES['mcap']) as writer:
+        conns = {c.id: writer.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data,
+                                             rihs01=c.digest)
+                 for c in reader.connections}
+        messages = reader.messages()
+        while True:
+            todo = [(conns[c.id], t, d) for c, t, d in itertools.islice(messages, batch)]
+            if not todo:
+                break
+            write = writer.write
+            start = time.perf_counter()
+            for conn, stamp, data in todo:
+                write(conn, stamp, data)
+            seconds += time.perf_counter() - start
+    print(json.dumps({'seconds': seconds}))
+
+
+def measure(log, workdir, floor=False):
+    """Convert ``log`` in a child process; with ``floor``, time rosbags' floor too."""
     out = pathlib.Path(workdir) / f'{log.stem}.bag'
     shutil.rmtree(out, ignore_errors=True)
-    result = subprocess.run([sys.executable, __file__, '--child', str(log), str(out)],
-                            capture_output=True, text=True, check=True)
+    result = json.loads(subprocess.run(
+        [sys.executable, __file__, '--child', str(log), str(out)],
+        capture_output=True, text=True, check=True).stdout)
+    if floor:
+        again = pathlib.Path(workdir) / 'again.bag'
+        shutil.rmtree(again, ignore_errors=True)
+        result['floor_seconds'] = json.loads(subprocess.run(
+            [sys.executable, __file__, '--writer-floor', str(out), str(again)],
+            capture_output=True, text=True, check=True).stdout)['seconds']
+        shutil.rmtree(again, ignore_errors=True)
     shutil.rmtree(out, ignore_errors=True)
-    return json.loads(result.stdout)
+    return result
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument('log', nargs='?')
     parser.add_argument('--times', type=int, default=3)
+    parser.add_argument('--rounds', type=int, default=2)
     parser.add_argument('--child', nargs=2, help=argparse.SUPPRESS)
+    parser.add_argument('--writer-floor', nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
         return child(*args.child)
+    if args.writer_floor:
+        return writer_floor(*args.writer_floor)
     log = long_log(args.log)
-    ruby = ruby_decode_seconds(log)
+    rubies, ones = [], []
     with tempfile.TemporaryDirectory(dir=log.parent) as workdir:
-        one = measure(log, workdir)
+        for _ in range(args.rounds):
+            rubies.append(ruby_decode_seconds(log)['seconds'])
+            ones.append(measure(log, workdir, floor=True))
         longer = repeat_log(log, pathlib.Path(workdir) / f'long-x{args.times}.log', args.times)
         many = measure(longer, workdir)
-    print(f'log: {log}: {one["messages"]} ROS messages')
-    print(f'ruby decode only: {ruby["seconds"]:.2f} s')
-    print(f'convert to MCAP: {one["seconds"]:.2f} s = {one["seconds"] / ruby["seconds"]:.2f}x '
-          'Ruby decode-only')
+    ruby = min(rubies)
+    one = min(ones, key=lambda r: r['seconds'])
+    floor = min(r['floor_seconds'] for r in ones)
+    print(f'log: {log}: {one["messages"]} ROS messages; best of {args.rounds} rounds')
+    print(f'ruby decode only: {ruby:.2f} s (rounds: {", ".join(f"{r:.2f}" for r in rubies)})')
+    rounds = ', '.join(f'{r["seconds"]:.2f}' for r in ones)
+    print(f'convert to MCAP: {one["seconds"]:.2f} s = {one["seconds"] / ruby:.2f}x '
+          f'Ruby decode-only (rounds: {rounds}; target 1.0x)')
+    print(f'rosbags Writer alone, same messages pre-serialized: {floor:.2f} s = '
+          f'{floor / ruby:.2f}x Ruby decode-only')
     print(f'peak RSS: {one["peak_rss_mb"]:.0f} MB for long.log, {many["peak_rss_mb"]:.0f} MB '
           f'for a log {args.times}x longer ({many["seconds"]:.1f} s)')
 
