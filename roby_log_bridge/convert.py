@@ -51,6 +51,10 @@ def select_topics(prefix=None, topics=None, exclude=None):
     return contract
 
 
+def _within(offset, start, end):
+    return (start is None or offset >= start) and (end is None or offset <= end)
+
+
 def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=None,
             end=None, overwrite=False, progress=None, should_stop=None):
     """
@@ -75,14 +79,17 @@ def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=N
                     origin = cycle.messages[0].stamp_ns
                 summary.cycles += 1
                 summary.roby_messages += len(cycle.messages)
-                for m in mapper.map_cycle(cycle):
-                    offset = (m.stamp_ns - origin) / 1e9
-                    if (start is None or offset >= start) and (end is None or offset <= end):
-                        sink.write(m)
-                        summary.first_ns = m.stamp_ns if summary.first_ns is None \
-                            else min(summary.first_ns, m.stamp_ns)
-                        summary.last_ns = m.stamp_ns if summary.last_ns is None \
-                            else max(summary.last_ns, m.stamp_ns)
+                kept = mapper.map_cycle(cycle)
+                if start is not None or end is not None:
+                    kept = [m for m in kept if _within((m.stamp_ns - origin) / 1e9, start, end)]
+                if kept:
+                    sink.write(kept)
+                    stamps = [m.stamp_ns for m in kept]
+                    first, last = min(stamps), max(stamps)
+                    summary.first_ns = first if summary.first_ns is None \
+                        else min(summary.first_ns, first)
+                    summary.last_ns = last if summary.last_ns is None \
+                        else max(summary.last_ns, last)
                 if progress is not None:
                     progress(4 + cycle.size)
                 if should_stop is not None and should_stop():

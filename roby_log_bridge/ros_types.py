@@ -94,11 +94,11 @@ class RosbagsBuilder:
     def serialize(self, msgtype, plain):
         """Return the CDR serialization of plain as msgtype."""
         if msgtype == STRING:
-            # most messages: the header and one CDR string; this and the
-            # DiagnosticArrays are byte for byte the typestore's (tested)
-            out = bytearray(_CDR_LE)
-            _put_string(out, plain['data'])
-            return bytes(out)
+            # most messages: the header and one CDR string (aligned: the header
+            # is 4 bytes); this and the DiagnosticArrays are byte for byte the
+            # typestore's (tested)
+            data = plain['data'].encode()
+            return b''.join((_CDR_LE, (len(data) + 1).to_bytes(4, 'little'), data, b'\0'))
         if msgtype == DIAGNOSTIC_ARRAY:
             return diagnostic_array_cdr(plain)
         return self.typestore.serialize_cdr(self.build(msgtype, plain), msgtype)

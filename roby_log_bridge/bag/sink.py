@@ -76,11 +76,15 @@ class BagSink:
                 offered_qos_profiles=[rosbags_qos(topic.qos)])
             self.counts[topic.name] = 0
 
-    def write(self, out):
-        """Write one OutMessage at its log time."""
-        data = self.builder.serialize(out.type, out.msg)
-        self.writer.write(self._connections[out.topic], out.stamp_ns, data)
-        self.counts[out.topic] += 1
+    def write(self, messages):
+        """Write OutMessages, each at its log time."""
+        serialize = self.builder.serialize
+        write = self.writer.write
+        connections = self._connections
+        counts = self.counts
+        for out in messages:
+            write(connections[out.topic], out.stamp_ns, serialize(out.type, out.msg))
+            counts[out.topic] += 1
 
     def close(self):
         """Close the bag and move it to its name (replacing an old one if allowed)."""

@@ -67,12 +67,12 @@ def messages_of(value):
     if not isinstance(value, list) or len(value) % 4:
         raise DecodeError('chunk is not a flat array of name, sec, usec, args')
     messages = []
-    for i in range(0, len(value), 4):
-        name, sec, usec, args = value[i:i + 4]
+    add = messages.append
+    for name, sec, usec, args in zip(value[::4], value[1::4], value[2::4], value[3::4]):
         if not isinstance(name, str) or type(sec) is not int \
                 or type(usec) is not int or not isinstance(args, list):
-            raise DecodeError(f'message {i // 4} is not name, sec, usec, args')
-        messages.append(Message(name, sec, usec, args))
+            raise DecodeError(f'message {len(messages)} is not name, sec, usec, args')
+        add(Message(name, sec, usec, args))
     return messages
 
 
