@@ -13,6 +13,7 @@ import time
 
 from .bag import BagSink
 from .errors import RobyLogError
+from .gc_pacing import streaming_gc
 from .logfile import LogReader
 from .mapping import Contract, Mapper
 
@@ -51,8 +52,22 @@ def select_topics(prefix=None, topics=None, exclude=None):
     return contract
 
 
-def _within(offset, start, end):
-    return (start is None or offset >= start) and (end is None or offset <= end)
+@dataclass
+class _Window:
+    """The ``start``/``end`` selection, in seconds from the first message."""
+
+    start: float = None
+    end: float = None
+    origin: int = None
+
+    def select(self, messages):
+        """Return the OutMessages within the window."""
+        if self.start is None and self.end is None:
+            return messages
+        start, end, origin = self.start, self.end, self.origin
+        return [m for m in messages
+                if (start is None or (m.stamp_ns - origin) / 1e9 >= start)
+                and (end is None or (m.stamp_ns - origin) / 1e9 <= end)]
 
 
 def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=None,
@@ -69,38 +84,41 @@ def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=N
     readers = [LogReader(log) for log in logs]   # bad headers fail before any output
     sink = BagSink(out, contract, storage=storage, compress=compress, overwrite=overwrite)
     summary = Summary(sink.path, storage, types={t.name: t.type for t in contract})
+    window = _Window(start, end)
     began = time.perf_counter()
-    origin = None
-    try:
-        for reader in readers:
-            mapper = Mapper(contract)
-            for cycle in reader.cycles():
-                if origin is None and cycle.messages:
-                    origin = cycle.messages[0].stamp_ns
-                summary.cycles += 1
-                summary.roby_messages += len(cycle.messages)
-                kept = mapper.map_cycle(cycle)
-                if start is not None or end is not None:
-                    kept = [m for m in kept if _within((m.stamp_ns - origin) / 1e9, start, end)]
-                if kept:
-                    sink.write(kept)
-                    stamps = [m.stamp_ns for m in kept]
-                    first, last = min(stamps), max(stamps)
-                    summary.first_ns = first if summary.first_ns is None \
-                        else min(summary.first_ns, first)
-                    summary.last_ns = last if summary.last_ns is None \
-                        else max(summary.last_ns, last)
-                if progress is not None:
-                    progress(4 + cycle.size)
-                if should_stop is not None and should_stop():
-                    summary.interrupted = True
+    with streaming_gc():
+        try:
+            for reader in readers:
+                _convert_log(reader, Mapper(contract), sink, summary, window, progress,
+                             should_stop)
+                if summary.interrupted:
                     break
-            if summary.interrupted:
-                break
-    except RobyLogError as exc:
-        summary.error = exc
-    finally:
-        sink.close()
-        summary.counts = dict(sink.counts)
-        summary.seconds = time.perf_counter() - began
+        except RobyLogError as exc:
+            summary.error = exc
+        finally:
+            sink.close()
+            summary.counts = dict(sink.counts)
+            summary.seconds = time.perf_counter() - began
     return summary
+
+
+def _convert_log(reader, mapper, sink, summary, window, progress, should_stop):
+    """Write the cycles of one log; set ``summary.interrupted`` on a stop request."""
+    for cycle in reader.cycles():
+        if window.origin is None and cycle.messages:
+            window.origin = cycle.messages[0].stamp_ns
+        summary.cycles += 1
+        summary.roby_messages += len(cycle.messages)
+        kept = window.select(mapper.map_cycle(cycle))
+        if kept:
+            sink.write(kept)
+            stamps = [m.stamp_ns for m in kept]
+            first, last = min(stamps), max(stamps)
+            summary.first_ns = first if summary.first_ns is None \
+                else min(summary.first_ns, first)
+            summary.last_ns = last if summary.last_ns is None else max(summary.last_ns, last)
+        if progress is not None:
+            progress(4 + cycle.size)
+        if should_stop is not None and should_stop():
+            summary.interrupted = True
+            return

@@ -252,3 +252,24 @@ def test_diagnostic_array_fast_path_is_byte_for_byte_the_typestores(scenario):
     for plain in arrays:
         expected = store.serialize_cdr(builder.build(DIAGNOSTIC_ARRAY, plain), DIAGNOSTIC_ARRAY)
         assert builder.serialize(DIAGNOSTIC_ARRAY, plain) == bytes(expected)
+
+
+def test_collector_is_paced_during_a_conversion_and_restored_after(tmp_path):
+    import gc
+    from roby_log_bridge.convert import convert
+    from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
+    before = gc.get_threshold()
+    seen = []
+    summary = convert([DATA / 'basic' / 'basic.log'], tmp_path / 'paced',
+                      progress=lambda _: seen.append(gc.get_threshold()))
+    assert summary.cycles == len(seen) > 0 and summary.messages > 0
+    assert {t[0] for t in seen} == {max(STREAMING_THRESHOLD, before[0])}
+    assert {t[1:] for t in seen} == {before[1:]}
+    assert gc.get_threshold() == before
+
+    def fail(_):
+        raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        convert([DATA / 'basic' / 'basic.log'], tmp_path / 'stopped', progress=fail)
+    assert gc.get_threshold() == before
+    assert read_mcap(tmp_path / 'stopped')[0]   # the cycle before the stop is in the bag
