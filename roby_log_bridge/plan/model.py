@@ -106,6 +106,9 @@ class PlanModel:
         self.cycle = 0
         self._changed = {}
         self._finalized = []
+        # message name -> its handler, the methods _on_<name>
+        self._handlers = {attr[4:]: getattr(self, attr) for attr in dir(self)
+                          if attr.startswith('_on_')}
 
     # -- resolution ---------------------------------------------------------
 
@@ -180,7 +183,7 @@ class PlanModel:
         if name == 'garbage':
             name = 'garbage_task' if isinstance(self._arg_object(args, 1), Task) \
                 else 'garbage_event'
-        handler = getattr(self, '_on_' + name, None)
+        handler = self._handlers.get(name)
         what = handler(args) if handler is not None and _valid(name, args) else None
         return Record(name, what)
 
