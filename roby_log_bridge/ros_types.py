@@ -21,13 +21,16 @@ _CDR_LE = b'\x00\x01\x00\x00'
 _PAD = (b'', b'\0\0\0', b'\0\0', b'\0')
 
 
-def _put_string(out, text):
-    """Append a CDR string (4-aligned uint32 size with the NUL, UTF-8 bytes, NUL)."""
+def _cdr_string(text):
+    """Return a CDR string, unaligned: uint32 size with the NUL, UTF-8 bytes, NUL."""
     data = text.encode()
+    return b''.join(((len(data) + 1).to_bytes(4, 'little'), data, b'\0'))
+
+
+def _put_string(out, text):
+    """Append a CDR string, 4-aligned."""
     out += _PAD[len(out) % 4]
-    out += (len(data) + 1).to_bytes(4, 'little')
-    out += data
-    out += b'\0'
+    out += _cdr_string(text)
 
 
 def _put_uint32(out, value):
@@ -97,8 +100,7 @@ class RosbagsBuilder:
             # most messages: the header and one CDR string (aligned: the header
             # is 4 bytes); this and the DiagnosticArrays are byte for byte the
             # typestore's (tested)
-            data = plain['data'].encode()
-            return b''.join((_CDR_LE, (len(data) + 1).to_bytes(4, 'little'), data, b'\0'))
+            return _CDR_LE + _cdr_string(plain['data'])
         if msgtype == DIAGNOSTIC_ARRAY:
             return diagnostic_array_cdr(plain)
         return self.typestore.serialize_cdr(self.build(msgtype, plain), msgtype)
