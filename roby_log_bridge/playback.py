@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import threading
 import time
 
+from .gc_pacing import streaming_gc
 from .logfile import LogReader
 from .mapping import Mapper
 
@@ -180,12 +181,13 @@ class Player:
     def run(self):
         """Play until the end (or forever with loop); errors land in state.error."""
         try:
-            while not self._stop.is_set():
-                if not self._play_once() or not self.loop:
-                    break
-                self.state.loops += 1
-                if self.on_loop is not None:
-                    self.on_loop(self.state.loops)
+            with streaming_gc():
+                while not self._stop.is_set():
+                    if not self._play_once() or not self.loop:
+                        break
+                    self.state.loops += 1
+                    if self.on_loop is not None:
+                        self.on_loop(self.state.loops)
         except Exception as exc:  # noqa: BLE001 - reported by the node, exit non-zero
             self.state.error = exc
         finally:

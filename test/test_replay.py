@@ -327,3 +327,19 @@ def test_a_stalled_reliable_subscriber_still_gets_everything(ros, tmp_path):
         assert final_count(sub) == expected
     finally:
         sub.kill()
+
+
+def test_player_paces_the_collector_while_playing_and_restores_it():
+    from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
+    from roby_log_bridge.mapping import Contract
+    from roby_log_bridge.playback import LogClock, Player
+    before = gc.get_threshold()
+    seen = []
+    player = Player(DATA / 'basic' / 'basic.log', Contract(), LogClock(rate=0.0),
+                    publish=lambda m: seen.append((m, gc.get_threshold())))
+    player.run()
+    assert player.state.error is None and player.state.finished
+    assert [json.loads(json.dumps(m.to_json())) for m, _ in seen] == \
+        echo(DATA / 'basic' / 'basic.log')
+    assert {t for _, t in seen} == {(max(STREAMING_THRESHOLD, before[0]), *before[1:])}
+    assert gc.get_threshold() == before
