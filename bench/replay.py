@@ -5,11 +5,17 @@ Benchmark: replay at rate 0 against a bare rclpy publishing loop; rate-1 jitter.
 
 In one run: (1) the replay node at rate 0 on the log, (2) a bare rclpy loop
 publishing the same messages, built beforehand, on the same topics and QoS;
-both to one counting subscriber in another process. The ratio of their times
-is the bridge's overhead (target: at most 1.3x). (3) the replay node at rate
-1 on the log's first cycles: p50 / p99 of publish time minus due time.
+both to one counting subscriber in another process, then both again without
+subscribers. The ratio of their times is the bridge's overhead (target: at
+most 1.3x). Each round runs (1) and (2) back to back; the overhead is the
+median of the rounds' ratios, each printed too. With a subscriber, both
+rates are set by the reliable QoS's acknowledgements (a full history makes
+the publisher wait) and swing by 2x from round to round, so only ratios
+taken side by side compare. (3) the replay node at rate 1 on the log's first
+cycles: p50 / p99 of publish time minus due time.
 DDS stays on loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, own domain).
-Usage: python bench/replay.py [LOG or LOG.xz] [--cycles N] [--jitter-cycles N]
+Usage: python bench/replay.py [LOG or LOG.xz] [--cycles N] [--rounds N]
+       [--jitter-cycles N]
 """
 
 import argparse
@@ -112,8 +118,9 @@ def bridge(log, rclpy, rate, lag_samples=None, subscriber=True):
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument('log', nargs='?')
-    parser.add_argument('--cycles', type=int, default=500,
-                        help='the first N cycles of the log (default 500; 0: all)')
+    parser.add_argument('--cycles', type=int, default=200,
+                        help='the first N cycles of the log (default 200; 0: all)')
+    parser.add_argument('--rounds', type=int, default=3)
     parser.add_argument('--jitter-cycles', type=int, default=300)
     args = parser.parse_args()
     log = long_log(args.log)
@@ -121,23 +128,29 @@ def main():
         log = head_of(log, args.cycles)
     import rclpy
     rclpy.init()
-    results = {}
+    results = {True: [], False: []}
     try:
-        for sub in (True, False):
-            results[sub] = (bare_loop(log, rclpy, sub), bridge(log, rclpy, 0, subscriber=sub))
+        for _ in range(args.rounds):
+            for sub in (True, False):
+                results[sub].append((bare_loop(log, rclpy, sub),
+                                     bridge(log, rclpy, 0, subscriber=sub)))
         lags = []
         bridge(head_of(long_log(args.log), args.jitter_cycles), rclpy, 1.0, lags,
                subscriber=False)
     finally:
         rclpy.try_shutdown()
-    print(f'log: {log}')
+    print(f'log: {log}, {args.rounds} rounds')
     for sub, label in ((True, 'with a subscriber in another process (end to end)'),
                        (False, 'without subscribers (publishing cost only)')):
-        (bare, n_bare, got_bare), (ours, n_ours, got_ours) = results[sub]
-        got = f' (subscriber got {got_bare} / {got_ours})' if sub else ''
-        print(f'{label}: bare rclpy loop {n_bare / bare:,.0f} msg/s, replay node rate 0 '
-              f'{n_ours / ours:,.0f} msg/s{got}: bridge overhead {ours / bare:.2f}x '
-              '(target 1.3x)')
+        rounds = results[sub]
+        ratios = [o[0] / b[0] for b, o in rounds]
+        rates = ', '.join(f'{b[1] / b[0]:,.0f} vs {o[1] / o[0]:,.0f}' for b, o in rounds)
+        got = ''
+        if sub:
+            got = '; subscriber got ' + ', '.join(f'{b[2]} / {o[2]}' for b, o in rounds)
+        print(f'{label}: bare rclpy loop vs replay node rate 0, msg/s by round: {rates}{got}; '
+              f'bridge overhead {statistics.median(ratios):.2f}x (median of '
+              f'{", ".join(f"{r:.2f}x" for r in ratios)}{"; target 1.3x" if sub else ""})')
     lags_ms = sorted(x * 1e3 for x in lags)
     p99 = lags_ms[int(len(lags_ms) * 0.99) - 1]
     print(f'rate 1 jitter over {len(lags_ms)} messages ({args.jitter_cycles} cycles): '
