@@ -7,9 +7,10 @@ A cycle holds thousands of containers at once (its decoded messages and what
 is mapped from them) and frees them all when the next one starts. With
 CPython's default threshold (a collection every 700 net new containers) the
 collector runs several times per cycle over objects about to be freed by
-reference counting anyway: about 8% of a conversion; in the replay node it
-also made most of the rate-1 lateness above 1 ms. A higher threshold keeps
-it for what it is for, garbage cycles, which are still collected.
+reference counting anyway: about 8% of a conversion; in the replay and tail
+nodes it also made most of the lateness above 1 ms (replay at rate 1) and
+the worst tail latencies. A higher threshold keeps it for what it is for,
+garbage cycles, which are still collected.
 """
 
 import contextlib

@@ -248,3 +248,24 @@ def test_pytest_plugin_is_registered():
     out = subprocess.run([sys.executable, '-m', 'pytest', '--fixtures', '-p', 'no:cacheprovider',
                           str(pathlib.Path(__file__))], capture_output=True, text=True)
     assert 'roby_rig' in out.stdout
+
+
+def test_tail_node_paces_the_collector_while_following_and_restores_it(ros, tmp_path):
+    import gc
+    from rclpy.parameter import Parameter
+    from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
+    from roby_log_bridge.ros.tail import TailNode
+    before = gc.get_threshold()
+    log = DATA / 'basic' / 'basic.log'
+    cycles = len(list(LogReader(log).cycles()))
+    node = TailNode(parameter_overrides=[Parameter('path', value=str(log))])
+    try:
+        deadline = time.monotonic() + 20
+        while node.cycles < cycles and time.monotonic() < deadline:
+            ros.spin_once(node, timeout_sec=0.05)
+        assert node.cycles == cycles and node.published > 0
+        assert gc.get_threshold() == (max(STREAMING_THRESHOLD, before[0]), *before[1:])
+    finally:
+        node.stop()
+        node.destroy_node()
+    assert gc.get_threshold() == before

@@ -15,6 +15,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterType
 from rclpy.node import Node
 
+from ..gc_pacing import streaming_gc
 from ..live import LogFollower, NewLog, ServerSource, Status
 from ..logfile.reader import Cycle
 from ..mapping import Mapper
@@ -88,25 +89,26 @@ class TailNode(Node):
             while not self._stop and not self.out.ready(self, 'events', self.wait_for):
                 time.sleep(0.02)
         try:
-            for item in self.source.items(lambda: self._stop):
-                if isinstance(item, Cycle):
-                    for out in mapper.map_cycle(item):
-                        self.out.publish(self.out.prepare(out))
-                        self.published += 1
-                    self.cycles += 1
-                    if item.messages:
-                        self.lag = time.time() - item.messages[-1].time
-                elif isinstance(item, NewLog):
-                    mapper = Mapper(self.contract)
-                    self.log, self.logs = item.name, self.logs + 1
-                    self.get_logger().info(f'following {item.name} ({item.reason})')
-                    self._publish_diagnostics()
-                elif isinstance(item, Status):
-                    self.state = item.state
-                    if item.state == 'error':
-                        self.errors += 1
-                        self.get_logger().error(item.detail)
-                    self._publish_diagnostics(item.detail)
+            with streaming_gc():
+                for item in self.source.items(lambda: self._stop):
+                    if isinstance(item, Cycle):
+                        for out in mapper.map_cycle(item):
+                            self.out.publish(self.out.prepare(out))
+                            self.published += 1
+                        self.cycles += 1
+                        if item.messages:
+                            self.lag = time.time() - item.messages[-1].time
+                    elif isinstance(item, NewLog):
+                        mapper = Mapper(self.contract)
+                        self.log, self.logs = item.name, self.logs + 1
+                        self.get_logger().info(f'following {item.name} ({item.reason})')
+                        self._publish_diagnostics()
+                    elif isinstance(item, Status):
+                        self.state = item.state
+                        if item.state == 'error':
+                            self.errors += 1
+                            self.get_logger().error(item.detail)
+                        self._publish_diagnostics(item.detail)
         except Exception as exc:  # noqa: BLE001 - a stopped context ends the thread
             if not self._stop and self.context.ok():
                 self.get_logger().error(str(exc))
