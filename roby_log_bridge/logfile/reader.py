@@ -86,7 +86,6 @@ class LogReader:
 
     def __init__(self, path, registry=REGISTRY, skip_corrupt=False):
         self.path = os.fspath(path)
-        self.registry = registry
         self._decode = cycle_decoder(registry)
         self.skip_corrupt = skip_corrupt
         self.errors = []
