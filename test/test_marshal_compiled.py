@@ -185,3 +185,26 @@ def test_a_positional_class_of_many_ivars_is_typed_in_both(slots):
         obj = make_loads(registry, implementation=implementation)(data)
         assert type(obj) is cls
         assert [getattr(obj, n) for n in names] == list(range(40))
+
+
+def test_positional_ivars_by_link_in_any_order_and_past_one_byte_links():
+    """Later objects of a class name ivars by links: checked, whatever their order or size."""
+    from roby_log_bridge.ruby_marshal import ClassRegistry
+    cls = dataclasses.make_dataclass('P', ['a', 'b'], eq=False, slots=True)
+    registry = ClassRegistry(positional={'P': (('@a', '@b'), cls)})
+
+    def long(i):
+        return bytes([i + 5]) if i < 123 else b'\x01' + bytes([i])
+
+    def obj(name, first, second):
+        return b'o' + name + long(2) + first + b'i\x06' + second + b'i\x07'
+
+    filler = b'[' + long(130) + b''.join(b':' + long(4) + b's%03d' % i for i in range(130))
+    a, b = b';' + long(131), b';' + long(132)   # :P is symbol 130, :@a 131, :@b 132
+    data = b'\x04\x08[' + long(6) + filler + obj(b':\x06P', b':\x07@a', b':\x07@b') + b''.join(
+        obj(b';' + long(130), *keys) for keys in ((a, b), (b, a), (a, b), (a, a)))
+    for implementation in ('c', 'python'):
+        decoded = make_loads(registry, implementation=implementation)(data)[1:]
+        assert [type(o).__name__ for o in decoded] == ['P'] * 4 + ['RubyObject']
+        assert [(o.a, o.b) for o in decoded[:4]] == [(1, 2), (1, 2), (2, 1), (1, 2)]
+        assert decoded[4].ivars == {'@a': 2}

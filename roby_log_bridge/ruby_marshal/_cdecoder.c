@@ -486,7 +486,7 @@ r_positional(State *st, PyObject *name, PyObject *spec, int depth)
             int rc = value ? PyDict_SetItem(ivars, key, value) : -1;
             Py_DECREF(key);
             Py_XDECREF(value);
-            if (rc < 0 || r_ivars_into(st, count - PyDict_GET_SIZE(ivars), depth, ivars) < 0)
+            if (rc < 0 || r_ivars_into(st, count - got - 1, depth, ivars) < 0)
                 goto done;
             int all = PyDict_GET_SIZE(ivars) == norder;
             for (Py_ssize_t k = 0; all && k < norder; k++) {

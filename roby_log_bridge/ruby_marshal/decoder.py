@@ -498,7 +498,7 @@ class _Decoder:
                         # other order: by name if the same ivars, else generic
                         ivars = dict(zip(order, values))
                         ivars[key] = r_object(depth)
-                        r_ivars_counted(count - len(ivars), depth, ivars)
+                        r_ivars_counted(count - len(values) - 1, depth, ivars)
                         if ivars.keys() == set(order):
                             obj = make(*map(ivars.__getitem__, order))
                         else:
