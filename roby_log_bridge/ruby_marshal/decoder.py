@@ -289,6 +289,11 @@ class _Decoder:
         symbol_cache = self.symbol_cache
         objs = []
         append_obj = objs.append
+        # the byte after ';' that links to a plain Symbol (one-byte links only),
+        # and per class, its ivar names with theirs once all are defined:
+        # an ivar name is then checked with two byte comparisons
+        link_bytes = {}
+        class_keys = {}
         from_bytes = int.from_bytes
         pos = 0
 
@@ -361,6 +366,8 @@ class _Decoder:
                 sym = Symbol(raw.decode('latin-1'))
                 if len(symbol_cache) < SYMBOL_CACHE_MAX:
                     symbol_cache[raw] = sym
+            if len(symbols) < 123:
+                link_bytes[sym] = len(symbols) + 5
             symbols.append(sym)
             return sym
 
@@ -485,16 +492,15 @@ class _Decoder:
                     return obj
                 values = []
                 add = values.append
-                for expected in order:
-                    if data[pos] == 0x3B and 4 < data[pos + 1] < 128:
-                        i = data[pos + 1] - 5
-                        if i >= len(symbols):
-                            fail(f'symbol link {i} to an undefined symbol')
-                        key = symbols[i]
+                keys = class_keys.get(name)
+                if keys is None:
+                    keys = tuple((key, link_bytes.get(key, -1)) for key in order)
+                    if all(link != -1 for _, link in keys):
+                        class_keys[name] = keys
+                for expected, link in keys:
+                    if data[pos + 1] == link and data[pos] == 0x3B:
                         pos += 2
-                    else:
-                        key = r_symbol()
-                    if key != expected:
+                    elif (key := r_symbol()) != expected:
                         # other order: by name if the same ivars, else generic
                         ivars = dict(zip(order, values))
                         ivars[key] = r_object(depth)
