@@ -3,6 +3,7 @@
 """The compiled decoder against the pure-Python one: same objects, same refusals."""
 
 import dataclasses
+import gc
 import os
 import pathlib
 import random
@@ -94,12 +95,14 @@ def test_corrupted_chunks_give_the_same_outcome(both):
 
 
 def test_every_truncation_is_a_decode_error(both):
+    """Each names a byte of what it was given, past the header: where the value cut began."""
     c, py = both
     chunk = chunks(DATA / 'failure' / 'failure.log', 11)[1]
     for end in range(len(chunk)):
         for loads in (c, py):
-            with pytest.raises(DecodeError):
+            with pytest.raises(DecodeError) as refused:
                 loads(chunk[:end])
+            assert (2 if end >= 2 else 0) <= refused.value.offset <= end
 
 
 def test_nesting_without_depth_is_bounded(both):
@@ -208,3 +211,46 @@ def test_positional_ivars_by_link_in_any_order_and_past_one_byte_links():
         assert [type(o).__name__ for o in decoded] == ['P'] * 4 + ['RubyObject']
         assert [(o.a, o.b) for o in decoded[:4]] == [(1, 2), (1, 2), (2, 1), (1, 2)]
         assert decoded[4].ivars == {'@a': 2}
+
+
+def test_the_collector_is_paused_while_a_chunk_decodes(both):
+    """A chunk is more new containers than the collector's threshold, yet it never runs."""
+    chunk = max(chunks(DATA / 'actions' / 'actions.log', 11), key=len)
+    runs = []
+    callback = lambda phase, info: runs.append(phase)  # noqa: E731
+    for loads in both:
+        gc.collect()
+        gc.callbacks.append(callback)
+        try:
+            value = loads(chunk)
+            assert gc.get_count()[0] > gc.get_threshold()[0]
+        finally:
+            gc.callbacks.remove(callback)
+        del value
+        assert runs == [] and gc.isenabled()
+        gc.disable()
+        try:
+            loads(chunk)
+            assert not gc.isenabled()
+        finally:
+            gc.enable()
+        with pytest.raises(DecodeError):
+            loads(chunk[:-1])
+        assert gc.isenabled()
+
+
+def test_decoding_leaves_no_garbage_cycles(both):
+    """What the paused collector would have freed: nothing, nested Marshal dumps included."""
+    chunk = chunks(DATA / 'actions' / 'actions.log', 11)[3]
+    assert b'Roby::StateSpace' in chunk
+    for loads in both:
+        gc.collect()
+        gc.disable()
+        try:
+            for _ in range(3):
+                loads(chunk)
+            with pytest.raises(DecodeError):
+                loads(chunk[:len(chunk) // 2])
+            assert gc.collect() == 0
+        finally:
+            gc.enable()

@@ -12,6 +12,7 @@ than ``max_depth`` is refused.
 """
 
 import codecs
+import gc
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -241,8 +242,18 @@ def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH, symbol_cache=None):
 
     ``symbol_cache``: a dict kept by the caller across dumps, to share the
     Symbols (immutable) of their names instead of building them again.
+    The collector is paused meanwhile, as in the compiled decoder: all that a
+    decode builds is still referenced when it returns (it leaves no garbage
+    cycles), so a collection in the middle could only traverse it in vain
+    (9% of this decoder's time on long.log).
     """
-    return _load(bytes(data), registry or EMPTY_REGISTRY, max_depth, 0, symbol_cache)
+    if not gc.isenabled():
+        return _load(bytes(data), registry or EMPTY_REGISTRY, max_depth, 0, symbol_cache)
+    gc.disable()
+    try:
+        return _load(bytes(data), registry or EMPTY_REGISTRY, max_depth, 0, symbol_cache)
+    finally:
+        gc.enable()
 
 
 def nested_loader(registry, max_depth, depth):
@@ -790,13 +801,22 @@ class _Decoder:
             append_obj(obj)
             return obj
 
-        if n < 2:
-            fail('data too short for a Marshal header')
-        if data[0] != 4 or data[1] > 8:
-            fail(f'unsupported Marshal version {data[0]}.{data[1]}')
-        pos = 2
-        value = r_object(self.base_depth)
-        self.pos = pos
-        if pos != n:
-            fail(f'{n - pos} bytes left after the Marshal data')
-        return value
+        try:
+            if n < 2:
+                fail('data too short for a Marshal header')
+            if data[0] != 4 or data[1] > 8:
+                fail(f'unsupported Marshal version {data[0]}.{data[1]}')
+            pos = 2
+            value = r_object(self.base_depth)
+            if pos != n:
+                fail(f'{n - pos} bytes left after the Marshal data')
+            return value
+        finally:
+            self.pos = pos  # where the data ran out, for the error
+            # the closures reach each other through these cells: a reference
+            # cycle per decode (nested ones too) that would wait for the
+            # collector, which is paused while a chunk decodes
+            fail = r_long = r_bytes = r_count = r_symbol = None  # noqa: F811
+            r_plain_symbol = r_symreal = r_ivars = r_ivars_counted = None  # noqa: F811
+            r_plain_object = check_depth = r_object = wrap_next = None  # noqa: F811
+            r_with_ivars = r_regexp = r_userdef = None  # noqa: F811
