@@ -646,6 +646,11 @@ class _Decoder:
                 return True
             if c == 0x46:
                 return False
+            return r_other(c, depth)
+
+        def r_other(c, depth):  # noqa: C901
+            """Read a value of one of the less frequent types, ``c`` its type byte."""
+            nonlocal pos
             if c == 0x7B or c == 0x7D:  # { } hash, hash with default
                 size = r_count(2)
                 depth += 1
@@ -721,10 +726,10 @@ class _Decoder:
                 return r_regexp(False, depth)
             if c == 0x65:  # e extended
                 module = r_symbol()
-                return wrap_next(depth, lambda v: extend(module, v))
+                return wrap_next(depth, extend, module)
             if c == 0x43:  # C user class
                 name = r_symbol()
-                return wrap_next(depth, lambda v: UserClass(name, v))
+                return wrap_next(depth, UserClass, name)
             if c == 0x64:  # d data
                 name = r_symbol()
                 depth += 1
@@ -736,12 +741,12 @@ class _Decoder:
             pos -= 1
             fail(f'unknown Marshal type byte 0x{c:02x}')
 
-        def wrap_next(depth, wrap):
-            """Decode the next object and register a wrapper in its place."""
+        def wrap_next(depth, wrap, name):
+            """Decode the next object and register ``wrap(name, it)`` in its place."""
             check_depth(depth + 1)
             idx = len(objs)
             inner = r_object(depth + 1)
-            outer = wrap(inner)
+            outer = wrap(name, inner)
             if idx < len(objs) and objs[idx] is inner:
                 objs[idx] = outer
             return outer
@@ -819,4 +824,4 @@ class _Decoder:
             fail = r_long = r_bytes = r_count = r_symbol = None  # noqa: F811
             r_plain_symbol = r_symreal = r_ivars = r_ivars_counted = None  # noqa: F811
             r_plain_object = check_depth = r_object = wrap_next = None  # noqa: F811
-            r_with_ivars = r_regexp = r_userdef = None  # noqa: F811
+            r_other = r_with_ivars = r_regexp = r_userdef = None  # noqa: F811
