@@ -502,7 +502,6 @@ class _Decoder:
                     objs[idx] = obj
                     return obj
                 values = []
-                add = values.append
                 keys = class_keys.get(name)
                 if keys is None:
                     keys = tuple((key, link_bytes.get(key, -1)) for key in order)
@@ -524,7 +523,7 @@ class _Decoder:
                         return obj
                     t = data[pos]
                     if t == 0x30:
-                        add(None)
+                        values.append(None)
                         pos += 1
                     elif t == 0x40 or t == 0x69 or t == 0x3B:
                         # links and fixnums of up to 3 bytes, inline: the hottest values
@@ -544,21 +543,21 @@ class _Decoder:
                         else:
                             x = -1
                         if x < 0:
-                            add(r_object(depth))
+                            values.append(r_object(depth))
                         elif t == 0x69:
-                            add(x)
+                            values.append(x)
                             pos = end
                         elif t == 0x40:
                             if x >= len(objs) or objs[x] is PENDING:
-                                add(r_object(depth))
+                                values.append(r_object(depth))
                             else:
-                                add(objs[x])
+                                values.append(objs[x])
                                 pos = end
                         elif x < len(symbols):
-                            add(symbols[x])
+                            values.append(symbols[x])
                             pos = end
                         else:
-                            add(r_object(depth))
+                            values.append(r_object(depth))
                     elif t == 0x6C and 4 < data[pos + 2] < 128:
                         end = pos + 3 + (data[pos + 2] - 5) * 2
                         if end > n:
@@ -567,10 +566,10 @@ class _Decoder:
                         if data[pos + 1] == 0x2D:
                             v = -v
                         append_obj(v)
-                        add(v)
+                        values.append(v)
                         pos = end
                     else:
-                        add(r_object(depth))
+                        values.append(r_object(depth))
                 obj = make(*values)
                 objs[idx] = obj
                 return obj
@@ -596,13 +595,12 @@ class _Decoder:
                     fail(f'nesting deeper than {max_depth} levels')
                 arr = []
                 append_obj(arr)
-                add = arr.append
                 for _ in range(size):
                     # the leaf fast path, also in the positional ivar loop below:
                     # written twice on purpose: it saves a call per value on the hot path
                     t = data[pos]
                     if t == 0x30:
-                        add(None)
+                        arr.append(None)
                         pos += 1
                     elif t == 0x40 or t == 0x69 or t == 0x3B:
                         # links and fixnums of up to 3 bytes, inline: the hottest values
@@ -622,23 +620,23 @@ class _Decoder:
                         else:
                             x = -1
                         if x < 0:
-                            add(r_object(depth))
+                            arr.append(r_object(depth))
                         elif t == 0x69:
-                            add(x)
+                            arr.append(x)
                             pos = end
                         elif t == 0x40:
                             if x >= len(objs) or objs[x] is PENDING:
-                                add(r_object(depth))
+                                arr.append(r_object(depth))
                             else:
-                                add(objs[x])
+                                arr.append(objs[x])
                                 pos = end
                         elif x < len(symbols):
-                            add(symbols[x])
+                            arr.append(symbols[x])
                             pos = end
                         else:
-                            add(r_object(depth))
+                            arr.append(r_object(depth))
                     else:
-                        add(r_object(depth))
+                        arr.append(r_object(depth))
                 return arr
             if c == 0x3A:  # : symbol
                 return r_plain_symbol()
