@@ -522,43 +522,7 @@ class _Decoder:
                         objs[idx] = obj
                         return obj
                     t = data[pos]
-                    if t == 0x30:
-                        values.append(None)
-                        pos += 1
-                    elif t == 0x40 or t == 0x69 or t == 0x3B:
-                        # links and fixnums of up to 3 bytes, inline: the hottest values
-                        b = data[pos + 1]
-                        if 4 < b < 128:
-                            x = b - 5
-                            end = pos + 2
-                        elif b == 1:
-                            x = data[pos + 2]
-                            end = pos + 3
-                        elif b == 2:
-                            x = data[pos + 2] | data[pos + 3] << 8
-                            end = pos + 4
-                        elif b == 3:
-                            x = data[pos + 2] | data[pos + 3] << 8 | data[pos + 4] << 16
-                            end = pos + 5
-                        else:
-                            x = -1
-                        if x < 0:
-                            values.append(r_object(depth))
-                        elif t == 0x69:
-                            values.append(x)
-                            pos = end
-                        elif t == 0x40:
-                            if x >= len(objs) or objs[x] is PENDING:
-                                values.append(r_object(depth))
-                            else:
-                                values.append(objs[x])
-                                pos = end
-                        elif x < len(symbols):
-                            values.append(symbols[x])
-                            pos = end
-                        else:
-                            values.append(r_object(depth))
-                    elif t == 0x6C and 4 < data[pos + 2] < 128:
+                    if t == 0x6C and 4 < data[pos + 2] < 128:  # a bignum of up to 122 shorts
                         end = pos + 3 + (data[pos + 2] - 5) * 2
                         if end > n:
                             fail('bignum runs past the end of the data')
@@ -568,6 +532,50 @@ class _Decoder:
                         append_obj(v)
                         values.append(v)
                         pos = end
+                    elif t == 0x30:
+                        values.append(None)
+                        pos += 1
+                    elif t == 0x40:  # an object link of up to 2 bytes
+                        b = data[pos + 1]
+                        if b == 2:
+                            x = data[pos + 2] | data[pos + 3] << 8
+                            end = pos + 4
+                        elif 4 < b < 128:
+                            x = b - 5
+                            end = pos + 2
+                        elif b == 1:
+                            x = data[pos + 2]
+                            end = pos + 3
+                        else:
+                            x = len(objs)
+                        if x < len(objs) and objs[x] is not PENDING:
+                            values.append(objs[x])
+                            pos = end
+                        else:
+                            values.append(r_object(depth))
+                    elif t == 0x69:  # a fixnum of up to 3 bytes
+                        b = data[pos + 1]
+                        if 4 < b < 128:
+                            values.append(b - 5)
+                            pos += 2
+                        elif b == 3:
+                            values.append(data[pos + 2] | data[pos + 3] << 8 | data[pos + 4] << 16)
+                            pos += 5
+                        elif b == 2:
+                            values.append(data[pos + 2] | data[pos + 3] << 8)
+                            pos += 4
+                        elif b == 1:
+                            values.append(data[pos + 2])
+                            pos += 3
+                        else:
+                            values.append(r_object(depth))
+                    elif t == 0x3B and 4 < data[pos + 1] < 128:  # a one-byte symbol link
+                        x = data[pos + 1] - 5
+                        if x < len(symbols):
+                            values.append(symbols[x])
+                            pos += 2
+                        else:
+                            values.append(r_object(depth))
                     else:
                         values.append(r_object(depth))
                 obj = make(*values)
@@ -596,43 +604,61 @@ class _Decoder:
                 arr = []
                 append_obj(arr)
                 for _ in range(size):
-                    # the leaf fast path, also in the positional ivar loop below:
+                    # the leaf fast path, also in the positional ivar loop above:
                     # written twice on purpose: it saves a call per value on the hot path
                     t = data[pos]
-                    if t == 0x30:
+                    if t == 0x6C and 4 < data[pos + 2] < 128:  # a bignum of up to 122 shorts
+                        end = pos + 3 + (data[pos + 2] - 5) * 2
+                        if end > n:
+                            fail('bignum runs past the end of the data')
+                        v = from_bytes(data[pos + 3:end], 'little')
+                        if data[pos + 1] == 0x2D:
+                            v = -v
+                        append_obj(v)
+                        arr.append(v)
+                        pos = end
+                    elif t == 0x30:
                         arr.append(None)
                         pos += 1
-                    elif t == 0x40 or t == 0x69 or t == 0x3B:
-                        # links and fixnums of up to 3 bytes, inline: the hottest values
+                    elif t == 0x40:  # an object link of up to 2 bytes
                         b = data[pos + 1]
-                        if 4 < b < 128:
+                        if b == 2:
+                            x = data[pos + 2] | data[pos + 3] << 8
+                            end = pos + 4
+                        elif 4 < b < 128:
                             x = b - 5
                             end = pos + 2
                         elif b == 1:
                             x = data[pos + 2]
                             end = pos + 3
-                        elif b == 2:
-                            x = data[pos + 2] | data[pos + 3] << 8
-                            end = pos + 4
-                        elif b == 3:
-                            x = data[pos + 2] | data[pos + 3] << 8 | data[pos + 4] << 16
-                            end = pos + 5
                         else:
-                            x = -1
-                        if x < 0:
+                            x = len(objs)
+                        if x < len(objs) and objs[x] is not PENDING:
+                            arr.append(objs[x])
+                            pos = end
+                        else:
                             arr.append(r_object(depth))
-                        elif t == 0x69:
-                            arr.append(x)
-                            pos = end
-                        elif t == 0x40:
-                            if x >= len(objs) or objs[x] is PENDING:
-                                arr.append(r_object(depth))
-                            else:
-                                arr.append(objs[x])
-                                pos = end
-                        elif x < len(symbols):
+                    elif t == 0x69:  # a fixnum of up to 3 bytes
+                        b = data[pos + 1]
+                        if 4 < b < 128:
+                            arr.append(b - 5)
+                            pos += 2
+                        elif b == 3:
+                            arr.append(data[pos + 2] | data[pos + 3] << 8 | data[pos + 4] << 16)
+                            pos += 5
+                        elif b == 2:
+                            arr.append(data[pos + 2] | data[pos + 3] << 8)
+                            pos += 4
+                        elif b == 1:
+                            arr.append(data[pos + 2])
+                            pos += 3
+                        else:
+                            arr.append(r_object(depth))
+                    elif t == 0x3B and 4 < data[pos + 1] < 128:  # a one-byte symbol link
+                        x = data[pos + 1] - 5
+                        if x < len(symbols):
                             arr.append(symbols[x])
-                            pos = end
+                            pos += 2
                         else:
                             arr.append(r_object(depth))
                     else:
