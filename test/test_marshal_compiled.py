@@ -190,8 +190,9 @@ def test_a_positional_class_of_many_ivars_is_typed_in_both(slots):
         assert [getattr(obj, n) for n in names] == list(range(40))
 
 
-def test_positional_ivars_by_link_in_any_order_and_past_one_byte_links():
-    """Later objects of a class name ivars by links: checked, whatever their order or size."""
+@pytest.mark.parametrize('names_past_one_byte', [False, True])
+def test_positional_objects_named_by_links_in_any_order(names_past_one_byte):
+    """Later objects of a class link its name and ivar names: checked, whatever the order."""
     from roby_log_bridge.ruby_marshal import ClassRegistry
     cls = dataclasses.make_dataclass('P', ['a', 'b'], eq=False, slots=True)
     registry = ClassRegistry(positional={'P': (('@a', '@b'), cls)})
@@ -199,18 +200,25 @@ def test_positional_ivars_by_link_in_any_order_and_past_one_byte_links():
     def long(i):
         return bytes([i + 5]) if i < 123 else b'\x01' + bytes([i])
 
-    def obj(name, first, second):
-        return b'o' + name + long(2) + first + b'i\x06' + second + b'i\x07'
+    def obj(name, *keys):
+        return b'o' + name + long(len(keys)) + b''.join(
+            key + b'i' + long(i + 1) for i, key in enumerate(keys))
 
     filler = b'[' + long(130) + b''.join(b':' + long(4) + b's%03d' % i for i in range(130))
-    a, b = b';' + long(131), b';' + long(132)   # :P is symbol 130, :@a 131, :@b 132
-    data = b'\x04\x08[' + long(6) + filler + obj(b':\x06P', b':\x07@a', b':\x07@b') + b''.join(
-        obj(b';' + long(130), *keys) for keys in ((a, b), (b, a), (a, b), (a, a)))
+    first = obj(b':\x06P', b':\x07@a', b':\x07@b')
+    p = 130 if names_past_one_byte else 0   # the index of :P, then :@a and :@b
+    a, b = b';' + long(p + 1), b';' + long(p + 2)
+    later = [(a, b), (b, a), (a, b), (a, a), (a,), (a, b)]
+    data = b'\x04\x08[' + long(2 + len(later)) + (
+        filler + first if names_past_one_byte else first + filler) + b''.join(
+        obj(b';' + long(p), *keys) for keys in later)
     for implementation in ('c', 'python'):
-        decoded = make_loads(registry, implementation=implementation)(data)[1:]
-        assert [type(o).__name__ for o in decoded] == ['P'] * 4 + ['RubyObject']
-        assert [(o.a, o.b) for o in decoded[:4]] == [(1, 2), (1, 2), (2, 1), (1, 2)]
-        assert decoded[4].ivars == {'@a': 2}
+        decoded = make_loads(registry, implementation=implementation)(data)
+        objects = [v for v in decoded if type(v) is not list]
+        assert [type(o).__name__ for o in objects] == ['P'] * 4 + ['RubyObject'] * 2 + ['P']
+        typed = [(o.a, o.b) for o in objects if type(o) is cls]
+        assert typed == [(1, 2), (1, 2), (2, 1), (1, 2), (1, 2)]
+        assert [o.ivars for o in objects[4:6]] == [{'@a': 2}, {'@a': 1}]
 
 
 def test_the_collector_is_paused_while_a_chunk_decodes(both):

@@ -300,11 +300,13 @@ class _Decoder:
         symbol_cache = self.symbol_cache
         objs = []
         append_obj = objs.append
-        # the byte after ';' that links to a plain Symbol (one-byte links only),
-        # and per class, its ivar names with theirs once all are defined:
-        # an ivar name is then checked with two byte comparisons
+        # the byte after ';' that links to a plain Symbol (one-byte links only);
+        # by that byte of its name, a positional class whose ivar names are all
+        # linked so: (name, ivar names, constructor, (ivar name, byte) pairs).
+        # Its later objects are then recognised, and each of their ivar names
+        # checked, with two byte comparisons
         link_bytes = {}
-        class_keys = {}
+        classes = {}
         from_bytes = int.from_bytes
         pos = 0
 
@@ -474,21 +476,22 @@ class _Decoder:
                 append_obj(v)
                 return v
             if c == 0x6F:  # o object
-                if data[pos] == 0x3B and 4 < data[pos + 1] < 128:
-                    i = data[pos + 1] - 5
-                    if i >= len(symbols):
-                        fail(f'symbol link {i} to an undefined symbol')
-                    name = symbols[i]
-                    pos += 2
-                else:
-                    name = r_symbol()
                 depth += 1
                 if depth > max_depth:
                     fail(f'nesting deeper than {max_depth} levels')
-                spec = positional.get(name)
-                if spec is None:
-                    return r_plain_object(name, depth)
-                order, make = spec
+                known = classes.get(data[pos + 1]) if data[pos] == 0x3B else None
+                if known is not None:
+                    pos += 2
+                    name, order, make, keys = known
+                else:
+                    name = r_symbol()
+                    spec = positional.get(name)
+                    if spec is None:
+                        return r_plain_object(name, depth)
+                    order, make = spec
+                    keys = tuple((key, link_bytes.get(key, -1)) for key in order)
+                    if all(link != -1 for _, link in keys) and name in link_bytes:
+                        classes[link_bytes[name]] = name, order, make, keys
                 idx = len(objs)
                 append_obj(PENDING)
                 count = data[pos]
@@ -502,11 +505,6 @@ class _Decoder:
                     objs[idx] = obj
                     return obj
                 values = []
-                keys = class_keys.get(name)
-                if keys is None:
-                    keys = tuple((key, link_bytes.get(key, -1)) for key in order)
-                    if all(link != -1 for _, link in keys):
-                        class_keys[name] = keys
                 for expected, link in keys:
                     if data[pos + 1] == link and data[pos] == 0x3B:
                         pos += 2
