@@ -221,6 +221,18 @@ def test_positional_objects_named_by_links_in_any_order(names_past_one_byte):
         assert [o.ivars for o in objects[4:6]] == [{'@a': 2}, {'@a': 1}]
 
 
+def test_a_set_keeps_the_elements_python_would_merge(both):
+    """Set[0, false, 1, 1.0]: four elements in Ruby, two keys of a Python dict."""
+    data = b'\x04\x08o:\x08Set\x06:\x0a@hash}\x09i\x00TFTi\x06Tf\x061TF'
+    for loads in both:
+        elements = loads(data)
+        assert type(elements).__name__ == 'RubySet'
+        assert [(type(v), v) for v in elements] == [(int, 0), (bool, False), (int, 1),
+                                                    (float, 1.0)]
+        plain = loads(b'\x04\x08o:\x08Set\x06:\x0a@hash}\x07i\x07TFTF')
+        assert [(type(v), v) for v in plain] == [(int, 2), (bool, False)]
+
+
 def test_the_collector_is_paused_while_a_chunk_decodes(both):
     """A chunk is more new containers than the collector's threshold, yet it never runs."""
     chunk = max(chunks(DATA / 'actions' / 'actions.log', 11), key=len)

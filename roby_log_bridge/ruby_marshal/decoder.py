@@ -184,7 +184,9 @@ def core_object(name, ivars):
         return RubyRange(ivars['begin'], ivars['end'], bool(ivars['excl']))
     h = ivars.get('@hash')
     if name == 'Set' and len(ivars) == 1 and isinstance(h, dict):
-        return RubySet(k.value if isinstance(k, DistinctKey) else k for k in h)
+        if DistinctKey in map(type, h):
+            return RubySet(k.value if type(k) is DistinctKey else k for k in h)
+        return RubySet(h)
     return RubyObject(name, ivars)
 
 
