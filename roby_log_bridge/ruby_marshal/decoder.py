@@ -13,6 +13,7 @@ than ``max_depth`` is refused.
 
 import codecs
 import gc
+import struct
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -26,6 +27,7 @@ from .types import (
 
 DEFAULT_MAX_DEPTH = 200
 SYMBOL_CACHE_MAX = 8192
+UINT64 = struct.Struct('<Q')
 
 
 @dataclass
@@ -310,6 +312,7 @@ class _Decoder:
         link_bytes = {}
         classes = {}
         from_bytes = int.from_bytes
+        unpack_u64 = UINT64.unpack_from
         pos = 0
 
         def fail(message):
@@ -522,7 +525,14 @@ class _Decoder:
                         objs[idx] = obj
                         return obj
                     t = data[pos]
-                    if t == 0x6C and 4 < data[pos + 2] < 128:  # a bignum of up to 122 shorts
+                    if t == 0x6C and data[pos + 2] == 9 and pos + 11 <= n:  # 4 shorts, an @hash
+                        v = unpack_u64(data, pos + 3)[0]
+                        if data[pos + 1] == 0x2D:
+                            v = -v
+                        append_obj(v)
+                        values.append(v)
+                        pos += 11
+                    elif t == 0x6C and 4 < data[pos + 2] < 128:  # a bignum of up to 122 shorts
                         end = pos + 3 + (data[pos + 2] - 5) * 2
                         if end > n:
                             fail('bignum runs past the end of the data')
@@ -607,7 +617,14 @@ class _Decoder:
                     # the leaf fast path, also in the positional ivar loop above:
                     # written twice on purpose: it saves a call per value on the hot path
                     t = data[pos]
-                    if t == 0x6C and 4 < data[pos + 2] < 128:  # a bignum of up to 122 shorts
+                    if t == 0x6C and data[pos + 2] == 9 and pos + 11 <= n:  # 4 shorts, an @hash
+                        v = unpack_u64(data, pos + 3)[0]
+                        if data[pos + 1] == 0x2D:
+                            v = -v
+                        append_obj(v)
+                        arr.append(v)
+                        pos += 11
+                    elif t == 0x6C and 4 < data[pos + 2] < 128:  # a bignum of up to 122 shorts
                         end = pos + 3 + (data[pos + 2] - 5) * 2
                         if end > n:
                             fail('bignum runs past the end of the data')
