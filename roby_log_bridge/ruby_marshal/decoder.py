@@ -16,6 +16,7 @@ import gc
 import struct
 from dataclasses import dataclass, field
 from fractions import Fraction
+from itertools import repeat
 
 from ..errors import DecodeError
 from .types import (
@@ -310,7 +311,7 @@ class _Decoder:
         # Its later objects are then recognised, and each of their ivar names
         # checked, with two byte comparisons
         link_bytes = {}
-        classes = {}
+        classes = [None] * 256
         from_bytes = int.from_bytes
         unpack_u64 = UINT64.unpack_from
         pos = 0
@@ -484,7 +485,7 @@ class _Decoder:
                 depth += 1
                 if depth > max_depth:
                     fail(f'nesting deeper than {max_depth} levels')
-                known = classes.get(data[pos + 1]) if data[pos] == 0x3B else None
+                known = classes[data[pos + 1]] if data[pos] == 0x3B else None
                 if known is not None:
                     pos += 2
                     name, order, make, keys = known
@@ -494,8 +495,9 @@ class _Decoder:
                     if spec is None:
                         return r_plain_object(name, depth)
                     order, make = spec
-                    keys = tuple((key, link_bytes.get(key, -1)) for key in order)
-                    if all(link != -1 for _, link in keys) and name in link_bytes:
+                    links = tuple(map(link_bytes.get, order, repeat(-1)))
+                    keys = tuple(zip(order, links))
+                    if -1 not in links and name in link_bytes:
                         classes[link_bytes[name]] = name, order, make, keys
                 idx = len(objs)
                 append_obj(PENDING)
