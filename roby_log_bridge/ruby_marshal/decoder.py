@@ -347,7 +347,12 @@ class _Decoder:
 
         def r_bytes():
             nonlocal pos
-            size = r_long()
+            size = data[pos]
+            if 4 < size < 128:  # the length of most Symbols and Strings
+                pos += 1
+                size -= 5
+            else:
+                size = r_long()
             end = pos + size
             if size < 0 or end > n:
                 fail(f'length {size} exceeds the {n - pos} bytes left')
