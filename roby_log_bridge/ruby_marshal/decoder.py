@@ -307,8 +307,8 @@ class _Decoder:
         append_obj = objs.append
         # the byte after ';' that links to a plain Symbol (one-byte links only);
         # by that byte of its name, a positional class whose ivar names are all
-        # linked so: (name, ivar names, constructor, (ivar name, byte) pairs).
-        # Its later objects are then recognised, and each of their ivar names
+        # linked so: (name, ivar names, constructor, their link bytes). Its
+        # later objects are then recognised, and each of their ivar names
         # checked, with two byte comparisons
         link_bytes = {}
         classes = [None] * 256
@@ -486,6 +486,20 @@ class _Decoder:
                     v = -v
                 append_obj(v)
                 return v
+            if c == 0x30:
+                return None
+            if c == 0x69:  # i fixnum
+                c = data[pos]
+                if 4 < c < 128:
+                    pos += 1
+                    return c - 5
+                return r_long()
+            if c == 0x3A:  # : symbol
+                return r_plain_symbol()
+            if c == 0x54:
+                return True
+            if c == 0x46:
+                return False
             if c == 0x6F:  # o object
                 depth += 1
                 if depth > max_depth:
@@ -493,7 +507,7 @@ class _Decoder:
                 known = classes[data[pos + 1]] if data[pos] == 0x3B else None
                 if known is not None:
                     pos += 2
-                    name, order, make, keys = known
+                    name, order, make, links = known
                 else:
                     name = r_symbol()
                     spec = positional.get(name)
@@ -501,9 +515,8 @@ class _Decoder:
                         return r_plain_object(name, depth)
                     order, make = spec
                     links = tuple(map(link_bytes.get, order, repeat(-1)))
-                    keys = tuple(zip(order, links))
                     if -1 not in links and name in link_bytes:
-                        classes[link_bytes[name]] = name, order, make, keys
+                        classes[link_bytes[name]] = name, order, make, links
                 idx = len(objs)
                 append_obj(PENDING)
                 count = data[pos]
@@ -517,96 +530,8 @@ class _Decoder:
                     objs[idx] = obj
                     return obj
                 values = []
-                for expected, link in keys:
-                    if data[pos + 1] == link and data[pos] == 0x3B:
-                        pos += 2
-                    elif (key := r_symbol()) != expected:
-                        # other order: by name if the same ivars, else generic
-                        ivars = dict(zip(order, values))
-                        ivars[key] = r_object(depth)
-                        r_ivars_counted(count - len(values) - 1, depth, ivars)
-                        if ivars.keys() == set(order):
-                            obj = make(*map(ivars.__getitem__, order))
-                        else:
-                            obj = RubyObject(name, ivars)
-                        objs[idx] = obj
-                        return obj
-                    t = data[pos]
-                    if t == 0x6C and data[pos + 2] == 9 and pos + 11 <= n:  # 4 shorts, an @hash
-                        v = unpack_u64(data, pos + 3)[0]
-                        if data[pos + 1] == 0x2D:
-                            v = -v
-                        append_obj(v)
-                        values.append(v)
-                        pos += 11
-                    elif t == 0x6C and 4 < data[pos + 2] < 128:  # a bignum of up to 122 shorts
-                        end = pos + 3 + (data[pos + 2] - 5) * 2
-                        if end > n:
-                            fail('bignum runs past the end of the data')
-                        v = from_bytes(data[pos + 3:end], 'little')
-                        if data[pos + 1] == 0x2D:
-                            v = -v
-                        append_obj(v)
-                        values.append(v)
-                        pos = end
-                    elif t == 0x30:
-                        values.append(None)
-                        pos += 1
-                    elif t == 0x40:  # an object link of up to 2 bytes
-                        b = data[pos + 1]
-                        if b == 2:
-                            x = data[pos + 2] | data[pos + 3] << 8
-                            end = pos + 4
-                        elif 4 < b < 128:
-                            x = b - 5
-                            end = pos + 2
-                        elif b == 1:
-                            x = data[pos + 2]
-                            end = pos + 3
-                        else:
-                            x = len(objs)
-                        if x < len(objs) and objs[x] is not PENDING:
-                            values.append(objs[x])
-                            pos = end
-                        else:
-                            values.append(r_object(depth))
-                    elif t == 0x69:  # a fixnum of up to 3 bytes
-                        b = data[pos + 1]
-                        if 4 < b < 128:
-                            values.append(b - 5)
-                            pos += 2
-                        elif b == 3:
-                            values.append(data[pos + 2] | data[pos + 3] << 8 | data[pos + 4] << 16)
-                            pos += 5
-                        elif b == 2:
-                            values.append(data[pos + 2] | data[pos + 3] << 8)
-                            pos += 4
-                        elif b == 1:
-                            values.append(data[pos + 2])
-                            pos += 3
-                        else:
-                            values.append(r_object(depth))
-                    elif t == 0x3B and 4 < data[pos + 1] < 128:  # a one-byte symbol link
-                        x = data[pos + 1] - 5
-                        if x < len(symbols):
-                            values.append(symbols[x])
-                            pos += 2
-                        else:
-                            values.append(r_object(depth))
-                    else:
-                        values.append(r_object(depth))
-                obj = make(*values)
-                objs[idx] = obj
-                return obj
-            if c == 0x30:
-                return None
-            if c == 0x69:  # i fixnum
-                c = data[pos]
-                if 4 < c < 128:
-                    pos += 1
-                    return c - 5
-                return r_long()
-            if c == 0x5B:  # [ array
+                slots = links
+            elif c == 0x5B:  # [ array
                 size = data[pos]
                 if 4 < size < 128:
                     pos += 1
@@ -618,83 +543,99 @@ class _Decoder:
                 depth += 1
                 if depth > max_depth:
                     fail(f'nesting deeper than {max_depth} levels')
-                arr = []
-                append_obj(arr)
-                for _ in range(size):
-                    # the leaf fast path, also in the positional ivar loop above:
-                    # written twice on purpose: it saves a call per value on the hot path
-                    t = data[pos]
-                    if t == 0x6C and data[pos + 2] == 9 and pos + 11 <= n:  # 4 shorts, an @hash
-                        v = unpack_u64(data, pos + 3)[0]
-                        if data[pos + 1] == 0x2D:
-                            v = -v
-                        append_obj(v)
-                        arr.append(v)
-                        pos += 11
-                    elif t == 0x6C and 4 < data[pos + 2] < 128:  # a bignum of up to 122 shorts
-                        end = pos + 3 + (data[pos + 2] - 5) * 2
-                        if end > n:
-                            fail('bignum runs past the end of the data')
-                        v = from_bytes(data[pos + 3:end], 'little')
-                        if data[pos + 1] == 0x2D:
-                            v = -v
-                        append_obj(v)
-                        arr.append(v)
-                        pos = end
-                    elif t == 0x30:
-                        arr.append(None)
-                        pos += 1
-                    elif t == 0x40:  # an object link of up to 2 bytes
-                        b = data[pos + 1]
-                        if b == 2:
-                            x = data[pos + 2] | data[pos + 3] << 8
-                            end = pos + 4
-                        elif 4 < b < 128:
-                            x = b - 5
-                            end = pos + 2
-                        elif b == 1:
-                            x = data[pos + 2]
-                            end = pos + 3
-                        else:
-                            x = len(objs)
-                        if x < len(objs) and objs[x] is not PENDING:
-                            arr.append(objs[x])
-                            pos = end
-                        else:
-                            arr.append(r_object(depth))
-                    elif t == 0x69:  # a fixnum of up to 3 bytes
-                        b = data[pos + 1]
-                        if 4 < b < 128:
-                            arr.append(b - 5)
-                            pos += 2
-                        elif b == 3:
-                            arr.append(data[pos + 2] | data[pos + 3] << 8 | data[pos + 4] << 16)
-                            pos += 5
-                        elif b == 2:
-                            arr.append(data[pos + 2] | data[pos + 3] << 8)
-                            pos += 4
-                        elif b == 1:
-                            arr.append(data[pos + 2])
-                            pos += 3
-                        else:
-                            arr.append(r_object(depth))
-                    elif t == 0x3B and 4 < data[pos + 1] < 128:  # a one-byte symbol link
-                        x = data[pos + 1] - 5
-                        if x < len(symbols):
-                            arr.append(symbols[x])
-                            pos += 2
-                        else:
-                            arr.append(r_object(depth))
+                values = []
+                append_obj(values)
+                slots = repeat(None, size)
+            else:
+                return r_other(c, depth)
+            # the values of an object (each after its ivar name: its link byte,
+            # or -1) or of an array (None: no name), the leaf types inline: the
+            # hottest values, read without a call
+            for link in slots:
+                if link is None:
+                    pass
+                elif data[pos + 1] == link and data[pos] == 0x3B:
+                    pos += 2
+                elif (key := r_symbol()) != order[len(values)]:
+                    # other order: by name if the same ivars, else generic
+                    ivars = dict(zip(order, values))
+                    ivars[key] = r_object(depth)
+                    r_ivars_counted(count - len(values) - 1, depth, ivars)
+                    if ivars.keys() == set(order):
+                        obj = make(*map(ivars.__getitem__, order))
                     else:
-                        arr.append(r_object(depth))
-                return arr
-            if c == 0x3A:  # : symbol
-                return r_plain_symbol()
-            if c == 0x54:
-                return True
-            if c == 0x46:
-                return False
-            return r_other(c, depth)
+                        obj = RubyObject(name, ivars)
+                    objs[idx] = obj
+                    return obj
+                t = data[pos]
+                if t == 0x6C and data[pos + 2] == 9 and pos + 11 <= n:  # 4 shorts, an @hash
+                    v = unpack_u64(data, pos + 3)[0]
+                    if data[pos + 1] == 0x2D:
+                        v = -v
+                    append_obj(v)
+                    values.append(v)
+                    pos += 11
+                elif t == 0x6C and 4 < data[pos + 2] < 128:  # a bignum of up to 122 shorts
+                    end = pos + 3 + (data[pos + 2] - 5) * 2
+                    if end > n:
+                        fail('bignum runs past the end of the data')
+                    v = from_bytes(data[pos + 3:end], 'little')
+                    if data[pos + 1] == 0x2D:
+                        v = -v
+                    append_obj(v)
+                    values.append(v)
+                    pos = end
+                elif t == 0x30:
+                    values.append(None)
+                    pos += 1
+                elif t == 0x40:  # an object link of up to 2 bytes
+                    b = data[pos + 1]
+                    if b == 2:
+                        x = data[pos + 2] | data[pos + 3] << 8
+                        end = pos + 4
+                    elif 4 < b < 128:
+                        x = b - 5
+                        end = pos + 2
+                    elif b == 1:
+                        x = data[pos + 2]
+                        end = pos + 3
+                    else:
+                        x = len(objs)
+                    if x < len(objs) and objs[x] is not PENDING:
+                        values.append(objs[x])
+                        pos = end
+                    else:
+                        values.append(r_object(depth))
+                elif t == 0x69:  # a fixnum of up to 3 bytes
+                    b = data[pos + 1]
+                    if 4 < b < 128:
+                        values.append(b - 5)
+                        pos += 2
+                    elif b == 3:
+                        values.append(data[pos + 2] | data[pos + 3] << 8 | data[pos + 4] << 16)
+                        pos += 5
+                    elif b == 2:
+                        values.append(data[pos + 2] | data[pos + 3] << 8)
+                        pos += 4
+                    elif b == 1:
+                        values.append(data[pos + 2])
+                        pos += 3
+                    else:
+                        values.append(r_object(depth))
+                elif t == 0x3B and 4 < data[pos + 1] < 128:  # a one-byte symbol link
+                    x = data[pos + 1] - 5
+                    if x < len(symbols):
+                        values.append(symbols[x])
+                        pos += 2
+                    else:
+                        values.append(r_object(depth))
+                else:
+                    values.append(r_object(depth))
+            if c == 0x5B:
+                return values
+            obj = make(*values)
+            objs[idx] = obj
+            return obj
 
         def r_other(c, depth):  # noqa: C901
             """Read a value of one of the less frequent types, ``c`` its type byte."""
