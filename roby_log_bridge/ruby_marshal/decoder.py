@@ -252,13 +252,13 @@ def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH, symbol_cache=None):
     cycles), so a collection in the middle could only traverse it in vain
     (9% of this decoder's time on long.log).
     """
-    if not gc.isenabled():
-        return _load(bytes(data), registry or EMPTY_REGISTRY, max_depth, 0, symbol_cache)
+    enabled = gc.isenabled()
     gc.disable()
     try:
         return _load(bytes(data), registry or EMPTY_REGISTRY, max_depth, 0, symbol_cache)
     finally:
-        gc.enable()
+        if enabled:
+            gc.enable()
 
 
 def nested_loader(registry, max_depth, depth):
@@ -568,18 +568,13 @@ class _Decoder:
                     objs[idx] = obj
                     return obj
                 t = data[pos]
-                if t == 0x6C and data[pos + 2] == 9 and pos + 11 <= n:  # 4 shorts, an @hash
-                    v = unpack_u64(data, pos + 3)[0]
-                    if data[pos + 1] == 0x2D:
-                        v = -v
-                    append_obj(v)
-                    values.append(v)
-                    pos += 11
-                elif t == 0x6C and 4 < data[pos + 2] < 128:  # a bignum of up to 122 shorts
+                if t == 0x6C and 4 < data[pos + 2] < 128:  # a bignum of up to 122 shorts
                     end = pos + 3 + (data[pos + 2] - 5) * 2
                     if end > n:
                         fail('bignum runs past the end of the data')
-                    v = from_bytes(data[pos + 3:end], 'little')
+                    # 4 shorts (every @hash) unpacked without a slice
+                    v = unpack_u64(data, pos + 3)[0] if end - pos == 11 \
+                        else from_bytes(data[pos + 3:end], 'little')
                     if data[pos + 1] == 0x2D:
                         v = -v
                     append_obj(v)
