@@ -390,8 +390,9 @@ class _Decoder:
                 sym = Symbol(raw.decode('latin-1'))
                 if len(symbol_cache) < SYMBOL_CACHE_MAX:
                     symbol_cache[raw] = sym
-            if len(symbols) < 123:
-                link_bytes[sym] = len(symbols) + 5
+            index = len(symbols)
+            if index < 123:
+                link_bytes[sym] = index + 5 if index else 0   # as Ruby writes the link
             symbols.append(sym)
             return sym
 
