@@ -16,7 +16,8 @@ from conftest import DATA, ORACLE, SCENARIOS
 from memtools import growth_over_rounds
 from roby_log_bridge.droby import REGISTRY
 from roby_log_bridge.errors import DecodeError
-from roby_log_bridge.ruby_marshal import compiled, default_implementation, make_loads
+from roby_log_bridge.ruby_marshal import (
+    ClassRegistry, compiled, default_implementation, make_loads)
 from test_marshal_oracle import chunks
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -176,7 +177,6 @@ def test_no_memory_is_leaked_by_decoding_or_refusing():
 @pytest.mark.parametrize('slots', [True, False])
 def test_a_positional_class_of_many_ivars_is_typed_in_both(slots):
     """More ivars than the C decoder gathers on its stack: still the typed object."""
-    from roby_log_bridge.ruby_marshal import ClassRegistry
     names = [f'f{i}' for i in range(40)]
     cls = dataclasses.make_dataclass('Big', names, eq=False, slots=slots)
     ivars = tuple('@' + n for n in names)
@@ -193,12 +193,11 @@ def test_a_positional_class_of_many_ivars_is_typed_in_both(slots):
 @pytest.mark.parametrize('names_past_one_byte', [False, True])
 def test_positional_objects_named_by_links_in_any_order(names_past_one_byte):
     """Later objects of a class link its name and ivar names: checked, whatever the order."""
-    from roby_log_bridge.ruby_marshal import ClassRegistry
     cls = dataclasses.make_dataclass('P', ['a', 'b'], eq=False, slots=True)
     registry = ClassRegistry(positional={'P': (('@a', '@b'), cls)})
 
-    def long(i):
-        return bytes([i + 5]) if i < 123 else b'\x01' + bytes([i])
+    def long(i):   # a count or index, as Ruby writes it
+        return b'\x00' if i == 0 else bytes([i + 5]) if i < 123 else b'\x01' + bytes([i])
 
     def obj(name, *keys):
         return b'o' + name + long(len(keys)) + b''.join(
