@@ -440,67 +440,6 @@ class _Decoder:
             nonlocal pos
             c = data[pos]
             pos += 1
-            if c == 0x3B:  # ; symbol link
-                i = data[pos]
-                if 4 < i < 128:
-                    pos += 1
-                    i -= 5
-                else:
-                    i = r_long()
-                if not 0 <= i < len(symbols):
-                    fail(f'symbol link {i} to an undefined symbol')
-                return symbols[i]
-            if c == 0x40:  # @ object link
-                i = data[pos]
-                if 4 < i < 128:
-                    pos += 1
-                    i -= 5
-                elif i == 1:
-                    i = data[pos + 1]
-                    pos += 2
-                elif i == 2:
-                    i = data[pos + 1] | data[pos + 2] << 8
-                    pos += 3
-                else:
-                    i = r_long()
-                if not 0 <= i < len(objs):
-                    fail(f'object link {i} to an undefined object')
-                obj = objs[i]
-                if obj is PENDING:
-                    fail(f'object link {i} into an object still being decoded')
-                return obj
-            if c == 0x6C:  # l bignum
-                sign = data[pos]
-                size = data[pos + 1]
-                if 4 < size < 128:
-                    pos += 2
-                    size = (size - 5) * 2
-                else:
-                    pos += 1
-                    size = r_long() * 2
-                end = pos + size
-                if size < 0 or end > n:
-                    fail(f'bignum length {size} exceeds the {n - pos} bytes left')
-                v = from_bytes(data[pos:end], 'little')
-                pos = end
-                if sign == 0x2D:
-                    v = -v
-                append_obj(v)
-                return v
-            if c == 0x30:
-                return None
-            if c == 0x69:  # i fixnum
-                c = data[pos]
-                if 4 < c < 128:
-                    pos += 1
-                    return c - 5
-                return r_long()
-            if c == 0x3A:  # : symbol
-                return r_plain_symbol()
-            if c == 0x54:
-                return True
-            if c == 0x46:
-                return False
             if c == 0x6F:  # o object
                 depth += 1
                 if depth > max_depth:
@@ -547,6 +486,67 @@ class _Decoder:
                 values = []
                 append_obj(values)
                 slots = repeat(None, size)
+            elif c == 0x3B:  # ; symbol link
+                i = data[pos]
+                if 4 < i < 128:
+                    pos += 1
+                    i -= 5
+                else:
+                    i = r_long()
+                if not 0 <= i < len(symbols):
+                    fail(f'symbol link {i} to an undefined symbol')
+                return symbols[i]
+            elif c == 0x40:  # @ object link
+                i = data[pos]
+                if 4 < i < 128:
+                    pos += 1
+                    i -= 5
+                elif i == 1:
+                    i = data[pos + 1]
+                    pos += 2
+                elif i == 2:
+                    i = data[pos + 1] | data[pos + 2] << 8
+                    pos += 3
+                else:
+                    i = r_long()
+                if not 0 <= i < len(objs):
+                    fail(f'object link {i} to an undefined object')
+                obj = objs[i]
+                if obj is PENDING:
+                    fail(f'object link {i} into an object still being decoded')
+                return obj
+            elif c == 0x6C:  # l bignum
+                sign = data[pos]
+                size = data[pos + 1]
+                if 4 < size < 128:
+                    pos += 2
+                    size = (size - 5) * 2
+                else:
+                    pos += 1
+                    size = r_long() * 2
+                end = pos + size
+                if size < 0 or end > n:
+                    fail(f'bignum length {size} exceeds the {n - pos} bytes left')
+                v = from_bytes(data[pos:end], 'little')
+                pos = end
+                if sign == 0x2D:
+                    v = -v
+                append_obj(v)
+                return v
+            elif c == 0x30:
+                return None
+            elif c == 0x69:  # i fixnum
+                c = data[pos]
+                if 4 < c < 128:
+                    pos += 1
+                    return c - 5
+                return r_long()
+            elif c == 0x3A:  # : symbol
+                return r_plain_symbol()
+            elif c == 0x54:
+                return True
+            elif c == 0x46:
+                return False
             else:
                 return r_other(c, depth)
             # the values of an object (each after its ivar name: its link byte,
