@@ -2,10 +2,13 @@
 
 """Hostile Marshal data: bounded, and only our own DecodeError."""
 
+import tracemalloc
+
 import pytest
 
 from roby_log_bridge.errors import DecodeError
-from roby_log_bridge.ruby_marshal import DEFAULT_MAX_DEPTH, dumps, IMPLEMENTATIONS, make_loads
+from roby_log_bridge.ruby_marshal import (
+    decoder, DEFAULT_MAX_DEPTH, dumps, IMPLEMENTATIONS, make_loads)
 from roby_log_bridge.ruby_marshal.types import Symbol
 
 
@@ -58,3 +61,18 @@ def test_encoder_round_trip(loads):
     value = {Symbol('a'): [1, -1, 122, 123, -124, 2**40, -(2**70), 1.5, -0.0, None,
                            True, 'é', b'\x00\xff', Symbol('a')], 'k': {Symbol('b'): 0}}
     assert loads(dumps(value)) == value
+
+
+def test_a_dump_past_the_list_limit_is_not_copied_into_a_list(monkeypatch):
+    """Only small dumps are read through a list of their byte values (8 bytes a byte)."""
+    size = 1 << 20
+    data = b'\x04\x08"' + bytes([3]) + size.to_bytes(3, 'little') + b'x' * size
+    loads = make_loads(implementation='python')
+    peaks = []
+    for limit in (size + 16, size - 1):
+        monkeypatch.setattr(decoder, 'LIST_INDEXED_MAX', limit)
+        tracemalloc.start()
+        assert len(loads(data)) == size
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+    assert peaks[0] > 8 * size > 2 * size > peaks[1]

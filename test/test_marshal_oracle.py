@@ -11,7 +11,7 @@ import pytest
 from conftest import DATA, ORACLE, SCENARIOS
 from roby_log_bridge.canonical import to_canonical
 from roby_log_bridge.droby import REGISTRY
-from roby_log_bridge.ruby_marshal import IMPLEMENTATIONS, make_loads
+from roby_log_bridge.ruby_marshal import decoder, IMPLEMENTATIONS, make_loads
 from strict import first_difference
 
 
@@ -64,6 +64,18 @@ def test_generated_stress_corpus_equals_ruby(ruby, tmp_path, seed):
                    check=True)
     expected = ruby_canonical(ruby, corpus, 0, ORACLE / 'stress_classes.rb')
     assert_all_equal(expected, chunks(corpus, 0))
+
+
+def test_dumps_past_the_list_limit_decode_the_same(ruby, tmp_path, monkeypatch):
+    """The pure decoder reads large dumps from their bytes, not a list of them: same values."""
+    monkeypatch.setattr(decoder, 'LIST_INDEXED_MAX', 0)
+    corpus = tmp_path / 'stress.bin'
+    subprocess.run([ruby, str(ORACLE / 'stress.rb'), str(corpus), '500', '4'], check=True)
+    log = DATA / 'failure' / 'failure.log'
+    loads = make_loads(REGISTRY, implementation='python')
+    for path, offset, classes in ((corpus, 0, ORACLE / 'stress_classes.rb'), (log, 11, None)):
+        expected = ruby_canonical(ruby, path, offset, classes)
+        assert [ours(c, loads) for c in chunks(path, offset)] == expected
 
 
 def test_stress_corpus_covers_every_type(ruby, tmp_path):

@@ -29,6 +29,9 @@ from .types import (
 DEFAULT_MAX_DEPTH = 200
 SYMBOL_CACHE_MAX = 8192
 UINT64 = struct.Struct('<Q')
+# the largest dump read through a list of its byte values (8 bytes a byte);
+# larger ones, far larger than any chunk of a real log, index their bytes
+LIST_INDEXED_MAX = 1 << 22
 
 
 @dataclass
@@ -295,8 +298,11 @@ class _Decoder:
         self.pos = 0
 
     def run(self):  # noqa: C901 - one closure per Marshal type, on purpose
-        data = self.data
-        n = len(data)
+        raw_data = self.data
+        n = len(raw_data)
+        # read through a list of the byte values: indexing a list is a
+        # specialised instruction, indexing bytes a generic call
+        data = list(raw_data) if n <= LIST_INDEXED_MAX else raw_data
         registry = self.registry
         obj_factories = registry.objects
         positional = registry.positional
@@ -332,7 +338,7 @@ class _Decoder:
                 end = pos + c
                 if end > n:
                     fail('integer runs past the end of the data')
-                v = from_bytes(data[pos:end], 'little')
+                v = from_bytes(raw_data[pos:end], 'little')
                 pos = end
                 return v
             if c <= 251:
@@ -341,7 +347,7 @@ class _Decoder:
             end = pos + c
             if end > n:
                 fail('integer runs past the end of the data')
-            v = from_bytes(data[pos:end], 'little') - (1 << (8 * c))
+            v = from_bytes(raw_data[pos:end], 'little') - (1 << (8 * c))
             pos = end
             return v
 
@@ -356,7 +362,7 @@ class _Decoder:
             end = pos + size
             if size < 0 or end > n:
                 fail(f'length {size} exceeds the {n - pos} bytes left')
-            raw = data[pos:end]
+            raw = raw_data[pos:end]
             pos = end
             return raw
 
@@ -527,7 +533,7 @@ class _Decoder:
                 end = pos + size
                 if size < 0 or end > n:
                     fail(f'bignum length {size} exceeds the {n - pos} bytes left')
-                v = from_bytes(data[pos:end], 'little')
+                v = from_bytes(raw_data[pos:end], 'little')
                 pos = end
                 if sign == 0x2D:
                     v = -v
@@ -574,8 +580,8 @@ class _Decoder:
                     if end > n:
                         fail('bignum runs past the end of the data')
                     # 4 shorts (every @hash) unpacked without a slice
-                    v = unpack_u64(data, pos + 3)[0] if end - pos == 11 \
-                        else from_bytes(data[pos + 3:end], 'little')
+                    v = unpack_u64(raw_data, pos + 3)[0] if end - pos == 11 \
+                        else from_bytes(raw_data[pos + 3:end], 'little')
                     if data[pos + 1] == 0x2D:
                         v = -v
                     append_obj(v)
