@@ -232,6 +232,28 @@ def test_a_set_keeps_the_elements_python_would_merge(both):
         assert [(type(v), v) for v in plain] == [(int, 2), (bool, False)]
 
 
+def test_ranges_and_sets_are_typed_by_their_ivars_in_any_order(both):
+    """Ruby's order, a later object linking its names, another order: typed; other ivars: not."""
+    ranges = (b'\x04\x08[\x09o:\x0aRange\x08:\x09exclF:\x0abegini\x06:\x08endi\x07'
+              b'o;\x00\x08;\x06T;\x07i\x08;\x08i\x09'   # the same class and ivars, linked
+              b'o;\x00\x08;\x07i\x0a;\x08i\x0b;\x06T'   # begin, end, excl
+              b'o;\x00\x09;\x06T;\x07i\x06;\x08i\x07:\x07@xi\x00')  # one ivar more
+    sets = (b'\x04\x08[\x09o:\x08Set\x06:\x0a@hash}\x06i\x06TF'
+            b'o;\x00\x06;\x06}\x06i\x07TF'             # linked names
+            b'o;\x00\x06;\x06[\x06i\x06'                 # @hash not a Hash
+            b'o;\x00\x07;\x06}\x00F:\x07@xT')             # one ivar more
+    for loads in both:
+        typed = [(r.begin, r.end, r.exclude_end) if type(r).__name__ == 'RubyRange' else r.ivars
+                 for r in loads(ranges)]
+        assert typed == [(1, 2, False), (3, 4, True), (5, 6, True),
+                         {'excl': True, 'begin': 1, 'end': 2, '@x': 0}]
+        decoded = loads(sets)
+        assert [type(s).__name__ for s in decoded] == ['RubySet'] * 2 + ['RubyObject'] * 2
+        assert decoded[:2] == [[1], [2]]
+        assert decoded[2].ivars == {'@hash': [1]}
+        assert list(decoded[3].ivars) == ['@hash', '@x']
+
+
 def test_the_collector_is_paused_while_a_chunk_decodes(both):
     """A chunk is more new containers than the collector's threshold, yet it never runs."""
     chunk = max(chunks(DATA / 'actions' / 'actions.log', 11), key=len)

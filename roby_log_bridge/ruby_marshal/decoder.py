@@ -184,15 +184,30 @@ def user_marshal_value(name, value, factories):
     return make(value) if make else RubyUserMarshal(name, value)
 
 
+def set_value(h):
+    """Return a Set from its ``@hash`` (its elements, as keys), else a generic object."""
+    if not isinstance(h, dict):
+        return RubyObject('Set', {'@hash': h})
+    if DistinctKey in map(type, h):
+        return RubySet(k.value if type(k) is DistinctKey else k for k in h)
+    return RubySet(h)
+
+
+def range_value(excl, begin, end):
+    """Return a Range from its ivars, in the order Ruby writes them."""
+    return RubyRange(begin, end, bool(excl))
+
+
+# Ruby's core classes dumped as ``o`` objects: their ivars in the order Ruby
+# writes them and a constructor, as positional classes of a registry are
+CORE_CLASSES = {'Set': (('@hash',), set_value), 'Range': (('excl', 'begin', 'end'), range_value)}
+
+
 def core_object(name, ivars):
-    """Return an ``o`` object of a core class (Range, Set) or a generic one."""
-    if name == 'Range' and set(ivars) == {'begin', 'end', 'excl'}:
-        return RubyRange(ivars['begin'], ivars['end'], bool(ivars['excl']))
-    h = ivars.get('@hash')
-    if name == 'Set' and len(ivars) == 1 and isinstance(h, dict):
-        if DistinctKey in map(type, h):
-            return RubySet(k.value if type(k) is DistinctKey else k for k in h)
-        return RubySet(h)
+    """Return an ``o`` object of a core class from its ivars, by name: generic if others."""
+    order, make = CORE_CLASSES[name]
+    if ivars.keys() == set(order):
+        return make(*map(ivars.__getitem__, order))
     return RubyObject(name, ivars)
 
 
@@ -426,7 +441,7 @@ class _Decoder:
         def r_plain_object(name, depth):
             """Read an ``o`` object that has no positional Python type."""
             make = obj_factories.get(name)
-            if make is None and name != 'Range' and name != 'Set':
+            if make is None:
                 obj = RubyObject(name)
                 append_obj(obj)
                 r_ivars_counted(r_long(), depth, obj.ivars)
@@ -434,7 +449,7 @@ class _Decoder:
             idx = len(objs)
             append_obj(PENDING)
             ivars = r_ivars(depth)
-            obj = make(ivars) if make else core_object(name, ivars)
+            obj = make(ivars)
             objs[idx] = obj
             return obj
 
@@ -457,6 +472,8 @@ class _Decoder:
                 else:
                     name = r_symbol()
                     spec = positional.get(name)
+                    if spec is None and name not in obj_factories:
+                        spec = CORE_CLASSES.get(name)
                     if spec is None:
                         return r_plain_object(name, depth)
                     order, make = spec
@@ -646,7 +663,7 @@ class _Decoder:
                 size = r_count(2)
                 depth += 1
                 check_depth(depth)
-                h = {} if c == 0x7B else HashWithDefault()
+                h = {} if c == 0x7B else dict.__new__(HashWithDefault)  # default: below
                 append_obj(h)
                 for _ in range(size):
                     key = r_object(depth)
