@@ -29,6 +29,7 @@ from .types import (
 DEFAULT_MAX_DEPTH = 200
 SYMBOL_CACHE_MAX = 8192
 UINT64 = struct.Struct('<Q')
+TIME_PAYLOAD = struct.Struct('<II')
 # the largest dump read through a list of its byte values (8 bytes a byte);
 # larger ones, far larger than any chunk of a real log, index their bytes
 LIST_INDEXED_MAX = 1 << 22
@@ -232,8 +233,7 @@ def make_time(payload, ivars):
     """Decode the 8-byte payload of Time#_dump plus its ivars."""
     if len(payload) != 8:
         raise ValueError(f'Time payload of {len(payload)} bytes, expected 8')
-    p = int.from_bytes(payload[:4], 'little')
-    s = int.from_bytes(payload[4:], 'little')
+    p, s = TIME_PAYLOAD.unpack(payload)
     if not p & 0x80000000:
         sec, usec, utc = p, s, False
     else:
@@ -392,7 +392,12 @@ class _Decoder:
             c = data[pos]
             pos += 1
             if c == 0x3B:
-                i = r_long()
+                i = data[pos]
+                if 4 < i < 128:
+                    pos += 1
+                    i -= 5
+                else:
+                    i = r_long()
                 if not 0 <= i < len(symbols):
                     fail(f'symbol link {i} to an undefined symbol')
                 return symbols[i]
@@ -639,6 +644,9 @@ class _Decoder:
                     elif b == 1:
                         values.append(data[pos + 2])
                         pos += 3
+                    elif b == 0:
+                        values.append(0)
+                        pos += 2
                     else:
                         values.append(r_object(depth))
                 elif t == 0x3B and 4 < data[pos + 1] < 128:  # a one-byte symbol link
@@ -684,6 +692,7 @@ class _Decoder:
                 append_obj(raw)
                 return raw
             if c == 0x75:  # u _dump
+                check_depth(depth + 1)
                 return r_userdef(depth + 1, False)
             if c == 0x66:  # f float
                 raw = r_bytes()
@@ -761,7 +770,8 @@ class _Decoder:
 
         def r_with_ivars(depth):
             nonlocal pos
-            check_depth(depth)
+            if depth > max_depth:
+                fail(f'nesting deeper than {max_depth} levels')
             t = data[pos]
             if t == 0x22:  # the common case: a String and its encoding
                 pos += 1
@@ -799,7 +809,6 @@ class _Decoder:
             return obj
 
         def r_userdef(depth, has_ivars):
-            check_depth(depth)
             name = r_symbol()
             payload = r_bytes()
             ivars = r_ivars(depth) if has_ivars else {}
