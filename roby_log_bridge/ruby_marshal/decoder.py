@@ -328,9 +328,9 @@ class _Decoder:
         append_obj = objs.append
         # the byte after ';' that links to a plain Symbol (one-byte links only);
         # by that byte of its name, a positional class whose ivar names are all
-        # linked so: (name, ivar names, constructor, their link bytes). Its
-        # later objects are then recognised, and each of their ivar names
-        # checked, with two byte comparisons
+        # linked so: (name, ivar names, constructor, their link bytes, the byte
+        # of their count). Its later objects are then recognised with three
+        # byte comparisons, and each of their ivar names checked with two
         link_bytes = {}
         classes = [None] * 256
         from_bytes = int.from_bytes
@@ -471,34 +471,39 @@ class _Decoder:
                 if depth > max_depth:
                     fail(f'nesting deeper than {max_depth} levels')
                 known = classes[data[pos + 1]] if data[pos] == 0x3B else None
-                if known is not None:
-                    pos += 2
-                    name, order, make, links = known
+                if known is not None and data[pos + 2] == known[4]:
+                    pos += 3  # its name linked, and as many ivars as its class has
+                    name, order, make, slots, _ = known
                 else:
-                    name = r_symbol()
-                    spec = positional.get(name)
-                    if spec is None and name not in obj_factories:
-                        spec = CORE_CLASSES.get(name)
-                    if spec is None:
-                        return r_plain_object(name, depth)
-                    order, make = spec
-                    links = tuple(map(link_bytes.get, order, repeat(-1)))
-                    if -1 not in links and name in link_bytes:
-                        classes[link_bytes[name]] = name, order, make, links
+                    if known is not None:
+                        pos += 2
+                        name, order, make, slots, _ = known
+                    else:
+                        name = r_symbol()
+                        spec = positional.get(name)
+                        if spec is None and name not in obj_factories:
+                            spec = CORE_CLASSES.get(name)
+                        if spec is None:
+                            return r_plain_object(name, depth)
+                        order, make = spec
+                        slots = tuple(map(link_bytes.get, order, repeat(-1)))
+                        if -1 not in slots and name in link_bytes and len(order) < 123:
+                            classes[link_bytes[name]] = name, order, make, slots, len(order) + 5
+                    count = data[pos]
+                    if 4 < count < 128:
+                        pos += 1
+                        count -= 5
+                    else:
+                        count = r_long()
+                    if count != len(order):
+                        idx = len(objs)
+                        append_obj(PENDING)
+                        obj = RubyObject(name, r_ivars_counted(count, depth, {}))
+                        objs[idx] = obj
+                        return obj
                 idx = len(objs)
                 append_obj(PENDING)
-                count = data[pos]
-                if 4 < count < 128:
-                    pos += 1
-                    count -= 5
-                else:
-                    count = r_long()
-                if count != len(order):
-                    obj = RubyObject(name, r_ivars_counted(count, depth, {}))
-                    objs[idx] = obj
-                    return obj
                 values = []
-                slots = links
             elif c == 0x5B:  # [ array
                 size = data[pos]
                 if 4 < size < 128:
@@ -589,7 +594,7 @@ class _Decoder:
                     # other order: by name if the same ivars, else generic
                     ivars = dict(zip(order, values))
                     ivars[key] = r_object(depth)
-                    r_ivars_counted(count - len(values) - 1, depth, ivars)
+                    r_ivars_counted(len(order) - len(values) - 1, depth, ivars)
                     if ivars.keys() == set(order):
                         obj = make(*map(ivars.__getitem__, order))
                     else:
