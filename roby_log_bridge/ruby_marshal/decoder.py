@@ -506,13 +506,13 @@ class _Decoder:
                 values = []
             elif c == 0x5B:  # [ array
                 size = data[pos]
-                if 4 < size < 128:
+                if 4 < size < 128:  # so few elements need no check: each is read checked
                     pos += 1
                     size -= 5
                 else:
                     size = r_long()
-                if size < 0 or size > n - pos:
-                    fail(f'element count {size} exceeds the {n - pos} bytes left')
+                    if size < 0 or size > n - pos:
+                        fail(f'element count {size} exceeds the {n - pos} bytes left')
                 depth += 1
                 if depth > max_depth:
                     fail(f'nesting deeper than {max_depth} levels')
@@ -673,9 +673,15 @@ class _Decoder:
             """Read a value of one of the less frequent types, ``c`` its type byte."""
             nonlocal pos
             if c == 0x7B or c == 0x7D:  # { } hash, hash with default
-                size = r_count(2)
+                size = data[pos]
+                if 4 < size < 128:  # so few pairs need no check: each is read checked
+                    pos += 1
+                    size -= 5
+                else:
+                    size = r_count(2)
                 depth += 1
-                check_depth(depth)
+                if depth > max_depth:
+                    fail(f'nesting deeper than {max_depth} levels')
                 h = {} if c == 0x7B else dict.__new__(HashWithDefault)  # default: below
                 append_obj(h)
                 for _ in range(size):
