@@ -392,12 +392,7 @@ class _Decoder:
             c = data[pos]
             pos += 1
             if c == 0x3B:
-                i = data[pos]
-                if 4 < i < 128:
-                    pos += 1
-                    i -= 5
-                else:
-                    i = r_long()
+                i = r_long()
                 if not 0 <= i < len(symbols):
                     fail(f'symbol link {i} to an undefined symbol')
                 return symbols[i]
@@ -489,12 +484,7 @@ class _Decoder:
                         slots = tuple(map(link_bytes.get, order, repeat(-1)))
                         if -1 not in slots and name in link_bytes and len(order) < 123:
                             classes[link_bytes[name]] = name, order, make, slots, len(order) + 5
-                    count = data[pos]
-                    if 4 < count < 128:
-                        pos += 1
-                        count -= 5
-                    else:
-                        count = r_long()
+                    count = r_long()
                     if count != len(order):
                         idx = len(objs)
                         append_obj(PENDING)
