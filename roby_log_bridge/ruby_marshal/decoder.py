@@ -204,12 +204,16 @@ def range_value(excl, begin, end):
 CORE_CLASSES = {'Set': (('@hash',), set_value), 'Range': (('excl', 'begin', 'end'), range_value)}
 
 
-def core_object(name, ivars):
-    """Return an ``o`` object of a core class from its ivars, by name: generic if others."""
-    order, make = CORE_CLASSES[name]
+def positional_object(name, order, make, ivars):
+    """Return an object of a positional class from its ivars, by name: generic if others."""
     if ivars.keys() == set(order):
         return make(*map(ivars.__getitem__, order))
     return RubyObject(name, ivars)
+
+
+def core_object(name, ivars):
+    """Return an ``o`` object of a core class from its ivars (for the compiled decoder)."""
+    return positional_object(name, *CORE_CLASSES[name], ivars)
 
 
 def parse_float(raw):
@@ -466,33 +470,29 @@ class _Decoder:
                 if depth > max_depth:
                     fail(f'nesting deeper than {max_depth} levels')
                 known = classes[data[pos + 1]] if data[pos] == 0x3B else None
-                if known is not None and data[pos + 2] == known[4]:
-                    pos += 3  # its name linked, and as many ivars as its class has
-                    name, order, make, slots, _ = known
+                if known is not None:
+                    pos += 2
+                    name, order, make, slots, count_byte = known
                 else:
-                    if known is not None:
-                        pos += 2
-                        name, order, make, slots, _ = known
-                    else:
-                        name = r_symbol()
-                        spec = positional.get(name)
-                        if spec is None and name not in obj_factories:
-                            spec = CORE_CLASSES.get(name)
-                        if spec is None:
-                            return r_plain_object(name, depth)
-                        order, make = spec
-                        slots = tuple(map(link_bytes.get, order, repeat(-1)))
-                        if -1 not in slots and name in link_bytes and len(order) < 123:
-                            classes[link_bytes[name]] = name, order, make, slots, len(order) + 5
-                    count = r_long()
-                    if count != len(order):
-                        idx = len(objs)
-                        append_obj(PENDING)
-                        obj = RubyObject(name, r_ivars_counted(count, depth, {}))
-                        objs[idx] = obj
-                        return obj
+                    name = r_symbol()
+                    spec = positional.get(name)
+                    if spec is None and name not in obj_factories:
+                        spec = CORE_CLASSES.get(name)
+                    if spec is None:
+                        return r_plain_object(name, depth)
+                    order, make = spec
+                    slots = tuple(map(link_bytes.get, order, repeat(-1)))
+                    count_byte = len(order) + 5 if len(order) < 123 else -1
+                    if -1 not in slots and name in link_bytes:
+                        classes[link_bytes[name]] = name, order, make, slots, count_byte
                 idx = len(objs)
                 append_obj(PENDING)
+                if data[pos] == count_byte:  # as many ivars as its class has
+                    pos += 1
+                elif (count := r_long()) != len(order):
+                    obj = RubyObject(name, r_ivars_counted(count, depth, {}))
+                    objs[idx] = obj
+                    return obj
                 values = []
             elif c == 0x5B:  # [ array
                 size = data[pos]
@@ -500,9 +500,7 @@ class _Decoder:
                     pos += 1
                     size -= 5
                 else:
-                    size = r_long()
-                    if size < 0 or size > n - pos:
-                        fail(f'element count {size} exceeds the {n - pos} bytes left')
+                    size = r_count(1)
                 depth += 1
                 if depth > max_depth:
                     fail(f'nesting deeper than {max_depth} levels')
@@ -585,10 +583,7 @@ class _Decoder:
                     ivars = dict(zip(order, values))
                     ivars[key] = r_object(depth)
                     r_ivars_counted(len(order) - len(values) - 1, depth, ivars)
-                    if ivars.keys() == set(order):
-                        obj = make(*map(ivars.__getitem__, order))
-                    else:
-                        obj = RubyObject(name, ivars)
+                    obj = positional_object(name, order, make, ivars)
                     objs[idx] = obj
                     return obj
                 t = data[pos]
@@ -771,8 +766,7 @@ class _Decoder:
 
         def r_with_ivars(depth):
             nonlocal pos
-            if depth > max_depth:
-                fail(f'nesting deeper than {max_depth} levels')
+            check_depth(depth)
             t = data[pos]
             if t == 0x22:  # the common case: a String and its encoding
                 pos += 1
