@@ -386,6 +386,12 @@ class _Decoder:
             return raw
 
         def r_count(per_item):
+            """Read a count of items of ``per_item`` bytes or more; checked past one byte."""
+            nonlocal pos
+            size = data[pos]
+            if 4 < size < 128:  # so few items need no check: each is read checked
+                pos += 1
+                return size - 5
             size = r_long()
             if size < 0 or size * per_item > n - pos:
                 fail(f'element count {size} exceeds the {n - pos} bytes left')
@@ -496,7 +502,7 @@ class _Decoder:
                 values = []
             elif c == 0x5B:  # [ array
                 size = data[pos]
-                if 4 < size < 128:  # so few elements need no check: each is read checked
+                if 4 < size < 128:  # as r_count reads it, without a call
                     pos += 1
                     size -= 5
                 else:
@@ -658,12 +664,7 @@ class _Decoder:
             """Read a value of one of the less frequent types, ``c`` its type byte."""
             nonlocal pos
             if c == 0x7B or c == 0x7D:  # { } hash, hash with default
-                size = data[pos]
-                if 4 < size < 128:  # so few pairs need no check: each is read checked
-                    pos += 1
-                    size -= 5
-                else:
-                    size = r_count(2)
+                size = r_count(2)
                 depth += 1
                 if depth > max_depth:
                     fail(f'nesting deeper than {max_depth} levels')
