@@ -2,6 +2,7 @@
 
 """Live bridging: tail a log being written, Roby's log server, and rig helpers."""
 
+import gc
 import os
 import pathlib
 import socket
@@ -16,6 +17,7 @@ import pytest
 from conftest import DATA
 from mapped import echo, per_topic
 from logtools import write_live
+from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
 from roby_log_bridge.live import LogFollower, NewLog
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import Cycle
@@ -251,9 +253,7 @@ def test_pytest_plugin_is_registered():
 
 
 def test_tail_node_paces_the_collector_while_following_and_restores_it(ros, tmp_path):
-    import gc
     from rclpy.parameter import Parameter
-    from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
     from roby_log_bridge.ros.tail import TailNode
     before = gc.get_threshold()
     log = DATA / 'basic' / 'basic.log'
