@@ -16,6 +16,17 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
 DATA = pathlib.Path(__file__).parent / 'data'
 SCENARIOS = sorted(p.name for p in DATA.iterdir() if (p / 'expected.json').exists())
 ORACLE = pathlib.Path(__file__).parent / 'oracle'
+# Real logs of other Roby runs, each folder with its log, index and
+# expected.json: an older Roby release, and Roby's own test suite.
+OTHER_CORPORA = ('roby-old', 'roby-testsuite')
+OTHER_SCENARIOS = sorted(f'{corpus}/{p.name}' for corpus in OTHER_CORPORA
+                         for p in (DATA / corpus).iterdir() if (p / 'expected.json').exists())
+
+
+def corpus_log(name):
+    """Return the log of a scenario (``basic``, ``roby-old/basic-3700e654``, ...)."""
+    expected = json.loads((DATA / name / 'expected.json').read_text())
+    return DATA / name / expected['log_file']
 
 
 @pytest.fixture(params=SCENARIOS)
