@@ -2,9 +2,62 @@
 
 """Build script: ament_python for colcon, plain setuptools for pip."""
 
+import os
+import sys
+
 from setuptools import Extension, find_packages, setup
+from setuptools.command.develop import develop
+from setuptools.command.install_scripts import install_scripts
 
 PACKAGE = 'roby_log_bridge'
+CLI = f'roby-log-bridge = {PACKAGE}.cli:main'
+# The executables of ``ros2 run roby_log_bridge ...``. Only colcon installs
+# them (it runs ``setup.py install`` / ``develop``, into lib/roby_log_bridge as
+# setup.cfg says); pip puts console scripts on PATH, where a ``tail`` would
+# shadow the system's.
+NODES = [f'replay = {PACKAGE}.ros.replay:main', f'tail = {PACKAGE}.ros.tail:main',
+         f'convert = {PACKAGE}.cli:convert_main']
+COLCON = bool({'install', 'develop'} & set(sys.argv[1:]))
+
+
+def _link_cli(script_dir):
+    """
+    Link ``bin/roby-log-bridge`` to the one colcon put in lib/roby_log_bridge.
+
+    colcon puts a package's ``bin`` on PATH when it sources a workspace; the
+    link runs the script, whose first line names the interpreter that built it.
+    Returns the link's path, or None where scripts went to a ``bin`` already.
+    """
+    script_dir = os.path.abspath(script_dir)
+    if os.path.basename(script_dir) != PACKAGE:
+        return None
+    bindir = os.path.join(os.path.dirname(os.path.dirname(script_dir)), 'bin')
+    os.makedirs(bindir, exist_ok=True)
+    link = os.path.join(bindir, 'roby-log-bridge')
+    if os.path.lexists(link):
+        os.remove(link)
+    os.symlink(os.path.relpath(os.path.join(script_dir, 'roby-log-bridge'), bindir), link)
+    return link
+
+
+class InstallScripts(install_scripts):
+    """``setup.py install``: the scripts, then the link on PATH."""
+
+    def run(self):
+        super().run()
+        link = _link_cli(self.install_dir)
+        if link is not None:
+            self.outfiles.append(link)
+
+
+class Develop(develop):
+    """``setup.py develop`` (colcon --symlink-install): the same link."""
+
+    def install_wrapper_scripts(self, dist):
+        super().install_wrapper_scripts(dist)
+        if not self.uninstall:
+            _link_cli(self.script_dir)
+
 
 # The compiled Marshal decoder: optional, so that a machine without a C
 # compiler still installs the package (with the pure-Python decoder).
@@ -19,15 +72,14 @@ setup(
     description='Roby event logs as ROS 2 data: decode, replay, convert to bags.',
     license='BSD-3-Clause',
     python_requires='>=3.10',
-    packages=find_packages(exclude=['test', 'test.*', 'bench', 'msg_defs'])
-    + [f'{PACKAGE}.msg_defs'],
-    package_dir={f'{PACKAGE}.msg_defs': 'msg_defs'},
+    # roby_log_bridge/msg_defs is a link to the contract, msg_defs/, so that
+    # an editable install (colcon --symlink-install) finds it like a wheel does
+    packages=find_packages(exclude=['test', 'test.*', 'bench', 'msg_defs']),
     package_data={PACKAGE: ['samples/*.log', 'samples/*.idx'],
                   f'{PACKAGE}.msg_defs': ['*.json']},
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
-        (f'lib/{PACKAGE}', ['bin/replay', 'bin/convert', 'bin/tail']),
         (f'share/{PACKAGE}/msg_defs', [
             'msg_defs/topics.json', 'msg_defs/events.schema.json', 'msg_defs/log.schema.json']),
     ],
@@ -39,10 +91,9 @@ setup(
     },
     ext_modules=[CDECODER, CJSON],
     zip_safe=False,
+    cmdclass={'install_scripts': InstallScripts, 'develop': Develop},
     entry_points={
-        'console_scripts': [
-            f'roby-log-bridge = {PACKAGE}.cli:main',
-        ],
-        'pytest11': [f'{PACKAGE} = {PACKAGE}.testing'],
+        'console_scripts': [CLI, *(NODES if COLCON else [])],
+        'pytest11': [f'{PACKAGE} = {PACKAGE}.pytest_plugin'],
     },
 )

@@ -37,3 +37,8 @@ def main(argv=None):
         return 1
     except BrokenPipeError:
         return 0
+
+
+def convert_main():
+    """``ros2 run roby_log_bridge convert``: the convert sub-command as an executable."""
+    return main(['convert', *sys.argv[1:]])
