@@ -11,18 +11,18 @@ contract topics and answers questions about what arrived::
         rig.wait_for_event(task='Demo::Worker', event='success', timeout=5.0)
         rig.expect_no_exception(mode='fatal')
 
-Installed as a pytest plugin: the ``roby_rig`` fixture makes rigs and stops
-them after the test. rclpy is imported when a rig starts, not before.
+The pytest plugin (``pytest_plugin.py``) gives the ``roby_rig`` fixture,
+which makes rigs and stops them after the test. rclpy is imported when a
+rig starts, not before.
 """
 
 import json
 import os
 import subprocess
 import sys
+import tempfile
 import threading
 import time
-
-import pytest
 
 from .mapping import Contract
 from .ros_types import RclpyBuilder
@@ -144,6 +144,8 @@ class RobyRig:
         self.name = name or f'roby_rig_{os.getpid()}_{id(self) % 10000}'
         self.subs = None
         self.process = None
+        self._output = None
+        self.printed = ''
 
     def start(self):
         """
@@ -162,19 +164,32 @@ class RobyRig:
         if '--wait-for-subscribers' not in self.options:
             cmd += ['--wait-for-subscribers', '1']   # the bridge waits for our subscriptions
         cmd += ['--prefix', self.prefix, *self.options]
-        self.process = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        # a file, not a pipe: a chatty bridge would block once a pipe is full
+        self._output = tempfile.TemporaryFile('w+')
+        self.process = subprocess.Popen(cmd, stdout=self._output, stderr=subprocess.STDOUT,
                                         text=True)
         return self
+
+    def output(self):
+        """Return what the bridge printed so far (stdout and stderr)."""
+        if self._output is None:
+            return self.printed
+        self._output.seek(0)
+        return self._output.read()
 
     def stop(self):
         """Stop the bridge (SIGINT, as a user would) and the subscriptions."""
         if self.process is not None and self.process.poll() is None:
             self.process.send_signal(2)
             try:
-                self.process.communicate(timeout=20)
+                self.process.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 self.process.kill()
-                self.process.communicate()
+                self.process.wait()
+        if self._output is not None:
+            self.printed = self.output()
+            self._output.close()
+            self._output = None
         if self.subs is not None:
             self.subs.close()
             self.subs = None
@@ -248,17 +263,3 @@ class RobyRig:
             raise AssertionError(f"{len(bad)} Roby exception(s), first: "
                                  f"{first['exception_class']} ({first['mode']}): "
                                  f"{first['message']}")
-
-
-@pytest.fixture
-def roby_rig():
-    """Give a factory of started RobyRigs, all stopped after the test."""
-    rigs = []
-
-    def make(source, mode='tail', **kwargs):
-        rig = RobyRig(source, mode, **kwargs).start()
-        rigs.append(rig)
-        return rig
-    yield make
-    for rig in rigs:
-        rig.stop()
