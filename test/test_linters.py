@@ -1,6 +1,6 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""The linters ROS 2 Python packages carry: flake8, pep257 and copyright."""
+"""The linters ROS 2 Python packages carry (flake8, pep257) and our file header."""
 
 import pathlib
 
@@ -27,7 +27,8 @@ def test_pep257():
 
 
 @pytest.mark.linter
-def test_copyright():
+def test_every_source_file_names_its_license():
+    """Our own header rule (ament_copyright has no PyPI wheel, so it is not used)."""
     files = [p for base in PATHS for p in
              (pathlib.Path(base).rglob('*.py') if pathlib.Path(base).is_dir()
               else [pathlib.Path(base)])]
