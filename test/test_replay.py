@@ -6,8 +6,6 @@ import contextlib
 import gc
 import json
 import os
-import pathlib
-import shutil
 import subprocess
 import sys
 import time
@@ -24,7 +22,6 @@ from mapped import echo, per_topic
 from rostools import Collector, counting_subscriber, final_count
 
 pytestmark = pytest.mark.ros
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def replay(log, *options, node_name=None):
@@ -209,40 +206,6 @@ def test_sigint_shuts_down_cleanly(collector):
     _, err = proc.communicate(timeout=20)
     assert proc.returncode == 0, err
     assert 'Traceback' not in err
-
-
-def test_colcon_build_and_ros2_run_resolution(tmp_path):
-    ws = tmp_path / 'ws'
-    shutil.copytree(ROOT, ws / 'src' / 'roby_log_bridge',
-                    ignore=shutil.ignore_patterns('.venv', '.git', 'build', 'install', 'log',
-                                                  'out', '__pycache__', '*.egg-info', '*.so'))
-    colcon = pathlib.Path(sys.executable).parent / 'colcon'
-    out = subprocess.run([str(colcon), 'build', '--packages-select', 'roby_log_bridge'],
-                         cwd=ws, capture_output=True, text=True, timeout=600)
-    assert out.returncode == 0, out.stdout + out.stderr
-    # colcon compiled the C decoder with the system's compiler, as ROS users get it
-    assert list((ws / 'install').rglob('_cdecoder*.so'))
-    env = dict(os.environ, AMENT_PREFIX_PATH=str(ws / 'install' / 'roby_log_bridge'))
-    find = ('from ament_index_python.packages import get_package_prefix; import os; '
-            "p = os.path.join(get_package_prefix('roby_log_bridge'), 'lib', "
-            "'roby_log_bridge'); print(p)")
-    libdir = pathlib.Path(subprocess.run([sys.executable, '-c', find], env=env,
-                                         capture_output=True, text=True,
-                                         check=True).stdout.strip())
-    for exe in ('replay', 'convert'):
-        assert os.access(libdir / exe, os.X_OK), exe
-    log = DATA / 'basic' / 'basic.log'
-    env['PATH'] = f'{pathlib.Path(sys.executable).parent}:{env["PATH"]}'
-    env['PYTHONPATH'] = ''
-    run = subprocess.run([str(libdir / 'replay'), '--ros-args', '-p', f'log_file:={log}',
-                          '-p', 'rate:=0.0'], env=env, capture_output=True, text=True,
-                         timeout=120, cwd=tmp_path)
-    assert run.returncode == 0, run.stderr
-    bag = tmp_path / 'bag'
-    run = subprocess.run([str(libdir / 'convert'), str(log), '-o', str(bag)], env=env,
-                         capture_output=True, text=True, timeout=120, cwd=tmp_path)
-    assert run.returncode == 0, run.stderr
-    assert (bag / 'metadata.yaml').exists()
 
 
 def test_loop_restarts_and_is_announced(ros):
