@@ -16,7 +16,7 @@ from typing import Any
 from ..droby import v5
 from .objects import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
 
-# The seed document's names (Roby, January to March 2016) -> current names.
+# Message names of Roby's 2016 releases -> current names.
 OLD_NAMES = {
     'notify_plan_status_change': 'task_status_change',
     'generator_propagate_event': 'generator_propagate_events',
