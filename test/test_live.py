@@ -220,7 +220,7 @@ def test_a_file_that_is_not_a_log_is_reported_and_waited_on(tmp_path):
         items.append(item)
         if len(items) == 2:
             write_live(DATA / 'basic' / 'basic.log', path, pace=0)   # replaced by a log
-    errors = [i for i in items if isinstance(i, Status) and i.state == 'error']
+    errors = [i for i in items if isinstance(i, Status) and i.state == 'damaged']
     assert len(errors) == 1 and 'ROBYLOG' in errors[0].detail
     assert sum(isinstance(i, Cycle) for i in items) == 14
 

@@ -4,27 +4,54 @@
 Follow a Roby log while Roby writes it.
 
 Roby flushes after every cycle, but a reader can still see a chunk half
-written: only complete chunks are decoded, the rest is read again once the
-file has grown. A file that shrinks, is replaced (new inode) or deleted and
-recreated is a new log: its header is read again and the plan rebuilt, and
-nothing of the old file is yielded twice. Given a directory, the newest
-``*-events.log`` in it is followed, switching when Roby starts a newer one.
+written: only complete chunks are decoded, and a chunk still being written is
+not read again until the file holds all of it. A file that shrinks, is
+replaced (new inode), deleted and recreated, or rewritten (the bytes before
+the follower's position changed) is a new log: its header is read again and
+the plan rebuilt, and nothing of the old file is yielded twice. Given a
+directory, the newest ``*-events.log`` in it is followed, switching when Roby
+starts a newer one.
+
+Damage: a complete chunk that does not decode is reported and skipped (its
+size prefix still tells where the next one starts). A size prefix that cannot
+be a chunk's (past ``MAX_CHUNK``, or a payload not starting with Marshal's
+version) means the chunk boundaries are lost: the follower reports it once,
+naming the file and offset, and stops following that file (state
+``damaged``) until the file is truncated, replaced, rewritten, or the damage
+is cut or overwritten, or (directory) Roby starts a newer log. It does not
+scan for a plausible next chunk: a Roby log is a stream of plan changes, so
+the cycles skipped in between would leave every task state published
+afterwards silently wrong, and a scan over arbitrary bytes can lock onto a
+false chunk. Roby never writes such bytes itself; the complete log up to the
+damage has been published.
+
+Each look at the file costs one ``stat`` when nothing changed, and reads at
+most ``READ_BUDGET`` bytes of complete chunks (plus one chunk of at most
+``MAX_CHUNK``), whatever was appended.
 """
 
 import os
 import pathlib
 
 from ..errors import CorruptChunk, DecodeError, RobyLogError, TruncatedLog
-from ..logfile.reader import Cycle, cycle_decoder, PROLOGUE_SIZE, read_header
-from .framing import complete_chunks
+from ..logfile.reader import Cycle, cycle_decoder, MAGIC, PROLOGUE_SIZE, read_header
+from .framing import check_frame
 from .items import NewLog, Status
 from .watch import DirectoryWatch
+
+READ_BUDGET = 16 << 20
+_MARK = 16   # bytes compared to tell a rewritten file or removed damage
 
 
 def newest_log(directory):
     """Return the newest ``*-events.log`` of a directory (by mtime), or None."""
     logs = [p for p in pathlib.Path(directory).glob('*-events.log') if p.is_file()]
     return max(logs, key=lambda p: (p.stat().st_mtime_ns, p.name), default=None)
+
+
+def _read_at(io, offset, size):
+    io.seek(offset)
+    return io.read(size)
 
 
 class LogFollower:
@@ -36,13 +63,18 @@ class LogFollower:
         self.poll = poll
         self.watch = DirectoryWatch(self.path if self.directory_mode else self.path.parent,
                                     use_inotify)
-        self.errors = []
         self._decode = cycle_decoder()
         self._file = None
         self._ident = None
-        self._pos = None
+        self._reset()
+
+    def _reset(self):
+        self._pos = None      # where the next chunk starts; None: header not read yet
         self._index = 0
-        self._bad = None
+        self._seen = None     # (size, mtime) of the file when the last look finished
+        self._need = 0        # the file size the next read needs (a chunk being written)
+        self._mark = None     # (offset, bytes) before _pos: changed means rewritten
+        self._damage = None   # (offset, bytes) of the damage while following is stopped
 
     def items(self, stop):
         """Yield items until ``stop()`` is true; waits on change notification."""
@@ -70,51 +102,106 @@ class LogFollower:
                 self._file = self._ident = None
             return
         try:
-            st = os.stat(target)
+            io = open(target, 'rb')
         except FileNotFoundError:
             return
-        ident = (st.st_dev, st.st_ino)
-        if target != self._file or ident != self._ident or st.st_size < (self._pos or 0):
-            reason = ('first log' if self._file is None else
-                      'switched to a newer log' if target != self._file else
-                      'file replaced' if ident != self._ident else 'file truncated')
-            self._file, self._ident, self._pos, self._index = target, ident, None, 0
-            yield NewLog(str(target), reason)
-        if self._pos is None:
-            if st.st_size < PROLOGUE_SIZE:
-                return   # just created or truncated: the header is still coming
-            try:
-                with open(target, 'rb') as io:
-                    _, _, self._pos = read_header(io, str(target))
-            except TruncatedLog:
-                return   # the header is still being written
-            except RobyLogError as exc:
-                if self._bad != (ident, st.st_size):   # say it once, then wait
-                    self._bad = (ident, st.st_size)
-                    self.errors.append(exc)
-                    yield Status('error', str(exc))
-                return
-        yield from self._read_cycles(target, st.st_size)
+        with io:
+            yield from self._look(io, target, os.fstat(io.fileno()))
 
-    def _read_cycles(self, target, size):
-        if size <= self._pos:
+    def _look(self, io, target, st):
+        ident = (st.st_dev, st.st_ino)
+        size = st.st_size
+        reason = ('first log' if self._file is None else
+                  'switched to a newer log' if target != self._file else
+                  'file replaced' if ident != self._ident else
+                  'file truncated' if size < (self._pos or 0) else None)
+        if reason is None and self._seen == (size, st.st_mtime_ns):
+            return   # nothing changed since the last look
+        if reason is None and self._mark is not None \
+                and _read_at(io, self._mark[0], _MARK) != self._mark[1]:
+            reason = 'file rewritten'
+        if reason is not None:
+            self._file, self._ident = target, ident
+            self._reset()
+            yield NewLog(str(target), reason)
+        self._seen = (size, st.st_mtime_ns)
+        if self._damage is not None:
+            offset, damaged = self._damage
+            if _read_at(io, offset, len(damaged)) == damaged:
+                return   # still there: wait for a truncation or a new log
+            self._damage = None
+            yield Status('following', f'{target}: the damage at byte {offset} is gone, '
+                                      'following again')
+        if size < self._need:
+            return   # the chunk at _pos is still being written
+        if self._pos is None:
+            yield from self._read_header(io, target, size)
+        if self._pos is not None and self._damage is None:
+            yield from self._read_cycles(io, target, size)
+
+    def _damaged(self, io, err, size):
+        """Stop following at err.offset until the bytes there change; report it once."""
+        offset = err.offset or 0
+        self._damage = (offset, _read_at(io, offset, min(_MARK, size - offset)))
+        return Status('damaged', f'{err}; following stopped until the file is truncated, '
+                                 'replaced or rewritten')
+
+    def _read_header(self, io, target, size):
+        head = _read_at(io, 0, PROLOGUE_SIZE + 6)
+        try:
+            if len(head) < PROLOGUE_SIZE + 4 and MAGIC.startswith(head[:len(MAGIC)]):
+                return   # just created or truncated: the header is still coming
+            if head.startswith(MAGIC):
+                length = check_frame(head[PROLOGUE_SIZE:], PROLOGUE_SIZE)
+                if size < PROLOGUE_SIZE + 4 + length:
+                    self._need = PROLOGUE_SIZE + 4 + length
+                    return   # the header is still being written
+            io.seek(0)
+            _, _, pos = read_header(io, str(target))
+        except TruncatedLog:
+            return   # the file shrank meanwhile: the next look tells
+        except DecodeError as exc:
+            yield self._damaged(io, exc.located(str(target)), size)
             return
-        with open(target, 'rb') as io:
-            io.seek(self._pos)
-            data = io.read(size - self._pos)
-        base = self._pos
-        for end, payload in complete_chunks(data):
+        except RobyLogError as exc:
+            yield self._damaged(io, exc, size)
+            return
+        self._pos = pos
+        self._mark = (pos - _MARK, _read_at(io, pos - _MARK, _MARK))
+
+    def _read_cycles(self, io, target, size):
+        budget = READ_BUDGET
+        while budget > 0 and size - self._pos >= 4:
             pos, index = self._pos, self._index
-            self._pos, self._index = base + end, index + 1
+            head = _read_at(io, pos, min(6, size - pos))
             try:
-                cycle = Cycle(index, pos, len(payload), self._decode(payload))
+                length = check_frame(head, pos)
             except DecodeError as exc:
-                err = CorruptChunk(f'cycle {index} cannot be decoded: {exc.message}',
-                                   str(target), pos + 4 + (exc.offset or 0), index)
-                self.errors.append(err)
-                yield Status('error', str(err))
+                yield self._damaged(io, CorruptChunk(
+                    f'cycle {index}: {exc.message}', str(target), pos, index), size)
+                return
+            end = pos + 4 + length
+            if end > size:
+                self._need = end
+                return   # being written: read once complete
+            io.seek(pos + 4)
+            payload = io.read(length)
+            if len(payload) < length:
+                return   # the file shrank meanwhile: the next look tells
+            self._pos, self._index, self._need = end, index + 1, 0
+            tail = payload[-_MARK:]
+            self._mark = (end - len(tail), tail)
+            budget -= 4 + length
+            try:
+                cycle = Cycle(index, pos, length, self._decode(payload))
+            except DecodeError as exc:
+                yield Status('error', str(CorruptChunk(
+                    f'cycle {index} cannot be decoded: {exc.message}',
+                    str(target), pos + 4 + (exc.offset or 0), index)))
                 continue
             yield cycle
+        if budget <= 0:
+            self._seen = None   # more to read: look again at once
 
 
 __all__ = ['LogFollower', 'newest_log']
