@@ -10,7 +10,8 @@ boundaries, so this client reassembles), then
 ``Marshal.dump(:log_server_connection_init_done)``, then new data as Roby
 writes it. After a reconnection the server sends the whole log again: cycles
 already yielded are recognized and skipped; a different log (Roby restarted)
-is a NewLog.
+is a NewLog. A frame is checked as soon as its size prefix arrives (see
+``framing``), so a lying server costs at most ``MAX_CHUNK`` of memory.
 """
 
 import hashlib
@@ -28,63 +29,97 @@ INIT_DONE = 'log_server_connection_init_done'
 
 
 class ServerSource:
-    """Yields NewLog, Status and Cycle items from a Roby log server, reconnecting."""
+    """
+    Yields NewLog, Status and Cycle items from a Roby log server, reconnecting.
+
+    A refused or closed connection, and anything the server sends that breaks
+    the protocol (a frame that is not Marshal, a size prefix past
+    ``MAX_CHUNK``), end the connection with one Status naming HOST:PORT, then
+    the client waits before reconnecting: ``backoff[0]`` seconds, doubled
+    after each failure up to ``backoff[1]``, back to the minimum only after a
+    session that delivered the log and ended without a protocol error.
+    """
 
     def __init__(self, host, port=20200, backoff=(0.2, 5.0), timeout=1.0):
         self.host = host
         self.port = port
         self.backoff = backoff
         self.timeout = timeout
-        self.errors = []
         self._decode = cycle_decoder()
         self._log_key = None
         self._seen = 0
+
+    @property
+    def name(self):
+        """Return HOST:PORT."""
+        return f'{self.host}:{self.port}'
 
     def items(self, stop):
         """Yield items until ``stop()``; reconnect with exponential backoff."""
         delay = self.backoff[0]
         while not stop():
+            state = {'live': False}
             try:
                 sock = socket.create_connection((self.host, self.port), timeout=self.timeout)
             except OSError as exc:
-                yield Status('disconnected', f'{self.host}:{self.port}: {exc.strerror or exc}')
-                end = time.monotonic() + delay
-                while time.monotonic() < end and not stop():
-                    time.sleep(0.05)
-                delay = min(delay * 2, self.backoff[1])
-                continue
-            delay = self.backoff[0]
-            yield Status('connected', f'{self.host}:{self.port}')
-            try:
-                yield from self._session(sock, stop)
-            except OSError as exc:
-                yield Status('disconnected', f'{self.host}:{self.port}: {exc}')
-            finally:
-                sock.close()
+                status = Status('disconnected', f'{self.name}: {exc.strerror or exc}')
+            else:
+                yield Status('connected', self.name)
+                status = yield from self._connected(sock, stop, state)
+            healthy = state['live'] and status.state != 'error'
+            delay = self.backoff[0] if healthy else delay
+            yield Status(status.state, f'{status.detail}; reconnecting in {delay:.1f} s')
+            end = time.monotonic() + delay
+            while time.monotonic() < end and not stop():
+                time.sleep(0.05)
+            delay = min(delay * 2, self.backoff[1])
 
-    def _session(self, sock, stop):
+    def _connected(self, sock, stop, state):
+        """Run one session; return the Status that ended it."""
+        try:
+            yield from self._session(sock, stop, state)
+        except DecodeError as exc:   # what Roby's log server never sends
+            return Status('error', f'{self.name} at byte {state.get("at", 0)} of the '
+                                   f'stream: {exc.message}')
+        except OSError as exc:
+            return Status('disconnected', f'{self.name}: {exc.strerror or exc}')
+        finally:
+            sock.close()
+        return Status('disconnected', f'{self.name}: the server closed the connection')
+
+    def _session(self, sock, stop, state):
         sock.settimeout(0.1)
         buf = bytearray()
-        state = {'init': False, 'header': False, 'index': 0, 'key': None}
+        state.update(init=False, header=False, index=0, at=0)
+        received = 0   # stream offset of buf[0]
         while not stop():
             try:
                 data = sock.recv(1 << 20)
             except socket.timeout:
                 continue
             if not data:
-                yield Status('disconnected', 'the server closed the connection')
                 return
             buf += data
             consumed = 0
-            for consumed, payload in complete_chunks(buf):
-                yield from self._chunk(payload, state)
+            try:
+                for consumed, payload in complete_chunks(buf):
+                    state['at'] = received + consumed - len(payload) - 4
+                    yield from self._chunk(payload, state)
+            except DecodeError as exc:
+                if exc.offset is not None:   # a frame refused by complete_chunks
+                    state['at'] = received + exc.offset
+                raise
             del buf[:consumed]
+            received += consumed
 
     def _chunk(self, payload, state):
         if not state['init']:
-            value = loads(payload)
+            try:
+                value = loads(payload)
+            except DecodeError as exc:
+                raise DecodeError(f'not a Roby log server: {exc.message}') from None
             if not (isinstance(value, list) and value and value[0] == INIT):
-                raise OSError('not a Roby log server (no connection init)')
+                raise DecodeError('not a Roby log server (no connection init)')
             state['init'] = True
             return
         if not state['header']:
@@ -92,6 +127,7 @@ class ServerSource:
             return
         if payload[:2] == b'\x04\x08' and payload[2:3] == b':' \
                 and payload.endswith(INIT_DONE.encode()):
+            state['live'] = True
             yield Status('live', 'initial data received')
             return
         index = state['index']
@@ -100,15 +136,14 @@ class ServerSource:
             key = hashlib.sha256(payload).hexdigest()
             if key != self._log_key:
                 self._log_key, self._seen = key, 0
-                yield NewLog(f'{self.host}:{self.port}', 'connected to a new log')
+                yield NewLog(self.name, 'connected to a new log')
         if index < self._seen:
             return   # sent again after a reconnection
+        self._seen = index + 1
         try:
             cycle = Cycle(index, None, len(payload), self._decode(payload))
         except DecodeError as exc:
-            self.errors.append(exc)
-            yield Status('error', f'cycle {index} cannot be decoded: {exc.message}')
-            self._seen = index + 1
+            yield Status('error', f'{self.name} at byte {state["at"]} of the stream: '
+                                  f'cycle {index} cannot be decoded: {exc.message}')
             return
-        self._seen = index + 1
         yield cycle
