@@ -14,9 +14,26 @@ from dataclasses import dataclass
 import threading
 import time
 
+from .errors import RobyLogError
 from .gc_pacing import streaming_gc
 from .logfile import LogReader
 from .mapping import Mapper
+
+
+def unpublished(source, cycle, exc, what='cycle'):
+    """
+    Return the one-line error for a cycle (or some of its messages) left unpublished.
+
+    A cycle that the plan model, mapping or message building cannot handle is
+    an unexpected exception, not a reason to stop a live bridge: the nodes
+    report it with this line (source, offset of the cycle's size prefix) and
+    go on with the next cycle.
+    """
+    text = ' '.join(str(exc).split())
+    if len(text) > 200:
+        text = text[:200] + '...'
+    return RobyLogError(f'cycle {cycle.index}: {what} not published: '
+                        f'{type(exc).__name__}: {text}', source, cycle.pos)
 
 
 class LogClock:
@@ -146,6 +163,7 @@ class PlayerState:
     origin_ns: int = None
     position_ns: int = None
     last_lag: float = 0.0
+    failed: int = 0
     error: Exception = None
     finished: bool = False
 
@@ -156,11 +174,15 @@ class Player:
 
     ``prepare(OutMessage)``, if given, is applied to a whole cycle's messages
     before waiting for the first one is due (the node builds its ROS messages
-    there), and ``publish`` then gets what it returned.
+    there), and ``publish`` then gets what it returned. A cycle that cannot be
+    mapped, or messages that cannot be prepared or published, are counted in
+    ``state.failed`` and handed to ``on_error`` (an ``unpublished`` error);
+    playback goes on. An error of the log itself (truncation, a corrupt
+    chunk) ends it in ``state.error``.
     """
 
     def __init__(self, path, contract, clock, publish, loop=False, start_offset=0.0,
-                 on_loop=None, lag_samples=None, prepare=None):
+                 on_loop=None, lag_samples=None, prepare=None, on_error=None):
         self.path = path
         self.contract = contract
         self.clock = clock
@@ -170,6 +192,7 @@ class Player:
         self.start_offset_ns = int(start_offset * 1e9)
         self.on_loop = on_loop
         self.lag_samples = lag_samples
+        self.on_error = on_error
         self.state = PlayerState()
         self._stop = threading.Event()
 
@@ -199,21 +222,49 @@ class Player:
         start = None
         state = self.state
         for cycle in LogReader(self.path).cycles():
-            outs = mapper.map_cycle(cycle)
+            try:
+                outs = mapper.map_cycle(cycle)
+            except Exception as exc:  # noqa: BLE001 - one cycle never stops playback
+                self._failed(cycle, exc)
+                continue
             if start is None and cycle.messages:
                 state.origin_ns = cycle.messages[0].stamp_ns
                 start = state.origin_ns + self.start_offset_ns
                 self.clock.start(start)
-            prepare = self.prepare
-            ready = [(m, prepare(m) if prepare else m) for m in outs if m.stamp_ns >= start]
+            ready, failure = self._prepared([m for m in outs if m.stamp_ns >= start])
             for m, item in ready:
                 if not self.clock.wait_until(m.stamp_ns) or self._stop.is_set():
                     return False
-                self.publish(item)
+                try:
+                    self.publish(item)
+                except Exception as exc:  # noqa: BLE001 - reported, the next one is tried
+                    if self._stop.is_set():
+                        return False
+                    failure = failure or exc
+                    continue
                 state.published += 1
                 state.position_ns = m.stamp_ns
                 state.last_lag = self.clock.lateness(m.stamp_ns)
                 if self.lag_samples is not None:
                     self.lag_samples.append(state.last_lag)
+            if failure is not None:
+                self._failed(cycle, failure, 'some messages')
             state.cycles += 1
         return True
+
+    def _prepared(self, outs):
+        """Return ``[(OutMessage, prepared)]`` and the first exception of ``prepare``."""
+        if self.prepare is None:
+            return [(m, m) for m in outs], None
+        ready, failure = [], None
+        for m in outs:
+            try:
+                ready.append((m, self.prepare(m)))
+            except Exception as exc:  # noqa: BLE001 - reported by the caller
+                failure = failure or exc
+        return ready, failure
+
+    def _failed(self, cycle, exc, what='cycle'):
+        self.state.failed += 1
+        if self.on_error is not None:
+            self.on_error(unpublished(self.path, cycle, exc, what))

@@ -5,7 +5,10 @@ The tail node: ``ros2 run roby_log_bridge tail --ros-args -p path:=LOG_OR_DIR``.
 
 Publishes every cycle of a log as soon as Roby has written it completely,
 following a file or the newest log of a directory (``path``), or Roby's log
-server (``server`` = HOST:PORT). Runs until stopped.
+server (``server`` = HOST:PORT). Runs until stopped: bad input (a damaged
+file, a lying server, a cycle that cannot be mapped or published) is
+reported on the node's log and /diagnostics (``errors``, level ERROR, the
+line naming the file and offset or HOST:PORT) and following goes on.
 """
 
 import threading
@@ -19,12 +22,14 @@ from ..gc_pacing import streaming_gc
 from ..live import LogFollower, NewLog, ServerSource, Status
 from ..logfile.reader import Cycle
 from ..mapping import Mapper
+from ..playback import unpublished
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
-    diagnostic_array, run,
+    diagnostic_array, run, steady_clock,
 )
 
 NAME = 'roby_log_bridge: tail'
+ERROR_STATES = ('error', 'damaged', 'disconnected')
 
 
 PARAMETERS = (
@@ -70,6 +75,7 @@ class TailNode(Node):
         self.exit_code = 0
         self.finished = False
         self.state = 'starting'
+        self.detail = ''
         self.log = ''
         self.logs = 0
         self.cycles = 0
@@ -78,7 +84,7 @@ class TailNode(Node):
         self.lag = 0.0
         self._stop = False
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_timer(1.0, self._publish_diagnostics)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady_clock(self))
         self._thread = threading.Thread(target=self._follow, name='roby-tail', daemon=True)
         self._thread.start()
 
@@ -92,42 +98,68 @@ class TailNode(Node):
             with streaming_gc():
                 for item in self.source.items(lambda: self._stop):
                     if isinstance(item, Cycle):
-                        for out in mapper.map_cycle(item):
-                            self.out.publish(self.out.prepare(out))
-                            self.published += 1
-                        self.cycles += 1
-                        if item.messages:
-                            self.lag = time.time() - item.messages[-1].time
+                        self._publish_cycle(mapper, item)
                     elif isinstance(item, NewLog):
                         mapper = Mapper(self.contract)
                         self.log, self.logs = item.name, self.logs + 1
                         self.get_logger().info(f'following {item.name} ({item.reason})')
-                        self._publish_diagnostics()
+                        self._on_status(Status('following', f'{item.reason}: {item.name}'))
                     elif isinstance(item, Status):
-                        self.state = item.state
-                        if item.state == 'error':
-                            self.errors += 1
-                            self.get_logger().error(item.detail)
-                        self._publish_diagnostics(item.detail)
+                        self._on_status(item)
         except Exception as exc:  # noqa: BLE001 - a stopped context ends the thread
             if not self._stop and self.context.ok():
                 self.get_logger().error(str(exc))
                 self.exit_code = 1
                 self.finished = True
 
+    def _publish_cycle(self, mapper, cycle):
+        """Publish one cycle; what fails in it is reported, the next cycle comes anyway."""
+        failure, what = None, 'cycle'
+        try:
+            outs = mapper.map_cycle(cycle)
+        except Exception as exc:  # noqa: BLE001 - one cycle never stops the bridge
+            failure, outs = exc, []
+        for out in outs:
+            try:
+                self.out.publish(self.out.prepare(out))
+            except Exception as exc:  # noqa: BLE001 - reported below, once per cycle
+                if self._stop or not self.context.ok():
+                    raise
+                failure, what = failure or exc, 'some messages'
+                continue
+            self.published += 1
+        if failure is not None:
+            err = unpublished(self.log or self.source_name, cycle, failure, what)
+            self._on_status(Status('error', str(err)))
+            return
+        self.cycles += 1
+        if cycle.messages:
+            self.lag = time.time() - cycle.messages[-1].time
+        if self.state == 'error':   # back to normal after a bad cycle
+            self.state, self.detail = 'following', ''
+
+    def _on_status(self, item):
+        """Take a source's state change: log what went wrong, count errors, publish."""
+        if item.state in ('error', 'damaged'):
+            self.errors += 1
+            self.get_logger().error(item.detail)
+        elif item.state == 'disconnected' and self.state != 'disconnected':
+            self.get_logger().warning(item.detail)
+        self.state, self.detail = item.state, item.detail
+        self._publish_diagnostics()
+
     def stop(self):
         """Stop following and wait for the thread."""
         self._stop = True
         self._thread.join(timeout=5)
 
-    def _publish_diagnostics(self, detail=''):
-        level = DiagnosticStatus.ERROR if self.state in ('error', 'disconnected') \
-            else DiagnosticStatus.OK
+    def _publish_diagnostics(self):
+        level = DiagnosticStatus.ERROR if self.state in ERROR_STATES else DiagnosticStatus.OK
         values = {'source': self.source_name, 'state': self.state, 'log': self.log,
                   'logs': str(self.logs), 'cycles': str(self.cycles),
                   'messages_published': str(self.published), 'errors': str(self.errors),
                   'lag': f'{self.lag:.6f}'}
-        msg = diagnostic_array(self.get_clock().now(), level, NAME, detail or self.state,
+        msg = diagnostic_array(self.get_clock().now(), level, NAME, self.detail or self.state,
                                self.source_name, values)
         try:
             self.diag_pub.publish(msg)
