@@ -2,9 +2,13 @@
 
 """What every bridge node shares: the contract's publishers and the main loop."""
 
+import sys
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 
 from ..mapping import Contract
@@ -32,6 +36,20 @@ def declare_parameters(node, table):
     for name, default, desc in table:
         node.declare_parameter(name, default, desc)
     return {name: node.get_parameter(name).value for name, _, _ in table}
+
+
+def steady_clock(node):
+    """
+    Return the steady clock that the node's own timers run on, and say so under sim time.
+
+    With ``use_sim_time:=true`` timers on the node's clock wait for /clock,
+    which may never come: the replay node is often the only /clock source.
+    """
+    if node.get_parameter('use_sim_time').value:
+        node.get_logger().info(
+            'use_sim_time is true: the bridge\'s own timing (playback, timers, /clock) '
+            'stays on the steady clock; only /diagnostics stamps follow ROS time')
+    return Clock(clock_type=ClockType.STEADY_TIME)
 
 
 def contract_of(params):
@@ -114,8 +132,9 @@ def run(node_class, args=None):
         code = node.exit_code
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 0
-    except ValueError as exc:
-        print(f'{node_class.__name__}: error: {exc}')
+    except (ValueError, ParameterException) as exc:   # a usage error: one line
+        text = ' '.join(str(exc).split())
+        print(f'{node_class.__name__}: error: {text}', file=sys.stderr)
         code = 2
     finally:
         if node is not None:

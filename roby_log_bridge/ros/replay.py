@@ -6,11 +6,11 @@ The replay node: ``ros2 run roby_log_bridge replay --ros-args -p log_file:=LOG``
 Publishes a Roby log onto the contract topics at its log-time offsets scaled
 by ``rate``, with the controls of ``ros2 bag play``: rate (changeable while
 playing), loop, start offset, start paused, pause / resume / toggle / play
-next services, and /clock. The bridge is the time source: it runs on the
-monotonic clock, never on sim time.
+next services, and /clock. The bridge is the time source: its playback and
+timers run on the steady clock, never on ROS time, so it also runs under
+``use_sim_time:=true`` (where it may be the only /clock source itself).
 """
 
-import math
 import threading
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -24,19 +24,31 @@ from std_srvs.srv import Trigger
 from ..playback import LogClock, Player
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
-    diagnostic_array, run,
+    diagnostic_array, run, steady_clock,
 )
 from .qos import qos_profile
 
 NAME = 'roby_log_bridge: replay'
+MAX_RATE = 1000.0
+RATE_RULE = f'rate must be a number from 0 to {MAX_RATE:g} (0: as fast as possible)'
+
+
+def valid_rate(value):
+    """Return the rate a parameter value gives as a float, or None if it is not one."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    rate = float(value)
+    return rate if 0 <= rate <= MAX_RATE else None
 
 
 PARAMETERS = (
     ('log_file', '', descriptor('Roby event log to play', ParameterType.PARAMETER_STRING)),
     ('rate', 1.0, descriptor(
-        'playback rate: log seconds per wall second; 0 = as fast as possible',
-        ParameterType.PARAMETER_DOUBLE, read_only=False,
-        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1000.0)])),
+        'playback rate: log seconds per wall second; 0 = as fast as possible '
+        '(a double or an integer)',
+        ParameterType.PARAMETER_NOT_SET, read_only=False, dynamic_typing=True,
+        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=MAX_RATE)],
+        integer_range=[IntegerRange(from_value=0, to_value=int(MAX_RATE), step=1)])),
     ('loop', False, descriptor('restart at the end of the log', ParameterType.PARAMETER_BOOL)),
     ('start_offset', 0.0, descriptor(
         'seconds into the log to start at', ParameterType.PARAMETER_DOUBLE,
@@ -66,28 +78,35 @@ class ReplayNode(Node):
         self.finished = False
         if not p['log_file']:
             raise ValueError('parameter log_file is required')
+        rate = valid_rate(p['rate'])
+        if rate is None:
+            raise ValueError(f"{RATE_RULE}, got {p['rate']!r}")
         self.contract = contract_of(p)
         self.out = ContractPublishers(self, self.contract)
-        self.clock = LogClock(p['rate'], paused=p['start_paused'])
+        self.clock = LogClock(rate, paused=p['start_paused'])
         self.player = Player(p['log_file'], self.contract, self.clock, self.out.publish,
                              loop=p['loop'], start_offset=p['start_offset'],
-                             on_loop=self._announce_loop, prepare=self.out.prepare)
+                             on_loop=self._announce_loop, prepare=self.out.prepare,
+                             on_error=self._cycle_failed)
         self.log_file = p['log_file']
         self.wait_for = p['wait_for_subscribers']
+        self.last_failure = None
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_timer(1.0, self._publish_diagnostics)
+        self.steady = steady_clock(self)
+        self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
         if p['publish_clock']:
             self.clock_pub = self.create_publisher(Clock, '/clock',
                                                    qos_profile(self.contract.clock_qos))
-            self.create_timer(1.0 / p['clock_frequency'], self._publish_clock)
+            self.create_timer(1.0 / p['clock_frequency'], self._publish_clock,
+                              clock=self.steady)
         for name, handler in (('pause', self._srv_pause), ('resume', self._srv_resume),
                               ('toggle_paused', self._srv_toggle),
                               ('play_next', self._srv_play_next)):
             self.create_service(Trigger, f'~/{name}', handler)
         self._thread = None
         self._stopping = False
-        self._waiting = self.create_timer(0.05, self._maybe_start)
-        self._last_cycles = (0, self.get_clock().now())
+        self._waiting = self.create_timer(0.05, self._maybe_start, clock=self.steady)
+        self._last_cycles = (0, self.steady.now())
 
     # -- playing -------------------------------------------------------------
 
@@ -107,12 +126,21 @@ class ReplayNode(Node):
         if self.player.state.error is not None:
             self.get_logger().error(str(self.player.state.error))
             self.exit_code = 1
+        elif self.player.state.failed:
+            self.exit_code = 1   # played to the end, but cycles were left out: reported
         try:
             self.out.wait_for_all_acked(
                 lambda: not self._stopping and self.context.ok())
         except Exception:  # noqa: BLE001 - the context went away meanwhile (a signal)
             pass
         self.finished = True
+
+    def _cycle_failed(self, err):
+        if self._stopping or not self.context.ok():
+            return   # a signal shut the context down meanwhile
+        self.last_failure = str(err)
+        self.get_logger().error(self.last_failure)
+        self._publish_diagnostics()
 
     def _announce_loop(self, loops):
         self.get_logger().info(f'end of {self.log_file}: restarting (loop {loops})')
@@ -128,16 +156,11 @@ class ReplayNode(Node):
     # -- controls ------------------------------------------------------------
 
     def _on_set_parameters(self, params):
-        for param in params:
-            if param.name == 'rate':
-                rate = param.value
-                if not isinstance(rate, float) or math.isnan(rate) or rate < 0:
-                    return SetParametersResult(
-                        successful=False, reason='rate must be a float >= 0 (0: as fast '
-                                                 'as possible)')
-        for param in params:
-            if param.name == 'rate':
-                self.clock.set_rate(param.value)
+        rates = [valid_rate(param.value) for param in params if param.name == 'rate']
+        if None in rates:
+            return SetParametersResult(successful=False, reason=RATE_RULE)
+        for rate in rates:
+            self.clock.set_rate(rate)
         return SetParametersResult(successful=True)
 
     def _srv_pause(self, request, response):
@@ -172,13 +195,15 @@ class ReplayNode(Node):
 
     def _publish_diagnostics(self):
         state = self.player.state
-        stamp = self.get_clock().now()
+        steady = self.steady.now()
         cycles, then = self._last_cycles
-        dt = (stamp - then).nanoseconds / 1e9
+        dt = (steady - then).nanoseconds / 1e9
         rate = (state.cycles - cycles) / dt if dt > 0 else 0.0
-        self._last_cycles = (state.cycles, stamp)
+        self._last_cycles = (state.cycles, steady)
         if state.error is not None:
             level, message = DiagnosticStatus.ERROR, f'error: {state.error}'
+        elif self.last_failure is not None:
+            level, message = DiagnosticStatus.ERROR, f'error: {self.last_failure}'
         elif state.finished:
             level, message = DiagnosticStatus.OK, 'finished'
         else:
@@ -191,11 +216,11 @@ class ReplayNode(Node):
                   'log_time': f'{(state.position_ns or 0) / 1e9:.6f}',
                   'cycle': str(state.cycles), 'cycles_per_s': f'{rate:.1f}',
                   'messages_published': str(state.published), 'lag': f'{state.last_lag:.6f}',
-                  'errors': '1' if state.error is not None else '0',
+                  'errors': str(state.failed + (state.error is not None)),
                   'rate': str(self.clock.rate), 'paused': str(self.clock.paused).lower(),
                   'loops': str(state.loops)}
-        self.diag_pub.publish(diagnostic_array(stamp, level, NAME, message, self.log_file,
-                                               values))
+        self.diag_pub.publish(diagnostic_array(self.get_clock().now(), level, NAME, message,
+                                               self.log_file, values))
 
 
 def main(args=None):
