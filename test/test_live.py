@@ -5,8 +5,6 @@
 import gc
 import os
 import pathlib
-import socket
-import struct
 import subprocess
 import sys
 import threading
@@ -21,10 +19,9 @@ from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
 from roby_log_bridge.live import LogFollower, NewLog
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import Cycle
-from roby_log_bridge.ruby_marshal import dumps
-from roby_log_bridge.ruby_marshal.types import Symbol
 from roby_log_bridge.testing import RobyRig
 from rostools import Collector
+from servertools import RobyLogServer
 
 pytestmark = pytest.mark.ros
 
@@ -111,45 +108,6 @@ def test_truncation_and_a_new_log_in_the_directory(collector, tmp_path):
         err = stop(proc)
     assert received(collector) == want
     assert 'file truncated' in err and 'switched to a newer log' in err
-
-
-class RobyLogServer:
-    """
-    A test server speaking Roby's log server protocol byte for byte.
-
-    Pieces are ``piece`` bytes (Roby: 512 KiB) so that they cut chunks.
-    """
-
-    def __init__(self, path, piece=700):
-        self.path = path
-        self.piece = piece
-        self.sock = socket.socket()
-        self.sock.bind(('127.0.0.1', 0))
-        self.sock.listen()
-        self.port = self.sock.getsockname()[1]
-        self.clients = []
-
-    @staticmethod
-    def framed(value):
-        data = dumps(value)
-        return struct.pack('<I', len(data)) + data
-
-    def accept_and_send_initial(self, upto):
-        client, _ = self.sock.accept()
-        data = self.path.read_bytes()[11:upto]
-        pieces = [data[i:i + self.piece] for i in range(0, len(data), self.piece)]
-        client.sendall(self.framed([Symbol('log_server_connection_init'), len(data)]))
-        for p in pieces:
-            client.sendall(p)
-            time.sleep(0.002)
-        client.sendall(self.framed(Symbol('log_server_connection_init_done')))
-        self.clients.append(client)
-        return client
-
-    def close(self):
-        for c in self.clients:
-            c.close()
-        self.sock.close()
 
 
 def test_server_mode_reassembles_and_reconnects(collector):

@@ -1,0 +1,81 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The log server client against real servers on 127.0.0.1 that lie or hang up."""
+
+import time
+import tracemalloc
+
+from conftest import DATA
+from roby_log_bridge.live import ServerSource, Status
+from roby_log_bridge.logfile import LogReader
+from roby_log_bridge.logfile.reader import Cycle
+from servertools import framed, LyingServer, send_log
+
+BASIC = DATA / 'basic' / 'basic.log'
+
+
+def run_client(server, until, timeout, backoff=(0.05, 0.4)):
+    """Collect what a client yields until ``until(items)`` or the timeout."""
+    source = ServerSource('127.0.0.1', server.port, backoff=backoff)
+    items = []
+    deadline = time.monotonic() + timeout
+    for item in source.items(lambda: until(items) or time.monotonic() > deadline):
+        items.append(item)
+    server.close()
+    return items
+
+
+def errors(items):
+    return [i.detail for i in items if isinstance(i, Status) and i.state == 'error']
+
+
+def test_frames_that_are_not_marshal_are_bad_connections_then_the_log_comes():
+    """A wrong Marshal version, then invalid Marshal: each a reported bad connection."""
+    server = LyingServer([lambda c: c.sendall(framed(b'\x04\x09[\x00')),
+                          lambda c: c.sendall(framed(b'\x04\x08\xff\xff\xff')),
+                          lambda c: send_log(c, BASIC)])
+    want = len(list(LogReader(BASIC).cycles()))
+    items = run_client(server, lambda items: sum(isinstance(i, Cycle) for i in items) == want,
+                       timeout=20)
+    name = f'127.0.0.1:{server.port}'
+    bad = errors(items)
+    assert len(bad) == 2, items
+    assert bad[0].startswith(f'{name} at byte 0 of the stream: chunk does not start with '
+                             'Marshal 4.8 (bytes 0409)')
+    assert bad[1].startswith(f'{name} at byte 0 of the stream: not a Roby log server: ')
+    assert all('reconnecting in' in b for b in bad)
+    assert [i.index for i in items if isinstance(i, Cycle)] == list(range(want))
+    assert server.connections == 3
+
+
+def test_a_huge_length_prefix_is_refused_at_once():
+    """2^32-1 then data as fast as the server can send: the client never buffers it."""
+    sent = []
+
+    def flood(client):
+        client.sendall(b'\xff\xff\xff\xff')
+        block = b'\x00' * (1 << 20)
+        for _ in range(1536):   # 1.5 GiB, unless the client hangs up first
+            client.sendall(block)
+            sent.append(len(block))
+
+    server = LyingServer([flood])
+    tracemalloc.start()
+    items = run_client(server, lambda items: len(errors(items)) >= 3, timeout=20)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert errors(items)[0].startswith(
+        f'127.0.0.1:{server.port} at byte 0 of the stream: chunk size prefix 4294967295 '
+        'exceeds the')
+    assert peak < 8 << 20, peak
+    assert sum(sent) < 3 * 64 << 20, sum(sent)   # each connection cut off at once
+
+
+def test_a_server_that_closes_at_once_gets_backoff():
+    """Default backoff (0.2 s doubling to 5 s): a handful of connections in 3 s."""
+    server = LyingServer([lambda c: None])
+    items = run_client(server, lambda items: False, timeout=3.0, backoff=(0.2, 5.0))
+    assert 3 <= server.connections <= 6, server.connections
+    closed = [i.detail for i in items if isinstance(i, Status) and i.state == 'disconnected']
+    assert closed[:3] == [f'127.0.0.1:{server.port}: the server closed the connection; '
+                          f'reconnecting in {d} s' for d in ('0.2', '0.4', '0.8')]
