@@ -227,3 +227,70 @@ def test_tail_node_paces_the_collector_while_following_and_restores_it(ros, tmp_
         node.stop()
         node.destroy_node()
     assert gc.get_threshold() == before
+
+
+@pytest.fixture
+def watcher(ros):
+    """A collector of the contract topics and /diagnostics."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import QoSProfile
+    c = Collector(f'watch_{os.getpid()}', extra=[
+        (DiagnosticArray, '/diagnostics', QoSProfile(depth=1000))])
+    yield c
+    c.close()
+
+
+def tail_statuses(collector):
+    return [dict(s, values={v['key']: v['value'] for v in s['values']})
+            for d in collector.messages('/diagnostics') for s in d['status']
+            if s['name'] == 'roby_log_bridge: tail']
+
+
+def contract_messages(collector):
+    return per_topic((t, m) for t, m, _ in collector.received if t != '/diagnostics')
+
+
+def test_tail_reports_a_damaged_log_and_follows_the_next_one(watcher, tmp_path):
+    """0xFFFFFFFF after the last cycle: reported on /diagnostics, then Roby restarts."""
+    first, second = DATA / 'basic' / 'basic.log', DATA / 'events' / 'events.log'
+    log = tmp_path / 'run-events.log'
+    log.write_bytes(first.read_bytes())
+    damage = log.stat().st_size
+    with open(log, 'ab') as out:
+        out.write(b'\xff\xff\xff\xff' + second.read_bytes()[11:])
+    line = f'{log} at byte {damage}: cycle 14: chunk size prefix 4294967295'
+    proc = tail(log)
+    try:
+        found = watcher.wait_until(lambda: [s for s in tail_statuses(watcher)
+                                            if s['values']['state'] == 'damaged'], 30)
+        assert found and line in found[0]['message'] and found[0]['level'] == 2
+        assert found[0]['values']['errors'] == '1'
+        assert watcher.wait_for(total(expected_of(first)), timeout=30)
+        log.write_bytes(b'')   # Roby starts again on the same file
+        write_live(second, log, pace=0.005)
+        want = expected_of(first, second)
+        assert watcher.wait_until(lambda: contract_messages(watcher) == want, 30)
+        assert proc.poll() is None
+    finally:
+        err = stop(proc)
+    assert err.count(line) == 1 and 'Traceback' not in err
+
+
+def test_tail_reports_a_cycle_it_cannot_map_and_goes_on(watcher, ruby, tmp_path):
+    """A real log whose cycle 2 was re-dumped by Ruby with an Array as a DRoby id."""
+    from badlogs import BAD_CYCLE, BASIC, cycle_topic_without, retyped
+    log = tmp_path / 'bad-events.log'
+    offset = retyped(ruby, log)
+    want = cycle_topic_without(BASIC, BAD_CYCLE)
+    line = f'{log} at byte {offset}: cycle {BAD_CYCLE}: cycle not published: '
+    proc = tail(log)
+    try:
+        assert watcher.wait_until(
+            lambda: contract_messages(watcher).get('/roby/cycle') == want, 30)
+        found = watcher.wait_until(lambda: [s for s in tail_statuses(watcher)
+                                            if s['values']['errors'] == '1'], 10)
+        assert found and line in found[0]['message'] and found[0]['level'] == 2
+        assert proc.poll() is None
+    finally:
+        err = stop(proc)
+    assert err.count(line) == 1 and 'Traceback' not in err
