@@ -134,6 +134,8 @@ def set_rate(node, value, kind=ParameterType.PARAMETER_DOUBLE):
     pv = ParameterValue(type=kind)
     if kind == ParameterType.PARAMETER_DOUBLE:
         pv.double_value = value
+    elif kind == ParameterType.PARAMETER_INTEGER:
+        pv.integer_value = value
     else:
         pv.string_value = value
     req.parameters = [Parameter(name='rate', value=pv)]
@@ -343,3 +345,83 @@ def test_player_paces_the_collector_while_playing_and_restores_it():
         echo(DATA / 'basic' / 'basic.log')
     assert {t for _, t in seen} == {(max(STREAMING_THRESHOLD, before[0]), *before[1:])}
     assert gc.get_threshold() == before
+
+
+def test_rate_accepts_integers_as_ros2_param_set_sends_them(collector):
+    """``ros2 param set /roby_replay rate 2`` sends an INTEGER."""
+    log = DATA / 'scheduler' / 'scheduler.log'
+    total = len(echo(log))
+    proc = replay(log, '--rate', 0.05, '--wait-for-subscribers', 1)
+    try:
+        assert collector.wait_for(3, timeout=20)
+        bad = set_rate(collector.node, -1, ParameterType.PARAMETER_INTEGER)
+        assert not bad.successful and bad.reason
+        assert set_rate(collector.node, 2, ParameterType.PARAMETER_INTEGER).successful
+        start = time.monotonic()
+        assert set_rate(collector.node, 0, ParameterType.PARAMETER_INTEGER).successful
+        _, err = proc.communicate(timeout=30)
+        assert proc.returncode == 0, err
+        assert collector.wait_for(total, timeout=10)
+        assert time.monotonic() - start < 5  # at rate 0.05 it would take ~30 s
+    finally:
+        proc.kill()
+
+
+def test_an_integer_rate_is_accepted_on_the_command_line():
+    """``ros2 run roby_log_bridge replay --ros-args -p rate:=0``: YAML makes it an integer."""
+    proc = node_main('replay', '-p', f"log_file:={DATA / 'basic' / 'basic.log'}",
+                     '-p', 'rate:=0')
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+
+
+@pytest.mark.parametrize('rate', ['-1', 'nan', '1e9'])
+def test_a_bad_rate_is_a_one_line_usage_error(rate):
+    proc = replay(DATA / 'basic' / 'basic.log', '--rate', rate)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2
+    assert out == '' and len(err.splitlines()) == 1 and 'rate' in err, err
+
+
+def node_main(node, *ros_args):
+    """Run a node's entry point as ``ros2 run roby_log_bridge NODE --ros-args ...`` does."""
+    code = f'import sys; from roby_log_bridge.ros.{node} import main; sys.exit(main(sys.argv))'
+    return subprocess.Popen([sys.executable, '-c', code, '--ros-args', *ros_args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_replay_runs_under_use_sim_time(ros):
+    """use_sim_time:=true, as launch files set it: the node is its own /clock source."""
+    log = DATA / 'basic' / 'basic.log'
+    expected = echo(log)
+    c = Collector(f'sim_{os.getpid()}', extra=[
+        (Clock, '/clock', QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))])
+    proc = node_main('replay', '-p', f'log_file:={log}', '-p', 'use_sim_time:=true',
+                     '-p', 'rate:=2.0', '-p', 'publish_clock:=true',
+                     '-p', 'wait_for_subscribers:=1')
+    try:
+        _, err = proc.communicate(timeout=30)   # about a second without sim time
+        assert proc.returncode == 0, err
+        assert c.wait_for(len(expected), timeout=10, topic=None)
+    finally:
+        proc.kill()
+        c.close()
+    got = per_topic((t, m) for t, m, _ in c.received if t != '/clock')
+    assert got == per_topic((m['topic'], m['msg']) for m in expected)
+    assert c.messages('/clock')
+    assert err.count('use_sim_time is true') == 1 and 'steady clock' in err
+
+
+def test_a_cycle_that_cannot_be_mapped_is_reported_and_playback_goes_on(
+        collector, ruby, tmp_path):
+    """Every other cycle is published; exit 1 says a cycle was left out."""
+    from badlogs import BAD_CYCLE, BASIC, cycle_topic_without, retyped
+    log = tmp_path / 'bad.log'
+    offset = retyped(ruby, log)
+    want = cycle_topic_without(BASIC, BAD_CYCLE)
+    proc = replay(log, '--rate', 0, '--wait-for-subscribers', 1)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    assert err.count(f'{log} at byte {offset}: cycle {BAD_CYCLE}: cycle not published: ') == 1
+    assert 'Traceback' not in err
+    assert collector.wait_until(lambda: collector.messages('/roby/cycle') == want, 10)
