@@ -14,6 +14,7 @@ import pytest
 
 from conftest import DATA
 from mapped import echo, per_topic
+from nodetools import node_main
 from logtools import write_live
 from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
 from roby_log_bridge.live import LogFollower, NewLog
@@ -294,3 +295,14 @@ def test_tail_reports_a_cycle_it_cannot_map_and_goes_on(watcher, ruby, tmp_path)
     finally:
         err = stop(proc)
     assert err.count(line) == 1 and 'Traceback' not in err
+
+
+def test_tail_diagnostics_run_under_use_sim_time(watcher, tmp_path):
+    """use_sim_time:=true and no /clock anywhere: /diagnostics still comes every second."""
+    proc = node_main('tail', '-p', f"path:={DATA / 'basic' / 'basic.log'}",
+                     '-p', 'use_sim_time:=true', '-p', 'wait_for_subscribers:=1')
+    try:
+        assert watcher.wait_until(lambda: len(tail_statuses(watcher)) >= 4, 15)
+    finally:
+        err = stop(proc)
+    assert err.count('use_sim_time is true') == 1

@@ -21,6 +21,7 @@ from std_srvs.srv import Trigger
 
 from conftest import DATA
 from mapped import echo, per_topic
+from nodetools import node_main
 from rostools import Collector, counting_subscriber, final_count
 
 pytestmark = pytest.mark.ros
@@ -381,13 +382,6 @@ def test_a_bad_rate_is_a_one_line_usage_error(rate):
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 2
     assert out == '' and len(err.splitlines()) == 1 and 'rate' in err, err
-
-
-def node_main(node, *ros_args):
-    """Run a node's entry point as ``ros2 run roby_log_bridge NODE --ros-args ...`` does."""
-    code = f'import sys; from roby_log_bridge.ros.{node} import main; sys.exit(main(sys.argv))'
-    return subprocess.Popen([sys.executable, '-c', code, '--ros-args', *ros_args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def test_replay_runs_under_use_sim_time(ros):
