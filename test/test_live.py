@@ -232,7 +232,7 @@ def test_tail_node_paces_the_collector_while_following_and_restores_it(ros, tmp_
 
 @pytest.fixture
 def watcher(ros):
-    """A collector of the contract topics and /diagnostics."""
+    """Collect the contract topics and /diagnostics."""
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import QoSProfile
     c = Collector(f'watch_{os.getpid()}', extra=[

@@ -181,9 +181,9 @@ class LogFollower:
                     f'cycle {index}: {exc.message}', str(target), pos, index), size)
                 return
             end = pos + 4 + length
-            if end > size:
-                self._need = end
-                return   # being written: read once complete
+            if end > size:   # being written: read once complete (checked once started)
+                self._need = end if len(head) == 6 else min(end, pos + 6)
+                return
             io.seek(pos + 4)
             payload = io.read(length)
             if len(payload) < length:
