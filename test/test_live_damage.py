@@ -166,3 +166,26 @@ def test_cutting_the_damage_away_resumes_where_it_was(tmp_path):
     assert states(items, 'following') == [f'{log}: the damage at byte {len(good)} is gone, '
                                           'following again']
     assert [i.reason for i in items if isinstance(i, NewLog)] == ['first log']
+
+
+def test_a_large_append_is_read_chunk_by_chunk(tmp_path):
+    """24 MiB of valid cycles at once: the first cycles come without reading the rest."""
+    head, framed = chunks_of(BASIC)
+    body = b''.join(framed)
+    log = tmp_path / 'big-events.log'
+    log.write_bytes(head + body * (24 * 2**20 // len(body)))
+    tracemalloc.start()
+    read_before = rchar()
+    got = []
+    items = LogFollower(log).items(lambda: False)
+    for item in items:
+        if isinstance(item, Cycle):
+            got.append(item.index)
+            if len(got) == 10:
+                break
+    items.close()
+    read = rchar() - read_before
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert got == list(range(10))
+    assert read < 2**20 and peak < 4 * 2**20, (read, peak)
