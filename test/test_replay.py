@@ -143,17 +143,22 @@ def set_rate(node, value, kind=ParameterType.PARAMETER_DOUBLE):
     return call(node, '/roby_replay/set_parameters', SetParameters, req).results[0]
 
 
-def test_rate_changes_while_playing(collector):
+@pytest.mark.parametrize('kind', [ParameterType.PARAMETER_DOUBLE,
+                                  ParameterType.PARAMETER_INTEGER])
+def test_rate_changes_while_playing(collector, kind):
+    """``ros2 param set /roby_replay rate 2`` sends an INTEGER: accepted as a double is."""
+    number = float if kind == ParameterType.PARAMETER_DOUBLE else int
     log = DATA / 'scheduler' / 'scheduler.log'
     total = len(echo(log))
     proc = replay(log, '--rate', 0.05, '--wait-for-subscribers', 1)
     try:
         assert collector.wait_for(3, timeout=20)
-        bad = set_rate(collector.node, -1.0)
+        bad = set_rate(collector.node, number(-1), kind)
         assert not bad.successful and bad.reason
         assert not set_rate(collector.node, 'fast', ParameterType.PARAMETER_STRING).successful
+        assert set_rate(collector.node, number(2), kind).successful
         start = time.monotonic()
-        assert set_rate(collector.node, 0.0).successful
+        assert set_rate(collector.node, number(0), kind).successful
         proc.communicate(timeout=30)
         assert proc.returncode == 0
         assert collector.wait_for(total, timeout=10)
@@ -346,26 +351,6 @@ def test_player_paces_the_collector_while_playing_and_restores_it():
         echo(DATA / 'basic' / 'basic.log')
     assert {t for _, t in seen} == {(max(STREAMING_THRESHOLD, before[0]), *before[1:])}
     assert gc.get_threshold() == before
-
-
-def test_rate_accepts_integers_as_ros2_param_set_sends_them(collector):
-    """``ros2 param set /roby_replay rate 2`` sends an INTEGER."""
-    log = DATA / 'scheduler' / 'scheduler.log'
-    total = len(echo(log))
-    proc = replay(log, '--rate', 0.05, '--wait-for-subscribers', 1)
-    try:
-        assert collector.wait_for(3, timeout=20)
-        bad = set_rate(collector.node, -1, ParameterType.PARAMETER_INTEGER)
-        assert not bad.successful and bad.reason
-        assert set_rate(collector.node, 2, ParameterType.PARAMETER_INTEGER).successful
-        start = time.monotonic()
-        assert set_rate(collector.node, 0, ParameterType.PARAMETER_INTEGER).successful
-        _, err = proc.communicate(timeout=30)
-        assert proc.returncode == 0, err
-        assert collector.wait_for(total, timeout=10)
-        assert time.monotonic() - start < 5  # at rate 0.05 it would take ~30 s
-    finally:
-        proc.kill()
 
 
 def test_an_integer_rate_is_accepted_on_the_command_line():
