@@ -1,0 +1,143 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""``stats`` against what Roby's ``roby-log stats`` printed for the corpus."""
+
+import datetime
+import json
+import os
+import shutil
+
+import pytest
+
+from conftest import corpus_log, DATA, OTHER_SCENARIOS
+from mapped import cli
+from roby_log_bridge.logfile import LogReader, read_index, write_index
+from roby_log_bridge.logfile.index import build_index
+
+# Logs for which Roby's own output is in the folder (roby-log-stats.txt: the
+# stdout of `roby-log stats LOG --save CSV`, merged with Roby's stderr, whose
+# only line is its "rebuilding index file" warning; roby-log-stats.csv: CSV).
+WITH_ROBY_OUTPUT = sorted(p.parent.name for p in DATA.glob('*/roby-log-stats.txt'))
+ROBY_WARNING = 'Roby[WARN]: rebuilding index file for '
+
+
+def roby_output(name):
+    """Return Roby's stdout (without its stderr chatter) and its CSV file."""
+    text = (DATA / name / 'roby-log-stats.txt').read_text()
+    lines = text.splitlines(keepends=True)
+    assert lines[0].startswith(ROBY_WARNING)   # stderr, not the report
+    return ''.join(lines[1:]), (DATA / name / 'roby-log-stats.csv').read_text()
+
+
+def stats(*args, tz='UTC', **kw):
+    # The corpus was written with TZ=UTC: its CSV hours equal the to_hms
+    # hours modulo 24 (test_corpus_timezone_is_utc); Roby prints local time.
+    return cli('stats', *args, env={**os.environ, 'TZ': tz}, **kw)
+
+
+def test_corpus_has_roby_output():
+    assert len(WITH_ROBY_OUTPUT) == 7
+
+
+def test_corpus_timezone_is_utc():
+    for name in WITH_ROBY_OUTPUT:
+        text, csv = roby_output(name)
+        hours_since_epoch = int(text.split(' between ')[1].split(':')[0])
+        assert int(csv[:2]) == hours_since_epoch % 24
+
+
+@pytest.mark.parametrize('name', WITH_ROBY_OUTPUT)
+def test_stats_is_roby_byte_for_byte(name, tmp_path):
+    text, csv = roby_output(name)
+    out = stats(corpus_log(name))
+    assert (out.returncode, out.stderr) == (0, '')
+    assert out.stdout == text + csv
+    saved = tmp_path / 'out.csv'
+    out = stats(corpus_log(name), '--save', saved)
+    assert (out.returncode, out.stderr) == (0, '')
+    assert out.stdout == text    # the header line stays on stdout, as with Roby
+    assert saved.read_text() == csv
+
+
+def test_stats_prints_local_time(tmp_path):
+    """The CSV times are local (Roby's strftime on a local Time); to_hms is not."""
+    text, csv = roby_output('basic')
+    out = stats(corpus_log('basic'), tz='Asia/Kolkata')
+    assert out.returncode == 0
+    header_and_summary, rows = out.stdout[:len(text)], out.stdout[len(text):]
+    assert header_and_summary == text
+    shift = datetime.timedelta(hours=5, minutes=30)
+    for ours, roby in zip(rows.splitlines(), csv.splitlines(), strict=True):
+        utc = datetime.datetime.strptime(roby[:12], '%H:%M:%S.%f')
+        assert ours[:12] == (utc + shift).strftime('%H:%M:%S.%f')[:12]
+        assert ours[12:] == roby[12:]
+
+
+def test_stats_reads_a_valid_index_and_writes_nothing(tmp_path):
+    """Roby uses the index when it is valid; a stale one is rebuilt in memory only."""
+    log = tmp_path / 'run.log'
+    shutil.copyfile(corpus_log('basic'), log)
+    shutil.copyfile(corpus_log('basic').with_suffix('.idx'), tmp_path / 'run.idx')
+    before = sorted(os.listdir(tmp_path)), (tmp_path / 'run.idx').read_bytes()
+    text, csv = roby_output('basic')
+    assert stats(log).stdout == text + csv       # stale index: rebuilt in memory
+    assert (sorted(os.listdir(tmp_path)), (tmp_path / 'run.idx').read_bytes()) == before
+    # a valid index is what is reported, as Roby does (here: its first 3 cycles)
+    index = build_index(LogReader(log))
+    index.entries = index.entries[:3]
+    write_index(index, tmp_path / 'run.idx')
+    assert read_index(tmp_path / 'run.idx').valid_for(log)
+    out = stats(log)
+    assert out.stdout.startswith('3 cycles between ')
+    assert out.stdout.splitlines()[4:] == csv.splitlines()[:3]
+
+
+def test_stats_json():
+    text, csv = roby_output('failure')
+    out = stats(corpus_log('failure'), '--json')
+    assert out.returncode == 0
+    report = json.loads(out.stdout)
+    assert report['cycles'] == len(csv.splitlines()) == len(report['per_cycle'])
+    assert f"{report['log_events']} log events" in text
+    assert f"(min: {report['events_per_cycle']['min']}, " \
+           f"max: {report['events_per_cycle']['max']})" in text
+    assert f"{round(report['real_time'], 2):.2f}s real" in text
+    rows = [line.split(' ')[1].split(',') for line in csv.splitlines()]
+    assert [r['live_object_count'] for r in report['per_cycle']] == [int(r[11]) for r in rows]
+    assert [r['cycle_index'] for r in report['per_cycle']] == [int(r[0]) for r in rows]
+
+
+@pytest.mark.parametrize('name', OTHER_SCENARIOS)
+def test_stats_on_other_corpora(name):
+    expected = json.loads((DATA / name / 'expected.json').read_text())
+    out = stats(corpus_log(name))
+    assert (out.returncode, out.stderr) == (0, '')
+    lines = out.stdout.splitlines()
+    assert lines[0].startswith(f"{expected['cycle_count']} cycles between ")
+    assert len(lines) == 4 + expected['cycle_count']
+
+
+def test_damaged_log_reports_its_complete_cycles(tmp_path):
+    text, csv = roby_output('basic')
+    cut = tmp_path / 'cut.log'
+    data = corpus_log('basic').read_bytes()
+    cut.write_bytes(data[:-10])
+    out = stats(cut)
+    assert out.returncode == 1
+    err = out.stderr.strip().splitlines()
+    assert len(err) == 1 and str(cut) in err[0] and 'at byte' in err[0]
+    lines = out.stdout.splitlines()
+    assert lines[0].startswith('13 cycles between ')
+    assert lines[4:] == csv.splitlines()[:13]
+
+
+def test_bad_input_and_usage(tmp_path):
+    notlog = tmp_path / 'x.log'
+    notlog.write_text('hello')
+    out = stats(notlog)
+    assert out.returncode == 1 and len(out.stderr.splitlines()) == 1
+    assert str(notlog) in out.stderr and 'at byte 0' in out.stderr
+    out = stats(corpus_log('basic'), '--save', tmp_path / 'no' / 'such' / 'dir.csv')
+    assert out.returncode == 1 and 'cannot write the CSV' in out.stderr
+    assert len(out.stderr.splitlines()) == 1
+    assert stats().returncode == 2
