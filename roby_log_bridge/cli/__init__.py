@@ -11,9 +11,9 @@ import argparse
 import sys
 
 from ..errors import RobyLogError
-from . import convert, decode, echo, index, info, replay, tail
+from . import convert, current, decode, echo, index, info, replay, stats, tail, timepoints
 
-COMMANDS = (info, decode, echo, convert, index, replay, tail)
+COMMANDS = (info, decode, echo, convert, index, replay, tail, stats, timepoints, current)
 
 
 def build_parser():

@@ -1,0 +1,48 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""``roby-log-bridge current``: the log Roby is writing, for scripts."""
+
+import os
+
+from ..errors import RobyLogError
+from ..live.follow import newest_log
+
+
+def add_parser(subparsers):
+    """Register the sub-command."""
+    p = subparsers.add_parser(
+        'current', help='print the path of the current log of a Roby log directory',
+        description="Print the newest *-events.log of DIR's `current` log directory "
+                    '(the symlink Roby keeps in its log base directory), or of DIR '
+                    'itself, as the tail node finds it: '
+                    '`roby-log-bridge tail $(roby-log-bridge current logs)`.')
+    p.add_argument('dir', nargs='?', default='logs',
+                   help='Roby log base directory or log directory (default: logs)')
+    p.add_argument('-d', '--dir', dest='print_dir', action='store_true',
+                   help='print the current log directory instead of the log file')
+    p.set_defaults(run=run)
+
+
+def current_dir(base):
+    """Return the current log directory: ``BASE/current`` if it is one, else BASE."""
+    if not os.path.isdir(base):
+        raise RobyLogError('not a directory', base)
+    current = os.path.join(base, 'current')
+    if os.path.isdir(current):
+        return os.path.realpath(current)
+    if os.path.lexists(current):
+        raise RobyLogError('`current` is not a directory (a dangling link?)', current)
+    return os.path.realpath(base)
+
+
+def run(args):
+    """Print one absolute path (symlinks resolved); exit 1 when there is no log."""
+    directory = current_dir(args.dir)
+    if args.print_dir:
+        print(directory)
+        return 0
+    log = newest_log(directory)
+    if log is None:
+        raise RobyLogError('no *-events.log in this log directory', directory)
+    print(log)
+    return 0

@@ -1,0 +1,75 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""``roby-log-bridge timepoints``: ``roby-log timepoints``, on every real log."""
+
+import os
+import sys
+
+from ..errors import OutputError, RobyLogError
+from ..logfile import LogReader
+from ..timepoints import Analysis
+from ..timepoints.ctf import write_trace
+from ..timepoints.flamegraph import render
+from ..timepoints.raw import raw_lines
+from ..timepoints.source import timepoints_of
+
+
+def add_parser(subparsers):
+    """Register the sub-command."""
+    p = subparsers.add_parser(
+        'timepoints', help='timepoint analysis, as `roby-log timepoints`',
+        description='Print the timepoints nested per thread and group with their '
+                    'times and durations (as `roby-log timepoints`), or as they '
+                    'appear (--raw), or write them as an HTML flame graph or a CTF '
+                    'trace. See the README for groups opened before the log began.')
+    p.add_argument('log', help='Roby event log file')
+    p.add_argument('--raw', action='store_true',
+                   help='print the timepoints as they appear, with their group path')
+    p.add_argument('--flamegraph', metavar='HTML', help='write a flame graph page')
+    p.add_argument('--ctf', metavar='DIR',
+                   help='write a CTF trace in DIR (for Trace Compass, babeltrace2)')
+    p.set_defaults(run=run)
+
+
+class _Collect:
+    """The log's cycles, stopping at a damaged one (kept for the exit status)."""
+
+    def __init__(self, reader):
+        self.reader, self.error = reader, None
+
+    def __iter__(self):
+        try:
+            yield from self.reader.cycles()
+        except RobyLogError as exc:
+            self.error = exc
+
+
+def run(args):
+    """Run one mode; a damaged log is processed up to its last complete cycle."""
+    cycles = _Collect(LogReader(args.log))
+    timepoints = timepoints_of(cycles)
+    if args.raw:
+        out = sys.stdout
+        for line in raw_lines(timepoints):
+            out.write(line + '\n')
+    else:
+        analysis = Analysis()
+        for tp in timepoints:
+            analysis.feed(tp)
+        analysis.finish()
+        if args.ctf:
+            count = write_trace(analysis, args.ctf, os.path.basename(args.log))
+            print(f'{args.ctf}: {count} events')
+        if args.flamegraph:
+            page = render(analysis.flamegraph(), f'Timepoints of {os.path.basename(args.log)}')
+            try:
+                with open(args.flamegraph, 'w', encoding='utf-8') as io:
+                    io.write(page)
+            except OSError as exc:
+                raise OutputError(f'cannot write the flame graph: {exc.strerror}',
+                                  args.flamegraph) from None
+        if not args.ctf and not args.flamegraph:
+            print(analysis.format())
+    if cycles.error is not None:
+        raise cycles.error
+    return 0

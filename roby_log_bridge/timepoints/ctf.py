@@ -1,0 +1,168 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+The timepoint analysis as a CTF 1.8 trace (Trace Compass, babeltrace2).
+
+Groups become LTTng-UST ``lttng_ust_cyg_profile_fast:func_entry`` /
+``func_exit`` pairs (what Trace Compass's call-stack view reads, with the
+thread as ``vtid`` and ``procname``), timepoints ``roby:timepoint`` events.
+Events come from the analysis, not the raw messages, so entries and exits
+always pair up, including for the groups an analysis closes itself (opened
+before the log, open at its end). The directory holds ``metadata`` and one
+stream file; ``DIR.names`` maps the function addresses to group names in
+``nm`` format, for Trace Compass's symbol provider. Time is in µs.
+"""
+
+import os
+import struct
+import uuid as uuidlib
+
+from .analysis import Group
+from ..errors import OutputError
+
+MAGIC = 0xC1FC1FC1
+EVENT_TIMEPOINT, EVENT_ENTRY, EVENT_EXIT = 0, 1, 2
+
+METADATA = """/* CTF 1.8 */
+
+typealias integer { size = 8; align = 8; signed = false; } := uint8_t;
+typealias integer { size = 32; align = 8; signed = false; } := uint32_t;
+typealias integer { size = 64; align = 8; signed = false; } := uint64_t;
+
+trace {
+\tmajor = 1;
+\tminor = 8;
+\tuuid = "%(uuid)s";
+\tbyte_order = le;
+\tpacket.header := struct {
+\t\tuint32_t magic;
+\t\tuint8_t uuid[16];
+\t\tuint32_t stream_id;
+\t};
+};
+
+env {
+\tdomain = "ust";
+\ttracer_name = "lttng-ust";
+\ttracer_major = 2;
+\ttracer_minor = 13;
+\tprocname = "roby";
+\troby_log = "%(log)s";
+};
+
+clock {
+\tname = "roby_log";
+\tdescription = "Roby log time, microseconds since offset_s (seconds since the epoch)";
+\tfreq = 1000000;
+\toffset_s = %(offset_s)d;
+\tabsolute = TRUE;
+};
+
+typealias integer { size = 64; align = 8; signed = false; map = clock.roby_log.value; }
+\t:= uint64_clock_t;
+
+stream {
+\tid = 0;
+\tpacket.context := struct {
+\t\tuint64_clock_t timestamp_begin;
+\t\tuint64_clock_t timestamp_end;
+\t\tuint64_t content_size;
+\t\tuint64_t packet_size;
+\t\tuint32_t cpu_id;
+\t};
+\tevent.header := struct {
+\t\tuint32_t id;
+\t\tuint64_clock_t timestamp;
+\t};
+\tevent.context := struct {
+\t\tuint32_t _vtid;
+\t\tstring _procname;
+\t};
+};
+
+event {
+\tname = "roby:timepoint";
+\tid = %(timepoint)d;
+\tstream_id = 0;
+\tfields := struct { string _name; };
+};
+
+event {
+\tname = "lttng_ust_cyg_profile_fast:func_entry";
+\tid = %(entry)d;
+\tstream_id = 0;
+\tfields := struct { uint64_t _addr; string _name; };
+};
+
+event {
+\tname = "lttng_ust_cyg_profile_fast:func_exit";
+\tid = %(exit)d;
+\tstream_id = 0;
+\tfields := struct { uint64_t _addr; string _name; };
+};
+"""
+
+
+def _cstring(text):
+    return text.encode('utf-8', 'replace').replace(b'\0', b' ') + b'\0'
+
+
+def trace_events(analysis):
+    """Return ``[(time µs, event id, vtid, thread name, name)]``, sorted by time."""
+    events = []
+    for number, (tid, root) in enumerate(analysis.roots.items()):
+        vtid = getattr(tid, 'id', None)
+        vtid = vtid if isinstance(vtid, int) and 0 <= vtid < 2 ** 32 else number + 1
+        thread = analysis.thread_names.get(tid)
+        thread = '' if thread is None else str(thread)
+        _walk(root, vtid, thread, events)
+    events.sort(key=lambda e: e[0])   # stable: a thread's own order is kept
+    return events
+
+
+def _walk(group, vtid, thread, events):
+    for item in group.items:
+        if isinstance(item, Group):
+            name = str(item.name)
+            events.append((item.start_time, EVENT_ENTRY, vtid, thread, name))
+            _walk(item, vtid, thread, events)
+            events.append((item.end_time, EVENT_EXIT, vtid, thread, name))
+        else:
+            events.append((item.time, EVENT_TIMEPOINT, vtid, thread, str(item.name)))
+
+
+def write_trace(analysis, directory, log_name=''):
+    """Write the trace in ``directory`` (created) and ``directory.names``."""
+    events = trace_events(analysis)
+    offset_s = events[0][0] // 1_000_000 if events else 0
+    base = offset_s * 1_000_000
+    addresses = {}
+    body = bytearray()
+    for time, event_id, vtid, thread, name in events:
+        body += struct.pack('<IQI', event_id, time - base, vtid) + _cstring(thread)
+        if event_id != EVENT_TIMEPOINT:
+            body += struct.pack('<Q', addresses.setdefault(name, len(addresses) + 1))
+        body += _cstring(name)
+    trace_uuid = uuidlib.uuid4()
+    begin = events[0][0] - base if events else 0
+    end = events[-1][0] - base if events else 0
+    size_bits = (24 + 36 + len(body)) * 8
+    packet = (struct.pack('<I16sI', MAGIC, trace_uuid.bytes, 0)
+              + struct.pack('<QQQQI', begin, end, size_bits, size_bits, 0) + body)
+    metadata = METADATA % {
+        'uuid': trace_uuid, 'offset_s': offset_s,
+        'log': log_name.replace('\\', '\\\\').replace('"', '\\"'),
+        'timepoint': EVENT_TIMEPOINT, 'entry': EVENT_ENTRY, 'exit': EVENT_EXIT}
+    directory = os.path.normpath(directory)
+    try:
+        os.makedirs(directory, exist_ok=True)
+        with open(os.path.join(directory, 'metadata'), 'w') as io:
+            io.write(metadata)
+        with open(os.path.join(directory, 'channel0_0'), 'wb') as io:
+            io.write(packet)
+        with open(directory + '.names', 'w') as io:
+            for name, addr in addresses.items():
+                io.write(f'{addr:016x} T {name}\n')
+    except OSError as exc:
+        raise OutputError(f'cannot write the CTF trace: {exc.strerror}', directory) from None
+    return len(events)

@@ -1,0 +1,33 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""``roby-log timepoints --raw``: every timepoint as it comes, with its group path."""
+
+import time
+
+from .source import ruby_to_s
+
+
+def format_time(usec_since_epoch):
+    """``Roby.format_time``: local ``HH:MM:SS`` and the milliseconds, cut."""
+    sec, usec = divmod(usec_since_epoch, 1_000_000)
+    return time.strftime('%H:%M:%S', time.localtime(sec)) + f'.{usec // 1000:03d}'
+
+
+def raw_lines(timepoints):
+    """
+    Yield one line per timepoint, as Roby prints them.
+
+    Roby keeps a path per thread that starts as ``[thread name]``; a group
+    start pushes its name, an end pops one (even the thread name, when the
+    end closes a group opened before logging began). Faithful to that.
+    """
+    paths = {}
+    for tp in timepoints:
+        path = paths.setdefault(tp.thread_id, [tp.thread_name])
+        if tp.kind == 'end' and path:
+            path.pop()
+        prefix = '/'.join(ruby_to_s(p) for p in path)
+        suffix = {'point': '', 'start': ' {', 'end': ' }'}[tp.kind]
+        yield f'{format_time(tp.time)} {prefix}/{ruby_to_s(tp.name)}{suffix}'
+        if tp.kind == 'start':
+            path.append(tp.name)

@@ -1,0 +1,49 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The timepoint messages of a log, in file order."""
+
+from dataclasses import dataclass
+from typing import Any
+
+from ..droby.v5 import DRobyID
+
+KINDS = {'timepoint': 'point', 'timepoint_group_start': 'start',
+         'timepoint_group_end': 'end'}
+
+
+@dataclass(frozen=True, slots=True)
+class Timepoint:
+    """One timepoint message; ``time`` in integer microseconds since the epoch."""
+
+    kind: str          # 'point', 'start' or 'end'
+    time: int
+    thread_id: Any
+    thread_name: Any
+    name: Any
+
+
+def ruby_to_s(value):
+    """Return what Ruby's ``to_s`` (string interpolation) gives for a decoded value."""
+    if value is None:
+        return ''
+    if isinstance(value, DRobyID):
+        return f'#<DRobyID:{value.id}>'
+    if isinstance(value, bytes):
+        return value.decode('utf-8', 'replace')
+    return str(value)
+
+
+def timepoints_of(cycles):
+    """Yield the Timepoints of decoded cycles; other messages are skipped."""
+    for cycle in cycles:
+        for msg in cycle.messages:
+            kind = KINDS.get(msg.name)
+            if kind is None:
+                continue
+            args = list(msg.args) + [None] * (3 - len(msg.args))
+            yield Timepoint(kind, msg.sec * 1_000_000 + msg.usec, *args[:3])
+
+
+def read_timepoints(reader):
+    """Yield the Timepoints of an open LogReader (errors end the iteration)."""
+    yield from timepoints_of(reader.cycles())
