@@ -97,7 +97,7 @@ def _quick(d, ndigits, k, k_check):
 
 
 def _exact(x, ndigits, half):
-    """The exact computation: Q = x * 10**ndigits rounded as dtoa does."""
+    """Compute Q = x * 10**ndigits exactly, rounded as dtoa does."""
     scaled = Fraction(x) * 10 ** ndigits
     q = math.floor(scaled)
     rem = scaled - q

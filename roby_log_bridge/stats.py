@@ -89,7 +89,7 @@ def _to_hms(t):
 
 
 def _seconds(delta):
-    """A Time difference as Ruby's ``Time#-`` returns it: nanoseconds over 1e9."""
+    """Convert a Time difference as Ruby's ``Time#-`` does: nanoseconds over 1e9."""
     ns = delta * 1_000_000_000
     if ns.denominator == 1:
         return float(ns.numerator) / 1e9
@@ -99,7 +99,7 @@ def _seconds(delta):
 
 
 def summary_lines(entries):
-    """The three lines before the CSV (``empty log file`` when there is no cycle)."""
+    """Return the three lines before the CSV (``empty log file`` without cycles)."""
     count = len(entries)
     if not count:
         return ['empty log file']
@@ -147,7 +147,7 @@ def csv_row(entry):
 
 
 def as_json(entries):
-    """The report's figures as plain numbers (times in seconds since the epoch)."""
+    """Return the report's figures as plain numbers (times in s since the epoch)."""
     rows = []
     for entry in entries:
         gc = _field(entry, 'gc', entry)
