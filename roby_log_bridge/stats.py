@@ -33,7 +33,7 @@ class CycleInfos:
     """The index entries of a log, and the error that ended them early, if any."""
 
     entries: list
-    error: RobyLogError = None
+    error: RobyLogError | None = None
 
 
 def cycle_infos(path):
@@ -98,87 +98,111 @@ def _seconds(delta):
     return float(delta)
 
 
+@dataclass(frozen=True)
+class Summary:
+    """The figures of the report's first lines; times are exact (Fractions)."""
+
+    cycles: int
+    first: Fraction
+    last: Fraction
+    utime: float
+    stime: float
+    real: float
+    events: tuple
+
+    @property
+    def cpu_use(self):
+        """Return (user + sys) / real, as Roby divides them (0 for a zero span)."""
+        return (self.utime + self.stime) / self.real if self.real else 0.0
+
+
+def summarize(entries):
+    """Return the Summary of a non-empty list of index entries."""
+    last = _start(entries[-1]) + Fraction(_field(entries[-1], 'end', entries[-1]))
+    first = _start(entries[0])
+    return Summary(
+        len(entries), first, last, sum(_field(e, 'utime', e) for e in entries),
+        sum(_field(e, 'stime', e) for e in entries), _seconds(last - first),
+        tuple(_field(e, 'event_count', e) for e in entries))
+
+
 def summary_lines(entries):
     """Return the three lines before the CSV (``empty log file`` without cycles)."""
-    count = len(entries)
-    if not count:
+    if not entries:
         return ['empty log file']
-    first = _start(entries[0])
-    last = _start(entries[-1]) + Fraction(_field(entries[-1], 'end', entries[-1]))
-    utime = sum(_field(e, 'utime', e) for e in entries)
-    stime = sum(_field(e, 'stime', e) for e in entries)
-    real = _seconds(last - first)
-    ratio = (utime + stime) / real if real else 0.0
-    events = [_field(e, 'event_count', e) for e in entries]
-    total = sum(events)
+    s = summarize(entries)
+    total = sum(s.events)
     return [
-        f'{count} cycles between {_to_hms(first)} and {_to_hms(last)}',
-        f'Time: {format_fixed(utime, 2)}s user / {format_fixed(stime, 2)}s sys / '
-        f'{format_fixed(real, 2)}s real ({format_int(ratio * 100)}% CPU use)',
-        f'{total} log events, {total // count} events/cycle '
-        f'(min: {min(events)}, max: {max(events)})',
+        f'{s.cycles} cycles between {_to_hms(s.first)} and {_to_hms(s.last)}',
+        f'Time: {format_fixed(s.utime, 2)}s user / {format_fixed(s.stime, 2)}s sys / '
+        f'{format_fixed(s.real, 2)}s real ({format_int(s.cpu_use * 100)}% CPU use)',
+        f'{total} log events, {total // s.cycles} events/cycle '
+        f'(min: {min(s.events)}, max: {max(s.events)})',
     ]
 
 
+COLUMNS = ('cycle_index', 'log_queue_size', 'plan_task_count', 'plan_event_count',
+           'utime', 'stime', 'dump_time', 'duration', 'total_allocated_objects',
+           'minor_gc_count', 'major_gc_count', 'live_object_count', 'oob_removed',
+           'gc_total_time')
+_FLOAT_COLUMNS = {'utime', 'stime', 'dump_time', 'duration', 'gc_total_time'}
+
+
+def cycle_values(entry):
+    """
+    Return the CSV's values of one cycle, derived as Roby derives them.
+
+    ``actual_start`` is exact (a Fraction); live objects are allocated minus
+    freed; out-of-band GC removed what ``pre_oob_gc`` had not freed yet (0
+    without it); a missing ``gc_total_time`` is 0.
+    """
+    def field(name, info=entry):
+        return _field(info, name, entry)
+    gc = field('gc')
+    oob = _given(entry.get('pre_oob_gc'), gc)
+    allocated, freed = field('total_allocated_objects', gc), field('total_freed_objects', gc)
+    values = {'actual_start': _start(entry) + Fraction(field('actual_start'))}
+    values.update((k, field(k)) for k in COLUMNS[:7])
+    values.update(
+        duration=field('end'), total_allocated_objects=allocated,
+        minor_gc_count=field('minor_gc_count', gc), major_gc_count=field('major_gc_count', gc),
+        live_object_count=allocated - freed,
+        oob_removed=freed - field('total_freed_objects', oob),
+        gc_total_time=_given(entry.get('gc_total_time'), 0))
+    return values
+
+
 def _local_hms_ms(t):
-    """``strftime('%H:%M:%S.%3N')`` of a local Time: cut to the millisecond."""
+    """Format like ``strftime("%H:%M:%S.%3N")`` of a local Time: cut to the ms."""
     sec = math.floor(t)
     ms = math.floor((t - sec) * 1000)
     return time.strftime('%H:%M:%S', time.localtime(sec)) + f'.{ms:03d}'
 
 
 def csv_row(entry):
-    """One cycle's CSV line, with Roby's quirk of a space after the time column."""
-    def field(name, info=entry):
-        return _field(info, name, entry)
-    gc = field('gc')
-    oob = _given(entry.get('pre_oob_gc'), gc)   # no out-of-band GC: nothing removed
-    start = _start(entry) + Fraction(field('actual_start'))
-    ints = [field(k) for k in ('cycle_index', 'log_queue_size', 'plan_task_count',
-                               'plan_event_count')]
-    floats = [field(k) for k in ('utime', 'stime', 'dump_time', 'end')]
-    allocated, freed = field('total_allocated_objects', gc), field('total_freed_objects', gc)
-    gc_ints = [allocated, field('minor_gc_count', gc), field('major_gc_count', gc),
-               allocated - freed, freed - field('total_freed_objects', oob)]
-    columns = ([format_int(v) for v in ints] + [format_fixed(v, 3) for v in floats]
-               + [format_int(v) for v in gc_ints]
-               + [format_fixed(_given(entry.get('gc_total_time'), 0), 3)])
-    return _local_hms_ms(start) + ' ' + ','.join(columns)
+    """Return one cycle's CSV line (Roby puts a space, not a comma, after the time)."""
+    values = cycle_values(entry)
+    columns = [format_fixed(values[k], 3) if k in _FLOAT_COLUMNS else format_int(values[k])
+               for k in COLUMNS]
+    return _local_hms_ms(values['actual_start']) + ' ' + ','.join(columns)
 
 
 def as_json(entries):
     """Return the report's figures as plain numbers (times in s since the epoch)."""
     rows = []
     for entry in entries:
-        gc = _field(entry, 'gc', entry)
-        oob = _given(entry.get('pre_oob_gc'), gc)
-        start = _start(entry)
-        rows.append({
-            'actual_start': float(start + Fraction(_field(entry, 'actual_start', entry))),
-            **{k: _field(entry, k, entry) for k in (
-                'cycle_index', 'log_queue_size', 'plan_task_count', 'plan_event_count',
-                'utime', 'stime', 'dump_time')},
-            'duration': _field(entry, 'end', entry),
-            'total_allocated_objects': gc['total_allocated_objects'],
-            'minor_gc_count': gc['minor_gc_count'], 'major_gc_count': gc['major_gc_count'],
-            'live_object_count': gc['total_allocated_objects'] - gc['total_freed_objects'],
-            'oob_removed': gc['total_freed_objects'] - oob['total_freed_objects'],
-            'gc_total_time': _given(entry.get('gc_total_time'), 0),
-            'event_count': _field(entry, 'event_count', entry),
-        })
+        values = cycle_values(entry)
+        values['actual_start'] = float(values['actual_start'])
+        values['event_count'] = _field(entry, 'event_count', entry)
+        rows.append(values)
     out = {'cycles': len(rows)}
-    if rows:
-        first = _start(entries[0])
-        last = _start(entries[-1]) + Fraction(_field(entries[-1], 'end', entries[-1]))
-        user = sum(r['utime'] for r in rows)
-        system = sum(r['stime'] for r in rows)
-        real = _seconds(last - first)
-        events = [r['event_count'] for r in rows]
+    if entries:
+        s = summarize(entries)
         out.update({
-            'start': float(first), 'end': float(last), 'user_time': user,
-            'sys_time': system, 'real_time': real,
-            'cpu_use': (user + system) / real if real else 0.0,
-            'log_events': sum(events), 'events_per_cycle': {
-                'mean': sum(events) / len(events), 'min': min(events), 'max': max(events)}})
+            'start': float(s.first), 'end': float(s.last), 'user_time': s.utime,
+            'sys_time': s.stime, 'real_time': s.real, 'cpu_use': s.cpu_use,
+            'log_events': sum(s.events), 'events_per_cycle': {
+                'mean': sum(s.events) / s.cycles, 'min': min(s.events),
+                'max': max(s.events)}})
     out['per_cycle'] = rows
     return out

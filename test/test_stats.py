@@ -141,3 +141,23 @@ def test_bad_input_and_usage(tmp_path):
     assert out.returncode == 1 and 'cannot write the CSV' in out.stderr
     assert len(out.stderr.splitlines()) == 1
     assert stats().returncode == 2
+
+
+def test_empty_log_and_missing_timings(tmp_path):
+    """A log without cycles, as Roby; a cycle without its timings is an error at its offset."""
+    log = tmp_path / 'run.log'
+    reader = LogReader(corpus_log('basic'))
+    log.write_bytes(corpus_log('basic').read_bytes()[:reader.data_pos])
+    out = stats(log)
+    assert (out.returncode, out.stdout, out.stderr) == (0, 'empty log file\n', '')
+    shutil.copyfile(corpus_log('basic'), log)
+    index = build_index(LogReader(log))
+    del index.entries[3][next(k for k in index.entries[3] if k == 'gc')]
+    write_index(index, tmp_path / 'run.idx')
+    out = stats(log)
+    assert out.returncode == 1
+    assert out.stderr.splitlines() == [
+        f'roby-log-bridge: error: {log} at byte {index.entries[3]["pos"]}: cycle 3 has no '
+        'gc in its cycle_end timing information']
+    _, csv = roby_output('basic')
+    assert out.stdout.splitlines()[4:] == csv.splitlines()[:3]

@@ -48,12 +48,17 @@ def _report(entries, save):
     if not entries:
         return
     out.write(CSV_HEADER + '\n')   # on stdout even with --save, as Roby does
-    rows = [csv_row(entry) + '\n' for entry in entries]
     if save is None:
-        out.writelines(rows)
+        _rows(entries, out)
         return
     try:
         with open(save, 'w') as io:
-            io.writelines(rows)
+            _rows(entries, io)
     except OSError as exc:
         raise OutputError(f'cannot write the CSV: {exc.strerror}', save) from None
+
+
+def _rows(entries, io):
+    """Write the lines one by one: a bad cycle keeps the lines before it."""
+    for entry in entries:
+        io.write(csv_row(entry) + '\n')
