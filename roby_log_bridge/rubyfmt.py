@@ -44,25 +44,17 @@ def _quick(d, ndigits, k, k_check):
     ilim = ndigits + k + 1
     if not 0 <= ilim <= _QUICK_MAX:
         return None, False
-    ieps = 2
-    j, i = abs(k) >> 4, 0
+    factors = [_BIG_TENS[i] for i in range(len(_BIG_TENS)) if abs(k) >> 4 >> i & 1]
+    ieps = 2 + len(factors)
     if k > 0:
         ds = _TENS[k & 0xf]
-        while j:
-            if j & 1:
-                ieps += 1
-                ds *= _BIG_TENS[i]
-            j >>= 1
-            i += 1
+        for factor in factors:
+            ds *= factor
         d /= ds
     elif k < 0:
         d *= _TENS[-k & 0xf]
-        while j:
-            if j & 1:
-                ieps += 1
-                d *= _BIG_TENS[i]
-            j >>= 1
-            i += 1
+        for factor in factors:
+            d *= factor
     if k_check and d < 1.0 and ilim > 0:
         if ilim - 1 <= 0:
             return None, False
