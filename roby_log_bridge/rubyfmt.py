@@ -9,8 +9,10 @@ its error bound of a half, rounds that "half" to even instead of looking at
 the exact value. So Ruby prints ``'%.3f' % 2.0005`` as ``2.000`` where C
 and Python print ``2.001``. Roby's reports (``roby-log stats``, the
 timepoint analysis) are printed that way; byte-for-byte parity needs the
-same rounding. Written from the algorithm's description in Gay's paper and
-dtoa's documented modes (mode 3: ndigits past the decimal point).
+same rounding. This follows the steps of David Gay's dtoa in mode 3
+(ndigits past the decimal point) as Ruby builds it (missing/dtoa.c, with
+Ruby's ``half`` patch), in Python floats and exact Fractions; the tests
+check it against ruby itself.
 """
 
 import math
