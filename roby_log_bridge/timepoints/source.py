@@ -40,8 +40,12 @@ def timepoints_of(cycles):
             kind = KINDS.get(msg.name)
             if kind is None:
                 continue
-            args = list(msg.args) + [None] * (3 - len(msg.args))
-            yield Timepoint(kind, msg.sec * 1_000_000 + msg.usec, *args[:3])
+            thread_id, thread_name, name = (list(msg.args) + [None] * 3)[:3]
+            try:
+                hash(thread_id)
+            except TypeError:   # a thread is told apart by its id: keep it a key
+                thread_id = ruby_to_s(thread_id)
+            yield Timepoint(kind, msg.sec * 1_000_000 + msg.usec, thread_id, thread_name, name)
 
 
 def read_timepoints(reader):
