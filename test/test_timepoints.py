@@ -255,15 +255,24 @@ def test_ctf_trace_read_by_babeltrace2(tmp_path):
     assert len(names) == len({e[3] for e in entries})
 
 
-@pytest.mark.parametrize('name', SCENARIOS + OTHER_SCENARIOS[:5])
-def test_every_corpus_log(name, tmp_path):
-    """Logs without timepoints give an empty analysis, not an error."""
+@pytest.mark.parametrize('name', SCENARIOS)
+def test_every_corpus_log(name):
+    """Only the timepoints log has timepoints; the others give Roby's empty line."""
     out = timepoints(corpus_log(name))
     assert out.returncode == 0, out.stderr
     raw = timepoints(corpus_log(name), '--raw')
     count = sum(1 for cycle in LogReader(corpus_log(name)).cycles()
                 for m in cycle.messages if m.name in NAMES)
     assert (raw.returncode, len(raw.stdout.splitlines())) == (0, count)
+    assert (count > 0) == (name == 'timepoints')
+    if not count:
+        assert out.stdout == '\n'   # Roby: `puts analyzer.format` of nothing
+
+
+def test_other_corpora_have_no_timepoints():
+    for name in OTHER_SCENARIOS:
+        tps = list(read_timepoints(LogReader(corpus_log(name))))
+        assert (tps, analysis(tps).format(), analysis(tps).flamegraph()) == ([], '', [])
 
 
 def test_damaged_log_and_usage(tmp_path):
