@@ -18,6 +18,7 @@ import struct
 import uuid as uuidlib
 
 from .analysis import Group
+from .source import ruby_to_s
 from ..errors import OutputError
 
 MAGIC = 0xC1FC1FC1
@@ -113,8 +114,7 @@ def trace_events(analysis):
     for number, (tid, root) in enumerate(analysis.roots.items()):
         vtid = getattr(tid, 'id', None)
         vtid = vtid if isinstance(vtid, int) and 0 <= vtid < 2 ** 32 else number + 1
-        thread = analysis.thread_names.get(tid)
-        thread = '' if thread is None else str(thread)
+        thread = ruby_to_s(analysis.thread_names.get(tid))
         _walk(root, vtid, thread, events)
     events.sort(key=lambda e: e[0])   # stable: a thread's own order is kept
     return events
@@ -123,12 +123,12 @@ def trace_events(analysis):
 def _walk(group, vtid, thread, events):
     for item in group.items:
         if isinstance(item, Group):
-            name = str(item.name)
+            name = ruby_to_s(item.name)
             events.append((item.start_time, EVENT_ENTRY, vtid, thread, name))
             _walk(item, vtid, thread, events)
             events.append((item.end_time, EVENT_EXIT, vtid, thread, name))
         else:
-            events.append((item.time, EVENT_TIMEPOINT, vtid, thread, str(item.name)))
+            events.append((item.time, EVENT_TIMEPOINT, vtid, thread, ruby_to_s(item.name)))
 
 
 def write_trace(analysis, directory, log_name=''):
