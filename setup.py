@@ -22,7 +22,7 @@ setup(
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'msg_defs'])
     + [f'{PACKAGE}.msg_defs'],
     package_dir={f'{PACKAGE}.msg_defs': 'msg_defs'},
-    package_data={PACKAGE: ['samples/*.log', 'samples/*.idx'],
+    package_data={PACKAGE: ['samples/*.log', 'samples/*.idx', 'timeline/page.*'],
                   f'{PACKAGE}.msg_defs': ['*.json']},
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),

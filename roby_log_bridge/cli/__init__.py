@@ -11,9 +11,9 @@ import argparse
 import sys
 
 from ..errors import RobyLogError
-from . import convert, decode, echo, index, info, replay, tail
+from . import convert, decode, echo, index, info, replay, tail, timeline
 
-COMMANDS = (info, decode, echo, convert, index, replay, tail)
+COMMANDS = (info, decode, echo, convert, index, replay, tail, timeline)
 
 
 def build_parser():

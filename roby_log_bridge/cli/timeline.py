@@ -1,0 +1,55 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""``roby-log-bridge timeline``: the plan over time, as ``roby-log display`` shows it."""
+
+import os
+import sys
+
+from ..timeline import read_timeline, select
+from ..timeline.html import render_html
+from ..timeline.output import check_output, write_atomically
+from ..timeline.svg import render_svg
+
+RENDERERS = {'.html': render_html, '.htm': render_html, '.svg': render_svg}
+
+
+def add_parser(subparsers):
+    """Register the sub-command."""
+    p = subparsers.add_parser(
+        'timeline', help='write the plan over time as an HTML page or an SVG picture',
+        description='Write the chronicle of the plan of a Roby log: one row per task, a bar '
+                    'from its start to its stop coloured by its terminal state, its events '
+                    'and the exceptions where they happened. OUT.html is an interactive page '
+                    '(zoom, pan, filter by model) that needs no network; OUT.svg a static '
+                    'picture. Damaged input: the timeline of every complete cycle, exit 1.')
+    p.add_argument('log', metavar='LOG', help='Roby event log file')
+    p.add_argument('-o', '--output', required=True, metavar='OUT',
+                   help='output file: .html (or .htm) or .svg')
+    p.add_argument('--start', type=float, metavar='S',
+                   help='show nothing earlier than S seconds after the log start')
+    p.add_argument('--end', type=float, metavar='S',
+                   help='show nothing later than S seconds after the log start')
+    p.add_argument('--overwrite', action='store_true', help='replace an existing output')
+    p.set_defaults(run=run, parser=p)
+
+
+def run(args):
+    """Read the log, render, write; return the exit status."""
+    render = RENDERERS.get(os.path.splitext(args.output)[1].lower())
+    if render is None:
+        args.parser.error(f'{args.output}: the output must end in .html, .htm or .svg')
+    if args.start is not None and args.end is not None and args.end < args.start:
+        args.parser.error('--end is before --start')
+    check_output(args.output, args.overwrite, [args.log])
+    timeline = read_timeline(args.log)
+    shown = select(timeline, args.start, args.end)
+    write_atomically(args.output, render(shown), args.overwrite, [args.log])
+    print(f'{args.output}: {len(shown.tasks)} tasks, '
+          f'{sum(len(r.events) for r in shown.tasks)} events, {len(shown.errors)} '
+          f'exceptions, {shown.end - shown.start:.3f} s of log '
+          f'({os.path.getsize(args.output):,} bytes)')
+    if timeline.error is not None:
+        print(f'roby-log-bridge: error: {timeline.error}; the timeline shows the '
+              f'{timeline.cycles} complete cycles before it', file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,169 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+A Timeline as one static SVG picture, for reports: every task a row.
+
+Each row is a ``<g class="task">`` with the task's id, model and state as
+data attributes and its model, arguments and times in a ``<title>`` (the
+hover text of SVG viewers). Events of a row are one path, to keep long logs
+small.
+"""
+
+import datetime
+import math
+from xml.sax.saxutils import escape, quoteattr
+
+from .style import EVENT_COLOUR, LIFELINE_COLOUR, MODE_STYLE, nice_step, STATE_STYLE
+
+WIDTH = 1200
+LABEL_W = 300
+ROW_H = 16
+HEAD_H = 46
+AXIS_H = 30
+
+
+def _clock(origin_ns, t, step):
+    when = datetime.datetime.fromtimestamp(origin_ns / 1e9 + t, datetime.timezone.utc)
+    text = when.strftime('%H:%M:%S')
+    digits = 3 if step >= 1e-3 else 6   # ticks are log times: not round clock times
+    return text + f'.{when.microsecond:06d}'[:digits + 1]
+
+
+def _mark(mode, x, y):
+    """Return the SVG shape of an exception mark (the page draws the same shapes)."""
+    colour = MODE_STYLE[mode][0]
+    s = 5
+    if mode == 'handled':
+        return f'<circle cx="{x:.1f}" cy="{y:.1f}" r="{s - 1}" fill="{colour}" stroke="#000"/>'
+    if mode == 'nonfatal':
+        d = f'M{x:.1f} {y - s:.1f}l{s} {2 * s - 1}h{-2 * s}z'
+    else:
+        d = f'M{x:.1f} {y - s:.1f}l{s} {s}l{-s} {s}l{-s} {-s}z'
+    fill = 'none' if mode == 'emit_failed' else colour
+    return f'<path d="{d}" fill="{fill}" stroke="#000"/>'
+
+
+def _when(t):
+    return '-' if t is None else f'+{t:.6f} s'
+
+
+def _task_title(row):
+    role = [name for name, on in (('mission', row.mission_ever),
+                                  ('permanent', row.permanent_ever),
+                                  ('quarantined', row.quarantined)) if on]
+    head = f'{row.model} #{row.id}' + (f" ({', '.join(role)})" if role else '')
+    return (f'{head}\narguments: {row.arguments or "-"}\nstate: {row.state}\n'
+            f'added {_when(row.added)}, started {_when(row.start)}, '
+            f'stopped {_when(row.stop)}, finalized {_when(row.finalized)}')
+
+
+def render_svg(timeline, width=WIDTH):
+    """Return the SVG text of a timeline."""
+    t0, t1 = timeline.start, max(timeline.end, timeline.start + 1e-3)
+    margin = (t1 - t0) * 0.02
+    t0, t1 = t0 - margin, t1 + margin
+    plot_w = width - LABEL_W - 10
+    top = HEAD_H + AXIS_H
+    height = top + ROW_H * len(timeline.tasks) + 10
+
+    def x_of(t):
+        return LABEL_W + (t - t0) / (t1 - t0) * plot_w
+
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
+           f'viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="11">',
+           f'<title>{escape(timeline.name)}: timeline</title>',
+           f'<rect width="{width}" height="{height}" fill="#fff"/>',
+           f'<text x="6" y="16" font-size="14" font-weight="bold">{escape(timeline.name)}'
+           f'</text><text x="{LABEL_W}" y="16">{len(timeline.tasks)} tasks, '
+           f'{sum(len(r.events) for r in timeline.tasks)} events, '
+           f'{len(timeline.errors)} exceptions; log start '
+           f'{escape(_clock(timeline.origin_ns, 0, 1e-3))} UTC</text>']
+    out.extend(_legend())
+    out.extend(_axis(timeline, t0, t1, x_of, height))
+    shown = {row.id for row in timeline.tasks}
+    error_rows = {}
+    for e in timeline.errors:   # on the row of their task, else above the rows
+        error_rows.setdefault(e.task if e.task in shown else None, []).append(e)
+    for i, row in enumerate(timeline.tasks):
+        out.extend(_row(row, top + i * ROW_H, x_of, timeline.end, error_rows.get(row.id, ())))
+    for e in error_rows.get(None, ()):
+        out.append(f'<g class="error" data-mode="{e.mode}"><title>'
+                   f'{escape(_error_title(e))}</title>{_mark(e.mode, x_of(e.time), top - 6)}</g>')
+    out.append('</svg>\n')
+    return '\n'.join(out)
+
+
+def _legend():
+    out = []
+    x = 6
+    for state, (colour, text) in STATE_STYLE.items():
+        out.append(f'<rect x="{x}" y="26" width="12" height="9" fill="{colour}" '
+                   f'stroke="#0006"/><text x="{x + 15}" y="35">{escape(text)}</text>')
+        x += 24 + 6 * len(text)
+    for mode, (_, text) in MODE_STYLE.items():
+        out.append(f'{_mark(mode, x + 6, 31)}<text x="{x + 15}" y="35">{escape(text)}</text>')
+        x += 24 + 6 * len(text)
+    return out
+
+
+def _axis(timeline, t0, t1, x_of, height):
+    step = nice_step(t1 - t0, (WIDTH - LABEL_W) / 110)
+    out = [f'<g class="axis" stroke="#ccc"><line x1="{LABEL_W}" y1="{HEAD_H + AXIS_H}" '
+           f'x2="{WIDTH}" y2="{HEAD_H + AXIS_H}"/>']
+    k = math.ceil(t0 / step)
+    digits = 0 if step >= 1 else min(6, len(f'{step:.6f}'.rstrip('0').split('.')[1]))
+    while k * step <= t1:
+        t = k * step
+        x = x_of(t)
+        out.append(f'<line x1="{x:.1f}" y1="{HEAD_H + AXIS_H - 6}" x2="{x:.1f}" '
+                   f'y2="{height}" stroke-dasharray="2 4"/>'
+                   f'<text x="{x + 3:.1f}" y="{HEAD_H + 10}" stroke="none" fill="#333">'
+                   f'+{t:.{digits}f} s</text><text x="{x + 3:.1f}" y="{HEAD_H + 22}" '
+                   f'stroke="none" fill="#333">{_clock(timeline.origin_ns, t, step)}</text>')
+        k += 1
+    out.append('</g>')
+    return out
+
+
+def _error_title(e):
+    involved = f"\ninvolved tasks: {', '.join(map(str, e.involved))}" if e.involved else ''
+    return f'{e.mode}: {e.exception_class}\n{e.message}\nat {_when(e.time)}{involved}'
+
+
+def _row(row, y, x_of, log_end, errors):
+    mid = y + ROW_H / 2
+    end = row.finalized if row.finalized is not None else log_end
+    colour = STATE_STYLE[row.state][0]
+    label = ('[M] ' if row.mission_ever else '') + ('[P] ' if row.permanent_ever else '')
+    weight = ' font-weight="bold"' if row.mission_ever else ''
+    out = [f'<g class="task" data-id="{row.id}" data-model={quoteattr(row.model)} '
+           f'data-state="{row.state}" data-mission="{str(row.mission_ever).lower()}" '
+           f'data-permanent="{str(row.permanent_ever).lower()}">'
+           f'<title>{escape(_task_title(row))}</title>',
+           f'<text x="6" y="{mid + 4:.1f}"{weight}>{escape(label + row.model)} '
+           f'<tspan fill="#777">#{row.id}</tspan></text>',
+           f'<line x1="{x_of(row.added):.1f}" y1="{mid:.1f}" x2="{x_of(end):.1f}" '
+           f'y2="{mid:.1f}" stroke="{LIFELINE_COLOUR}"/>']
+    if row.start is not None:
+        x0 = x_of(row.start)
+        x1 = max(x_of(row.stop if row.stop is not None else end), x0 + 2)
+        outline = ' stroke="#1a237e" stroke-width="2"' if row.mission_ever else \
+            ' stroke="#00838f" stroke-width="2" stroke-dasharray="4 2"' \
+            if row.permanent_ever else ''
+        out.append(f'<rect class="bar" x="{x0:.1f}" y="{y + 3}" width="{x1 - x0:.1f}" '
+                   f'height="{ROW_H - 6}" fill="{colour}"{outline}/>')
+    elif row.stop is not None:
+        x = x_of(row.stop)
+        out.append(f'<path d="M{x - 4:.1f} {y + 3}l8 {ROW_H - 6}m0 {6 - ROW_H}l-8 {ROW_H - 6}" '
+                   f'stroke="{colour}" stroke-width="3"/>')
+    if row.events:
+        ticks = ''.join(f'M{x_of(t):.1f} {y + 1}v{ROW_H - 2}' for t, _ in row.events)
+        out.append(f'<path class="events" d="{ticks}" stroke="{EVENT_COLOUR}" '
+                   f'stroke-width="1.5"><title>'
+                   + escape(', '.join(f'{s} {_when(t)}' for t, s in row.events))
+                   + '</title></path>')
+    for e in errors:
+        out.append(f'<g class="error" data-mode="{e.mode}"><title>'
+                   f'{escape(_error_title(e))}</title>{_mark(e.mode, x_of(e.time), mid)}</g>')
+    out.append('</g>')
+    return out
