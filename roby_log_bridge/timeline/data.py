@@ -24,8 +24,8 @@ from ..plan.model import ErrorReport, Fired, TaskUpdate
 
 TERMINAL = ('success', 'failed', 'finished', 'failed_to_start')
 STATES = ('success', 'failed', 'finished', 'failed_to_start', 'running', 'pending')
-MODES = ('fatal', 'nonfatal', 'handled', 'emit_failed', 'failed_to_start')
-ARGUMENTS_MAX = 400   # characters of a task's arguments text: hover text, not a dump
+MODES = ('fatal', 'nonfatal', 'handled', 'free_event', 'emit_failed', 'failed_to_start')
+VALUE_MAX = 120   # characters of one argument's value: hover text, not a dump
 
 
 @dataclass(slots=True)
@@ -208,10 +208,12 @@ def select(timeline, start=None, end=None):
 
 def arguments_text(value):
     """Return a task's arguments (their canonical JSON) as short readable text."""
-    text = value_text(value)
-    if text.startswith('{') and text.endswith('}'):
-        text = text[1:-1]
-    return text if len(text) <= ARGUMENTS_MAX else text[:ARGUMENTS_MAX - 1] + '…'
+    pairs = value.get('_hash', []) if isinstance(value, dict) else []
+    return ', '.join(_pair_text(k, v) for k, v in pairs)
+
+
+def _short(text):
+    return text if len(text) <= VALUE_MAX else text[:VALUE_MAX - 1] + '…'
 
 
 _FLOATS = {'nan': 'NaN', 'inf': 'Infinity', '-inf': '-Infinity', '-0.0': '-0.0'}
@@ -242,10 +244,16 @@ def value_text(v):
             return f"{v.get('model')}#{v['_task']}"
         if '_default_argument' in v:
             return f"default({value_text(v['_default_argument'])})"
+        if '_module' in v:
+            return str(v['_module'])
+        if '_object' in v or '_struct' in v:
+            name = (v.get('ivars') or {}).get('@name') or (v.get('members') or {}).get('name')
+            name = f' {value_text(name)}' if name is not None else ''
+            return f"#<{v.get('_object') or v.get('_struct')}{name}>"
     return json.dumps(v, ensure_ascii=False, separators=(',', ':'))
 
 
 def _pair_text(key, value):
     if isinstance(key, dict) and '_sym' in key and len(key) == 1:
-        return f"{key['_sym']}: {value_text(value)}"
-    return f'{value_text(key)} => {value_text(value)}'
+        return f"{key['_sym']}: {_short(value_text(value))}"
+    return f'{_short(value_text(key))} => {_short(value_text(value))}'

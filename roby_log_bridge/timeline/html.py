@@ -13,7 +13,7 @@ import json
 import re
 
 from .data import MODES, STATES
-from .style import EVENT_COLOUR, LIFELINE_COLOUR, MODE_STYLE, STATE_STYLE
+from .style import EVENT_COLOUR, LIFELINE_COLOUR, MODE_STYLE, OTHER_MODE, STATE_STYLE
 
 
 def _us(t):
@@ -37,7 +37,8 @@ def page_data(timeline):
     """Return the JSON-ready data of the page."""
     models, symbols, classes = _Interner(), _Interner(), _Interner()
     state_index = {s: i for i, s in enumerate(STATES)}
-    mode_index = {m: i for i, m in enumerate(MODES)}
+    modes = list(MODES) + sorted({e.mode for e in timeline.errors} - set(MODES))
+    mode_index = {m: i for i, m in enumerate(modes)}
     tasks = {k: [] for k in ('id', 'model', 'args', 'added', 'start', 'stop', 'gone',
                              'state', 'flags')}
     events = {'task': [], 't': [], 'sym': []}
@@ -70,11 +71,11 @@ def page_data(timeline):
         'name': timeline.name, 'origin': timeline.origin_ns / 1e9,
         'start': timeline.start, 'end': timeline.end, 'cycles': timeline.cycles,
         'error': str(timeline.error) if timeline.error is not None else None,
-        'states': list(STATES), 'modes': list(MODES),
+        'states': list(STATES), 'modes': modes,
         'stateColour': {s: c for s, (c, _) in STATE_STYLE.items()},
         'stateText': {s: t for s, (_, t) in STATE_STYLE.items()},
-        'modeColour': {m: c for m, (c, _) in MODE_STYLE.items()},
-        'modeText': {m: t for m, (_, t) in MODE_STYLE.items()},
+        'modeColour': {m: MODE_STYLE.get(m, OTHER_MODE)[0] for m in modes},
+        'modeText': {m: MODE_STYLE.get(m, (None, m))[1] for m in modes},
         'eventColour': EVENT_COLOUR, 'lifeline': LIFELINE_COLOUR,
         'models': models.names(), 'symbols': symbols.names(), 'classes': classes.names(),
         'tasks': tasks, 'events': events, 'errors': errors,

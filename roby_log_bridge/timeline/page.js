@@ -52,6 +52,7 @@
       if (modelOk[T.model[i]] && shownState.has(D.states[T.state[i]])) keep.push(i);
     }
     visible = Int32Array.from(keep);
+    alive = null;
     $('spacer').style.height = (visible.length * ROW_H) + 'px';
     $('count').textContent = `${visible.length} of ${N} tasks, ${E.t.length} events, ` +
       `${R.t.length} exceptions`;
@@ -59,9 +60,10 @@
   }
 
   // -- geometry -----------------------------------------------------------
-  const plot = $('plot'), axis = $('axis');
+  const plot = $('plot'), axis = $('axis'), overview = $('overview');
   const ctx = plot.getContext('2d'), actx = axis.getContext('2d');
-  let W = 1, H = 1, AW = 1, AH = 1;
+  const octx = overview.getContext('2d');
+  let W = 1, H = 1, AW = 1, AH = 1, OW = 1, OH = 1, alive = null;
   function fit(canvas, c) {
     const dpr = window.devicePixelRatio || 1, box = canvas.getBoundingClientRect();
     canvas.width = Math.max(1, Math.round(box.width * dpr));
@@ -72,6 +74,8 @@
   function resize() {
     [W, H] = fit(plot, ctx);
     [AW, AH] = fit(axis, actx);
+    [OW, OH] = fit(overview, octx);
+    alive = null;
     redraw();
   }
   const xOf = (t) => (t - view.t0) / (view.t1 - view.t0) * W;
@@ -90,6 +94,80 @@
     const last = Math.min(visible.length, Math.ceil((view.top + H) / ROW_H));
     for (let i = first; i < last; i++) drawRow(visible[i], i * ROW_H - view.top, i);
     drawLabels(first, last);
+    drawOverview(first, last);
+  }
+  // the whole log at a glance: tasks in the plan over time (of the rows kept by
+  // the filter), fatal exceptions, the span in view and the life of the rows in view
+  const WHOLE0 = D.start - MARGIN, WHOLE = D.end - D.start + 2 * MARGIN;
+  const oxOf = (t) => (t - WHOLE0) / WHOLE * OW;
+  const endOf = (r) => (isNaN(gone[r]) ? D.end : gone[r]);
+  function drawOverview(first, last) {
+    const n = Math.max(1, Math.ceil(OW));
+    if (!alive) {
+      const diff = new Float64Array(n + 1);
+      for (const r of visible) {
+        diff[Math.max(0, Math.floor(oxOf(added[r])))]++;
+        diff[Math.min(n, Math.floor(oxOf(endOf(r))) + 1)]--;
+      }
+      alive = new Float64Array(n);
+      let sum = 0;
+      for (let x = 0; x < n; x++) { sum += diff[x]; alive[x] = sum; }
+    }
+    const peak = Math.max(1, ...alive);
+    octx.clearRect(0, 0, OW, OH);
+    octx.fillStyle = '#90a4ae';
+    for (let x = 0; x < n; x++) {
+      const h = alive[x] / peak * (OH - 6);
+      octx.fillRect(x, OH - 5 - h, 1, h);
+    }
+    octx.fillStyle = D.modeColour.fatal;
+    for (let e = 0; e < R.t.length; e++) {
+      if (D.modes[R.mode[e]] === 'fatal' && shownMode.has('fatal')) {
+        octx.fillRect(oxOf(erT[e]) - 0.5, 0, 1, 5);
+      }
+    }
+    if (last > first) {
+      let a = Infinity, b = -Infinity;
+      for (let i = first; i < last; i++) {
+        a = Math.min(a, added[visible[i]]);
+        b = Math.max(b, endOf(visible[i]));
+      }
+      octx.fillStyle = '#1a237e';
+      octx.fillRect(oxOf(a), OH - 4, Math.max(2, oxOf(b) - oxOf(a)), 4);
+    }
+    octx.strokeStyle = '#1565c0'; octx.fillStyle = '#1565c022'; octx.lineWidth = 1;
+    const x0 = oxOf(view.t0), x1 = oxOf(view.t1);
+    octx.fillRect(x0, 0, Math.max(1, x1 - x0), OH);
+    octx.strokeRect(x0 + 0.5, 0.5, Math.max(1, x1 - x0 - 1), OH - 1);
+    octx.font = '10px sans-serif';
+    const label = `at most ${peak} tasks in the plan`;
+    octx.fillStyle = '#fffc'; octx.fillRect(2, 1, octx.measureText(label).width + 4, 11);
+    octx.fillStyle = '#333'; octx.fillText(label, 4, 10);
+  }
+  // go to a time: the time view centred on it, the first row added then on top
+  function goTo(t) {
+    const span = view.t1 - view.t0;
+    view.t0 = t - span / 2; view.t1 = t + span / 2;
+    let lo = 0, hi = visible.length;
+    while (lo < hi) {
+      const mid = (lo + hi) >> 1;
+      if (added[visible[mid]] < t) lo = mid + 1; else hi = mid;
+    }
+    scrollTo(lo * ROW_H);
+  }
+  // zoom to the life of the rows in view
+  function fitRows() {
+    const first = Math.floor(view.top / ROW_H);
+    const last = Math.min(visible.length, Math.ceil((view.top + H) / ROW_H));
+    if (last <= first) return;
+    let a = Infinity, b = -Infinity;
+    for (let i = first; i < last; i++) {
+      a = Math.min(a, added[visible[i]]);
+      b = Math.max(b, endOf(visible[i]));
+    }
+    const pad = Math.max(b - a, 1e-3) * 0.02;
+    view.t0 = a - pad; view.t1 = b + pad;
+    redraw();
   }
   function drawRow(r, y, i) {
     if (i % 2) { ctx.fillStyle = '#f5f5f5'; ctx.fillRect(0, y, W, ROW_H); }
@@ -307,6 +385,8 @@
     plot.classList.add('drag');
   });
   axis.addEventListener('mousedown', (ev) => { brush = { a: ev.offsetX, b: ev.offsetX }; });
+  let obrush = null;
+  overview.addEventListener('mousedown', (ev) => { obrush = { a: ev.offsetX, b: ev.offsetX }; });
   window.addEventListener('mousemove', (ev) => {
     if (drag) {
       pan(drag.x - ev.clientX);
@@ -315,6 +395,8 @@
     } else if (brush) {
       brush.b = ev.clientX - axis.getBoundingClientRect().left;
       redraw();
+    } else if (obrush) {
+      obrush.b = ev.clientX - overview.getBoundingClientRect().left;
     }
   });
   window.addEventListener('mouseup', () => {
@@ -323,7 +405,12 @@
       const span = view.t1 - view.t0;
       [view.t0, view.t1] = [view.t0 + a * span, view.t0 + b * span];
     }
-    drag = brush = null;
+    if (obrush) {
+      const a = Math.min(obrush.a, obrush.b), b = Math.max(obrush.a, obrush.b);
+      const tOfO = (x) => WHOLE0 + x / OW * WHOLE;
+      if (b - a > 4) { view.t0 = tOfO(a); view.t1 = tOfO(b); } else { goTo(tOfO(a)); }
+    }
+    drag = brush = obrush = null;
     plot.classList.remove('drag');
     redraw();
   });
@@ -335,9 +422,10 @@
   $('zoomin').onclick = () => zoom(0.5);
   $('zoomout').onclick = () => zoom(2);
   $('reset').onclick = reset;
+  $('fit').onclick = fitRows;
   window.addEventListener('keydown', (ev) => {
     if (ev.target.tagName === 'INPUT') return;
-    const keys = { '+': () => zoom(0.5), '=': () => zoom(0.5), '-': () => zoom(2), '0': reset,
+    const keys = { '+': () => zoom(0.5), '=': () => zoom(0.5), '-': () => zoom(2), '0': reset, f: fitRows,
       ArrowLeft: () => pan(-W / 10), ArrowRight: () => pan(W / 10),
       PageDown: () => scrollTo(view.top + H), PageUp: () => scrollTo(view.top - H) };
     if (keys[ev.key]) { ev.preventDefault(); keys[ev.key](); }
@@ -364,8 +452,8 @@
     nonfatal: (c) => `<path d="M7 0L13 11H1Z" fill="${c}" stroke="#000"/>`,
     handled: (c) => `<circle cx="7" cy="6" r="5" fill="${c}" stroke="#000"/>`,
     emit_failed: () => '<path d="M7 0L13 6L7 12L1 6Z" fill="none" stroke="#000"/>',
-    failed_to_start: (c) => `<path d="M7 0L13 6L7 12L1 6Z" fill="${c}" stroke="#000"/>`,
   };
+  const shape = (m) => (SHAPES[m] || SHAPES.fatal);   // other modes: a filled diamond
   function legendItem(key, text, icon, set) {
     const s = document.createElement('span');
     s.innerHTML = `<svg viewBox="0 0 14 12">${icon}</svg>${escape(text)}`;
@@ -381,7 +469,7 @@
   for (const s of D.states) {
     legendItem(s, D.stateText[s], SHAPES.state(D.stateColour[s]), shownState);
   }
-  for (const m of D.modes) legendItem(m, D.modeText[m], SHAPES[m](D.modeColour[m]), shownMode);
+  for (const m of D.modes) legendItem(m, D.modeText[m], shape(m)(D.modeColour[m]), shownMode);
 
   window.addEventListener('resize', resize);
   resize();

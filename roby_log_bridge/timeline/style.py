@@ -16,9 +16,11 @@ MODE_STYLE = {
     'fatal': ('#b71c1c', 'fatal exception'),
     'nonfatal': ('#ff6f00', 'nonfatal exception'),
     'handled': ('#2e7d32', 'handled exception'),
+    'free_event': ('#795548', 'free event exception'),
     'emit_failed': ('#6a1b9a', 'emission failed'),
     'failed_to_start': ('#6a1b9a', 'start failed'),
 }
+OTHER_MODE = ('#616161', 'other exception')   # a mode this module does not know
 EVENT_COLOUR = '#212121'
 LIFELINE_COLOUR = '#9e9e9e'
 

@@ -13,7 +13,9 @@ import datetime
 import math
 from xml.sax.saxutils import escape, quoteattr
 
-from .style import EVENT_COLOUR, LIFELINE_COLOUR, MODE_STYLE, nice_step, STATE_STYLE
+from .style import (
+    EVENT_COLOUR, LIFELINE_COLOUR, MODE_STYLE, nice_step, OTHER_MODE, STATE_STYLE,
+)
 
 WIDTH = 1200
 LABEL_W = 300
@@ -31,7 +33,7 @@ def _clock(origin_ns, t, step):
 
 def _mark(mode, x, y):
     """Return the SVG shape of an exception mark (the page draws the same shapes)."""
-    colour = MODE_STYLE[mode][0]
+    colour = MODE_STYLE.get(mode, OTHER_MODE)[0]
     s = 5
     if mode == 'handled':
         return f'<circle cx="{x:.1f}" cy="{y:.1f}" r="{s - 1}" fill="{colour}" stroke="#000"/>'

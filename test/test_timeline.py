@@ -1,0 +1,252 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""``roby-log-bridge timeline``: the plan over time, checked in a real browser."""
+
+import json
+import shutil
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from browser import Browser, chromium_path
+from conftest import corpus_log, DATA, OTHER_SCENARIOS, SCENARIOS
+from mapped import cli
+from roby_log_bridge.timeline import read_timeline, select
+from roby_log_bridge.timeline.svg import render_svg
+
+SVG = '{http://www.w3.org/2000/svg}'
+ROWS_JS = ('[...document.querySelectorAll("#labels .row")].map(e => [+e.dataset.id, '
+           'e.dataset.model, e.dataset.state, e.dataset.mission === "true", '
+           'e.dataset.permanent === "true", e.title])')
+
+
+def expected(name):
+    return json.loads((DATA / name / 'expected.json').read_text())
+
+
+def final_tasks(name):
+    """Return {id: (model, state, mission_ever, permanent_ever)} of expected.json."""
+    return {t['id']: (t['model'], t['state'], t['mission_ever'], t['permanent_ever'])
+            for t in expected(name)['final_tasks']}
+
+
+def error_count(exp):
+    return len(exp['exceptions']) + len(exp['emit_failed']) + len(exp['failed_to_start'])
+
+
+@pytest.fixture(scope='module')
+def chromium():
+    """Debian's chromium (installed by scripts/setup.sh)."""
+    if chromium_path() is None:
+        pytest.fail('chromium is required: it is the browser of the timeline tests '
+                    '(apt-get install chromium)')
+
+
+@pytest.mark.parametrize('name', SCENARIOS + OTHER_SCENARIOS)
+def test_every_corpus_log_renders(name, tmp_path):
+    """One row per task with Roby's final state, as HTML and as SVG (a valid XML file)."""
+    exp = expected(name)
+    want = {i: (state, m, p) for i, (_, state, m, p) in final_tasks(name).items()}
+    for suffix in ('html', 'svg'):
+        out = tmp_path / f'plan.{suffix}'
+        run = cli('timeline', corpus_log(name), '-o', out)
+        assert run.returncode == 0, run.stderr
+        assert run.stdout.startswith(f'{out}: {len(want)} tasks, ')
+        assert f'{error_count(exp)} exceptions' in run.stdout
+    assert '<script src' not in (tmp_path / 'plan.html').read_text()   # all inline
+    rows = ET.parse(tmp_path / 'plan.svg').getroot().iter(f'{SVG}g')
+    got = {int(g.get('data-id')): (g.get('data-state'), g.get('data-mission') == 'true',
+                                   g.get('data-permanent') == 'true')
+           for g in rows if g.get('class') == 'task'}
+    assert got == want
+
+
+@pytest.mark.parametrize('name', SCENARIOS)
+def test_rows_models_events_and_exceptions(name):
+    """Each row has its model, its emitted events in order, exceptions on their task."""
+    exp = expected(name)
+    timeline = read_timeline(corpus_log(name))
+    assert {r.id: r.model for r in timeline.tasks} == {
+        i: model for i, (model, *_) in final_tasks(name).items()}
+    sec, usec = exp['messages'][0][0]['time']   # the origin: the first message
+    fired = {}
+    for f in exp['generator_fired']:
+        if '_task_event' in f:
+            t = (f['time'][0] - sec) + (f['time'][1] - usec) / 1e6
+            fired.setdefault(f['task'], []).append((pytest.approx(t, abs=1e-6), f['symbol']))
+    assert {r.id: r.events for r in timeline.tasks if r.events} == fired
+    for row in timeline.tasks:   # the bar runs from the start event to the stop event
+        times = dict((s, t) for t, s in reversed(row.events))
+        assert row.start == times.get('start')
+        if row.state in ('success', 'failed', 'finished'):
+            assert row.stop == times['stop']
+    assert sorted((e.mode, e.exception_class) for e in timeline.errors) == sorted(
+        [(e['mode'], e['exception_class']) for e in exp['exceptions']]
+        + [('emit_failed', e['error']['_exception']) for e in exp['emit_failed']]
+        + [('failed_to_start', e['reason']['_exception']) for e in exp['failed_to_start']])
+    points = [e['exception'].get('failure_point') for e in exp['exceptions']]
+    placed = [e.task for e in timeline.errors if e.mode in ('fatal', 'nonfatal', 'handled')]
+    for point, task in zip(points, placed):
+        if point is not None:
+            point = point.get('_emitted', point)   # an emitted event: its generator
+            assert task == point.get('_task', point.get('task'))
+
+
+@pytest.mark.parametrize('name', ['failure', 'actions'])
+def test_page_in_chromium(name, tmp_path, chromium):
+    """The page loads without a console error; its rows are the tasks with Roby's states."""
+    page = tmp_path / 'plan.html'
+    assert cli('timeline', corpus_log(name), '-o', page).returncode == 0
+    want = final_tasks(name)
+    with Browser(1400, 900) as browser:
+        browser.load(page)
+        assert browser.evaluate('document.body.dataset.ready') == 'true'
+        rows = browser.evaluate(ROWS_JS)
+        assert {r[0]: tuple(r[1:5]) for r in rows} == want
+        assert len(rows) == len(want)
+        args = {t['id']: [k['_sym'] for k, _ in t['arguments']['_hash']]
+                for t in expected(name)['final_tasks']}
+        for ident, model, *_, title in rows:   # model and arguments on hover
+            assert title.startswith(f'{model} #{ident}')
+            assert all(f'{a}: ' in title for a in args[ident]), title
+        # hovering the plot over the second row shows that task
+        box = browser.evaluate('JSON.stringify(document.getElementById("plot")'
+                               '.getBoundingClientRect())')
+        box = json.loads(box)
+        for kind in ('mouseMoved',):
+            browser.call('Input.dispatchMouseEvent', {'type': kind, 'x': box['left'] + 2,
+                                                      'y': box['top'] + 18 + 9},
+                         session=True)
+        tip = browser.evaluate('document.getElementById("tip").textContent')
+        assert tip.startswith(f'{rows[1][1]} #{rows[1][0]}'), tip
+        # the filter by model keeps that model's rows only
+        model = rows[0][1]
+        browser.evaluate(f'(() => {{ const f = document.getElementById("filter"); '
+                         f'f.value = {json.dumps(model)}; '
+                         f'f.dispatchEvent(new Event("input")); }})()')
+        browser.evaluate('new Promise(r => requestAnimationFrame(r))')
+        shown = browser.evaluate(ROWS_JS)
+        assert {r[0] for r in shown} == {i for i, t in want.items() if model in t[0]}
+        assert browser.errors() == []
+
+
+def test_rows_are_virtualised(tmp_path, chromium):
+    """A window smaller than the plan holds the rows in view only; scrolling brings the rest."""
+    page = tmp_path / 'plan.html'
+    assert cli('timeline', corpus_log('actions'), '-o', page).returncode == 0
+    order = [r.id for r in read_timeline(corpus_log('actions')).tasks]
+    with Browser(1000, 260) as browser:
+        browser.load(page)
+        first = [r[0] for r in browser.evaluate(ROWS_JS)]
+        assert 0 < len(first) < len(order) and first == order[:len(first)]
+        browser.evaluate('document.getElementById("vscroll").scrollTop = 1e6')
+        browser.evaluate('new Promise(r => requestAnimationFrame(() => '
+                         'requestAnimationFrame(r)))')
+        last = [r[0] for r in browser.evaluate(ROWS_JS)]
+        assert last == order[-len(last):] and last != first
+        assert browser.errors() == []
+
+
+def test_start_end_window(tmp_path):
+    """--start/--end: the tasks alive in the window, the events and exceptions within it."""
+    log = corpus_log('failure')
+    full = read_timeline(log)
+    out = tmp_path / 'part.svg'
+    run = cli('timeline', log, '-o', out, '--start', '0.2', '--end', '0.4')
+    assert run.returncode == 0, run.stderr
+    alive = {r.id for r in full.tasks if r.added <= 0.4
+             and (r.finalized if r.finalized is not None else full.end) >= 0.2}
+    assert 0 < len(alive) < len(full.tasks)
+    root = ET.parse(out).getroot()
+    rows = [g for g in root.iter(f'{SVG}g') if g.get('class') == 'task']
+    assert {int(g.get('data-id')) for g in rows} == alive
+    part = select(full, 0.2, 0.4)
+    assert (part.start, part.end) == (0.2, 0.4)
+    assert all(0.2 <= t <= 0.4 for r in part.tasks for t, _ in r.events)
+    assert [e.time for e in part.errors] == [e.time for e in full.errors if 0.2 <= e.time <= 0.4]
+    assert len(part.errors) < len(full.errors)
+    marks = [g for g in root.iter(f'{SVG}g') if g.get('class') == 'error']
+    assert len(marks) == len(part.errors)
+    html = tmp_path / 'part.html'
+    assert cli('timeline', log, '-o', html, '--start', '0.45').returncode == 0
+    text = html.read_text()
+    data = json.loads(text[text.index('>', text.index('id="timeline-data"')) + 1:
+                           text.index('</script>', text.index('id="timeline-data"'))])
+    assert data['start'] == 0.45 and data['end'] == full.end
+    late = {r.id for r in full.tasks if (r.finalized or full.end) >= 0.45}
+    assert set(data['tasks']['id']) == late == {42, 116}
+
+
+def test_svg_is_the_whole_plan():
+    """The SVG has the legend, a time axis and one titled row per task."""
+    timeline = read_timeline(corpus_log('failure'))
+    root = ET.fromstring(render_svg(timeline))
+    rows = [g for g in root.iter(f'{SVG}g') if g.get('class') == 'task']
+    assert [int(g.get('data-id')) for g in rows] == [r.id for r in timeline.tasks]
+    for g, row in zip(rows, timeline.tasks):
+        assert g.find(f'{SVG}title').text.startswith(f'{row.model} #{row.id}')
+        assert (g.find(f"{SVG}rect[@class='bar']") is not None) == (row.start is not None)
+    axis = [g for g in root.iter(f'{SVG}g') if g.get('class') == 'axis']
+    assert len(axis) == 1 and '+0.0 s' in ''.join(axis[0].itertext())
+
+
+def one_line_error(run, path):
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0] and 'Traceback' not in run.stderr, \
+        run.stderr
+    return lines[0]
+
+
+def test_bad_input_is_one_line_and_exit_1(tmp_path):
+    notlog = tmp_path / 'x.log'
+    notlog.write_text('hello')
+    run = cli('timeline', notlog, '-o', tmp_path / 'x.html')
+    assert run.returncode == 1 and 'at byte 0' in one_line_error(run, notlog)
+    assert not (tmp_path / 'x.html').exists()
+    missing = tmp_path / 'missing.log'
+    run = cli('timeline', missing, '-o', tmp_path / 'y.html')
+    assert run.returncode == 1
+    one_line_error(run, missing)
+    # a log cut inside a cycle: the timeline of the cycles before, and exit 1
+    log = corpus_log('failure')
+    exp = expected('failure')
+    cut = tmp_path / 'cut.log'
+    cycle = exp['per_cycle'][5]
+    cut.write_bytes(log.read_bytes()[:cycle['file_pos'] + 10])
+    run = cli('timeline', cut, '-o', tmp_path / 'cut.svg')
+    assert run.returncode == 1
+    assert 'file ends inside cycle 5' in one_line_error(run, cut)
+    rows = [g for g in ET.parse(tmp_path / 'cut.svg').getroot().iter(f'{SVG}g')
+            if g.get('class') == 'task']
+    seen = {t['id'] for t in exp['final_tasks'] if t['first_cycle'] < 5}
+    assert {int(g.get('data-id')) for g in rows} == seen
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        'cut.log', 'cut.svg', 'x.log']   # no temporary file left
+
+
+def test_outputs_are_never_destroyed(tmp_path):
+    log = tmp_path / 'run.log'
+    shutil.copyfile(corpus_log('failure'), log)
+    out = tmp_path / 'plan.html'
+    out.write_text('mine')
+    run = cli('timeline', log, '-o', out)
+    assert run.returncode == 1 and 'use --overwrite' in one_line_error(run, out)
+    assert out.read_text() == 'mine'
+    assert cli('timeline', log, '-o', out, '--overwrite').returncode == 0
+    assert out.read_text().startswith('<!DOCTYPE html>')
+    before = log.read_bytes()
+    same = tmp_path / 'run.svg'
+    same.symlink_to(log)
+    run = cli('timeline', log, '-o', same, '--overwrite')
+    assert run.returncode == 1 and 'is the input log' in one_line_error(run, same)
+    assert log.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['plan.html', 'run.log', 'run.svg']
+
+
+@pytest.mark.parametrize('argv', [
+    ['-o', 'plan.txt'], ['-o', 'plan.html', '--start', '2', '--end', '1'],
+    ['-o', 'plan.html', '--start', 'x'], []])
+def test_usage_errors_exit_2(argv, tmp_path):
+    run = cli('timeline', corpus_log('basic'), *argv, cwd=tmp_path)
+    assert run.returncode == 2 and 'usage:' in run.stderr
+    assert list(tmp_path.iterdir()) == []
