@@ -1,9 +1,11 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
 """
-A real browser for the tests: Debian's headless chromium, driven over the
-DevTools protocol on a pipe (``--remote-debugging-pipe``: JSON messages ended
-by NUL on fds 3/4), so no websocket library and no driver binary are needed.
+A real browser for the tests: Debian's headless chromium.
+
+It is driven over the DevTools protocol on a pipe (``--remote-debugging-pipe``:
+JSON messages ended by NUL on fds 3/4), so no websocket library and no driver
+binary are needed.
 
 ``python test/browser.py PAGE.html OUT.png [WIDTH HEIGHT]`` takes a screenshot
 and prints the load figures.
@@ -136,7 +138,9 @@ class Browser:
         for e in self.events:
             method, params = e.get('method'), e.get('params', {})
             if method == 'Runtime.exceptionThrown':
-                out.append(params['exceptionDetails'].get('text', 'exception'))
+                details = params['exceptionDetails']
+                out.append(details.get('exception', {}).get('description')
+                           or details.get('text', 'exception'))
             elif method == 'Runtime.consoleAPICalled' and params.get('type') in (
                     'error', 'assert', 'warning'):
                 out.append(' '.join(str(a.get('value', a.get('description')))

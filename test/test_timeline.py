@@ -36,7 +36,7 @@ def error_count(exp):
 
 @pytest.fixture(scope='module')
 def chromium():
-    """Debian's chromium (installed by scripts/setup.sh)."""
+    """Require Debian's chromium, which scripts/setup.sh installs."""
     if chromium_path() is None:
         pytest.fail('chromium is required: it is the browser of the timeline tests '
                     '(apt-get install chromium)')

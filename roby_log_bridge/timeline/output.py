@@ -48,4 +48,3 @@ def write_atomically(path, text, overwrite=False, inputs=()):
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
-
