@@ -64,9 +64,17 @@ class Browser:
                    'mobile': False}, session=True)
 
     def close(self):
-        """Stop the browser and remove its profile."""
-        self.proc.kill()
-        self.proc.wait()
+        """Stop the browser (asked first, killed if it does not quit) and remove its profile."""
+        try:
+            self.timeout = 5
+            self.call('Browser.close')
+        except (EOFError, OSError, TimeoutError, RuntimeError):
+            pass   # it quit before answering
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
         os.close(self._out)
         os.close(self._in)
         shutil.rmtree(self.profile, ignore_errors=True)

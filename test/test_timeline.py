@@ -54,11 +54,12 @@ def test_every_corpus_log_renders(name, tmp_path):
         assert run.stdout.startswith(f'{out}: {len(want)} tasks, ')
         assert f'{error_count(exp)} exceptions' in run.stdout
     assert '<script src' not in (tmp_path / 'plan.html').read_text()   # all inline
-    rows = ET.parse(tmp_path / 'plan.svg').getroot().iter(f'{SVG}g')
+    groups = list(ET.parse(tmp_path / 'plan.svg').getroot().iter(f'{SVG}g'))
     got = {int(g.get('data-id')): (g.get('data-state'), g.get('data-mission') == 'true',
                                    g.get('data-permanent') == 'true')
-           for g in rows if g.get('class') == 'task'}
+           for g in groups if g.get('class') == 'task'}
     assert got == want
+    assert len([g for g in groups if g.get('class') == 'error']) == error_count(exp)
 
 
 @pytest.mark.parametrize('name', SCENARIOS)
@@ -113,12 +114,23 @@ def test_page_in_chromium(name, tmp_path, chromium):
         box = browser.evaluate('JSON.stringify(document.getElementById("plot")'
                                '.getBoundingClientRect())')
         box = json.loads(box)
-        for kind in ('mouseMoved',):
-            browser.call('Input.dispatchMouseEvent', {'type': kind, 'x': box['left'] + 2,
-                                                      'y': box['top'] + 18 + 9},
-                         session=True)
+        browser.call('Input.dispatchMouseEvent', {'type': 'mouseMoved', 'x': box['left'] + 2,
+                                                  'y': box['top'] + 18 + 9}, session=True)
         tip = browser.evaluate('document.getElementById("tip").textContent')
         assert tip.startswith(f'{rows[1][1]} #{rows[1][0]}'), tip
+        # each exception is marked on its task's row at its time (hover shows it)
+        timeline = read_timeline(corpus_log(name))
+        margin = (timeline.end - timeline.start) * 0.02
+        t0, t1 = timeline.start - margin, timeline.end + margin
+        row_of = {r[0]: i for i, r in enumerate(rows)}
+        for e in timeline.errors:
+            x = box['left'] + (e.time - t0) / (t1 - t0) * box['width']
+            y = box['top'] + row_of[e.task] * 18 + 9
+            browser.call('Input.dispatchMouseEvent', {'type': 'mouseMoved', 'x': x, 'y': y},
+                         session=True)
+            tip = browser.evaluate('document.getElementById("tip").textContent')
+            assert tip.startswith(f'{e.mode}: {e.exception_class}\n'), (e, tip)
+            assert f'at +{e.time:.6f} s' in tip
         # the filter by model keeps that model's rows only
         model = rows[0][1]
         browser.evaluate(f'(() => {{ const f = document.getElementById("filter"); '

@@ -26,17 +26,18 @@
     return first;
   };
   const evFirst = slices(E.task), erFirst = slices(R.task);
-  const erByRow = Int32Array.from(R.task.keys()).sort((a, b) => R.task[a] - R.task[b]);
-  const planErrors = [...R.task.keys()].filter((i) => R.task[i] < 0);
+  const onRows = [...R.task.keys()].filter((i) => R.task[i] >= 0);
+  const erByRow = Int32Array.from(onRows).sort((a, b) => R.task[a] - R.task[b]);
+  const planErrors = [...R.task.keys()].filter((i) => R.task[i] < 0);   // on no task
   const shownState = new Set(D.states);
   const shownMode = new Set(D.modes);
   const MARGIN = Math.max(D.end - D.start, 1e-3) * 0.02;
   const view = { t0: D.start - MARGIN, t1: D.end + MARGIN, top: 0 };
-  let visible = new Int32Array(0), modelOk = [];
+  let visible = new Int32Array(0);
 
   // -- filter -------------------------------------------------------------
   function modelMatcher(text) {
-    const m = /^\/(.*)\/([a-z]*)$/.exec(text);
+    const m = /^\/(.*)\/([imsu]*)$/.exec(text);
     if (m) {
       try { const re = new RegExp(m[1], m[2]); return (s) => re.test(s); }
       catch (e) { return () => false; }
@@ -46,7 +47,7 @@
   }
   function applyFilter() {
     const match = modelMatcher($('filter').value.trim());
-    modelOk = D.models.map(match);
+    const modelOk = D.models.map(match);
     const keep = [];
     for (let i = 0; i < N; i++) {
       if (modelOk[T.model[i]] && shownState.has(D.states[T.state[i]])) keep.push(i);
