@@ -262,3 +262,53 @@ def test_usage_errors_exit_2(argv, tmp_path):
     run = cli('timeline', corpus_log('basic'), *argv, cwd=tmp_path)
     assert run.returncode == 2 and 'usage:' in run.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_zoom_pan_and_legend_in_chromium(tmp_path, chromium):
+    """Ctrl+wheel zooms at the pointer, a drag pans, double click resets; legend hides."""
+    page = tmp_path / 'plan.html'
+    assert cli('timeline', corpus_log('failure'), '-o', page).returncode == 0
+    span = 'new Promise(r => requestAnimationFrame(() => r([+axis.dataset.t0, ' \
+           '+axis.dataset.t1])))'
+    span = span.replace('axis', 'document.getElementById("axis")')
+    with Browser(1400, 600) as browser:
+        browser.load(page)
+        t0, t1 = browser.evaluate(span)
+        box = json.loads(browser.evaluate('JSON.stringify(document.getElementById("plot")'
+                                          '.getBoundingClientRect())'))
+        x, y = box['left'] + box['width'] / 4, box['top'] + 20
+
+        def mouse(kind, x, y, **extra):
+            browser.call('Input.dispatchMouseEvent', dict(type=kind, x=x, y=y, **extra),
+                         session=True)
+
+        at = t0 + (t1 - t0) / 4
+        mouse('mouseWheel', x, y, deltaX=0, deltaY=-500, modifiers=2)   # ctrl+wheel
+        z0, z1 = browser.evaluate(span)
+        assert z1 - z0 < (t1 - t0) / 2
+        pixel = (t1 - t0) / box['width']
+        assert z0 + (z1 - z0) / 4 == pytest.approx(at, abs=pixel)   # stays under the pointer
+        mouse('mousePressed', x, y, button='left', clickCount=1)
+        mouse('mouseMoved', x - 100, y, button='left')
+        mouse('mouseReleased', x - 100, y, button='left', clickCount=1)
+        p0, p1 = browser.evaluate(span)
+        assert p1 - p0 == pytest.approx(z1 - z0)
+        assert p0 - z0 == pytest.approx(100 / box['width'] * (z1 - z0), rel=0.02)
+        mouse('mousePressed', x, y, button='left', clickCount=2)
+        browser.call('Input.dispatchMouseEvent', {'type': 'mouseReleased', 'x': x, 'y': y,
+                                                  'button': 'left', 'clickCount': 2},
+                     session=True)
+        assert browser.evaluate(span) == pytest.approx([t0, t1])
+        # the legend hides a state; a /regexp/ filters models
+        browser.evaluate('document.querySelector(\'#legend span[data-key="failed"]\').click()')
+        browser.evaluate('new Promise(r => requestAnimationFrame(r))')
+        states = {r[2] for r in browser.evaluate(ROWS_JS)}
+        assert 'failed' not in states and states
+        browser.evaluate('(() => { const f = document.getElementById("filter"); '
+                         'f.value = "/^Demo::(Motor|Watch)/"; '
+                         'f.dispatchEvent(new Event("input")); })()')
+        browser.evaluate('new Promise(r => requestAnimationFrame(r))')
+        want = {i for i, (model, state, *_) in final_tasks('failure').items()
+                if model in ('Demo::Motor', 'Demo::Watchdog') and state != 'failed'}
+        assert {r[0] for r in browser.evaluate(ROWS_JS)} == want
+        assert browser.errors() == []

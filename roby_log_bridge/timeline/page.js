@@ -89,6 +89,8 @@
   }
   function draw() {
     pending = false;
+    axis.dataset.t0 = view.t0;   // the time span in view, for scripts and tests
+    axis.dataset.t1 = view.t1;
     drawAxis();
     ctx.clearRect(0, 0, W, H);
     const first = Math.floor(view.top / ROW_H);
