@@ -197,7 +197,7 @@ def test_svg_is_the_whole_plan():
     assert [int(g.get('data-id')) for g in rows] == [r.id for r in timeline.tasks]
     for g, row in zip(rows, timeline.tasks):
         assert g.find(f'{SVG}title').text.startswith(f'{row.model} #{row.id}')
-        assert (g.find(f"{SVG}rect[@class='bar']") is not None) == (row.start is not None)
+        assert (g.find(f".//{SVG}rect[@class='bar']") is not None) == (row.start is not None)
     axis = [g for g in root.iter(f'{SVG}g') if g.get('class') == 'axis']
     assert len(axis) == 1 and '+0.0 s' in ''.join(axis[0].itertext())
 

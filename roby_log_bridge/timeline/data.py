@@ -190,11 +190,17 @@ def read_timeline(path):
 
 
 def select(timeline, start=None, end=None):
-    """Return the part of a timeline between start and end (seconds after its origin)."""
-    lo = timeline.start if start is None else max(start, timeline.start)
-    hi = timeline.end if end is None else min(end, timeline.end)
+    """
+    Return the part of a timeline between start and end (seconds after its origin).
+
+    As ``convert`` keeps the messages in its window, this keeps the tasks in
+    the plan at some time of it (their bars whole) and the events and
+    exceptions within it.
+    """
     if start is None and end is None:
         return timeline
+    lo = timeline.start if start is None else max(start, timeline.start)
+    hi = timeline.end if end is None else min(end, timeline.end)
     tasks = []
     for row in timeline.tasks:
         gone = row.finalized if row.finalized is not None else timeline.end

@@ -20,7 +20,7 @@ from .style import (
 WIDTH = 1200
 LABEL_W = 300
 ROW_H = 16
-HEAD_H = 46
+HEAD_H = 60
 AXIS_H = 30
 
 
@@ -75,6 +75,8 @@ def render_svg(timeline, width=WIDTH):
            f'viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="11">',
            f'<title>{escape(timeline.name)}: timeline</title>',
            f'<rect width="{width}" height="{height}" fill="#fff"/>',
+           f'<defs><clipPath id="plot"><rect x="{LABEL_W}" y="0" width="{plot_w}" '
+           f'height="{height}"/></clipPath></defs>',
            f'<text x="6" y="16" font-size="14" font-weight="bold">{escape(timeline.name)}'
            f'</text><text x="{LABEL_W}" y="16">{len(timeline.tasks)} tasks, '
            f'{sum(len(r.events) for r in timeline.tasks)} events, '
@@ -96,14 +98,16 @@ def render_svg(timeline, width=WIDTH):
 
 
 def _legend():
+    """Return the legend: the states on one line, the exception modes below."""
     out = []
     x = 6
     for state, (colour, text) in STATE_STYLE.items():
         out.append(f'<rect x="{x}" y="26" width="12" height="9" fill="{colour}" '
                    f'stroke="#0006"/><text x="{x + 15}" y="35">{escape(text)}</text>')
         x += 24 + 6 * len(text)
+    x = 6
     for mode, (_, text) in MODE_STYLE.items():
-        out.append(f'{_mark(mode, x + 6, 31)}<text x="{x + 15}" y="35">{escape(text)}</text>')
+        out.append(f'{_mark(mode, x + 6, 45)}<text x="{x + 15}" y="49">{escape(text)}</text>')
         x += 24 + 6 * len(text)
     return out
 
@@ -143,7 +147,7 @@ def _row(row, y, x_of, log_end, errors):
            f'data-permanent="{str(row.permanent_ever).lower()}">'
            f'<title>{escape(_task_title(row))}</title>',
            f'<text x="6" y="{mid + 4:.1f}"{weight}>{escape(label + row.model)} '
-           f'<tspan fill="#777">#{row.id}</tspan></text>',
+           f'<tspan fill="#777">#{row.id}</tspan></text><g clip-path="url(#plot)">',
            f'<line x1="{x_of(row.added):.1f}" y1="{mid:.1f}" x2="{x_of(end):.1f}" '
            f'y2="{mid:.1f}" stroke="{LIFELINE_COLOUR}"/>']
     if row.start is not None:
@@ -167,5 +171,5 @@ def _row(row, y, x_of, log_end, errors):
     for e in errors:
         out.append(f'<g class="error" data-mode="{e.mode}"><title>'
                    f'{escape(_error_title(e))}</title>{_mark(e.mode, x_of(e.time), mid)}</g>')
-    out.append('</g>')
+    out.append('</g></g>')
     return out
