@@ -276,7 +276,7 @@
     let el = labels.firstElementChild;
     for (let i = first; i < last; i++, el = el.nextElementSibling) {
       const r = visible[i], flags = T.flags[r], model = D.models[T.model[r]];
-      el.className = 'row' + (flags & MISSION ? ' mission' : '') +
+      el.className = 'row' + (i % 2 ? ' odd' : '') + (flags & MISSION ? ' mission' : '') +
         (flags & PERMANENT ? ' permanent' : '');
       el.style.top = (i * ROW_H - view.top) + 'px';
       el.dataset.id = T.id[r];
