@@ -11,9 +11,12 @@ import argparse
 import sys
 
 from ..errors import RobyLogError
-from . import convert, current, decode, echo, index, info, replay, stats, tail, timepoints
+from . import (
+    convert, current, decode, echo, index, info, replay, stats, tail, timeline, timepoints,
+)
 
-COMMANDS = (info, decode, echo, convert, index, replay, tail, stats, timepoints, current)
+COMMANDS = (info, decode, echo, convert, index, replay, tail, stats, timepoints, current,
+            timeline)
 
 
 def build_parser():
