@@ -13,6 +13,7 @@ for the rest. ``decode`` prints it, and the Ruby oracle
 
 import math
 from fractions import Fraction
+from itertools import chain
 
 from .droby.v5 import ActionArgument, CompiledPredicate, StateSpace
 from .ruby_marshal.types import (
@@ -52,6 +53,10 @@ def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
 
     ``hook``, if given, is called first for every typed Roby object (classes
     with ``IVARS``); what it returns other than None replaces the default form.
+    That form lists a typed object's fields, then the ivars it has no field
+    for (``extra_ivars``, the members of a Struct likewise): so a dump of
+    another Roby release shows all it holds, and a field its dump lacked
+    shows the default it was given.
     """
     if value is None or value is True or value is False:
         return value
@@ -97,8 +102,9 @@ def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
         return {'_struct': str(value.class_name),
                 'members': _ivars(value.members.items(), hook)}
     if t is ActionArgument:
-        return {'_struct': value.RUBY_CLASS, 'members': _ivars(
-            ((name, getattr(value, name)) for name in value.__slots__), hook)}
+        members = ((name, getattr(value, name)) for name in ActionArgument.MEMBERS)
+        return {'_struct': value.RUBY_CLASS,
+                'members': _ivars(chain(members, value.extra_members), hook)}
     if t is RubyUserDefined:
         return {'_userdef': str(value.class_name), 'payload_hex': value.payload.hex(),
                 'ivars': _ivars(value.ivars.items(), hook)}
@@ -124,6 +130,6 @@ def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
             out = hook(value)
             if out is not None:
                 return out
-        return {'_object': t.RUBY_CLASS, 'ivars': _ivars(
-            zip(ivars, (getattr(value, name) for name in t.__slots__)), hook)}
+        return {'_object': t.RUBY_CLASS, 'ivars': _ivars(chain(
+            zip(ivars, (getattr(value, name) for name in t.FIELDS)), value.extra_ivars), hook)}
     raise TypeError(f'no canonical form for {t.__name__}')

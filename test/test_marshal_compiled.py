@@ -12,13 +12,13 @@ import sys
 
 import pytest
 
-from conftest import DATA, ORACLE, SCENARIOS
+from conftest import corpus_log, DATA, ORACLE, OTHER_SCENARIOS, SCENARIOS
 from memtools import growth_over_rounds
-from roby_log_bridge.droby import REGISTRY
+from roby_log_bridge.droby import REGISTRY, v5
 from roby_log_bridge.errors import DecodeError
 from roby_log_bridge.ruby_marshal import (
     ClassRegistry, compiled, default_implementation, make_loads)
-from test_marshal_oracle import chunks
+from test_marshal_oracle import chunks, generic_of_typed, variant_corpus, variant_spec
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
@@ -69,6 +69,48 @@ def test_same_objects_on_every_corpus_chunk(both, name):
     c, py = both
     for chunk in chunks(DATA / name / f'{name}.log', 11):
         assert structure(c(chunk)) == structure(py(chunk))
+
+
+@pytest.mark.parametrize('name', OTHER_SCENARIOS)
+def test_other_roby_runs_decode_to_typed_objects_the_same(both, name):
+    """An older Roby release, Roby's own tests: no dump of a typed class left generic."""
+    c, py = both
+    for chunk in chunks(corpus_log(name), 11):
+        value = py(chunk)
+        assert structure(c(chunk)) == structure(value)
+        assert generic_of_typed(value) == []
+
+
+def test_dumps_with_other_ivars_than_todays_are_typed_the_same(ruby, tmp_path, both):
+    """A lacking ivar takes Roby's default, others are kept in dump order: in both decoders."""
+    c, py = both
+    dumps = chunks(variant_corpus(ruby, tmp_path), 0)
+    objects = variant_spec()['objects']
+    for chunk in dumps:
+        assert structure(c(chunk)) == structure(py(chunk))
+    for loads in both:
+        decoded = [loads(chunk) for chunk in dumps]
+        for (name, ivars), obj in zip(objects, decoded):
+            cls = type(obj)
+            assert cls.RUBY_CLASS == name
+            present = [iv for iv in ivars if iv in cls.IVARS]
+            assert [iv for iv, _ in obj.extra_ivars] == [iv for iv in ivars if iv not in present]
+            assert all(getattr(obj, f) is None for f, iv in zip(cls.FIELDS, cls.IVARS)
+                       if iv.startswith('@') and iv not in ivars
+                       and iv != '@constant_renaming')
+        everything = decoded[len(objects)]   # all of them in one dump, linking names
+        assert structure(everything) == structure(decoded[:len(objects)])
+        lacking = [k for k, (name, ivars) in enumerate(objects)
+                   if name == v5.DRobyConstant.RUBY_CLASS and '@constant_renaming' not in ivars]
+        assert [decoded[k].constant_renaming for k in lacking] == [[]]
+        # a list of its own: Roby's reader would append to it
+        again = loads(dumps[lacking[0]])
+        assert again.constant_renaming is not decoded[lacking[0]].constant_renaming
+        assert all(o.extra_ivars == () for o in decoded[:len(objects):5])
+        arguments = decoded[len(objects) + 1:]
+        assert [type(a) for a in arguments] == [v5.ActionArgument] * 5
+        assert [a.example for a in arguments] == ['value 4', None, 'value 4', 0, None]
+        assert [a.extra_members for a in arguments] == [(), (), (('unit', [5, 'sym']),), (), ()]
 
 
 def test_same_objects_on_the_stress_corpus(ruby, tmp_path, both):

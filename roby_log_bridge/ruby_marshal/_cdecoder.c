@@ -21,7 +21,7 @@ enum {
     H_RUBY_USER_DEFINED, H_USER_MARSHAL_VALUE, H_RUBY_MODULE, H_RUBY_STRUCT,
     H_STRING_VALUE, H_SYMBOL_VALUE, H_REGEXP_VALUE, H_WRAP_IVARS, H_EXTEND,
     H_USER_CLASS, H_RUBY_DATA, H_PARSE_FLOAT, H_NESTED_LOADER, H_RUBY_SET, H_RUBY_TIME,
-    H_SYMBOL_CACHE_MAX, H_COUNT
+    H_SYMBOL_CACHE_MAX, H_POSITIONAL_OBJECT, H_COUNT
 };
 static const char *const HELPER_NAMES[H_COUNT] = {
     "Symbol", "PENDING", "DecodeError", "make_string", "make_time", "ruby_key",
@@ -29,7 +29,7 @@ static const char *const HELPER_NAMES[H_COUNT] = {
     "RubyUserDefined", "user_marshal_value", "RubyModule", "RubyStruct",
     "string_value", "symbol_value", "regexp_value", "wrap_ivars", "extend",
     "UserClass", "RubyData", "parse_float", "nested_loader", "RubySet", "RubyTime",
-    "SYMBOL_CACHE_MAX",
+    "SYMBOL_CACHE_MAX", "positional_object",
 };
 
 /* Constructor arguments of up to this many ivars are gathered on the stack. */
@@ -187,9 +187,14 @@ set_obj(State *st, Py_ssize_t idx, PyObject *obj)
     return PyList_SetItem(st->objs, idx, obj);
 }
 
-/* A new instance of tp with its slots (at offsets) set to values, stolen. */
+/*
+ * A new instance of tp with its first slots (at offsets) set to values,
+ * stolen, and the slots after them to the defaults (a tuple), as its
+ * __init__ would for arguments not given.
+ */
 static PyObject *
-fill_slots(PyObject *type, PyObject *offsets, PyObject **values, Py_ssize_t count)
+fill_slots_defaults(PyObject *type, PyObject *offsets, PyObject **values, Py_ssize_t count,
+                    PyObject *defaults)
 {
     PyTypeObject *tp = (PyTypeObject *)type;
     const Py_ssize_t *at = (const Py_ssize_t *)PyBytes_AS_STRING(offsets);
@@ -201,7 +206,16 @@ fill_slots(PyObject *type, PyObject *offsets, PyObject **values, Py_ssize_t coun
     }
     for (Py_ssize_t k = 0; k < count; k++)
         *(PyObject **)((char *)obj + at[k]) = values[k];
+    for (Py_ssize_t k = 0; defaults != NULL && k < PyTuple_GET_SIZE(defaults); k++)
+        *(PyObject **)((char *)obj + at[count + k]) = Py_NewRef(PyTuple_GET_ITEM(defaults, k));
     return obj;
+}
+
+/* A new instance of tp with its slots (at offsets) set to values, stolen. */
+static PyObject *
+fill_slots(PyObject *type, PyObject *offsets, PyObject **values, Py_ssize_t count)
+{
+    return fill_slots_defaults(type, offsets, values, count, NULL);
 }
 
 static int
@@ -430,8 +444,9 @@ r_plain_object(State *st, PyObject *name, int depth)
 
 /*
  * An 'o' object of a positional class: its ivars in the declared order give
- * the constructor's arguments. Another order with the same ivars is matched
- * by name; other ivars make a generic RubyObject.
+ * the constructor's arguments (the fast path). Any other ivars, or another
+ * order, are gathered by name and left to positional_object, the pure
+ * decoder's own function, so both decoders build the same object.
  */
 static PyObject *
 r_positional(State *st, PyObject *name, PyObject *spec, int depth)
@@ -451,10 +466,7 @@ r_positional(State *st, PyObject *name, PyObject *spec, int depth)
         ivars = PyDict_New();
         if (ivars == NULL || r_ivars_into(st, count, depth, ivars) < 0)
             goto done;
-        PyObject *args = PyTuple_Pack(2, name, ivars);
-        obj = args ? PyObject_Call(dec->h[H_RUBY_OBJECT], args, NULL) : NULL;
-        Py_XDECREF(args);
-        goto done;
+        goto by_name;
     }
     if (norder > MAX_POSITIONAL && (values = PyMem_New(PyObject *, norder)) == NULL) {
         PyErr_NoMemory();
@@ -471,7 +483,7 @@ r_positional(State *st, PyObject *name, PyObject *spec, int depth)
             goto done;
         }
         if (!same) {
-            /* another order: collect by name */
+            /* another order or other ivars: gather them by name */
             ivars = PyDict_New();
             if (ivars == NULL) {
                 Py_DECREF(key);
@@ -488,30 +500,7 @@ r_positional(State *st, PyObject *name, PyObject *spec, int depth)
             Py_XDECREF(value);
             if (rc < 0 || r_ivars_into(st, count - got - 1, depth, ivars) < 0)
                 goto done;
-            int all = PyDict_GET_SIZE(ivars) == norder;
-            for (Py_ssize_t k = 0; all && k < norder; k++) {
-                int has = PyDict_Contains(ivars, PyTuple_GET_ITEM(order, k));
-                if (has < 0)
-                    goto done;
-                all = has;
-            }
-            if (all) {
-                PyObject *args = PyTuple_New(norder);
-                if (args == NULL)
-                    goto done;
-                for (Py_ssize_t k = 0; k < norder; k++) {
-                    PyObject *v = PyDict_GetItem(ivars, PyTuple_GET_ITEM(order, k));
-                    Py_INCREF(v);
-                    PyTuple_SET_ITEM(args, k, v);
-                }
-                obj = PyObject_Call(make, args, NULL);
-                Py_DECREF(args);
-            } else {
-                PyObject *args = PyTuple_Pack(2, name, ivars);
-                obj = args ? PyObject_Call(dec->h[H_RUBY_OBJECT], args, NULL) : NULL;
-                Py_XDECREF(args);
-            }
-            goto done;
+            goto by_name;
         }
         Py_DECREF(key);
         values[got] = r_object(st, depth);
@@ -520,10 +509,19 @@ r_positional(State *st, PyObject *name, PyObject *spec, int depth)
     }
     if (PyTuple_GET_ITEM(spec, 2) != Py_None) {
         /* a plain slots dataclass: fill its slots, as its __init__ would */
-        obj = fill_slots(make, PyTuple_GET_ITEM(spec, 2), values, norder);
-        got = 0;  /* fill_slots took the values */
+        obj = fill_slots_defaults(make, PyTuple_GET_ITEM(spec, 2), values, norder,
+                                  PyTuple_GET_ITEM(spec, 3));
+        got = 0;  /* fill_slots_defaults took the values */
     } else {
         obj = PyObject_Vectorcall(make, values, norder, NULL);
+    }
+    goto done;
+by_name: {
+        PyObject *by_name = PyDict_GetItemWithError(dec->objects, name);
+        if (by_name == NULL && PyErr_Occurred())
+            goto done;
+        obj = PyObject_CallFunctionObjArgs(dec->h[H_POSITIONAL_OBJECT], name, order, make,
+                                           ivars, by_name ? by_name : Py_None, NULL);
     }
 done:
     for (Py_ssize_t k = 0; k < got; k++)
@@ -1401,15 +1399,19 @@ slot_offsets(PyObject *make, PyObject *names)
         return NULL;
     Py_ssize_t *offsets = (Py_ssize_t *)PyBytes_AS_STRING(out);
     for (k = 0; k < count; k++) {
-        PyObject *descr = PyDict_GetItemWithError(((PyTypeObject *)make)->tp_dict,
-                                                  PyTuple_GET_ITEM(names, k));
+        /* the type's attribute: a slot of a base class is found too */
+        PyObject *descr = PyObject_GetAttr(make, PyTuple_GET_ITEM(names, k));
+        if (descr == NULL)
+            PyErr_Clear();
         if (descr == NULL || !Py_IS_TYPE(descr, &PyMemberDescr_Type)
                 || ((PyMemberDescrObject *)descr)->d_member->type != T_OBJECT_EX
                 || (((PyMemberDescrObject *)descr)->d_member->flags & READONLY)) {
+            Py_XDECREF(descr);
             Py_DECREF(out);
             return NULL;
         }
         offsets[k] = ((PyMemberDescrObject *)descr)->d_member->offset;
+        Py_DECREF(descr);
     }
     return out;
 }
@@ -1440,9 +1442,14 @@ user_marshal_slots(PyObject *user_marshal, PyObject *slot_fields)
     return out;
 }
 
-/* registry.positional as name -> (order, make, slot offsets or None). */
+/*
+ * registry.positional as name -> (order, make, slot offsets or None, defaults):
+ * the slots are the ivars' then those of the defaults (slot_defaults[make],
+ * a tuple: the fields no ivar fills).
+ */
 static PyObject *
-positional_specs(PyObject *registry, PyObject *slot_fields)
+positional_specs(PyObject *registry, PyObject *slot_fields, PyObject *slot_defaults,
+                 PyObject *empty)
 {
     PyObject *positional = dict_attr(registry, "positional");
     PyObject *out = positional ? PyDict_New() : NULL;
@@ -1456,15 +1463,23 @@ positional_specs(PyObject *registry, PyObject *slot_fields)
             break;
         }
         PyObject *order = PyTuple_GET_ITEM(spec, 0), *make = PyTuple_GET_ITEM(spec, 1);
+        PyObject *defaults = PyDict_GetItemWithError(slot_defaults, make);
+        if (defaults == NULL && PyErr_Occurred()) {
+            Py_CLEAR(out);
+            break;
+        }
+        if (defaults == NULL || !PyTuple_Check(defaults))
+            defaults = empty;
         PyObject *offsets = offsets_or_none(make, slot_fields);
+        Py_ssize_t nslots = PyTuple_GET_SIZE(order) + PyTuple_GET_SIZE(defaults);
         if (offsets != NULL && offsets != Py_None
-                && PyBytes_GET_SIZE(offsets) != PyTuple_GET_SIZE(order) * (Py_ssize_t)sizeof(Py_ssize_t))
+                && PyBytes_GET_SIZE(offsets) != nslots * (Py_ssize_t)sizeof(Py_ssize_t))
             Py_SETREF(offsets, Py_NewRef(Py_None));
         if (offsets == NULL) {
             Py_CLEAR(out);
             break;
         }
-        PyObject *entry = PyTuple_Pack(3, order, make, offsets);
+        PyObject *entry = PyTuple_Pack(4, order, make, offsets, defaults);
         Py_DECREF(offsets);
         if (entry == NULL || PyDict_SetItem(out, name, entry) < 0)
             Py_CLEAR(out);
@@ -1477,11 +1492,13 @@ positional_specs(PyObject *registry, PyObject *slot_fields)
 static int
 Decoder_init(Decoder *self, PyObject *args, PyObject *kwds)
 {
-    static char *kwlist[] = {"registry", "helpers", "max_depth", "slot_fields", NULL};
-    PyObject *registry, *helpers, *slot_fields;
+    static char *kwlist[] = {"registry", "helpers", "max_depth", "slot_fields",
+                             "slot_defaults", NULL};
+    PyObject *registry, *helpers, *slot_fields, *slot_defaults;
     int max_depth;
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OOiO!:Decoder", kwlist, &registry,
-                                     &helpers, &max_depth, &PyDict_Type, &slot_fields))
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OOiO!O!:Decoder", kwlist, &registry,
+                                     &helpers, &max_depth, &PyDict_Type, &slot_fields,
+                                     &PyDict_Type, &slot_defaults))
         return -1;
     Decoder_clear(self);
     Py_INCREF(registry);
@@ -1489,7 +1506,9 @@ Decoder_init(Decoder *self, PyObject *args, PyObject *kwds)
     self->max_depth = max_depth;
     self->max_frames = max_depth < (MAX_FRAMES - 100) / 2 ? 2 * max_depth + 100 : MAX_FRAMES;
     self->frames = 0;
-    if (!(self->positional = positional_specs(registry, slot_fields))
+    if (!(self->empty_tuple = PyTuple_New(0))
+            || !(self->positional = positional_specs(registry, slot_fields, slot_defaults,
+                                                     self->empty_tuple))
             || !(self->objects = dict_attr(registry, "objects"))
             || !(self->user_defined = dict_attr(registry, "user_defined"))
             || !(self->user_marshal = dict_attr(registry, "user_marshal"))
@@ -1521,7 +1540,6 @@ Decoder_init(Decoder *self, PyObject *args, PyObject *kwds)
             || !(self->time_slots = offsets_or_none(self->h[H_RUBY_TIME], slot_fields))
             || !(self->hash_default_slot = offsets_or_none(self->h[H_HASH_WITH_DEFAULT],
                                                            slot_fields))
-            || !(self->empty_tuple = PyTuple_New(0))
             || !(self->str_hash = PyUnicode_InternFromString("@hash"))
             || !(self->str_rational = PyUnicode_InternFromString("Rational")))
         return -1;
@@ -1550,7 +1568,8 @@ static PyMethodDef Decoder_methods[] = {
 static PyTypeObject DecoderType = {
     PyVarObject_HEAD_INIT(NULL, 0)
     .tp_name = "roby_log_bridge.ruby_marshal._cdecoder.Decoder",
-    .tp_doc = "Decoder(registry, helpers, max_depth): the compiled Marshal decoder.",
+    .tp_doc = "Decoder(registry, helpers, max_depth, slot_fields, slot_defaults): "
+              "the compiled Marshal decoder.",
     .tp_basicsize = sizeof(Decoder),
     .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
     .tp_new = PyType_GenericNew,

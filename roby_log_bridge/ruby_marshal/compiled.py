@@ -39,8 +39,14 @@ _HELPERS = SimpleNamespace(
     wrap_ivars=decoder.wrap_ivars, extend=decoder.extend, UserClass=types.UserClass,
     RubyData=types.RubyData, parse_float=decoder.parse_float,
     nested_loader=_nested_loader, RubySet=types.RubySet, RubyTime=types.RubyTime,
-    SYMBOL_CACHE_MAX=decoder.SYMBOL_CACHE_MAX,
+    SYMBOL_CACHE_MAX=decoder.SYMBOL_CACHE_MAX, positional_object=decoder.positional_object,
 )
+
+
+def _init_fields(make):
+    """Return the fields of a dataclass in the order of its ``__init__``: keyword-only last."""
+    fields = dataclasses.fields(make)
+    return [f for f in fields if not f.kw_only] + [f for f in fields if f.kw_only]
 
 
 def slot_fields(make):
@@ -48,15 +54,23 @@ def slot_fields(make):
     Field names of a class whose ``__init__`` only stores its arguments in slots.
 
     Such objects are built by filling the slots directly: the same object,
-    without running the generated ``__init__``. None for any other factory.
+    without running the generated ``__init__``. In ``__init__`` order; the
+    keyword-only fields, never given by the decoder, must have a plain
+    default (see ``slot_defaults``). None for any other factory.
     """
     if not (isinstance(make, type) and dataclasses.is_dataclass(make)) \
             or hasattr(make, '__post_init__') or '__slots__' not in make.__dict__:
         return None
-    fields = dataclasses.fields(make)
-    if not all(f.init for f in fields):
+    fields = _init_fields(make)
+    if not all(f.init for f in fields) or any(
+            f.kw_only and f.default is dataclasses.MISSING for f in fields):
         return None
     return tuple(f.name for f in fields)
+
+
+def slot_defaults(make):
+    """Return the defaults of a slot class's keyword-only fields, the slots after its ivars'."""
+    return tuple(f.default for f in _init_fields(make) if f.kw_only)
 
 
 def make_loads(registry, max_depth):
@@ -68,4 +82,5 @@ def make_loads(registry, max_depth):
     slots = {make: slot_fields(make) for make in makes}
     slots = {make: fields for make, fields in slots.items() if fields is not None}
     slots[types.HashWithDefault] = ('default',)
-    return _CDecoder(registry, _HELPERS, max_depth, slots).loads
+    defaults = {make: slot_defaults(make) for make in slots if make is not types.HashWithDefault}
+    return _CDecoder(registry, _HELPERS, max_depth, slots, defaults).loads

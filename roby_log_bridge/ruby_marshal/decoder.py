@@ -42,8 +42,9 @@ class ClassRegistry:
 
     ``objects``: ``o`` objects, factory(ivars dict); ``positional``: ``o``
     objects whose ivars come in a fixed order, ``(ivar names, constructor)``
-    called with the values in that order (any other ivars: a generic
-    RubyObject); ``user_defined``: ``u``
+    called with the values in that order (the fast path). A dump of a
+    positional class with other ivars is built by its ``objects`` factory,
+    if it has one, else is a generic RubyObject. ``user_defined``: ``u``
     objects, factory(payload, ivars, load) where load decodes nested Marshal
     data within the same bounds; ``user_marshal``: ``U`` objects,
     factory(data); ``structs``: ``S`` objects, factory(members dict).
@@ -204,10 +205,18 @@ def range_value(excl, begin, end):
 CORE_CLASSES = {'Set': (('@hash',), set_value), 'Range': (('excl', 'begin', 'end'), range_value)}
 
 
-def positional_object(name, order, make, ivars):
-    """Return an object of a positional class from its ivars, by name: generic if others."""
+def positional_object(name, order, make, ivars, by_name=None):
+    """
+    Return an object of a positional class whose ivars were not in its order.
+
+    The same ivars in another order: its constructor, by name. Other ivars:
+    ``by_name(ivars)`` (the registry's ``objects`` factory of the class), or
+    a generic RubyObject without one. Both decoders call this.
+    """
     if ivars.keys() == set(order):
         return make(*map(ivars.__getitem__, order))
+    if by_name is not None:
+        return by_name(ivars)
     return RubyObject(name, ivars)
 
 
@@ -496,7 +505,9 @@ class _Decoder:
                 if data[pos] == count_byte:  # as many ivars as its class has
                     pos += 1
                 elif (count := r_long()) != len(order):
-                    obj = RubyObject(name, r_ivars_counted(count, depth, {}))
+                    obj = positional_object(name, order, make,
+                                            r_ivars_counted(count, depth, {}),
+                                            obj_factories.get(name))
                     objs[idx] = obj
                     return obj
                 values = []
@@ -585,11 +596,11 @@ class _Decoder:
                 elif data[pos + 1] == link and data[pos] == 0x3B:
                     pos += 2
                 elif (key := r_symbol()) != order[len(values)]:
-                    # other order: by name if the same ivars, else generic
+                    # another order or other ivars: by name
                     ivars = dict(zip(order, values))
                     ivars[key] = r_object(depth)
                     r_ivars_counted(len(order) - len(values) - 1, depth, ivars)
-                    obj = positional_object(name, order, make, ivars)
+                    obj = positional_object(name, order, make, ivars, obj_factories.get(name))
                     objs[idx] = obj
                     return obj
                 t = data[pos]

@@ -31,23 +31,28 @@ module MissingConstants
     path.split('::').inject(Object) { |mod, name| mod.const_get(name, false) }
   end
 
-  # A Struct's members are found from Ruby's own compatibility errors.
-  def self.fix_struct(path, message)
+  # A Struct's members are found from Ruby's own compatibility errors: its
+  # size by growing it from one member (the first size error of a load
+  # starts over: the dump may have fewer members than the last one), then
+  # each name where the dump has another (swapped if it is already there).
+  def self.fix_struct(path, message, restart)
     klass = lookup(path)
     members = klass < Struct ? klass.members : []
     case message
     when /not a struct/ then members = [:m0]
-    when /struct size differs/ then members += [:"m#{members.size}"]
+    when /struct size differs/ then members = restart ? [:m0] : members + [:"m#{members.size}"]
     when /\(:(\w+) for :(\w+)\)/
-      members[members.index(Regexp.last_match(2).to_sym)] = Regexp.last_match(1).to_sym
+      found = Regexp.last_match(1).to_sym
+      at = members.index(Regexp.last_match(2).to_sym)
+      members[members.index(found)] = members[at] if members.include?(found)
+      members[at] = found
     end
     replace(path, Struct.new(*members))
   end
 
-  def self.load(data)
-    Marshal.load(data)
-  rescue ArgumentError, TypeError => e
-    case e.message
+  # Define what a load error says is missing.
+  def self.fix(error, resized) # rubocop:disable Metrics
+    case error.message
     when %r{undefined class/module ([\w:]+)}
       define_path(Regexp.last_match(1))
     when /class (\S+) needs to have method `_load'/
@@ -61,9 +66,19 @@ module MissingConstants
         @__data = d
       end
     when /(?:class|struct) (\S+) (?:not a struct|not compatible)/
-      fix_struct(Regexp.last_match(1), e.message)
-    else raise
+      fix_struct(Regexp.last_match(1), error.message, !resized && error.message.include?('size'))
+    else raise error
     end
-    retry
+  end
+
+  def self.load(data)
+    resized = false
+    begin
+      Marshal.load(data)
+    rescue ArgumentError, TypeError => e
+      fix(e, resized)
+      resized ||= e.message.include?('struct size differs')
+      retry
+    end
   end
 end
