@@ -18,7 +18,9 @@ from roby_log_bridge.droby import REGISTRY, v5
 from roby_log_bridge.errors import DecodeError
 from roby_log_bridge.ruby_marshal import (
     ClassRegistry, compiled, default_implementation, make_loads)
-from test_marshal_oracle import chunks, generic_of_typed, variant_corpus, variant_spec
+from roby_log_bridge.ruby_marshal.types import RubyUserDefined
+from test_marshal_oracle import (
+    assert_all_equal, chunks, generic_of_typed, ruby_canonical, variant_corpus, variant_spec)
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
@@ -111,6 +113,31 @@ def test_dumps_with_other_ivars_than_todays_are_typed_the_same(ruby, tmp_path, b
         assert [type(a) for a in arguments] == [v5.ActionArgument] * 5
         assert [a.example for a in arguments] == ['value 4', None, 'value 4', 0, None]
         assert [a.extra_members for a in arguments] == [(), (), (('unit', [5, 'sym']),), (), ()]
+
+
+def test_state_payloads_of_any_shape_decode_the_same(ruby, tmp_path, both):
+    """Roby's StateSpace payload gives its fields; any other shape the raw payload: no error."""
+    corpus = tmp_path / 'states.bin'
+    subprocess.run([ruby, str(ORACLE / 'state_payloads.rb'), str(corpus)], check=True)
+    dumps = chunks(corpus, 0)
+    assert len(dumps) == 12
+    c, py = both
+    for chunk in dumps:
+        assert structure(c(chunk)) == structure(py(chunk))
+    for loads in both:
+        good, *bad, nested = [loads(chunk) for chunk in dumps]
+        assert type(good) is v5.StateSpace and list(good.fields) == ['pose', 'count']
+        assert good.fields['pose'].fields == {'x': 1.5, 'y': 'two'}
+        assert good.aliases == {'a': 'pose'}
+        assert [type(b) for b in bad] == [RubyUserDefined] * 10
+        assert all(b.class_name == 'Roby::StateSpace' and b.payload in d
+                   for b, d in zip(bad, dumps[1:]))
+        assert type(nested) is v5.StateSpace and nested.fields['count'] == 3
+        assert type(nested.fields['pose']) is RubyUserDefined
+        assert nested.fields['pose'].class_name == 'Roby::StateField'
+    first = tmp_path / 'good.bin'
+    first.write_bytes(len(dumps[0]).to_bytes(4, 'little') + dumps[0])
+    assert_all_equal(ruby_canonical(ruby, first, 0), dumps[:1])
 
 
 def test_same_objects_on_the_stress_corpus(ruby, tmp_path, both):

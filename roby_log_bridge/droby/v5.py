@@ -22,7 +22,9 @@ what Roby writes there.
 from dataclasses import dataclass, field, fields
 from typing import Any, Callable, ClassVar, TypeVar
 
+from ..errors import DecodeError
 from ..ruby_marshal import ClassRegistry
+from ..ruby_marshal.types import RubyUserDefined
 
 V5 = 'Roby::DRoby::V5::'
 
@@ -398,7 +400,9 @@ class StateSpace:
 
     Its ``_dump`` payload is a Marshal dump of ``[[[name, dump], ...],
     aliases]`` whose values are dumped one by one; ``fields`` holds them
-    decoded (sub-fields are StateSpace too), ``payload`` the raw bytes.
+    decoded (sub-fields are StateSpace too), ``payload`` the raw bytes. A
+    payload of another shape decodes to a RubyUserDefined instead (see
+    ``_state_factory``).
     """
 
     ruby_class: str
@@ -437,12 +441,36 @@ def _struct_factory(cls: type[ActionArgument]) -> Callable[[dict[str, Any]], Act
     return make
 
 
-def _state_factory(ruby_class):
-    def make(payload, ivars, load):
-        members, aliases = load(payload)
-        values = {}
-        for name, dumped in members:
-            values[name] = load(dumped)
+def _state_fields(payload: bytes, load: Callable[[bytes], Any]) -> tuple[dict[str, Any], Any]:
+    """Decode a StateSpace payload as Roby writes it; ValueError if it is not so."""
+    outer = load(payload)
+    if type(outer) is not list or len(outer) != 2 or type(outer[0]) is not list:
+        raise ValueError('not [members, aliases]')
+    values = {}
+    for member in outer[0]:
+        if type(member) is not list or len(member) != 2 or not isinstance(member[0], str) \
+                or not isinstance(member[1], bytes):
+            raise ValueError('a member is not [name, Marshal dump]')
+        values[member[0]] = load(member[1])
+    return values, outer[1]
+
+
+def _state_factory(ruby_class: str) -> Callable[[bytes, dict[str, Any], Any], Any]:
+    """
+    Return the ``_dump`` factory of a StateSpace class.
+
+    A payload that is not what Roby writes (not Marshal, not ``[[[name,
+    String], ...], aliases]``, a field dump that is not a String or not
+    Marshal) is passed on whole as a RubyUserDefined with its raw payload,
+    as a class without a type would be: never half-read, never refused. Both
+    decoders call this, with their own nested loader (which raises
+    DecodeError on bad Marshal), so they agree.
+    """
+    def make(payload: bytes, ivars: dict[str, Any], load: Any) -> Any:
+        try:
+            values, aliases = _state_fields(payload, load)
+        except (DecodeError, ValueError):
+            return RubyUserDefined(ruby_class, payload, ivars)
         return StateSpace(ruby_class, payload, values, aliases)
     return make
 
