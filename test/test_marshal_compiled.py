@@ -115,6 +115,31 @@ def test_dumps_with_other_ivars_than_todays_are_typed_the_same(ruby, tmp_path, b
         assert [a.extra_members for a in arguments] == [(), (), (('unit', [5, 'sym']),), (), ()]
 
 
+def test_the_compiled_decoder_fills_the_slots_of_todays_dumps(monkeypatch):
+    """The fast path: a dump with today's ivars is built without running ``__init__``."""
+    loads = make_loads(REGISTRY, implementation='c')
+
+    def refuse(self, *args, **kwargs):
+        raise AssertionError(f'{type(self).__name__}.__init__ called')
+    for cls in v5.OBJECT_CLASSES:
+        assert compiled.slot_fields(cls) == cls.FIELDS + ('extra_ivars',)
+        monkeypatch.setattr(cls, '__init__', refuse)
+    found = []
+
+    def collect(value):
+        if type(value) in v5.OBJECT_CLASSES:
+            found.append(value)
+            for name in value.FIELDS:
+                collect(getattr(value, name))
+        elif type(value) in (list, dict):
+            for item in (value.values() if type(value) is dict else value):
+                collect(item)
+    for chunk in chunks(corpus_log('actions'), 11):
+        collect(loads(chunk))
+    assert len({type(o) for o in found}) > 10
+    assert all(o.extra_ivars == () for o in found)
+
+
 def test_state_payloads_of_any_shape_decode_the_same(ruby, tmp_path, both):
     """Roby's StateSpace payload gives its fields; any other shape the raw payload: no error."""
     corpus = tmp_path / 'states.bin'
