@@ -300,40 +300,44 @@ class PredicateFalse(Dump):
     compiled_predicate: Any = None      # CompiledPredicate
 
 
-@_register(_PREDICATE + 'Never')
 @dataclass(slots=True, eq=False)
-class PredicateNever(Dump):
-    """``never(predicate)``."""
+class _PredicateOfOne(Dump):
+    """A predicate made of another one."""
 
     predicate: Any = None
     compiled_predicate: Any = None      # CompiledPredicate
 
 
-@_register(_PREDICATE + 'Or')
 @dataclass(slots=True, eq=False)
-class PredicateOr(Dump):
-    """A disjunction of predicates."""
+class _PredicateOfMany(Dump):
+    """A predicate made of others."""
 
     predicates: Any = None              # Array of predicates
     compiled_predicate: Any = None      # CompiledPredicate
 
 
-@_register(_PREDICATE + 'And')
+@_register(_PREDICATE + 'Never')
 @dataclass(slots=True, eq=False)
-class PredicateAnd(Dump):
-    """A conjunction of predicates."""
-
-    predicates: Any = None              # Array of predicates
-    compiled_predicate: Any = None      # CompiledPredicate
+class PredicateNever(_PredicateOfOne):
+    """``never(predicate)``."""
 
 
 @_register(_PREDICATE + 'Not')
 @dataclass(slots=True, eq=False)
-class PredicateNot(Dump):
+class PredicateNot(_PredicateOfOne):
     """The negation of a predicate."""
 
-    predicate: Any = None
-    compiled_predicate: Any = None      # CompiledPredicate
+
+@_register(_PREDICATE + 'Or')
+@dataclass(slots=True, eq=False)
+class PredicateOr(_PredicateOfMany):
+    """A disjunction of predicates."""
+
+
+@_register(_PREDICATE + 'And')
+@dataclass(slots=True, eq=False)
+class PredicateAnd(_PredicateOfMany):
+    """A conjunction of predicates."""
 
 
 @_register(_PREDICATE + 'SingleEvent')
