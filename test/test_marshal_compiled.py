@@ -4,6 +4,7 @@
 
 import dataclasses
 import gc
+import json
 import os
 import pathlib
 import random
@@ -20,7 +21,8 @@ from roby_log_bridge.ruby_marshal import (
     ClassRegistry, compiled, default_implementation, make_loads)
 from roby_log_bridge.ruby_marshal.types import RubyUserDefined
 from test_marshal_oracle import (
-    assert_all_equal, chunks, generic_of_typed, ruby_canonical, variant_corpus, variant_spec)
+    assert_all_equal, chunks, generic_of_typed, ruby_canonical, variant_corpus, variant_spec,
+    with_absent_fields)
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
@@ -78,6 +80,33 @@ def test_other_roby_runs_decode_to_typed_objects_the_same(both, name):
     """An older Roby release, Roby's own tests: no dump of a typed class left generic."""
     c, py = both
     for chunk in chunks(corpus_log(name), 11):
+        value = py(chunk)
+        assert structure(c(chunk)) == structure(value)
+        assert generic_of_typed(value) == []
+
+
+# as a newer Roby or a plugin (an ivar more), an older Roby (one less) would write them
+REDUMP = {'add': {v5.TaskDump.RUBY_CLASS: '@plugin_data',
+                  v5.TaskEventGeneratorDump.RUBY_CLASS: '@plugin_data'},
+          'drop': {v5.EventDump.RUBY_CLASS: '@context',
+                   v5.DRobyConstant.RUBY_CLASS: '@constant_renaming',
+                   v5.LocalizedErrorDump.RUBY_CLASS: '@formatted_message'}}
+
+
+@pytest.mark.parametrize('name', SCENARIOS)
+def test_real_chunks_with_an_ivar_more_or_less_are_typed_the_same(ruby, tmp_path, both, name):
+    """Every chunk of a log, re-dumped by Ruby with such ivars: Ruby's values, typed, in both."""
+    spec = tmp_path / 'spec.json'
+    spec.write_text(json.dumps(REDUMP))
+    log = tmp_path / f'{name}.log'
+    subprocess.run([ruby, str(ORACLE / 'redump.rb'), str(corpus_log(name)), str(log), str(spec)],
+                   check=True)
+    expected = [with_absent_fields(e) for e in ruby_canonical(ruby, log, 11)]
+    assert '"@plugin_data"' in json.dumps(expected)
+    dumps = chunks(log, 11)
+    assert_all_equal(expected, dumps)
+    c, py = both
+    for chunk in dumps:
         value = py(chunk)
         assert structure(c(chunk)) == structure(value)
         assert generic_of_typed(value) == []
