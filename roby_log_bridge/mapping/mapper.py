@@ -20,7 +20,7 @@ from .encoding import dumps
 from .values import ref, Resolver, time_of
 
 OK, WARN, ERROR = 0, 1, 2
-_MODE_LEVEL = {'fatal': ERROR, 'nonfatal': WARN, 'handled': OK}
+_MODE_LEVEL = {'fatal': ERROR, 'nonfatal': WARN, 'free_event': WARN, 'handled': OK}
 _FAILED_STATES = ('failed', 'failed_to_start')
 
 
@@ -110,7 +110,8 @@ class Mapper:
                 'status': [self._task_status(t, tr) for t, tr in changed]}))
 
     def _task_status(self, task, transitions):
-        values = [kv('id', str(task.id)), kv('model', task.model_name),
+        model = text(task.model_name)
+        values = [kv('id', str(task.id)), kv('model', model),
                   kv('state', task.state), kv('mission', text(task.mission)),
                   kv('permanent', text(task.permanent)),
                   kv('quarantined', text(task.quarantined)),
@@ -120,7 +121,7 @@ class Mapper:
         for name, value in task.arguments.items():
             values.append(kv(f'argument.{name}', json_text(value)))
         return {'level': ERROR if task.state in _FAILED_STATES else OK,
-                'name': f'roby: {task.model_name} {task.id}', 'message': task.state,
+                'name': f'roby: {model} {task.id}', 'message': task.state,
                 'hardware_id': 'roby', 'values': values}
 
     def _event(self, msg, fired, cycle, cycle_index):
@@ -156,19 +157,20 @@ class Mapper:
         level = _MODE_LEVEL.get(report.mode, ERROR) if name == 'exception_notification' \
             else ERROR
         values = [
-            kv('kind', name), kv('mode', report.mode), kv('exception_class', cls),
+            kv('kind', name), kv('mode', report.mode), kv('exception_class', text(cls)),
             kv('message', exc['message']), kv('handled', text(report.handled)),
             kv('failure_point', dumps(exc.get('failure_point'))),
             kv('task_id', text(task.id if task is not None else None)),
-            kv('task_model', task.model_name if task is not None else ''),
+            kv('task_model', text(task.model_name) if task is not None else ''),
             kv('involved_task_ids', dumps([t.id for t in involved])),
             kv('involved_models', dumps([t.model_name for t in involved])),
+            kv('involved', dumps([ref(o) or self.resolver.json(o) for o in report.involved])),
             kv('trace', dumps([ref(t) for t in report.trace])),
             kv('original_exceptions', dumps(exc.get('original_exceptions', []))),
             kv('cycle_index', text(cycle_index))]
         return OutMessage(topic.name, topic.type, msg.stamp_ns, {
             'header': header(msg.sec, msg.usec),
-            'status': [{'level': level, 'name': f'roby: {cls}', 'message': exc['message'],
+            'status': [{'level': level, 'name': f'roby: {cls or name}', 'message': exc['message'],
                         'hardware_id': 'roby', 'values': values}]})
 
     def _cycle(self, msg, info):

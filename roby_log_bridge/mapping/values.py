@@ -5,6 +5,7 @@
 from ..canonical import to_canonical
 from ..droby import v5
 from ..plan import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
+from ..plan.text import ruby_text
 from ..ruby_marshal.types import RubyTime
 from .encoding import json_encoder
 
@@ -34,6 +35,21 @@ def time_of(value):
 
 
 _PREFIX = 'Roby::DRoby::V5::'
+_EXCEPTION_DUMPS = (v5.ExceptionDump, v5.LocalizedErrorDump, v5.PlanningFailedErrorDump)
+
+
+def _reported(reason):
+    """
+    Return the exceptions a failure reason reports, as Roby's ``report_exceptions_from``.
+
+    An exception reports itself; an emitted event (the planning task's
+    failure, say), the exceptions of its context.
+    """
+    if type(reason) in _EXCEPTION_DUMPS:
+        return [reason]
+    if type(reason) is v5.EventDump and isinstance(reason.context, list):
+        return [e for c in reason.context for e in _reported(c)]
+    return []
 
 
 class Resolver:
@@ -56,7 +72,12 @@ class Resolver:
         return self._encode_in(head, key, value, self._hook)
 
     def exception_class(self, dump):
-        """Return the Ruby class name of an exception dump."""
+        """
+        Return the Ruby class name of an exception dump.
+
+        None for an anonymous class, and for a reason that is no exception
+        (Roby lets a task fail to start for a String, or nil).
+        """
         t = type(dump)
         if t is v5.LocalizedErrorDump:
             return self._name(dump.model)
@@ -64,14 +85,20 @@ class Resolver:
             return self._name(dump.exception_class)
         if t is v5.PlanningFailedErrorDump:
             return 'Roby::PlanningFailedError'
-        return str(getattr(dump, 'class_name', type(dump).__name__))
+        name = getattr(dump, 'class_name', None)   # an exception of a class not typed here
+        return str(name) if name is not None else None
 
     def exception_message(self, dump):
-        """Return the message of an exception dump."""
+        """Return the message of an exception dump, or the text of a reason that is none."""
         if type(dump) is v5.PlanningFailedErrorDump:
             return self.exception_class(dump)
-        message = getattr(dump, 'message', None)
-        return str(message) if message is not None else self.exception_class(dump)
+        if type(dump) in _EXCEPTION_DUMPS or hasattr(dump, 'class_name'):
+            message = ruby_text(getattr(dump, 'message', None))
+            return message if message is not None else self.exception_class(dump) or ''
+        if dump is None:
+            return ''
+        message = ruby_text(dump)
+        return message if message is not None else self.json_text(dump)
 
     def failure_point(self, dump):
         """Return the plan object an exception dump points at, or None."""
@@ -83,7 +110,7 @@ class Resolver:
     def original_exceptions(self, dump):
         """Return the exceptions an exception dump wraps."""
         if type(dump) is v5.PlanningFailedErrorDump:
-            return [dump.failure_reason] if dump.failure_reason is not None else []
+            return _reported(dump.failure_reason)
         return list(getattr(dump, 'original_exceptions', None) or [])
 
     def exception(self, dump):
@@ -99,8 +126,10 @@ class Resolver:
         return out
 
     def _name(self, model_ref):
-        model = self.plan.model(model_ref) if model_ref is not None else None
-        return getattr(model, 'name', None) or '<unknown>'
+        """Return a class name: None for an anonymous class, as Roby's rebuilt one."""
+        if model_ref is None:
+            return '<unknown>'
+        return getattr(self.plan.model(model_ref), 'name', '<unknown>')
 
     def _hook(self, value):
         t = type(value)

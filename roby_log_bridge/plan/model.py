@@ -14,7 +14,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..droby import v5
+from ..ruby_marshal.types import RubyModule
 from .objects import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
+from .text import ruby_text
 
 # The seed document's names (Roby, January to March 2016) -> current names.
 OLD_NAMES = {
@@ -69,9 +71,13 @@ class Record:
 
 
 def _constant_name(name):
-    """Return a Ruby constant name without the leading '::' Roby sometimes writes."""
-    name = getattr(name, 'name', name)
-    return str(name).lstrip(':') if str(name).startswith('::') else str(name)
+    """
+    Return the text of a dumped model name (a String, or a Class by name), or None.
+
+    The leading '::' Roby sometimes writes is dropped; None is an anonymous model.
+    """
+    text = ruby_text(name.name if type(name) is RubyModule else name)
+    return text.lstrip(':') if text is not None and text.startswith('::') else text
 
 
 def droby_id(obj):
@@ -148,6 +154,10 @@ class PlanModel:
         if ident is not None:
             self.models[ident] = m
         m.supermodel = self.model(parent) if parent is not None else None
+        if m.name is None and type(dump) is not v5.DRobyClass and m.supermodel is not None:
+            # Roby's DRobyModel#create_new_proxy_model names an anonymous model
+            # after its supermodel; an anonymous class (DRobyClass) stays unnamed
+            m.name = f"{getattr(m.supermodel, 'name', None) or ''}#"
         m.provided = [self.model(p) for p in getattr(dump, 'provided_models', None) or []]
         m.arguments = [str(a[0]) for a in getattr(dump, 'arguments', None) or []
                        if isinstance(a, list) and a]
@@ -217,7 +227,7 @@ class PlanModel:
             task = self.resolve(edump.task)
             if isinstance(task, Task):
                 self.objects[droby_id(rid)] = TaskEvent(droby_id(rid), task,
-                                                        str(edump.symbol))
+                                                        ruby_text(edump.symbol))
         free = dump.free_events or []
         for rid, fdump in zip(free[::2], free[1::2]):
             ident = droby_id(rid)

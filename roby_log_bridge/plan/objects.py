@@ -8,10 +8,10 @@ from typing import Any
 
 @dataclass(eq=False, slots=True)
 class Model:
-    """A task model, event model or exception class, by name."""
+    """A task model, event model or exception class, by name (None: an anonymous class)."""
 
     id: Any
-    name: str
+    name: Any
     supermodel: Any = None
     provided: list = field(default_factory=list)
     arguments: list = field(default_factory=list)
