@@ -29,13 +29,24 @@ def corpus_log(name):
     return DATA / name / expected['log_file']
 
 
+def load_scenario(name):
+    """Return a scenario of any corpus: its name, log and index paths and expected.json."""
+    base = DATA / name
+    expected = json.loads((base / 'expected.json').read_text())
+    return {'name': name, 'log': base / expected['log_file'],
+            'idx': base / expected['index_file'], 'expected': expected}
+
+
 @pytest.fixture(params=SCENARIOS)
 def scenario(request):
-    """Give a corpus scenario: its name, log and index paths and expected.json."""
-    name = request.param
-    base = DATA / name
-    return {'name': name, 'log': base / f'{name}.log', 'idx': base / f'{name}.idx',
-            'expected': json.loads((base / 'expected.json').read_text())}
+    """Give an application log: the corpus that every path is checked on."""
+    return load_scenario(request.param)
+
+
+@pytest.fixture(params=SCENARIOS + OTHER_SCENARIOS, ids=str)
+def any_scenario(request):
+    """Give a scenario of every corpus: held to its expected.json by the cheap checks."""
+    return load_scenario(request.param)
 
 
 @pytest.fixture(scope='session')

@@ -9,6 +9,11 @@ import sys
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.mapping import Mapper
 
+# messages shown on a dedicated topic; every other name goes to /roby/log
+ON_TOPICS = {'generator_fired', 'exception_notification', 'generator_emit_failed',
+             'task_failed_to_start', 'cycle_end', 'task_status_change',
+             'task_arguments_updated'}
+
 
 def mapped(log):
     """Return every OutMessage of a log, in order."""

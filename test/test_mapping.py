@@ -8,27 +8,23 @@ import struct
 
 import pytest
 
-from mapped import mapped, payloads, statuses
+from mapped import mapped, ON_TOPICS, payloads, statuses
+from resolved import same
 from roby_log_bridge.droby.v5 import DRobyID
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import Message
 from roby_log_bridge.mapping import Contract
 from roby_log_bridge.plan import PlanModel, Unknown
 
-# messages shown on a dedicated topic; every other name goes to /roby/log
-ON_TOPICS = {'generator_fired', 'exception_notification', 'generator_emit_failed',
-             'task_failed_to_start', 'cycle_end', 'task_status_change',
-             'task_arguments_updated'}
-
 
 @pytest.fixture
-def out(scenario):
-    return mapped(scenario['log'])
+def out(any_scenario):
+    return mapped(any_scenario['log'])
 
 
-def test_events_equal_generator_fired(scenario, out):
+def test_events_equal_generator_fired(any_scenario, out):
     got = payloads(out, '/roby/events')
-    exp = scenario['expected']['generator_fired']
+    exp = any_scenario['expected']['generator_fired']
     assert len(got) == len(exp)
     for g, e in zip(got, exp):
         if '_task_event' in e:
@@ -45,21 +41,21 @@ def test_events_equal_generator_fired(scenario, out):
         assert g['cycle'] == e['cycle']
 
 
-def test_event_stamps_are_log_times(scenario, out):
-    exp = [m['time'] for cycle in scenario['expected']['messages'] for m in cycle
+def test_event_stamps_are_log_times(any_scenario, out):
+    exp = [m['time'] for cycle in any_scenario['expected']['messages'] for m in cycle
            if m['name'] == 'generator_fired']
     stamps = [m.stamp_ns for m in out if m.topic == '/roby/events']
     assert stamps == [sec * 10**9 + usec * 1000 for sec, usec in exp]
 
 
-def test_final_task_states(scenario, out):
+def test_final_task_states(any_scenario, out):
     last = {}
     for s in statuses(out, '/roby/tasks'):
         last[int(s['values']['id'])] = s
         assert s['name'] == f"roby: {s['values']['model']} {s['values']['id']}"
         assert '/' not in s['name']
         assert s['level'] == (2 if s['message'] in ('failed', 'failed_to_start') else 0)
-    exp = scenario['expected']['final_tasks']
+    exp = any_scenario['expected']['final_tasks']
     assert sorted(last) == sorted(t['id'] for t in exp)
     for t in exp:
         s = last[t['id']]['values']
@@ -68,7 +64,7 @@ def test_final_task_states(scenario, out):
             json.dumps(t['mission']), json.dumps(t['permanent'])), t['id']
 
 
-def test_state_transitions(scenario, out):
+def test_state_transitions(any_scenario, out):
     """Each task's transitions, in order (tasks are grouped per cycle on /roby/tasks)."""
     got = collections.defaultdict(list)
     for s in statuses(out, '/roby/tasks'):
@@ -76,59 +72,82 @@ def test_state_transitions(scenario, out):
             if to != 'failed_to_start':
                 got[int(s['values']['id'])].append((frm, to, event))
     exp = collections.defaultdict(list)
-    for t in scenario['expected']['task_state_changes']:
+    for t in any_scenario['expected']['task_state_changes']:
         exp[t['task']].append((t['from'], t['to'], t['event']))
     assert got == exp
     failed_to_start = [int(s['values']['id']) for s in statuses(out, '/roby/tasks')
                        if s['message'] == 'failed_to_start']
-    assert set(failed_to_start) == {e['task'] for e in scenario['expected']['failed_to_start']}
+    assert set(failed_to_start) == {e['task'] for e in any_scenario['expected']['failed_to_start']}
 
 
-def test_arguments_on_tasks(scenario, out):
+def test_arguments_on_tasks(any_scenario, out):
     last = {int(s['values']['id']): s['values'] for s in statuses(out, '/roby/tasks')}
-    for t in scenario['expected']['final_tasks']:
+    for t in any_scenario['expected']['final_tasks']:
         args = {k[len('argument.'):]: v for k, v in last[t['id']].items()
                 if k.startswith('argument.')}
         names = [k['_sym'] for k, _ in t['arguments']['_hash']]
         assert sorted(args) == sorted(names), t['id']
 
 
-def test_exceptions(scenario, out):
+def error_class(error):
+    """Return the class an exception status shows for an expected.json error ('' for none)."""
+    return (error.get('_exception') if isinstance(error, dict) else None) or ''
+
+
+def error_message(error):
+    """Return the message an exception status shows for an expected.json error or reason."""
+    if isinstance(error, dict) and '_exception' in error:
+        return error['message']
+    return '' if error is None else error
+
+
+def test_exceptions(any_scenario, out):
+    """Each exception status, in log order, against its message in expected.json."""
+    exp = [m for cycle in any_scenario['expected']['messages'] for m in cycle
+           if m['name'] in ('exception_notification', 'generator_emit_failed',
+                            'task_failed_to_start')]
     got = statuses(out, '/roby/exceptions')
-    exp = scenario['expected']
-    expected = sorted(
-        [('exception_notification', e['mode'], e['exception_class'], e['message'])
-         for e in exp['exceptions']]
-        + [('generator_emit_failed', 'emit_failed', e['error']['_exception'],
-            e['error']['message']) for e in exp['emit_failed']]
-        + [('task_failed_to_start', 'failed_to_start', e['reason']['_exception'],
-            e['reason']['message']) for e in exp['failed_to_start']])
-    assert sorted((s['values']['kind'], s['values']['mode'], s['values']['exception_class'],
-                   s['values']['message']) for s in got) == expected
-    level = {'fatal': 2, 'nonfatal': 1, 'handled': 0}
-    for s in got:
-        if s['values']['kind'] == 'exception_notification':
-            assert s['level'] == level[s['values']['mode']]
+    assert [s['values']['kind'] for s in got] == [e['name'] for e in exp]
+    level = {'fatal': 2, 'nonfatal': 1, 'free_event': 1, 'handled': 0}
+    for s, e in zip(got, exp):
+        g, where = s['values'], (e['cycle'], e['msg'])
+        error = e.get('exception', e.get('error', e.get('reason')))
+        assert g['exception_class'] == error_class(error), where
+        assert s['name'] == f"roby: {error_class(error) or e['name']}", where
+        assert g['message'] == s['message'] == error_message(error), where
+        error = error if isinstance(error, dict) else {}
+        assert same(json.loads(g['failure_point']), error.get('failure_point')) is None, where
+        assert same(json.loads(g['original_exceptions']),
+                    error.get('original_exceptions', [])) is None, where
+        if e['name'] == 'exception_notification':
+            assert (g['mode'], s['level']) == (e['mode'], level[e['mode']]), where
+            assert json.loads(g['handled'] or 'null') == e['handled'], where
+            assert same(json.loads(g['trace']), e['trace']) is None, where
+            assert same(json.loads(g['involved']), e['involved']) is None, where
+            tasks = [r for r in e['involved'] if '_task' in r]
+            assert json.loads(g['involved_task_ids']) == [r['_task'] for r in tasks], where
+            assert json.loads(g['involved_models']) == [r['model'] for r in tasks], where
+            continue
+        assert s['level'] == 2, where
+        if e['name'] == 'task_failed_to_start':
+            assert (int(g['task_id']), g['task_model']) == (e['task'], e['model']), where
         else:
-            assert s['level'] == 2
-    notifications = [s['values'] for s in got if s['values']['kind'] == 'exception_notification']
-    for s, e in zip(notifications, exp['exceptions']):
-        assert json.loads(s['involved_task_ids']) == [r['_task'] for r in e['involved']]
-        assert json.loads(s['original_exceptions']) == e['exception'].get(
-            'original_exceptions', [])
-        assert json.loads(s['failure_point']) == e['exception'].get('failure_point')
+            generator = e['generator']
+            assert g['task_id'] == str(generator.get('task', '')), where
+            assert g['task_model'] == (generator['model'] if 'task' in generator else ''), \
+                where
 
 
-def test_log_carries_every_other_message(scenario, out):
+def test_log_carries_every_other_message(any_scenario, out):
     got = collections.Counter(p['name'] for p in payloads(out, '/roby/log'))
-    exp = {k: v for k, v in scenario['expected']['message_counts'].items()
+    exp = {k: v for k, v in any_scenario['expected']['message_counts'].items()
            if k not in ON_TOPICS}
     assert got == exp
 
 
-def test_cycle_topic(scenario, out):
+def test_cycle_topic(any_scenario, out):
     got = statuses(out, '/roby/cycle')
-    per_cycle = scenario['expected']['per_cycle']
+    per_cycle = any_scenario['expected']['per_cycle']
     assert len(got) == len(per_cycle)
     for s, p in zip(got, per_cycle):
         v = s['values']
@@ -141,9 +160,9 @@ def test_cycle_topic(scenario, out):
             k for k in info if k not in ('gc', 'state')}
 
 
-def test_every_message_lands_on_one_topic(scenario, out):
+def test_every_message_lands_on_one_topic(any_scenario, out):
     per_topic = collections.Counter(m.topic for m in out)
-    exp = scenario['expected']['message_counts']
+    exp = any_scenario['expected']['message_counts']
     assert per_topic['/roby/events'] == exp.get('generator_fired', 0)
     assert per_topic['/roby/cycle'] == exp['cycle_end']
     assert per_topic['/roby/exceptions'] == sum(
@@ -169,19 +188,19 @@ def old_vocabulary_copy(src, dst):
     dst.write_bytes(bytes(out))
 
 
-def test_old_vocabulary_gives_the_same_topics(scenario, tmp_path, out):
+def test_old_vocabulary_gives_the_same_topics(any_scenario, tmp_path, out):
     old = tmp_path / 'old.log'
-    old_vocabulary_copy(scenario['log'], old)
+    old_vocabulary_copy(any_scenario['log'], old)
     names = {str(m.name) for c in LogReader(old).cycles() for m in c.messages}
     assert not names & {'task_status_change', 'garbage_task', 'garbage_event',
                         'generator_propagate_events'}
     assert [m.to_json() for m in mapped(old)] == [m.to_json() for m in out]
 
 
-def test_every_reference_of_the_corpus_resolves(scenario):
+def test_every_reference_of_the_corpus_resolves(any_scenario):
     from roby_log_bridge.mapping import Mapper
     mapper = Mapper()
-    for cycle in LogReader(scenario['log']).cycles():
+    for cycle in LogReader(any_scenario['log']).cycles():
         mapper.map_cycle(cycle)
     assert mapper.plan.unknown_refs == 0
 
@@ -195,7 +214,7 @@ def test_unknown_reference_is_a_counted_placeholder():
     assert rec.name == 'task_status_change'
 
 
-def test_prefix_and_topic_selection(scenario):
+def test_prefix_and_topic_selection(any_scenario):
     contract = Contract('/robot1/roby', ['/robot1/roby/events'])
     assert [t.name for t in contract] == ['/robot1/roby/events']
     with pytest.raises(ValueError, match='unknown topics'):
