@@ -16,29 +16,29 @@ from strict import first_difference
 from test_marshal_oracle import ruby_canonical
 
 
-def test_rebuilt_index_has_the_entries_of_robys(scenario, tmp_path):
-    ours = build_index(LogReader(scenario['log']))
-    theirs = read_index(scenario['idx'])
-    assert len(ours.entries) == len(theirs.entries) == scenario['expected']['index'][
+def test_rebuilt_index_has_the_entries_of_robys(any_scenario, tmp_path):
+    ours = build_index(LogReader(any_scenario['log']))
+    theirs = read_index(any_scenario['idx'])
+    assert len(ours.entries) == len(theirs.entries) == any_scenario['expected']['index'][
         'cycle_count']
     assert first_difference(to_canonical(ours.entries), to_canonical(theirs.entries)) is None
 
 
-def test_ruby_reads_our_index_as_robys(ruby, scenario, tmp_path):
+def test_ruby_reads_our_index_as_robys(ruby, any_scenario, tmp_path):
     path = tmp_path / 'ours.idx'
-    write_index(build_index(LogReader(scenario['log'])), path)
+    write_index(build_index(LogReader(any_scenario['log'])), path)
     ours = ruby_canonical(ruby, path, 16)
-    theirs = ruby_canonical(ruby, scenario['idx'], 16)
+    theirs = ruby_canonical(ruby, any_scenario['idx'], 16)
     assert len(ours) == len(theirs)
     diffs = [first_difference(a, b) for a, b in zip(ours, theirs)]
     assert not any(diffs), next(d for d in diffs if d)
 
 
-def test_validity_follows_size_and_mtime(scenario, tmp_path):
-    exp = scenario['expected']['index']
+def test_validity_follows_size_and_mtime(any_scenario, tmp_path):
+    exp = any_scenario['expected']['index']
     log = tmp_path / 'x.log'
-    shutil.copyfile(scenario['log'], log)
-    idx = read_index(scenario['idx'])
+    shutil.copyfile(any_scenario['log'], log)
+    idx = read_index(any_scenario['idx'])
     assert (idx.file_size, [idx.mtime_sec, idx.mtime_nsec]) == (
         exp['file_size'], exp['file_mtime'])
     assert not idx.valid_for(log)  # a copy has a new mtime: stale, as Roby says
@@ -49,25 +49,25 @@ def test_validity_follows_size_and_mtime(scenario, tmp_path):
     assert not idx.valid_for(log)
 
 
-def test_written_index_is_valid_for_its_log(scenario, tmp_path):
+def test_written_index_is_valid_for_its_log(any_scenario, tmp_path):
     log = tmp_path / 'y.log'
-    shutil.copyfile(scenario['log'], log)
+    shutil.copyfile(any_scenario['log'], log)
     write_index(build_index(LogReader(log)), index_path_for(log))
     assert read_index(tmp_path / 'y.idx').valid_for(log)
 
 
-def test_seek_by_cycle_and_time(scenario):
-    idx = read_index(scenario['idx'])
-    reader = LogReader(scenario['log'])
-    per_cycle = scenario['expected']['per_cycle']
+def test_seek_by_cycle_and_time(any_scenario):
+    idx = read_index(any_scenario['idx'])
+    reader = LogReader(any_scenario['log'])
+    per_cycle = any_scenario['expected']['per_cycle']
     k = len(per_cycle) // 2
     cycle = next(reader.cycles(start_pos=idx.positions()[k], start_index=k))
     assert (cycle.index, cycle.pos, len(cycle.messages)) == (
         k, per_cycle[k]['file_pos'], per_cycle[k]['message_count'])
-    sec, usec = per_cycle[k]['info']['start']
-    assert idx.cycle_at_time(sec + usec / 1e6) == k
-    assert idx.cycle_at_time(sec + usec / 1e6 + 2e-6) == k + 1
-    assert idx.cycle_at_time(0) == 0
+    starts = [sec + usec / 1e6 for sec, usec in (p['info']['start'] for p in per_cycle)]
+    for t in (starts[k], starts[k] + 2e-6, 0):   # the first cycle, in log order, from t on
+        assert idx.cycle_at_time(t) == next(
+            (i for i, start in enumerate(starts) if start >= t), len(starts))
 
 
 @pytest.mark.parametrize('data, message', [

@@ -10,7 +10,6 @@ does not start with ``timepoint``) and ``pos`` (offset of the cycle's size
 prefix in the log).
 """
 
-import bisect
 import os
 import re
 import struct
@@ -50,10 +49,14 @@ class LogIndex:
         return [entry[Symbol('pos')] for entry in self.entries]
 
     def cycle_at_time(self, time):
-        """Return the number of the first cycle starting at or after ``time`` (float s)."""
-        starts = [sec + usec / 1e6 for sec, usec in
-                  (entry[Symbol('start')] for entry in self.entries)]
-        return bisect.bisect_left(starts, time)
+        """
+        Return the number of the first cycle starting at or after ``time`` (float s).
+
+        First in log order: cycle starts may go backwards (a clock set back).
+        """
+        starts = (sec + usec / 1e6 for sec, usec in
+                  (entry[Symbol('start')] for entry in self.entries))
+        return next((i for i, start in enumerate(starts) if start >= time), len(self.entries))
 
 
 def read_index(path):
