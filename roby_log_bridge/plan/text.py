@@ -34,7 +34,7 @@ def ruby_text(value):
 
 
 def _scrubbed(raw, codec):
-    """Decode raw bytes, writing every byte of an invalid sequence as ``\\xNN``."""
+    r"""Decode raw bytes, writing every byte of an invalid sequence as ``\xNN`` (hex)."""
     parts = []
     while raw:
         try:
