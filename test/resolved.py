@@ -80,3 +80,16 @@ def same(ours, theirs, path='$'):
     if type(ours) is not type(theirs) or ours != theirs:
         return f'{path}: {ours!r:.200} != {theirs!r:.200}'
     return None
+
+
+def readers_own_default(name, value, log):
+    """
+    Tell whether Roby's reader alone gave a task this argument: not the log.
+
+    Roby rebuilds a task of a model it defines itself (``Roby::Actions::Task``)
+    with its own definition, whose default arguments then show up as
+    ``default(...)``: reading a 2022 log, today's Roby adds ``job_name``, an
+    argument that the log, written before it existed, never names.
+    """
+    return isinstance(value, dict) and value.get('_class') == 'Roby::DefaultArgument' \
+        and name.encode() not in log

@@ -9,7 +9,7 @@ import struct
 import pytest
 
 from mapped import mapped, ON_TOPICS, payloads, statuses
-from resolved import same
+from resolved import readers_own_default, same
 from roby_log_bridge.droby.v5 import DRobyID
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import Message
@@ -81,12 +81,17 @@ def test_state_transitions(any_scenario, out):
 
 
 def test_arguments_on_tasks(any_scenario, out):
+    """Each task's last arguments, names and values, as Roby's rebuilt task has them."""
     last = {int(s['values']['id']): s['values'] for s in statuses(out, '/roby/tasks')}
+    log = any_scenario['log'].read_bytes()
     for t in any_scenario['expected']['final_tasks']:
-        args = {k[len('argument.'):]: v for k, v in last[t['id']].items()
+        args = {k[len('argument.'):]: json.loads(v) for k, v in last[t['id']].items()
                 if k.startswith('argument.')}
-        names = [k['_sym'] for k, _ in t['arguments']['_hash']]
-        assert sorted(args) == sorted(names), t['id']
+        expected = {k['_sym']: v for k, v in t['arguments']['_hash']
+                    if not readers_own_default(k['_sym'], v, log)}
+        assert sorted(args) == sorted(expected), t['id']
+        for name, value in expected.items():
+            assert same(args[name], value) is None, (t['id'], name)
 
 
 def error_class(error):

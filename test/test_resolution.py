@@ -16,7 +16,7 @@ import subprocess
 import pytest
 
 from conftest import ORACLE
-from mapped import mapped, ON_TOPICS, payloads, statuses
+from mapped import mapped, ON_TOPICS, payloads
 from resolved import same
 from roby_log_bridge.droby import REGISTRY
 from roby_log_bridge.plan.text import ruby_text
@@ -150,14 +150,6 @@ def test_arguments_updates_on_tasks(any_scenario, out):
         assert values['model'] == m['model']
         diff = same(json.loads(values[f'argument.{key}']), m['value'])
         assert diff is None, (cycle, task, key, diff)
-
-
-def test_final_arguments_are_robys(any_scenario, out):
-    last = {int(s['values']['id']): s['values'] for s in statuses(out, '/roby/tasks')}
-    for t in any_scenario['expected']['final_tasks']:
-        for key, value in t['arguments']['_hash']:
-            diff = same(json.loads(last[t['id']][f"argument.{key['_sym']}"]), value)
-            assert diff is None, (t['id'], key, diff)
 
 
 def test_one_text_rule_for_strings_of_every_encoding(ruby):
