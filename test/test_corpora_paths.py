@@ -9,7 +9,6 @@ older Roby's failures and actions), go through each path with real rclpy;
 test_mapping and test_resolution hold the library's output to expected.json.
 """
 
-import os
 import sys
 import subprocess
 import time
@@ -18,9 +17,11 @@ import pytest
 
 from conftest import load_scenario, OTHER_SCENARIOS
 from logtools import write_live
-from mapped import echo, mapped, per_topic
-from rostools import Collector
+from mapped import echo, mapped
 from test_convert import by_topic, read_mcap
+import test_live
+from test_live import expected_of, received, stop, tail, total
+from test_replay import replay
 
 
 def _backwards(exp):
@@ -49,18 +50,12 @@ def _pick():
 
 
 PATH_LOGS = _pick()
+collector = test_live.collector   # a subscriber to every contract topic
 
 
 @pytest.fixture(params=PATH_LOGS, ids=str)
 def log(request):
     return load_scenario(request.param)['log']
-
-
-@pytest.fixture
-def collector(ros):
-    c = Collector(f'corpora_{os.getpid()}')
-    yield c
-    c.close()
 
 
 def test_echo_prints_what_the_library_maps(log):
@@ -77,30 +72,24 @@ def test_convert_writes_what_echo_prints(log, tmp_path):
 
 @pytest.mark.ros
 def test_replay_publishes_what_echo_prints(collector, log):
-    expected = echo(log)
-    proc = subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'replay', str(log),
-                           '--rate', '0', '--wait-for-subscribers', '1'],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    assert collector.wait_for(len(expected), timeout=30)
+    expected = expected_of(log)
+    proc = replay(log, '--rate', 0, '--wait-for-subscribers', 1)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert collector.wait_for(total(expected), timeout=30)
     time.sleep(0.2)
-    assert per_topic((t, m) for t, m, _ in collector.received) == per_topic(
-        (m['topic'], m['msg']) for m in expected)
+    assert received(collector) == expected
 
 
 @pytest.mark.ros
 def test_tail_publishes_what_echo_prints(collector, log, tmp_path):
-    expected = per_topic((m['topic'], m['msg']) for m in echo(log))
+    expected = expected_of(log)
     dst = tmp_path / 'run.log'
-    proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', str(dst),
-                             '--wait-for-subscribers', '1'],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = tail(dst)
     try:
         write_live(log, dst, pace=0.005)
-        assert collector.wait_for(sum(len(v) for v in expected.values()), timeout=30)
+        assert collector.wait_for(total(expected), timeout=30)
         time.sleep(0.3)   # nothing more may come: none twice
     finally:
-        proc.send_signal(2)
-        _, err = proc.communicate(timeout=20)
-    assert proc.returncode == 0, err
-    assert per_topic((t, m) for t, m, _ in collector.received) == expected
+        stop(proc)
+    assert received(collector) == expected
