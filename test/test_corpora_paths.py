@@ -9,15 +9,13 @@ older Roby's failures and actions), go through each path with real rclpy;
 test_mapping and test_resolution hold the library's output to expected.json.
 """
 
-import sys
-import subprocess
 import time
 
 import pytest
 
 from conftest import load_scenario, OTHER_SCENARIOS
 from logtools import write_live
-from mapped import echo, mapped
+from mapped import cli, echo, mapped
 from test_convert import by_topic, read_mcap
 import test_live
 from test_live import expected_of, received, stop, tail, total
@@ -64,8 +62,7 @@ def test_echo_prints_what_the_library_maps(log):
 
 def test_convert_writes_what_echo_prints(log, tmp_path):
     bag = tmp_path / 'bag'
-    out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
-                          '-o', str(bag)], capture_output=True, text=True)
+    out = cli('convert', log, '-o', bag)
     assert out.returncode == 0, out.stderr
     assert by_topic(read_mcap(bag)[0]) == by_topic(echo(log))
 
