@@ -45,8 +45,8 @@ def header(sec, usec):
 
 
 def kv(key, value):
-    """Return a diagnostic_msgs/KeyValue."""
-    return {'key': key, 'value': value}
+    """Return a diagnostic_msgs/KeyValue; '' where there is no value (a class without a name)."""
+    return {'key': key, 'value': '' if value is None else value}
 
 
 def text(value):
@@ -110,8 +110,7 @@ class Mapper:
                 'status': [self._task_status(t, tr) for t, tr in changed]}))
 
     def _task_status(self, task, transitions):
-        model = text(task.model_name)
-        values = [kv('id', str(task.id)), kv('model', model),
+        values = [kv('id', str(task.id)), kv('model', task.model_name),
                   kv('state', task.state), kv('mission', text(task.mission)),
                   kv('permanent', text(task.permanent)),
                   kv('quarantined', text(task.quarantined)),
@@ -121,7 +120,7 @@ class Mapper:
         for name, value in task.arguments.items():
             values.append(kv(f'argument.{name}', json_text(value)))
         return {'level': ERROR if task.state in _FAILED_STATES else OK,
-                'name': f'roby: {model} {task.id}', 'message': task.state,
+                'name': f'roby: {task.model_name} {task.id}', 'message': task.state,
                 'hardware_id': 'roby', 'values': values}
 
     def _event(self, msg, fired, cycle, cycle_index):
@@ -157,11 +156,11 @@ class Mapper:
         level = _MODE_LEVEL.get(report.mode, ERROR) if name == 'exception_notification' \
             else ERROR
         values = [
-            kv('kind', name), kv('mode', report.mode), kv('exception_class', text(cls)),
+            kv('kind', name), kv('mode', report.mode), kv('exception_class', cls),
             kv('message', exc['message']), kv('handled', text(report.handled)),
             kv('failure_point', dumps(exc.get('failure_point'))),
             kv('task_id', text(task.id if task is not None else None)),
-            kv('task_model', text(task.model_name) if task is not None else ''),
+            kv('task_model', task.model_name if task is not None else ''),
             kv('involved_task_ids', dumps([t.id for t in involved])),
             kv('involved_models', dumps([t.model_name for t in involved])),
             kv('involved', dumps([ref(o) or self.resolver.json(o) for o in report.involved])),

@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..droby import v5
-from ..ruby_marshal.types import RubyModule
 from .objects import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
 from .text import ruby_text
 
@@ -76,7 +75,7 @@ def _constant_name(name):
 
     The leading '::' Roby sometimes writes is dropped; None is an anonymous model.
     """
-    text = ruby_text(name.name if type(name) is RubyModule else name)
+    text = ruby_text(getattr(name, 'name', name))   # a Class by name: its name
     return text.lstrip(':') if text is not None and text.startswith('::') else text
 
 
