@@ -20,7 +20,7 @@ from .encoding import dumps
 from .values import ref, Resolver, time_of
 
 OK, WARN, ERROR = 0, 1, 2
-_MODE_LEVEL = {'fatal': ERROR, 'nonfatal': WARN, 'handled': OK}
+_MODE_LEVEL = {'fatal': ERROR, 'nonfatal': WARN, 'free_event': WARN, 'handled': OK}
 _FAILED_STATES = ('failed', 'failed_to_start')
 
 
@@ -45,8 +45,8 @@ def header(sec, usec):
 
 
 def kv(key, value):
-    """Return a diagnostic_msgs/KeyValue."""
-    return {'key': key, 'value': value}
+    """Return a diagnostic_msgs/KeyValue; '' where there is no value (a class without a name)."""
+    return {'key': key, 'value': '' if value is None else value}
 
 
 def text(value):
@@ -163,12 +163,13 @@ class Mapper:
             kv('task_model', task.model_name if task is not None else ''),
             kv('involved_task_ids', dumps([t.id for t in involved])),
             kv('involved_models', dumps([t.model_name for t in involved])),
+            kv('involved', dumps([ref(o) or self.resolver.json(o) for o in report.involved])),
             kv('trace', dumps([ref(t) for t in report.trace])),
             kv('original_exceptions', dumps(exc.get('original_exceptions', []))),
             kv('cycle_index', text(cycle_index))]
         return OutMessage(topic.name, topic.type, msg.stamp_ns, {
             'header': header(msg.sec, msg.usec),
-            'status': [{'level': level, 'name': f'roby: {cls}', 'message': exc['message'],
+            'status': [{'level': level, 'name': f'roby: {cls or name}', 'message': exc['message'],
                         'hardware_id': 'roby', 'values': values}]})
 
     def _cycle(self, msg, info):
