@@ -3,6 +3,7 @@
 """Live bridging: tail a log being written, Roby's log server, and rig helpers."""
 
 import gc
+import json
 import os
 import pathlib
 import subprocess
@@ -147,7 +148,13 @@ def test_rig_waits_for_success_on_a_live_log(ros, tmp_path):
         event = rig.wait_for_event(task='Demo::Worker', event='success', timeout=20)
         assert event['task_id'] in (29, 40)
         mission = rig.wait_for_task_state(model='Demo::Mission', state='success', timeout=20)
-        assert mission['mission'] in ('true', 'false')
+        # the status at the end of the cycle in which it succeeded, as Roby had it
+        exp = json.loads((DATA / 'basic' / 'expected.json').read_text())
+        done = next(t['cycle'] for t in exp['task_state_changes']
+                    if t['task'] == int(mission['id']) and t['to'] == 'success')
+        status = [s['status'] for s in exp['status_changes']
+                  if s.get('task') == int(mission['id']) and s['cycle'] <= done][-1]
+        assert mission['mission'] == json.dumps(status == 'mission')
         writer.join()
         rig.expect_no_exception(within=0.2)
         with pytest.raises(AssertionError, match='timed out'):

@@ -219,7 +219,7 @@ def test_unknown_reference_is_a_counted_placeholder():
     assert rec.name == 'task_status_change'
 
 
-def test_prefix_and_topic_selection(scenario):
+def test_prefix_and_topic_selection():
     contract = Contract('/robot1/roby', ['/robot1/roby/events'])
     assert [t.name for t in contract] == ['/robot1/roby/events']
     with pytest.raises(ValueError, match='unknown topics'):

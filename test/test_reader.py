@@ -193,5 +193,9 @@ def test_random_corruption_raises_only_our_errors(tmp_path):
             outcomes['ok'] += 1
         except RobyLogError as exc:
             outcomes[type(exc).__name__] += 1
-    assert sum(outcomes.values()) == 1000
+    # some mutations decode, the others end in one of our errors (any other
+    # exception fails the test); each kind is reached
+    assert outcomes['ok'] > 0
     assert outcomes['CorruptChunk'] > 0
+    assert set(outcomes) - {'ok'} <= {'CorruptChunk', 'TruncatedLog', 'NotARobyLog',
+                                      'UnsupportedVersion', 'DecodeError'}

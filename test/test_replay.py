@@ -118,7 +118,7 @@ def test_pause_resume_play_next(collector):
         frozen = len(collector.messages())
         time.sleep(0.8)
         assert len(collector.messages()) == frozen < total
-        assert not call(collector.node, '/roby_replay/resume').message == 'paused'
+        assert call(collector.node, '/roby_replay/resume').message == 'playing'
         assert not call(collector.node, '/roby_replay/play_next').success  # not paused
         proc.communicate(timeout=30)
         assert proc.returncode == 0
