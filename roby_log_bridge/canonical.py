@@ -34,8 +34,13 @@ def _float(value):
 
 
 def _time(t):
-    out = {'_time': [t.sec, t.usec], 'nsec': t.nsec, 'utc_offset': t.utc_offset,
-           'utc': t.utc, 'zone': t.zone}
+    offset, zone = t.utc_offset, t.zone
+    if type(offset) is not int:   # valid Marshal may hold anything there
+        offset = to_canonical(offset)
+    if zone is not None and type(zone) is not str:
+        zone = to_canonical(zone)
+    out = {'_time': [t.sec, t.usec], 'nsec': t.nsec, 'utc_offset': offset,
+           'utc': t.utc, 'zone': zone}
     sub = t.subsec
     if (sub * 1_000_000_000).denominator != 1:
         out['subsec'] = [sub.numerator, sub.denominator]

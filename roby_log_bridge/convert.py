@@ -33,6 +33,7 @@ class Summary:
     seconds: float = 0.0
     interrupted: bool = False
     error: RobyLogError = None
+    warnings: int = 0
 
     @property
     def messages(self):
@@ -71,7 +72,8 @@ class _Window:
 
 
 def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=None,
-            end=None, overwrite=False, progress=None, should_stop=None):
+            end=None, overwrite=False, progress=None, should_stop=None, strict=False,
+            on_warning=None):
     """
     Convert logs into the bag ``out``; return a Summary.
 
@@ -79,9 +81,14 @@ def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=N
     message. ``progress(nbytes)`` is called after each cycle; ``should_stop()``
     is polled between cycles. Bad input stops the conversion after the last
     good cycle: the bag is closed and the error returned in the Summary.
+    ``on_warning(ContentWarning)`` gets what could not be applied (still
+    written, unresolved); with ``strict`` the first one is an error instead.
     """
     contract = contract or Contract()
     readers = [LogReader(log) for log in logs]   # bad headers fail before any output
+    report = _Report(strict, on_warning)
+    for reader in readers:
+        report(reader.warnings)
     sink = BagSink(out, contract, storage=storage, compress=compress, overwrite=overwrite)
     summary = Summary(sink.path, storage, types={t.name: t.type for t in contract})
     window = _Window(start, end)
@@ -89,8 +96,8 @@ def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=N
     with streaming_gc():
         try:
             for reader in readers:
-                _convert_log(reader, Mapper(contract), sink, summary, window, progress,
-                             should_stop)
+                _convert_log(reader, Mapper(contract, source=reader.path), sink, summary,
+                             window, progress, should_stop, report)
                 if summary.interrupted:
                     break
         except RobyLogError as exc:
@@ -98,18 +105,38 @@ def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=N
         finally:
             sink.close()
             summary.counts = dict(sink.counts)
+            summary.warnings = report.count
             summary.seconds = time.perf_counter() - began
     return summary
 
 
-def _convert_log(reader, mapper, sink, summary, window, progress, should_stop):
+@dataclass
+class _Report:
+    """Hands warnings on, or raises the first one when strict."""
+
+    strict: bool
+    on_warning: object
+    count: int = 0
+
+    def __call__(self, warnings):
+        if warnings and self.strict:
+            raise warnings[0]
+        self.count += len(warnings)
+        if self.on_warning is not None:
+            for warning in warnings:
+                self.on_warning(warning)
+
+
+def _convert_log(reader, mapper, sink, summary, window, progress, should_stop, report):
     """Write the cycles of one log; set ``summary.interrupted`` on a stop request."""
     for cycle in reader.cycles():
+        mapped = mapper.map_cycle(cycle)
+        report(mapper.take_warnings())
         if window.origin is None and cycle.messages:
             window.origin = cycle.messages[0].stamp_ns
         summary.cycles += 1
         summary.roby_messages += len(cycle.messages)
-        kept = window.select(mapper.map_cycle(cycle))
+        kept = window.select(mapped)
         if kept:
             sink.write(kept)
             stamps = [m.stamp_ns for m in kept]

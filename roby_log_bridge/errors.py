@@ -67,3 +67,32 @@ class IndexFileError(RobyLogError):
 
 class OutputError(RobyLogError):
     """An output location cannot be written."""
+
+
+class ContentWarning(RobyLogError):
+    """
+    Valid Marshal with content of an unexpected shape: reported, not fatal.
+
+    The data is still published, unresolved; ``--strict`` makes it an error.
+    """
+
+
+class MessageWarning(ContentWarning):
+    """A message the plan model or the mapping cannot apply, named as Roby names it."""
+
+    def __init__(self, message, path=None, offset=None, cycle=None, index=None, name=None):
+        super().__init__(message, path, offset)
+        self.cycle = cycle
+        self.index = index
+        self.name = name
+
+    def __str__(self):
+        where = RobyLogError(f'cycle {self.cycle}, message {self.index}', self.path,
+                             self.offset)
+        return f'{where}: {self.message}'
+
+    def located(self, path, base=0):
+        """Keep the cycle, message index and name when relocating."""
+        err = super().located(path, base)
+        err.cycle, err.index, err.name = self.cycle, self.index, self.name
+        return err

@@ -143,6 +143,7 @@ class PlayerState:
     cycles: int = 0
     published: int = 0
     loops: int = 0
+    warnings: int = 0
     origin_ns: int = None
     position_ns: int = None
     last_lag: float = 0.0
@@ -156,11 +157,12 @@ class Player:
 
     ``prepare(OutMessage)``, if given, is applied to a whole cycle's messages
     before waiting for the first one is due (the node builds its ROS messages
-    there), and ``publish`` then gets what it returned.
+    there), and ``publish`` then gets what it returned. ``on_warning`` gets
+    each MessageWarning (what was published unresolved).
     """
 
     def __init__(self, path, contract, clock, publish, loop=False, start_offset=0.0,
-                 on_loop=None, lag_samples=None, prepare=None):
+                 on_loop=None, lag_samples=None, prepare=None, on_warning=None):
         self.path = path
         self.contract = contract
         self.clock = clock
@@ -170,6 +172,7 @@ class Player:
         self.start_offset_ns = int(start_offset * 1e9)
         self.on_loop = on_loop
         self.lag_samples = lag_samples
+        self.on_warning = on_warning
         self.state = PlayerState()
         self._stop = threading.Event()
 
@@ -195,11 +198,14 @@ class Player:
             self.state.finished = True
 
     def _play_once(self):
-        mapper = Mapper(self.contract)
+        reader = LogReader(self.path)
+        mapper = Mapper(self.contract, source=reader.path)
         start = None
         state = self.state
-        for cycle in LogReader(self.path).cycles():
+        self._report(reader.warnings)
+        for cycle in reader.cycles():
             outs = mapper.map_cycle(cycle)
+            self._report(mapper.take_warnings())
             if start is None and cycle.messages:
                 state.origin_ns = cycle.messages[0].stamp_ns
                 start = state.origin_ns + self.start_offset_ns
@@ -217,3 +223,9 @@ class Player:
                     self.lag_samples.append(state.last_lag)
             state.cycles += 1
         return True
+
+    def _report(self, warnings):
+        self.state.warnings += len(warnings)
+        if self.on_warning is not None:
+            for warning in warnings:
+                self.on_warning(warning)

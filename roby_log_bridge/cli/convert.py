@@ -9,6 +9,7 @@ import sys
 
 from ..bag import STORAGES
 from ..convert import convert, select_topics
+from .report import add_strict, warner
 
 
 def add_parser(subparsers):
@@ -35,6 +36,7 @@ def add_parser(subparsers):
                    help='skip messages later than S seconds after the log start')
     p.add_argument('--overwrite', action='store_true', help='replace an existing output')
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
+    add_strict(p)
     p.set_defaults(run=run)
 
 
@@ -104,7 +106,8 @@ def run(args):
         summary = convert(args.logs, args.output, storage=args.storage,
                           compress=args.compress, contract=contract, start=args.start,
                           end=args.end, overwrite=args.overwrite, progress=progress,
-                          should_stop=stop.requested)
+                          should_stop=stop.requested, strict=args.strict,
+                          on_warning=warner(False))
     finally:
         if bar is not None:
             bar.close()

@@ -7,6 +7,7 @@ import sys
 
 from ..canonical import to_canonical
 from ..logfile import LogReader
+from .report import add_strict, warner
 
 
 def add_parser(subparsers):
@@ -18,17 +19,21 @@ def add_parser(subparsers):
     p.add_argument('log', help='Roby event log file')
     p.add_argument('--skip-corrupt', action='store_true',
                    help='report a corrupt cycle on stderr and go on with the next')
+    add_strict(p)
     p.set_defaults(run=run)
 
 
 def run(args):
     """Decode and print; errors in the log end the output after the good cycles."""
     reader = LogReader(args.log, skip_corrupt=args.skip_corrupt)
+    for warning in reader.warnings:
+        warner(args.strict)(warning)
     out = sys.stdout
     for cycle in reader.cycles():
         for msg in cycle.messages:
             out.write(json.dumps({
-                'cycle': cycle.index, 'name': str(msg.name), 'time': [msg.sec, msg.usec],
+                'cycle': cycle.index, 'name': str(msg.name),
+                'time': list(msg.raw_time or (msg.sec, msg.usec)),
                 'args': to_canonical(msg.args)}, ensure_ascii=False))
             out.write('\n')
     for err in reader.errors:

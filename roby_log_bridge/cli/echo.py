@@ -7,6 +7,7 @@ import sys
 
 from ..logfile import LogReader
 from ..mapping import Contract, Mapper
+from .report import add_strict, warner
 
 
 def add_parser(subparsers):
@@ -19,6 +20,7 @@ def add_parser(subparsers):
     p.add_argument('--topic', action='append', dest='topics', metavar='T',
                    help='only this topic (repeatable), e.g. /roby/events')
     p.add_argument('--prefix', default=None, help='topic prefix (default /roby)')
+    add_strict(p)
     p.set_defaults(run=run)
 
 
@@ -29,10 +31,17 @@ def run(args):
     except ValueError as exc:
         print(f'roby-log-bridge: error: {exc}', file=sys.stderr)
         return 2
-    mapper = Mapper(contract)
+    reader = LogReader(args.log)
+    warn = warner(args.strict)
+    for warning in reader.warnings:
+        warn(warning)
+    mapper = Mapper(contract, source=reader.path)
     out = sys.stdout
-    for cycle in LogReader(args.log).cycles():
-        for m in mapper.map_cycle(cycle):
+    for cycle in reader.cycles():
+        messages = mapper.map_cycle(cycle)
+        for warning in mapper.take_warnings():
+            warn(warning)
+        for m in messages:
             out.write(json.dumps(m.to_json(), ensure_ascii=False))
             out.write('\n')
     return 0

@@ -3,6 +3,7 @@
 """``roby-log-bridge rebuild-index``: write a Roby-compatible ``.idx``."""
 
 from ..logfile import LogReader, build_index, index_path_for, write_index
+from .report import add_strict, warner
 
 
 def add_parser(subparsers):
@@ -12,6 +13,7 @@ def add_parser(subparsers):
         description="Rebuild the index file of a log, as `roby-log rebuild-index` does.")
     p.add_argument('log', help='Roby event log file')
     p.add_argument('-o', '--output', help='index path (default: LOG with .log -> .idx)')
+    add_strict(p)
     p.set_defaults(run=run)
 
 
@@ -19,6 +21,9 @@ def run(args):
     """Index every complete cycle; a damaged log still gets its good cycles indexed."""
     reader = LogReader(args.log)
     path = args.output or index_path_for(args.log)
-    index = build_index(reader)
+    warn = warner(args.strict)
+    for warning in reader.warnings:
+        warn(warning)
+    index = build_index(reader, warn)
     write_index(index, path)
     print(f'{path}: {len(index.entries)} cycles indexed')

@@ -7,10 +7,12 @@ import datetime
 import json
 import os
 
-from ..errors import IndexFileError
+from ..errors import IndexFileError, MessageWarning
 from ..logfile import LogReader, index_path_for, read_index
-from ..logfile.reader import FORMAT_VERSION
+from ..logfile.reader import FORMAT_VERSION, out_of_range
 from ..plan import PlanModel
+from ..plan.model import serving
+from .report import add_strict, warner
 
 
 def add_parser(subparsers):
@@ -19,6 +21,7 @@ def add_parser(subparsers):
                               description='Summarize a Roby event log.')
     p.add_argument('log', help='Roby event log file')
     p.add_argument('--json', action='store_true', help='print the summary as JSON')
+    add_strict(p)
     p.set_defaults(run=run)
 
 
@@ -34,9 +37,22 @@ def index_status(path):
     return 'valid' if index.valid_for(path) else 'stale'
 
 
-def summarize(path):
-    """Read the whole log once and return the summary as a dict."""
+def summarize(path, on_warning=None):
+    """
+    Read the whole log once and return the summary as a dict.
+
+    ``on_warning(ContentWarning)`` gets what the plan model could not apply.
+    """
     reader = LogReader(path)
+    warned = 0
+
+    def warn(warning):
+        nonlocal warned
+        warned += 1
+        if on_warning is not None:
+            on_warning(warning)
+    for warning in reader.warnings:
+        warn(warning)
     plan = PlanModel()
     counts = collections.Counter()
     per_cycle = []
@@ -44,9 +60,14 @@ def summarize(path):
     for cycle in reader.cycles():
         per_cycle.append(len(cycle.messages))
         plan.begin_cycle(cycle.index)
-        for msg in cycle.messages:
+        for i, msg in enumerate(cycle.messages):
             counts[str(msg.name)] += 1
-            plan.apply(msg)
+            rec = plan.apply(msg)
+            for problem in (msg.raw_time and serving(out_of_range(msg.raw_time), rec.name,
+                                                     msg.args), rec.problem):
+                if problem:
+                    warn(MessageWarning(problem, reader.path, cycle.pos, cycle.index, i,
+                                        str(msg.name)))
         plan.end_cycle()
         if cycle.messages:
             if first is None:
@@ -64,6 +85,7 @@ def summarize(path):
             'mean': sum(per_cycle) / len(per_cycle) if per_cycle else 0.0},
         'tasks_seen': plan.tasks_seen,
         'unknown_references': plan.unknown_refs,
+        'warnings': warned,
         'index': index_status(path),
     }
 
@@ -76,7 +98,7 @@ def _when(t):
 
 def run(args):
     """Print the summary, as text or JSON."""
-    s = summarize(args.log)
+    s = summarize(args.log, warner(args.strict))
     if args.json:
         print(json.dumps(s, indent=2))
         return
@@ -89,7 +111,8 @@ def run(args):
         ('End', _when(s['end'])), ('Duration', f"{s['duration']:.3f} s"),
         ('Per cycle', f"min {mpc['min']} / mean {mpc['mean']:.1f} / max {mpc['max']}"),
         ('Tasks seen', s['tasks_seen']),
-        ('Unknown refs', s['unknown_references']), ('Index', s['index']),
+        ('Unknown refs', s['unknown_references']), ('Warnings', s['warnings']),
+        ('Index', s['index']),
     ]
     for key, value in lines:
         print(f'{key + ":":<16}{value}')

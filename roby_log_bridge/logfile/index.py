@@ -17,9 +17,11 @@ import struct
 from dataclasses import dataclass, field
 
 from ..droby import REGISTRY
-from ..errors import DecodeError, IndexFileError, OutputError
+from ..errors import DecodeError, IndexFileError, MessageWarning, OutputError
 from ..ruby_marshal import dumps, make_loads
 from ..ruby_marshal.types import Symbol
+from ..shapes import describe
+from .reader import is_log_time
 
 _HEADER = struct.Struct('<QLL')
 _SIZE = struct.Struct('<I')
@@ -88,8 +90,14 @@ def read_index(path):
     return index
 
 
-def index_entry(cycle):
-    """Return the index entry of a decoded cycle, as Roby's Index.process_one_cycle."""
+def index_entry(cycle, warn=None):
+    """
+    Return the index entry of a decoded cycle, as Roby's Index.process_one_cycle.
+
+    What an index cannot hold is reported to ``warn(problem)``: a ``start``
+    that is not a [sec, usec] log time (the entry gets the time of the
+    cycle's first message), info values that cannot be written (left out).
+    """
     last = cycle.messages[-1] if cycle.messages else None
     info = last.args[0] if last is not None and last.args \
         and isinstance(last.args[0], dict) else {}
@@ -97,15 +105,46 @@ def index_entry(cycle):
     entry[Symbol('event_count')] = sum(
         1 for m in cycle.messages if not m.name.startswith('timepoint'))
     entry[Symbol('pos')] = cycle.pos
+    start = entry.get('start')
+    if info and not is_log_time(start):
+        first = cycle.messages[0]
+        _report(warn, f'the cycle_end start is {describe(start)}, not [sec, usec] in range: '
+                      "indexed at the time of the cycle's first message")
+        entry[Symbol('start')] = [first.sec, first.usec]
+    try:
+        dumps(entry)
+    except TypeError:
+        for key, value in list(entry.items()):
+            try:
+                dumps({key: value})
+            except TypeError as exc:
+                _report(warn, f'the cycle_end {key} cannot be indexed ({exc}): left out')
+                del entry[key]
     return entry
 
 
-def build_index(reader):
-    """Index every complete cycle of an open LogReader (file size and mtime now)."""
+def _report(warn, problem):
+    if warn is not None:
+        warn(problem)
+
+
+def build_index(reader, on_warning=None):
+    """
+    Index every complete cycle of an open LogReader (file size and mtime now).
+
+    ``on_warning(MessageWarning)`` gets what the index could not hold as logged.
+    """
     st = os.stat(reader.path)
     index = LogIndex(st.st_size, st.st_mtime_ns // 1_000_000_000,
                      st.st_mtime_ns % 1_000_000_000)
-    index.entries = [index_entry(cycle) for cycle in reader.cycles()]
+    for cycle in reader.cycles():
+        def warn(problem, cycle=cycle):
+            if on_warning is not None:
+                last = cycle.messages[-1]
+                on_warning(MessageWarning(f'{problem} while serving {last.name}',
+                                          reader.path, cycle.pos, cycle.index,
+                                          len(cycle.messages) - 1, str(last.name)))
+        index.entries.append(index_entry(cycle, warn))
     return index
 
 
@@ -122,4 +161,15 @@ def write_index(index, path):
                 io.write(data)
         os.replace(tmp, path)
     except OSError as exc:
+        _remove(tmp)
         raise OutputError(f'cannot write index: {exc.strerror}', path) from None
+    except BaseException:
+        _remove(tmp)
+        raise
+
+
+def _remove(path):
+    try:
+        os.unlink(path)
+    except OSError:
+        pass

@@ -15,25 +15,51 @@ from dataclasses import dataclass
 
 from ..droby import REGISTRY
 from ..errors import (
-    CorruptChunk, DecodeError, NotARobyLog, RobyLogError, TruncatedLog,
+    ContentWarning, CorruptChunk, DecodeError, NotARobyLog, RobyLogError, TruncatedLog,
     UnsupportedVersion,
 )
 from ..ruby_marshal import loads, make_loads
+from ..shapes import describe
+from .expansion import check_expansion
 
 MAGIC = b'ROBYLOG'
 FORMAT_VERSION = 5
 PROLOGUE_SIZE = len(MAGIC) + 4
 _SIZE = struct.Struct('<I')
+# The log times that both a bag timestamp (uint64 ns) and a builtin_interfaces/Time
+# (int32 s, uint32 ns) can hold: 0 <= sec <= MAX_SEC, 0 <= usec < 10^6.
+MAX_SEC = 2**31 - 1
+
+
+def out_of_range(raw_time):
+    """Say what the time rule did with a log time out of range."""
+    shown = ', '.join(str(n) if abs(n) < 10**20 else f'{str(n)[:8]}... ({len(str(n))} '
+                      'digits)' for n in raw_time)
+    return (f'the log time [{shown}] is out of range (0 <= sec <= {MAX_SEC}, '
+            '0 <= usec < 1000000): stamped with the time before it')
+
+
+def is_log_time(value):
+    """Whether value is a ``[sec, usec]`` Array of a log time in range (cycle_end's start)."""
+    return type(value) is list and len(value) == 2 and type(value[0]) is int \
+        and type(value[1]) is int and 0 <= value[0] <= MAX_SEC and 0 <= value[1] < 1_000_000
 
 
 @dataclass(slots=True)
 class Message:
-    """One logged call: ``name`` (a Symbol), its log time and its arguments."""
+    """
+    One logged call: ``name`` (a Symbol), its log time and its arguments.
+
+    A logged time out of range (see ``MAX_SEC``) is kept in ``raw_time``, and
+    ``sec``, ``usec`` are then those of the message before it in the log
+    (0, 0 for the first), so stamps stay valid and in order.
+    """
 
     name: str
     sec: int
     usec: int
     args: list
+    raw_time: tuple = None
 
     @property
     def time(self):
@@ -57,22 +83,44 @@ class Cycle:
 
 
 def cycle_decoder(registry=REGISTRY):
-    """Return ``decode(payload)``: one cycle chunk into its list of Messages."""
+    """
+    Return ``decode(payload)``: one cycle chunk into its list of Messages.
+
+    A decoder belongs to one log: it remembers the last valid log time, which
+    stamps a message whose own time is out of range.
+    """
     loads_chunk = make_loads(registry)
-    return lambda payload: messages_of(loads_chunk(payload))
+    last = [0, 0]
+
+    def decode(payload):
+        value = loads_chunk(payload)
+        check_expansion(value, len(payload))
+        return messages_of(value, last)
+    return decode
 
 
-def messages_of(value):
-    """Check a decoded cycle chunk and return its list of Messages."""
+def messages_of(value, last=None):
+    """
+    Check a decoded cycle chunk and return its list of Messages.
+
+    ``last`` ([sec, usec], updated) is the last valid log time before the chunk.
+    """
     if not isinstance(value, list) or len(value) % 4:
         raise DecodeError('chunk is not a flat array of name, sec, usec, args')
+    if last is None:
+        last = [0, 0]
     messages = []
     add = messages.append
     for name, sec, usec, args in zip(value[::4], value[1::4], value[2::4], value[3::4]):
         if not isinstance(name, str) or type(sec) is not int \
                 or type(usec) is not int or not isinstance(args, list):
             raise DecodeError(f'message {len(messages)} is not name, sec, usec, args')
-        add(Message(name, sec, usec, args))
+        if 0 <= sec <= MAX_SEC and 0 <= usec < 1_000_000:
+            last[0] = sec
+            last[1] = usec
+            add(Message(name, sec, usec, args))
+        else:
+            add(Message(name, last[0], last[1], args, (sec, usec)))
     return messages
 
 
@@ -81,7 +129,8 @@ class LogReader:
     Reads the header of a Roby log, then streams its cycles.
 
     ``skip_corrupt``: a chunk that fails to decode is recorded in ``errors``
-    and skipped instead of ending the iteration.
+    and skipped instead of ending the iteration. ``warnings`` holds the
+    ContentWarnings of the header.
     """
 
     def __init__(self, path, registry=REGISTRY, skip_corrupt=False):
@@ -94,11 +143,16 @@ class LogReader:
                 self.version, self.options, self.data_pos = read_header(io, self.path)
         except OSError as exc:
             raise RobyLogError(f'cannot read log: {exc.strerror}', self.path) from None
+        plugins = self.options.get('plugins')
+        self.warnings = [] if plugins is None or isinstance(plugins, list) else [
+            ContentWarning(f'the header\'s plugins is {describe(plugins)}, not an Array: '
+                           'read as none', self.path, PROLOGUE_SIZE + 4)]
 
     @property
     def plugins(self):
         """Return the Roby plugins the log was written with."""
-        return list(self.options.get('plugins') or [])
+        plugins = self.options.get('plugins')
+        return list(plugins) if isinstance(plugins, list) else []
 
     def file_size(self):
         """Return the current size of the log file."""

@@ -6,17 +6,22 @@ Map decoded cycles onto the contract topics, as plain data.
 Every message of a cycle goes to exactly one topic (events, exceptions,
 cycle, tasks, or log for everything else), so nothing is dropped. The output
 is plain dicts in ROS field names; ``ros_types`` turns them into rosbags or
-rclpy messages, so bags and nodes cannot drift apart.
+rclpy messages, so bags and nodes cannot drift apart. A message the plan
+model or the mapping cannot apply is published on the log topic unresolved
+(with a ``warning``), and recorded as a MessageWarning in ``warnings``.
 """
 
 from dataclasses import dataclass
 
 from ..droby.v5 import EventDump, StateSpace
+from ..errors import MessageWarning
+from ..logfile.reader import is_log_time, out_of_range
 from ..plan import PlanModel, Task
-from ..plan.model import droby_id, ErrorReport, Fired, TaskUpdate
+from ..plan.model import CONTENT_ERRORS, droby_id, ErrorReport, Fired, serving, TaskUpdate
 from ..ruby_marshal.types import Symbol
+from ..shapes import describe
 from .contract import Contract
-from .encoding import dumps
+from .encoding import dumps, python_json, python_json_in
 from .values import ref, Resolver, time_of
 
 OK, WARN, ERROR = 0, 1, 2
@@ -63,10 +68,22 @@ def text(value):
 class Mapper:
     """Maps the cycles of one log, in order, through one plan model."""
 
-    def __init__(self, contract=None, plan=None):
+    def __init__(self, contract=None, plan=None, source=None):
         self.contract = contract or Contract()
         self.plan = plan or PlanModel()
         self.resolver = Resolver(self.plan)
+        self.source = source
+        self.warnings = []
+
+    def take_warnings(self):
+        """Return the MessageWarnings of the cycles mapped since the last call."""
+        warnings, self.warnings = self.warnings, []
+        return warnings
+
+    def _warn(self, cycle, index, problem):
+        msg = cycle.messages[index]
+        self.warnings.append(MessageWarning(problem, self.source, cycle.pos, cycle.index,
+                                            index, str(msg.name)))
 
     def map_cycle(self, cycle):
         """Return the OutMessages of one decoded cycle, in publication order."""
@@ -75,48 +92,83 @@ class Mapper:
         messages = cycle.messages
         info = _cycle_info(messages)
         cycle_index = info.get('cycle_index')
+        if cycle_index is not None and type(cycle_index) is not int:
+            self._warn(cycle, len(messages) - 1, serving(
+                f'the cycle_index is {describe(cycle_index)}, not an Integer: read as nil',
+                'cycle_end', messages[-1].args))
+            cycle_index = None
         out = []
         wants = self.contract.topics
         ended = False
-        for msg in messages:
+        for index, msg in enumerate(messages):
             rec = plan.apply(msg)
             what = rec.what
-            if type(what) is Fired:
-                if 'events' in wants:
-                    out.append(self._event(msg, what, cycle.index, cycle_index))
-            elif type(what) is ErrorReport:
-                if 'exceptions' in wants:
-                    out.append(self._exception(msg, rec.name, what, cycle_index))
-            elif type(what) is TaskUpdate:
-                pass  # shown on the tasks topic at the end of the cycle
-            elif rec.name == 'cycle_end':
-                self._flush_tasks(out, msg.sec, msg.usec)
-                ended = True
-                if 'cycle' in wants:
-                    out.append(self._cycle(msg, info))
-            elif 'log' in wants:
-                out.append(self._log(msg, rec, cycle.index, cycle_index))
+            problem = rec.problem
+            if msg.raw_time is not None:
+                self._warn(cycle, index, serving(out_of_range(msg.raw_time), rec.name,
+                                                 msg.args))
+            if problem is None:
+                try:
+                    if type(what) is Fired:
+                        if 'events' in wants:
+                            out.append(self._event(msg, what, cycle.index, cycle_index))
+                    elif type(what) is ErrorReport:
+                        if 'exceptions' in wants:
+                            out.append(self._exception(msg, rec.name, what, cycle_index))
+                    elif type(what) is TaskUpdate:
+                        pass  # shown on the tasks topic at the end of the cycle
+                    elif rec.name == 'cycle_end':
+                        ended = True
+                        self._flush_tasks(out, msg.sec, msg.usec, cycle, index)
+                        if 'cycle' in wants:
+                            out.append(self._cycle(msg, info))
+                    elif 'log' in wants:
+                        out.append(self._log(msg, rec, cycle.index, cycle_index))
+                    continue
+                except CONTENT_ERRORS as exc:
+                    problem = serving(exc, rec.name, msg.args)
+            self._warn(cycle, index, problem)
+            if 'log' in wants:
+                out.append(self._unresolved(msg, rec.name, cycle.index, cycle_index, problem))
         if not ended and messages:
             last = messages[-1]
-            self._flush_tasks(out, last.sec, last.usec)
+            self._flush_tasks(out, last.sec, last.usec, cycle, len(messages) - 1)
         return out
 
-    def _flush_tasks(self, out, sec, usec):
+    def _unresolved(self, msg, name, cycle, cycle_index, problem):
+        """Return the log topic message of a message that could not be applied."""
+        topic = self.contract['log']
+        head = {'name': name, 'time': msg.time, 'cycle': cycle, 'cycle_index': cycle_index,
+                'warning': problem}
+        return OutMessage(topic.name, topic.type, msg.stamp_ns,
+                          {'data': python_json_in(head, 'args', msg.args)})
+
+    def _flush_tasks(self, out, sec, usec, cycle, index):
         changed = self.plan.end_cycle()
         if changed and 'tasks' in self.contract.topics:
             topic = self.contract['tasks']
             out.append(OutMessage(topic.name, topic.type, sec * 10**9 + usec * 1000, {
                 'header': header(sec, usec),
-                'status': [self._task_status(t, tr) for t, tr in changed]}))
+                'status': [self._status_of(t, tr, cycle, index) for t, tr in changed]}))
 
-    def _task_status(self, task, transitions):
+    def _status_of(self, task, transitions, cycle, index):
+        """Return a task's status; its arguments unresolved if they cannot be resolved."""
+        try:
+            return self._task_status(task, transitions)
+        except CONTENT_ERRORS as exc:
+            self._warn(cycle, index, serving(
+                f'task {task.id}: {exc}: its arguments shown unresolved',
+                str(cycle.messages[index].name), cycle.messages[index].args))
+            return self._task_status(task, transitions, python_json)
+
+    def _task_status(self, task, transitions, json_text=None):
         values = [kv('id', str(task.id)), kv('model', task.model_name),
                   kv('state', task.state), kv('mission', text(task.mission)),
                   kv('permanent', text(task.permanent)),
                   kv('quarantined', text(task.quarantined)),
                   kv('finalized', text(task.finalized)),
                   kv('transitions', dumps([list(t) for t in transitions]))]
-        json_text = self.resolver.json_text
+        json_text = json_text or self.resolver.json_text
         for name, value in task.arguments.items():
             values.append(kv(f'argument.{name}', json_text(value)))
         return {'level': ERROR if task.state in _FAILED_STATES else OK,
@@ -227,7 +279,7 @@ def _flatten(values, prefix, value, json_text):
     if isinstance(value, dict):
         for key, item in value.items():
             name = f'{prefix}.{key}' if prefix else str(key)
-            if name == 'start' and isinstance(item, list) and len(item) == 2:
+            if name == 'start' and is_log_time(item):
                 values.append(kv(name, text(item[0] + item[1] / 1e6)))
             else:
                 _flatten(values, name, item, json_text)

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..droby import v5
+from ..ruby_marshal.types import Symbol
+from ..shapes import describe, expect, UnexpectedShape
 from .objects import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
 
 # The seed document's names (Roby, January to March 2016) -> current names.
@@ -22,6 +24,11 @@ OLD_NAMES = {
     'generator_propagate_event': 'generator_propagate_events',
 }
 _MODEL_DUMPS = (v5.TaskModelDump, v5.DRobyModel, v5.DRobyClass, v5.DRobyConstant)
+_REFS = (v5.DRobyID, v5.RemoteDRobyID)
+# What a handler raises on content of an unexpected shape that its checks missed:
+# the message is then reported (Record.problem) and published unresolved.
+CONTENT_ERRORS = (AttributeError, TypeError, ValueError, KeyError, IndexError,
+                  OverflowError, RecursionError)
 
 
 @dataclass(slots=True)
@@ -66,6 +73,7 @@ class Record:
 
     name: str
     what: Any
+    problem: str = None
 
 
 def _constant_name(name):
@@ -141,6 +149,7 @@ class PlanModel:
         known = self.models.get(ident)
         if known is not None:
             return known
+        _check_model_dump(dump)
         parent = getattr(dump, 'supermodel', None)
         if parent is None:
             parent = getattr(dump, 'superclass', None)
@@ -177,14 +186,22 @@ class PlanModel:
         return changed
 
     def apply(self, msg):
-        """Update the plan with one Message; return its Record."""
+        """
+        Update the plan with one Message; return its Record.
+
+        A message the plan cannot apply gives a Record with no meaning and its
+        ``problem`` named as Roby's PlanRebuilder#process_one_event names it.
+        """
         name = OLD_NAMES.get(msg.name, str(msg.name))
         args = msg.args
-        if name == 'garbage':
-            name = 'garbage_task' if isinstance(self._arg_object(args, 1), Task) \
-                else 'garbage_event'
-        handler = self._handlers.get(name)
-        what = handler(args) if handler is not None and _valid(name, args) else None
+        try:
+            if name == 'garbage':
+                name = 'garbage_task' if isinstance(self._arg_object(args, 1), Task) \
+                    else 'garbage_event'
+            handler = self._handlers.get(name)
+            what = handler(args) if handler is not None and _valid(name, args) else None
+        except CONTENT_ERRORS as exc:
+            return Record(name, None, serving(exc, name, args))
         return Record(name, what)
 
     def _arg_object(self, args, i):
@@ -196,7 +213,7 @@ class PlanModel:
             self._changed[task.id] = task
 
     def _on_register_executable_plan(self, args):
-        ident = droby_id(args[0])
+        ident = _ident(args[0], 'the plan id')
         if ident is not None:
             self.models[ident] = Plan(ident)
         return None
@@ -205,8 +222,10 @@ class PlanModel:
         dump = args[1]
         if not isinstance(dump, v5.PlanDump):
             return None
+        _check_plan_dump(dump)
         ident = droby_id(dump.droby_id)
         if ident is not None and ident not in self.models:
+            _model_ref(dump.plan_class, '@plan_class', refs=False)
             kind = self.model(dump.plan_class).name if dump.plan_class is not None else None
             self.models[ident] = Plan(ident, kind or 'Roby::Plan')
         tasks = dump.tasks or []
@@ -290,7 +309,11 @@ class PlanModel:
         event = args[0]
         if not isinstance(event, v5.EventDump):
             return None
+        expect(event.propagation_id, int, '@propagation_id')
         generator = self.resolve(event.generator)
+        if not isinstance(generator, (TaskEvent, FreeEvent, Unknown)):
+            raise UnexpectedShape(f'@generator is {describe(event.generator)}, '
+                                  'not an event generator')
         if isinstance(generator, TaskEvent):
             self._transition(generator.task, generator.symbol)
         return Fired(generator, event.propagation_id, event.time, event.context)
@@ -333,6 +356,7 @@ class PlanModel:
         trace = []
         graph = error.trace
         if isinstance(graph, v5.BidirectionalGraphDump):
+            expect(graph.vertices, list, 'the trace\'s @vertices')
             vertices = graph.vertices or []
             trace = [self.resolve(v) for v in vertices[::2]]
         return ErrorReport('exception_notification', str(args[1]), error.exception,
@@ -379,6 +403,71 @@ _ARITY = {
     'garbage_task': 2, 'garbage_event': 2, 'quarantined_task': 2, 'finalized_task': 2,
     'finalized_event': 2,
 }
+
+
+def serving(exc, name, args):
+    """Return ``<problem> while serving name(args)``, as Roby's PlanRebuilder says it."""
+    shown = ', '.join(_display(a) for a in args)
+    if len(shown) > 120:
+        shown = shown[:117] + '...'
+    return f'{exc} while serving {name}({shown})'
+
+
+def _display(value):
+    if value is None or value is True or value is False:
+        return {None: 'nil', True: 'true', False: 'false'}[value]
+    t = type(value)
+    if t is int or t is float:
+        return repr(value)[:40]
+    if isinstance(value, str):
+        text = str(value)[:40]
+        return f':{text}' if type(value) is Symbol else repr(text)
+    return f'#<{describe(value).split(" ", 1)[1]}>'
+
+
+def _ident_value(ident, what):
+    if ident is not None and type(ident) is not int:
+        raise UnexpectedShape(f'{what} is {describe(ident)}, not an Integer')
+    return ident
+
+
+def _ident(ref, what):
+    """Return the droby id of a reference; raise UnexpectedShape if it is not an Integer."""
+    return _ident_value(droby_id(ref), what)
+
+
+def _model_ref(dumped, what, refs=True):
+    """Check that a dumped model is a model dump (or, if refs, a reference to one)."""
+    if type(dumped) not in _MODEL_DUMPS and (not refs or type(dumped) not in _REFS) \
+            and dumped is not None:
+        raise UnexpectedShape(f'{what} is {describe(dumped)}, not a model')
+
+
+def _pairs(dump, ivar, dump_types, what):
+    """Check an Array of id, dump pairs (@tasks, @task_events, @free_events); return the dumps."""
+    pairs = expect(getattr(dump, ivar[1:]), list, ivar) or []
+    for i, (rid, item) in enumerate(zip(pairs[::2], pairs[1::2])):
+        _ident(rid, f'{ivar}[{2 * i}]')
+        expect(item, dump_types, f'{ivar}[{2 * i + 1}] ({what})', optional=False)
+    return pairs[1::2]
+
+
+def _check_plan_dump(dump):
+    """Check the shape of a PlanDump before merging it."""
+    _ident(dump.droby_id, '@droby_id')
+    for tdump in _pairs(dump, '@tasks', v5.TaskDump, 'a task'):
+        _model_ref(tdump.model, "a task's @model")
+    _pairs(dump, '@task_events', v5.TaskEventGeneratorDump, 'a task event')
+    for fdump in _pairs(dump, '@free_events', v5.EventGeneratorDump, 'a free event'):
+        _model_ref(fdump.model, "a free event's @model")
+    for ivar in ('@mission_tasks', '@permanent_tasks', '@permanent_events',
+                 '@task_relation_graphs', '@event_relation_graphs'):
+        expect(getattr(dump, ivar[1:]), list, ivar)
+
+
+def _check_model_dump(dump):
+    for ivar in ('@provided_models', '@arguments', '@events'):
+        expect(getattr(dump, ivar[1:], None), list, ivar)
 
 
 def _valid(name, args):

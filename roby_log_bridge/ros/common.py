@@ -40,6 +40,11 @@ def contract_of(params):
     return Contract(params['topic_prefix'], topics or None)
 
 
+def warning_logger(node):
+    """Return ``log(warning)``: a content warning on the node's log (counted by the caller)."""
+    return lambda warning: node.get_logger().warning(str(warning))
+
+
 def diagnostic_array(stamp, level, name, message, hardware_id, values):
     """Return a /diagnostics message with one status whose values are a dict of str."""
     msg = DiagnosticArray()

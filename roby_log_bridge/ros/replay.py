@@ -24,7 +24,7 @@ from std_srvs.srv import Trigger
 from ..playback import LogClock, Player
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
-    diagnostic_array, run,
+    diagnostic_array, run, warning_logger,
 )
 from .qos import qos_profile
 
@@ -71,7 +71,8 @@ class ReplayNode(Node):
         self.clock = LogClock(p['rate'], paused=p['start_paused'])
         self.player = Player(p['log_file'], self.contract, self.clock, self.out.publish,
                              loop=p['loop'], start_offset=p['start_offset'],
-                             on_loop=self._announce_loop, prepare=self.out.prepare)
+                             on_loop=self._announce_loop, prepare=self.out.prepare,
+                             on_warning=warning_logger(self))
         self.log_file = p['log_file']
         self.wait_for = p['wait_for_subscribers']
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -192,6 +193,7 @@ class ReplayNode(Node):
                   'cycle': str(state.cycles), 'cycles_per_s': f'{rate:.1f}',
                   'messages_published': str(state.published), 'lag': f'{state.last_lag:.6f}',
                   'errors': '1' if state.error is not None else '0',
+                  'warnings': str(state.warnings),
                   'rate': str(self.clock.rate), 'paused': str(self.clock.paused).lower(),
                   'loops': str(state.loops)}
         self.diag_pub.publish(diagnostic_array(stamp, level, NAME, message, self.log_file,

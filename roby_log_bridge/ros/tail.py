@@ -21,7 +21,7 @@ from ..logfile.reader import Cycle
 from ..mapping import Mapper
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
-    diagnostic_array, run,
+    diagnostic_array, run, warning_logger,
 )
 
 NAME = 'roby_log_bridge: tail'
@@ -75,10 +75,12 @@ class TailNode(Node):
         self.cycles = 0
         self.published = 0
         self.errors = 0
+        self.warnings = 0
         self.lag = 0.0
         self._stop = False
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(1.0, self._publish_diagnostics)
+        self._log_warning = warning_logger(self)
         self._thread = threading.Thread(target=self._follow, name='roby-tail', daemon=True)
         self._thread.start()
 
@@ -92,14 +94,19 @@ class TailNode(Node):
             with streaming_gc():
                 for item in self.source.items(lambda: self._stop):
                     if isinstance(item, Cycle):
-                        for out in mapper.map_cycle(item):
+                        outs = mapper.map_cycle(item)
+                        warnings = mapper.take_warnings()
+                        self.warnings += len(warnings)
+                        for warning in warnings:
+                            self._log_warning(warning)
+                        for out in outs:
                             self.out.publish(self.out.prepare(out))
                             self.published += 1
                         self.cycles += 1
                         if item.messages:
                             self.lag = time.time() - item.messages[-1].time
                     elif isinstance(item, NewLog):
-                        mapper = Mapper(self.contract)
+                        mapper = Mapper(self.contract, source=item.name)
                         self.log, self.logs = item.name, self.logs + 1
                         self.get_logger().info(f'following {item.name} ({item.reason})')
                         self._publish_diagnostics()
@@ -126,6 +133,7 @@ class TailNode(Node):
         values = {'source': self.source_name, 'state': self.state, 'log': self.log,
                   'logs': str(self.logs), 'cycles': str(self.cycles),
                   'messages_published': str(self.published), 'errors': str(self.errors),
+                  'warnings': str(self.warnings),
                   'lag': f'{self.lag:.6f}'}
         msg = diagnostic_array(self.get_clock().now(), level, NAME, detail or self.state,
                                self.source_name, values)
