@@ -189,8 +189,8 @@ MUTATIONS = {
     c[Integer(a)], c[Integer(b)] = c[Integer(b)], c[Integer(a)]
     [o, c]
   end,
-  'bomb' => lambda do |_p, o, c, levels|
-    ci, mi = first_message(c, :cycle_end)
+  'bomb' => lambda do |_p, o, c, name, levels|
+    ci, mi = first_message(c, name.to_sym)
     args_of(c, ci, mi) << bomb(Integer(levels))
     [o, c]
   end,
@@ -237,7 +237,8 @@ class Mutations
     when 7 then ['cycle_start', value.call]
     when 8 then [%w[cycle_not_array cycle_odd_length duplicate_cycle], cyc.call]
     when 9 then ['swap_cycles', cyc.call, cyc.call]
-    when 10 then ['bomb', (4 + rand(7)).to_s]
+    when 10 then ['bomb', pick(%w[cycle_end merged_plan generator_fired register_executable_plan]),
+                  (4 + rand(7)).to_s]
     when 11 then ['plugins', value.call]
     when 12 then [%w[droby_id_array plan_class_id self_arguments time_offset_object]]
     else ['arg_value', %w[generator_fired merged_plan task_status_change cycle_end
