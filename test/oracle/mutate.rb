@@ -203,7 +203,7 @@ MUTATIONS = {
 # Seeded random mutations: [name, args] drawn for a log's content.
 class Mutations
   def initialize(seed)
-    @rng = Mutations.new(seed)
+    @rng = Random.new(seed)
   end
 
   def rand(*args) = @rng.rand(*args)
@@ -214,7 +214,7 @@ class Mutations
     count = chunks.map { |c| c.is_a?(Array) ? c.size / 4 : 0 }.sum
     idx = -> { rand([count, 1].max).to_s }
     cyc = -> { rand(chunks.size).to_s }
-    value = -> { VALUES.keys }
+    value = -> { pick(VALUES.keys) }
     suffixes = %w[TaskDumper::DRoby TaskEventGeneratorDumper::DRoby PlanDumper::DRoby
                   EventDumper::DRoby V5::DRobyID RemoteDRobyID DRobyModel
                   Models::TaskDumper::DRoby ExecutionExceptionDumper::DRoby
@@ -228,21 +228,21 @@ class Mutations
     times = [['-1', '0'], [(2**31).to_s, '0'], [(2**64).to_s, '0'], [(10**400).to_s, '0'],
              ['0', (10**18).to_s], ['1700000000', '-5'], [(2**31 - 1).to_s, '999999']]
     case rand(14)
-    when 0, 1, 2 then ['set_ivar', suffixes, ivars, value.call]
-    when 3 then ['extra_ivar', suffixes]
-    when 4 then ['time', idx.call, *times]
-    when 5 then ['rename', idx.call, %w[no_such_message cycle_end merged_plan garbage
-                                        generator_fired task_status_change]]
+    when 0, 1, 2 then ['set_ivar', pick(suffixes), pick(ivars), value.call]
+    when 3 then ['extra_ivar', pick(suffixes)]
+    when 4 then ['time', idx.call, *pick(times)]
+    when 5 then ['rename', idx.call, pick(%w[no_such_message cycle_end merged_plan garbage
+                                             generator_fired task_status_change])]
     when 6 then ['args_not_array', idx.call]
     when 7 then ['cycle_start', value.call]
-    when 8 then [%w[cycle_not_array cycle_odd_length duplicate_cycle], cyc.call]
+    when 8 then [pick(%w[cycle_not_array cycle_odd_length duplicate_cycle]), cyc.call]
     when 9 then ['swap_cycles', cyc.call, cyc.call]
     when 10 then ['bomb', pick(%w[cycle_end merged_plan generator_fired register_executable_plan]),
                   (4 + rand(7)).to_s]
     when 11 then ['plugins', value.call]
-    when 12 then [%w[droby_id_array plan_class_id self_arguments time_offset_object]]
-    else ['arg_value', %w[generator_fired merged_plan task_status_change cycle_end
-                          exception_notification], value.call]
+    when 12 then [pick(%w[droby_id_array plan_class_id self_arguments time_offset_object])]
+    else ['arg_value', pick(%w[generator_fired merged_plan task_status_change cycle_end
+                               exception_notification]), value.call]
     end
   end
 end
