@@ -17,10 +17,14 @@ import sys
 
 import pytest
 
+from conftest import corpus_log, OTHER_SCENARIOS, SCENARIOS
 from content import echo_lines, mutate, run, split_stderr
 from mapped import cli
+from roby_log_bridge.droby import REGISTRY
 from roby_log_bridge.logfile import LogReader, read_index
+from roby_log_bridge.logfile.expansion import check_expansion, EXPANSION_BASE
 from roby_log_bridge.logfile.reader import MAX_SEC
+from roby_log_bridge.ruby_marshal import make_loads
 from test_convert import read_mcap, read_rosbags
 
 BIG = 10**400
@@ -93,7 +97,7 @@ def logs(ruby, tmp_path_factory):
 
 
 def assert_bag_opens(bag):
-    """The bag opens with rosbags and with the mcap reader; return its messages."""
+    """Open the bag with rosbags and with the mcap reader; return its messages."""
     got = read_mcap(bag)[0]
     assert len(read_rosbags(bag)) == len(got)
     return got
@@ -139,7 +143,8 @@ def test_unexpected_content_is_a_warning_and_still_published(name, logs, tmp_pat
 def test_strict_makes_the_first_warning_an_error(name, logs, tmp_path):
     log = logs(name)
     for args in (('echo', log), ('info', log), ('convert', log, '-o', tmp_path / 'bag')):
-        warnings = split_stderr(run(*args[:2], *(('-o', tmp_path / 'w') if args[2:] else ()))[2])[0]
+        plain = args[:2] + (('-o', tmp_path / 'w') if args[2:] else ())
+        warnings = split_stderr(run(*plain)[2])[0]
         if not warnings:   # info applies the plan model only, not the mapping
             assert args[0] == 'info'
             continue
@@ -242,3 +247,13 @@ def test_the_real_entry_point_prints_one_warning_line(logs):
     assert out.returncode == 0 and 'Traceback' not in out.stderr
     [line] = out.stderr.splitlines()
     assert line.startswith('roby-log-bridge: warning: ') and 'generator_fired' in line
+
+
+@pytest.mark.parametrize('name', SCENARIOS + OTHER_SCENARIOS)
+def test_real_chunks_are_far_within_the_expansion_bound(name):
+    reader = LogReader(corpus_log(name))
+    decode = make_loads(REGISTRY)
+    for _, _, payload in reader.chunks():
+        # at most 0.4 values per byte (+ 1000): a tenth of the bound's 4 per byte
+        check_expansion(decode(payload), (len(payload) * 2 // 5 + 1000 - EXPANSION_BASE) // 4)
+    assert len(list(reader.cycles())) == len(list(reader.chunks()))
