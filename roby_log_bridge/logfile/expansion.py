@@ -13,7 +13,6 @@ through ``gc.get_referents`` (what each container holds, in C), and stops as
 soon as the bound is passed: its cost is bounded too.
 """
 
-import functools
 import gc
 from itertools import filterfalse
 
@@ -28,7 +27,8 @@ EXPANSION_BASE = 1_000_000
 
 _referents = gc.get_referents
 _is_container = gc.is_tracked   # str, bytes, int, float, None: untracked leaves
-_is_class = functools.partial(type.__instancecheck__, type)   # an object's class
+# an object's class is among what it holds: classes are callable, decoded values not
+_is_class = callable
 
 
 def check_expansion(value, size, max_depth=DEFAULT_MAX_DEPTH):
