@@ -74,7 +74,12 @@ class ContentWarning(RobyLogError):
     Valid Marshal with content of an unexpected shape: reported, not fatal.
 
     The data is still published, unresolved; ``--strict`` makes it an error.
+    What the log holds is quoted in the message, escaped to keep it one line.
     """
+
+    def __init__(self, message, path=None, offset=None):
+        message = ''.join(c if c.isprintable() else ascii(c)[1:-1] for c in message)
+        super().__init__(message, path, offset)
 
 
 class MessageWarning(ContentWarning):

@@ -21,6 +21,7 @@ from conftest import corpus_log, OTHER_SCENARIOS, SCENARIOS
 from content import echo_lines, mutate, run, split_stderr
 from mapped import cli
 from roby_log_bridge.droby import REGISTRY
+from roby_log_bridge.errors import MessageWarning
 from roby_log_bridge.logfile import LogReader, read_index
 from roby_log_bridge.logfile.expansion import check_expansion, EXPANSION_BASE
 from roby_log_bridge.logfile.reader import MAX_SEC
@@ -257,3 +258,10 @@ def test_real_chunks_are_far_within_the_expansion_bound(name):
         # at most 0.4 values per byte (+ 1000): a tenth of the bound's 4 per byte
         check_expansion(decode(payload), (len(payload) * 2 // 5 + 1000 - EXPANSION_BASE) // 4)
     assert len(list(reader.cycles())) == len(list(reader.chunks()))
+
+
+def test_a_warning_quoting_the_log_stays_one_line():
+    warning = MessageWarning("unexpected 'a\nb\x1b' while serving x(a\nb)", 'f.log', 30, 2, 5,
+                             'x')
+    assert str(warning) == ("f.log at byte 30: cycle 2, message 5: unexpected 'a\\nb\\x1b' "
+                            'while serving x(a\\nb)')

@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..droby import v5
-from ..ruby_marshal.types import Symbol
 from ..shapes import describe, expect, UnexpectedShape
 from .objects import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
 
@@ -419,9 +418,8 @@ def _display(value):
     t = type(value)
     if t is int or t is float:
         return repr(value)[:40]
-    if isinstance(value, str):
-        text = str(value)[:40]
-        return f':{text}' if type(value) is Symbol else repr(text)
+    if isinstance(value, str):   # Symbols and Strings as Ruby's to_s shows them
+        return str(value)[:40]
     return f'#<{describe(value).split(" ", 1)[1]}>'
 
 
