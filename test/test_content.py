@@ -81,6 +81,7 @@ CORRUPT = {
     'cycle_not_array': ('basic', ('cycle_not_array', 2), 'not a flat array'),
     'cycle_odd_length': ('basic', ('cycle_odd_length', 2), 'not a flat array'),
 }
+HEADER_BOMB = ('basic', ('plugins', 'bomb'))
 
 
 @pytest.fixture(scope='module')
@@ -214,6 +215,17 @@ def test_corrupt_cycles_end_cleanly_after_the_good_ones(name, logs, tmp_path):
     assert code == 1 and len(err) == 1 and err[0].startswith('roby-log-bridge: skipped: ')
     assert {json.loads(line)['cycle'] for line in out.splitlines()} == \
         set(range(cycles)) - {bad}
+
+
+def test_a_link_bomb_in_the_header_is_refused_before_any_output(ruby, tmp_path):
+    log = mutate(ruby, *HEADER_BOMB[:1], tmp_path / 'x.log', *HEADER_BOMB[1])
+    for args in (('info', log), ('decode', log), ('echo', log), ('rebuild-index', log),
+                 ('convert', log, '-o', tmp_path / 'bag')):
+        code, out, err = run(*args)
+        assert code == 1 and not out and len(err) == 1, (args, err)
+        assert err[0].startswith(f'roby-log-bridge: error: {log} at byte 15: ')
+        assert 'expands to more than' in err[0]
+    assert not (tmp_path / 'bag').exists()
 
 
 @pytest.mark.parametrize('name', ['bomb_10_8', 'bomb_10_10'])

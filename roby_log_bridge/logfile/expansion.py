@@ -41,10 +41,10 @@ def check_expansion(value, size, max_depth=DEFAULT_MAX_DEPTH):
         depth += 1
         if depth > max_depth:
             raise DecodeError(f'the chunk nests deeper than {max_depth} levels once '
-                              'its links are expanded (a value that contains itself?)')
+                              'its links are expanded (a value that contains itself?)', offset=0)
         held = _referents(*level)
         count += len(held)
         if count > limit:
             raise DecodeError(f'the chunk expands to more than {limit} values (shared '
-                              'links): refused')
+                              'links): refused', offset=0)
         level = list(filterfalse(_is_class, filter(_is_container, held)))

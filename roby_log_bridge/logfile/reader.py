@@ -233,6 +233,7 @@ def read_header(io, path):
                            PROLOGUE_SIZE)
     try:
         options = loads(payload)
+        check_expansion(options, size)
     except DecodeError as exc:
         raise exc.located(path, PROLOGUE_SIZE + 4) from None
     if not isinstance(options, dict):
