@@ -13,6 +13,7 @@ for the rest. ``decode`` prints it, and the Ruby oracle
 
 import math
 from fractions import Fraction
+import sys
 
 from .droby.v5 import ActionArgument, CompiledPredicate, StateSpace
 from .ruby_marshal.types import (
@@ -21,6 +22,15 @@ from .ruby_marshal.types import (
     RubyUserDefined, RubyUserMarshal, Symbol, DistinctKey, UserClass,
     WithIvars,
 )
+
+
+# Python writes Integers of at most this many digits as text (the default of
+# sys.set_int_max_str_digits); a larger one is written in hex.
+_HUGE = 10 ** (sys.int_info.default_max_str_digits - 1)
+
+
+def _int(value):
+    return value if -_HUGE < value < _HUGE else {'_int_hex': hex(value)}
 
 
 def _float(value):
@@ -34,12 +44,10 @@ def _float(value):
 
 
 def _time(t):
-    offset, zone = t.utc_offset, t.zone
-    if type(offset) is not int:   # valid Marshal may hold anything there
-        offset = to_canonical(offset)
+    offset, zone = to_canonical(t.utc_offset), t.zone   # valid Marshal may hold anything
     if zone is not None and type(zone) is not str:
         zone = to_canonical(zone)
-    out = {'_time': [t.sec, t.usec], 'nsec': t.nsec, 'utc_offset': offset,
+    out = {'_time': [_int(t.sec), t.usec], 'nsec': t.nsec, 'utc_offset': offset,
            'utc': t.utc, 'zone': zone}
     sub = t.subsec
     if (sub * 1_000_000_000).denominator != 1:
@@ -62,7 +70,7 @@ def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
         return value
     t = type(value)
     if t is int:
-        return value
+        return value if -_HUGE < value < _HUGE else {'_int_hex': hex(value)}
     if t is str:
         return value
     if t is float:
@@ -88,7 +96,7 @@ def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
     if t is RubyTime:
         return _time(value)
     if t is Fraction:
-        return {'_rational': [value.numerator, value.denominator]}
+        return {'_rational': [_int(value.numerator), _int(value.denominator)]}
     if t is RubyRange:
         return {'_range': [to_canonical(value.begin, hook), to_canonical(value.end, hook),
                            value.exclude_end]}

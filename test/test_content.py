@@ -29,6 +29,7 @@ from roby_log_bridge.ruby_marshal import make_loads
 from test_convert import read_mcap, read_rosbags
 
 BIG = 10**400
+HUGE = 10**5000   # more digits than Python writes as text
 # name: (scenario, mutation, what the warning says (None: no warning needed))
 WARNED = {
     'plan_tasks_int': ('basic', ('set_ivar', 'PlanDumper::DRoby', '@tasks', 'int'),
@@ -61,7 +62,8 @@ WARNED = {
                     "at byte 15: the header's plugins is an Integer, not an Array"),
     'sec_2_31': ('basic', ('time', 5, 2**31, 0), 'the log time [2147483648, 0] is out of range'),
     'sec_2_64': ('basic', ('time', 5, 2**64, 0), 'the log time [18446744073709551616, 0]'),
-    'sec_10_400': ('basic', ('time', 5, BIG, 0), 'the log time [10000000... (401 digits), 0]'),
+    'sec_10_400': ('basic', ('time', 5, BIG, 0), 'the log time [a 1329-bit Integer, 0]'),
+    'sec_10_5000': ('basic', ('time', 5, hex(HUGE), 0), 'the log time [a 16610-bit Integer, 0]'),
     'sec_negative': ('basic', ('time', 5, -1, 0), 'the log time [-1, 0] is out of range'),
     'usec_10_18': ('basic', ('time', 5, 0, 10**18), 'is out of range (0 <= sec <= 2147483647'),
     'task_extra_ivar': ('basic', ('extra_ivar', 'V5::TaskDumper::DRoby'), None),
@@ -69,6 +71,9 @@ WARNED = {
     'time_offset_object': ('basic', ('time_offset_object',), None),
     'cycle_start_module': ('basic', ('cycle_start', 'module'), None),
     'unknown_name': ('basic', ('rename', 3, 'no_such_message'), None),
+    'huge_integer_argument': ('basic', ('arg_value', 'register_executable_plan', 'huge'), None),
+    'huge_integer_ivar': ('basic', ('set_ivar', 'EventDumper::DRoby', '@propagation_id', 'huge'),
+                          '@propagation_id is a 16610-bit Integer, not a 64-bit one'),
     'duplicated_cycle': ('basic', ('duplicate_cycle', 2), None),
     'swapped_cycles': ('events', ('swap_cycles', 0, 3), None),
 }
@@ -171,6 +176,8 @@ def test_the_time_rule_stamps_with_the_time_before(logs):
     # decode prints what the log holds
     decoded = [json.loads(line) for line in run('decode', log)[1].splitlines()]
     assert decoded[5]['time'] == [BIG, 0]
+    decoded = [json.loads(line) for line in run('decode', logs('sec_10_5000'))[1].splitlines()]
+    assert decoded[5]['time'] == [{'_int_hex': hex(HUGE)}, 0]
 
 
 def test_a_time_offset_object_decodes(logs):

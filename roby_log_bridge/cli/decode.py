@@ -33,7 +33,7 @@ def run(args):
         for msg in cycle.messages:
             out.write(json.dumps({
                 'cycle': cycle.index, 'name': str(msg.name),
-                'time': list(msg.raw_time or (msg.sec, msg.usec)),
+                'time': to_canonical(list(msg.raw_time or (msg.sec, msg.usec))),
                 'args': to_canonical(msg.args)}, ensure_ascii=False))
             out.write('\n')
     for err in reader.errors:

@@ -33,8 +33,8 @@ MAX_SEC = 2**31 - 1
 
 def out_of_range(raw_time):
     """Say what the time rule did with a log time out of range."""
-    shown = ', '.join(str(n) if abs(n) < 10**20 else f'{str(n)[:8]}... ({len(str(n))} '
-                      'digits)' for n in raw_time)
+    shown = ', '.join(str(n) if abs(n) < 10**20 else f'a {n.bit_length()}-bit Integer'
+                      for n in raw_time)
     return (f'the log time [{shown}] is out of range (0 <= sec <= {MAX_SEC}, '
             '0 <= usec < 1000000): stamped with the time before it')
 

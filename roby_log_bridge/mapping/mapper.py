@@ -92,10 +92,11 @@ class Mapper:
         messages = cycle.messages
         info = _cycle_info(messages)
         cycle_index = info.get('cycle_index')
-        if cycle_index is not None and type(cycle_index) is not int:
+        if cycle_index is not None and (type(cycle_index) is not int
+                                        or not 0 <= cycle_index < 2**64):
             self._warn(cycle, len(messages) - 1, serving(
-                f'the cycle_index is {describe(cycle_index)}, not an Integer: read as nil',
-                'cycle_end', messages[-1].args))
+                f'the cycle_index is {describe(cycle_index)}, not an Integer in range: read '
+                'as nil', 'cycle_end', messages[-1].args))
             cycle_index = None
         out = []
         wants = self.contract.topics

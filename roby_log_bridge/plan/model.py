@@ -308,7 +308,7 @@ class PlanModel:
         event = args[0]
         if not isinstance(event, v5.EventDump):
             return None
-        expect(event.propagation_id, int, '@propagation_id')
+        _int64(expect(event.propagation_id, int, '@propagation_id'), '@propagation_id')
         generator = self.resolve(event.generator)
         if not isinstance(generator, (TaskEvent, FreeEvent, Unknown)):
             raise UnexpectedShape(f'@generator is {describe(event.generator)}, '
@@ -416,6 +416,8 @@ def _display(value):
     if value is None or value is True or value is False:
         return {None: 'nil', True: 'true', False: 'false'}[value]
     t = type(value)
+    if t is int and abs(value) >= 10**40:
+        return f'<a {value.bit_length()}-bit Integer>'
     if t is int or t is float:
         return repr(value)[:40]
     if isinstance(value, str):   # Symbols and Strings as Ruby's to_s shows them
@@ -423,15 +425,19 @@ def _display(value):
     return f'#<{describe(value).split(" ", 1)[1]}>'
 
 
-def _ident_value(ident, what):
-    if ident is not None and type(ident) is not int:
-        raise UnexpectedShape(f'{what} is {describe(ident)}, not an Integer')
-    return ident
+def _int64(value, what):
+    """Check an id (or nil): an Integer of 64 bits at most, as Ruby's object ids."""
+    if value is not None and type(value) is not int:
+        raise UnexpectedShape(f'{what} is {describe(value)}, not an Integer')
+    if value is not None and not -2**63 <= value < 2**64:
+        raise UnexpectedShape(f'{what} is a {value.bit_length()}-bit Integer, not a '
+                              '64-bit one')
+    return value
 
 
 def _ident(ref, what):
     """Return the droby id of a reference; raise UnexpectedShape if it is not an Integer."""
-    return _ident_value(droby_id(ref), what)
+    return _int64(droby_id(ref), what)
 
 
 def _model_ref(dumped, what, refs=True):

@@ -110,7 +110,8 @@ end
 VALUES = {
   'int' => -> { 42 }, 'string' => -> { 'x' }, 'module' => -> { String },
   'hash' => -> { { a: 1 } }, 'array' => -> { [1, 2] }, 'nil' => -> { nil },
-  'float' => -> { 1.5 }, 'symbol' => -> { :sym }, 'bomb' => -> { bomb(10) }
+  'float' => -> { 1.5 }, 'symbol' => -> { :sym }, 'bomb' => -> { bomb(10) },
+  'huge' => -> { 10**5000 }
 }.freeze
 
 # name => lambda(prologue, options, chunks, *args) -> [options, chunks, splice]
