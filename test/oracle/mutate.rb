@@ -180,6 +180,13 @@ MUTATIONS = {
     c[ci][mi * 4] = name.to_sym
     [o, c]
   end,
+  # message INDEX: its argument POS replaced (or appended) by VALUE
+  'set_arg' => lambda do |_p, o, c, index, pos, value|
+    ci, mi = messages(c)[Integer(index)]
+    args = args_of(c, ci, mi)
+    args[[Integer(pos), args.size].min] = VALUES.fetch(value).call
+    [o, c]
+  end,
   'args_not_array' => lambda do |_p, o, c, index|
     ci, mi = messages(c)[Integer(index)]
     c[ci][mi * 4 + 3] = 7
@@ -228,7 +235,8 @@ class Mutations
                @failure_point @message @exception_class @edges @peer_id @formatted_message]
     times = [['-1', '0'], [(2**31).to_s, '0'], [(2**64).to_s, '0'], [(10**400).to_s, '0'],
              ['0', (10**18).to_s], ['1700000000', '-5'], [(2**31 - 1).to_s, '999999']]
-    case rand(14)
+    case rand(16)
+    when 14, 15 then ['set_arg', idx.call, rand(5).to_s, value.call]
     when 0, 1, 2 then ['set_ivar', pick(suffixes), pick(ivars), value.call]
     when 3 then ['extra_ivar', pick(suffixes)]
     when 4 then ['time', idx.call, *pick(times)]
