@@ -45,7 +45,7 @@ def _float(value):
 
 def _time(t):
     offset, zone = to_canonical(t.utc_offset), t.zone   # valid Marshal may hold anything
-    if zone is not None and type(zone) is not str:
+    if zone is not None and not isinstance(zone, str):   # a String of any encoding: as is
         zone = to_canonical(zone)
     out = {'_time': [_int(t.sec), t.usec], 'nsec': t.nsec, 'utc_offset': offset,
            'utc': t.utc, 'zone': zone}
