@@ -94,7 +94,8 @@ def cycle_decoder(registry=REGISTRY):
 
     def decode(payload):
         value = loads_chunk(payload)
-        check_expansion(value, len(payload))
+        if b'@' in payload:   # no '@' byte, no object link: nothing to expand
+            check_expansion(value, len(payload))
         return messages_of(value, last)
     return decode
 
