@@ -13,7 +13,6 @@ for the rest. ``decode`` prints it, and the Ruby oracle
 
 import math
 from fractions import Fraction
-import sys
 
 from .droby.v5 import ActionArgument, CompiledPredicate, StateSpace
 from .ruby_marshal.types import (
@@ -24,9 +23,9 @@ from .ruby_marshal.types import (
 )
 
 
-# Python writes Integers of at most this many digits as text (the default of
+# Python writes Integers of at most 4300 digits as text (the default of
 # sys.set_int_max_str_digits); a larger one is written in hex.
-_HUGE = 10 ** (sys.int_info.default_max_str_digits - 1)
+_HUGE = 10 ** 4299
 
 
 def _int(value):
