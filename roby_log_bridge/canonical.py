@@ -25,7 +25,7 @@ from .ruby_marshal.types import (
 
 # Python writes Integers of at most 4300 digits as text (the default of
 # sys.set_int_max_str_digits); a larger one is written in hex.
-_HUGE = 10 ** 4299
+_HUGE = 10 ** 4300
 
 
 def _int(value):
