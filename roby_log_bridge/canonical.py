@@ -24,6 +24,15 @@ from .ruby_marshal.types import (
 )
 
 
+# Python writes Integers of at most 4300 digits as text (the default of
+# sys.set_int_max_str_digits); a larger one is written in hex.
+_HUGE = 10 ** 4300
+
+
+def _int(value):
+    return value if -_HUGE < value < _HUGE else {'_int_hex': hex(value)}
+
+
 def _float(value):
     if math.isnan(value):
         return {'_float': 'nan'}
@@ -35,8 +44,11 @@ def _float(value):
 
 
 def _time(t):
-    out = {'_time': [t.sec, t.usec], 'nsec': t.nsec, 'utc_offset': t.utc_offset,
-           'utc': t.utc, 'zone': t.zone}
+    offset, zone = to_canonical(t.utc_offset), t.zone   # valid Marshal may hold anything
+    if zone is not None and not isinstance(zone, str):   # a String of any encoding: as is
+        zone = to_canonical(zone)
+    out = {'_time': [_int(t.sec), t.usec], 'nsec': t.nsec, 'utc_offset': offset,
+           'utc': t.utc, 'zone': zone}
     sub = t.subsec
     if (sub * 1_000_000_000).denominator != 1:
         out['subsec'] = [sub.numerator, sub.denominator]
@@ -62,7 +74,7 @@ def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
         return value
     t = type(value)
     if t is int:
-        return value
+        return value if -_HUGE < value < _HUGE else {'_int_hex': hex(value)}
     if t is str:
         return value
     if t is float:
@@ -88,7 +100,7 @@ def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
     if t is RubyTime:
         return _time(value)
     if t is Fraction:
-        return {'_rational': [value.numerator, value.denominator]}
+        return {'_rational': [_int(value.numerator), _int(value.denominator)]}
     if t is RubyRange:
         return {'_range': [to_canonical(value.begin, hook), to_canonical(value.end, hook),
                            value.exclude_end]}

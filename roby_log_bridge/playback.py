@@ -160,6 +160,7 @@ class PlayerState:
     cycles: int = 0
     published: int = 0
     loops: int = 0
+    warnings: int = 0
     origin_ns: int = None
     position_ns: int = None
     last_lag: float = 0.0
@@ -178,11 +179,13 @@ class Player:
     mapped, or messages that cannot be prepared or published, are counted in
     ``state.failed`` and handed to ``on_error`` (an ``unpublished`` error);
     playback goes on. An error of the log itself (truncation, a corrupt
-    chunk) ends it in ``state.error``.
+    chunk) ends it in ``state.error``. ``on_warning`` gets each
+    MessageWarning (what was published unresolved).
     """
 
     def __init__(self, path, contract, clock, publish, loop=False, start_offset=0.0,
-                 on_loop=None, lag_samples=None, prepare=None, on_error=None):
+                 on_loop=None, lag_samples=None, prepare=None, on_error=None,
+                 on_warning=None):
         self.path = path
         self.contract = contract
         self.clock = clock
@@ -193,6 +196,7 @@ class Player:
         self.on_loop = on_loop
         self.lag_samples = lag_samples
         self.on_error = on_error
+        self.on_warning = on_warning
         self.state = PlayerState()
         self._stop = threading.Event()
 
@@ -218,15 +222,19 @@ class Player:
             self.state.finished = True
 
     def _play_once(self):
-        mapper = Mapper(self.contract)
+        reader = LogReader(self.path)
+        mapper = Mapper(self.contract, source=reader.path)
         start = None
         state = self.state
-        for cycle in LogReader(self.path).cycles():
+        self._report(reader.warnings)
+        for cycle in reader.cycles():
             try:
                 outs = mapper.map_cycle(cycle)
             except Exception as exc:  # noqa: BLE001 - one cycle never stops playback
                 self._failed(cycle, exc)
                 continue
+            finally:
+                self._report(mapper.take_warnings())
             if start is None and cycle.messages:
                 state.origin_ns = cycle.messages[0].stamp_ns
                 start = state.origin_ns + self.start_offset_ns
@@ -268,3 +276,9 @@ class Player:
         self.state.failed += 1
         if self.on_error is not None:
             self.on_error(unpublished(self.path, cycle, exc, what))
+
+    def _report(self, warnings):
+        self.state.warnings += len(warnings)
+        if self.on_warning is not None:
+            for warning in warnings:
+                self.on_warning(warning)

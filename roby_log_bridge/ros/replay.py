@@ -24,7 +24,7 @@ from std_srvs.srv import Trigger
 from ..playback import LogClock, Player
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
-    diagnostic_array, run, steady_clock,
+    diagnostic_array, run, steady_clock, warning_logger,
 )
 from .qos import qos_profile
 
@@ -87,7 +87,7 @@ class ReplayNode(Node):
         self.player = Player(p['log_file'], self.contract, self.clock, self.out.publish,
                              loop=p['loop'], start_offset=p['start_offset'],
                              on_loop=self._announce_loop, prepare=self.out.prepare,
-                             on_error=self._cycle_failed)
+                             on_error=self._cycle_failed, on_warning=warning_logger(self))
         self.log_file = p['log_file']
         self.wait_for = p['wait_for_subscribers']
         self.last_failure = None
@@ -217,6 +217,7 @@ class ReplayNode(Node):
                   'cycle': str(state.cycles), 'cycles_per_s': f'{rate:.1f}',
                   'messages_published': str(state.published), 'lag': f'{state.last_lag:.6f}',
                   'errors': str(state.failed + (state.error is not None)),
+                  'warnings': str(state.warnings),
                   'rate': str(self.clock.rate), 'paused': str(self.clock.paused).lower(),
                   'loops': str(state.loops)}
         self.diag_pub.publish(diagnostic_array(self.get_clock().now(), level, NAME, message,
