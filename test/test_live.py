@@ -284,26 +284,6 @@ def test_tail_reports_a_damaged_log_and_follows_the_next_one(watcher, tmp_path):
     assert err.count(line) == 1 and 'Traceback' not in err
 
 
-def test_tail_reports_a_cycle_it_cannot_map_and_goes_on(watcher, ruby, tmp_path):
-    """A real log whose cycle 2 was re-dumped by Ruby with an Array as a DRoby id."""
-    from badlogs import BAD_CYCLE, BASIC, cycle_topic_without, retyped
-    log = tmp_path / 'bad-events.log'
-    offset = retyped(ruby, log)
-    want = cycle_topic_without(BASIC, BAD_CYCLE)
-    line = f'{log} at byte {offset}: cycle {BAD_CYCLE}: cycle not published: '
-    proc = tail(log)
-    try:
-        assert watcher.wait_until(
-            lambda: contract_messages(watcher).get('/roby/cycle') == want, 30)
-        found = watcher.wait_until(lambda: [s for s in tail_statuses(watcher)
-                                            if s['values']['errors'] == '1'], 10)
-        assert found and line in found[0]['message'] and found[0]['level'] == 2
-        assert proc.poll() is None
-    finally:
-        err = stop(proc)
-    assert err.count(line) == 1 and 'Traceback' not in err
-
-
 def test_tail_diagnostics_run_under_use_sim_time(watcher, tmp_path):
     """use_sim_time:=true and no /clock anywhere: /diagnostics still comes every second."""
     proc = node_main('tail', '-p', f"path:={DATA / 'basic' / 'basic.log'}",

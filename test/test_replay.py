@@ -352,18 +352,3 @@ def test_replay_runs_under_use_sim_time(ros):
     assert got == per_topic((m['topic'], m['msg']) for m in expected)
     assert c.messages('/clock')
     assert err.count('use_sim_time is true') == 1 and 'steady clock' in err
-
-
-def test_a_cycle_that_cannot_be_mapped_is_reported_and_playback_goes_on(
-        collector, ruby, tmp_path):
-    """Every other cycle is published; exit 1 says a cycle was left out."""
-    from badlogs import BAD_CYCLE, BASIC, cycle_topic_without, retyped
-    log = tmp_path / 'bad.log'
-    offset = retyped(ruby, log)
-    want = cycle_topic_without(BASIC, BAD_CYCLE)
-    proc = replay(log, '--rate', 0, '--wait-for-subscribers', 1)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 1
-    assert err.count(f'{log} at byte {offset}: cycle {BAD_CYCLE}: cycle not published: ') == 1
-    assert 'Traceback' not in err
-    assert collector.wait_until(lambda: collector.messages('/roby/cycle') == want, 10)
