@@ -20,6 +20,7 @@ from ..droby import REGISTRY
 from ..errors import DecodeError, IndexFileError, OutputError
 from ..ruby_marshal import dumps, make_loads
 from ..ruby_marshal.types import Symbol
+from .reader import open_regular
 
 _HEADER = struct.Struct('<QLL')
 _SIZE = struct.Struct('<I')
@@ -60,7 +61,7 @@ def read_index(path):
     """Read an index file; raise IndexFileError naming the offset when malformed."""
     path = os.fspath(path)
     try:
-        with open(path, 'rb') as io:
+        with open_regular(path, 'index', IndexFileError) as io:
             data = io.read()
     except OSError as exc:
         raise IndexFileError(f'cannot read index: {exc.strerror}', path) from None

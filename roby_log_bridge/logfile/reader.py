@@ -10,6 +10,7 @@ a time, so memory does not depend on the size of the file.
 """
 
 import os
+import stat
 import struct
 from dataclasses import dataclass
 
@@ -56,6 +57,38 @@ class Cycle:
     messages: list
 
 
+def open_regular(path, what='log', error=RobyLogError):
+    """
+    Open a regular file for reading, refusing anything else at once.
+
+    A FIFO, a socket or a device is refused before reading: opening a FIFO
+    would wait for a writer forever (``tail`` is the command for live data).
+    The file is opened non-blocking, checked, then read normally.
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as exc:
+        raise error(f'cannot read {what}: {exc.strerror}', path) from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            hint = ' (use `tail` for a log being written)' if what == 'log' else ''
+            raise error(f'not a regular file ({_file_type(mode)}): give the {what} '
+                        f'file itself{hint}', path)
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, 'rb')
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def _file_type(mode):
+    kinds = ((stat.S_ISDIR, 'a directory'), (stat.S_ISFIFO, 'a FIFO'),
+             (stat.S_ISSOCK, 'a socket'), (stat.S_ISCHR, 'a character device'),
+             (stat.S_ISBLK, 'a block device'))
+    return next((name for test, name in kinds if test(mode)), 'not a file')
+
+
 def cycle_decoder(registry=REGISTRY):
     """Return ``decode(payload)``: one cycle chunk into its list of Messages."""
     loads_chunk = make_loads(registry)
@@ -89,11 +122,11 @@ class LogReader:
         self._decode = cycle_decoder(registry)
         self.skip_corrupt = skip_corrupt
         self.errors = []
-        try:
-            with open(self.path, 'rb') as io:
+        with open_regular(self.path) as io:
+            try:
                 self.version, self.options, self.data_pos = read_header(io, self.path)
-        except OSError as exc:
-            raise RobyLogError(f'cannot read log: {exc.strerror}', self.path) from None
+            except OSError as exc:
+                raise RobyLogError(f'cannot read log: {exc.strerror}', self.path) from None
 
     @property
     def plugins(self):
@@ -113,7 +146,7 @@ class LogReader:
         """
         pos = self.data_pos if start_pos is None else start_pos
         index = start_index
-        with open(self.path, 'rb') as io:
+        with open_regular(self.path) as io:
             io.seek(pos)
             while True:
                 head = io.read(4)
