@@ -6,13 +6,15 @@ Roby logs -> one ROS 2 bag, through the same mapping as ``echo`` and the nodes.
 Several logs go into one bag, in the order given, each through a plan model
 of its own (droby ids belong to one Roby run). Damaged input still gives a
 valid bag of every complete cycle before the damage; so does a stop request.
+Anything else that ends the conversion (the output failing, an exception, a
+KeyboardInterrupt) leaves no bag at all: a bag under its name is complete.
 """
 
 from dataclasses import dataclass, field
 import time
 
 from .bag import BagSink
-from .errors import RobyLogError
+from .errors import OutputError, RobyLogError
 from .gc_pacing import streaming_gc
 from .logfile import LogReader
 from .mapping import Contract, Mapper
@@ -78,27 +80,35 @@ def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=N
     ``start``/``end`` select messages by seconds from the first log's first
     message. ``progress(nbytes)`` is called after each cycle; ``should_stop()``
     is polled between cycles. Bad input stops the conversion after the last
-    good cycle: the bag is closed and the error returned in the Summary.
+    good cycle: the bag is closed and the error returned in the Summary. The
+    output path follows ``output_path`` (``overwrite``: replace an earlier
+    bag; never one of ``logs``); an output failure raises OutputError.
     """
     contract = contract or Contract()
     readers = [LogReader(log) for log in logs]   # bad headers fail before any output
-    sink = BagSink(out, contract, storage=storage, compress=compress, overwrite=overwrite)
-    summary = Summary(sink.path, storage, types={t.name: t.type for t in contract})
-    window = _Window(start, end)
-    began = time.perf_counter()
-    with streaming_gc():
-        try:
-            for reader in readers:
-                _convert_log(reader, Mapper(contract), sink, summary, window, progress,
-                             should_stop)
-                if summary.interrupted:
-                    break
-        except RobyLogError as exc:
-            summary.error = exc
-        finally:
-            sink.close()
-            summary.counts = dict(sink.counts)
-            summary.seconds = time.perf_counter() - began
+    sink = BagSink(out, contract, storage=storage, compress=compress, overwrite=overwrite,
+                   inputs=logs)
+    try:
+        summary = Summary(sink.path, storage, types={t.name: t.type for t in contract})
+        window = _Window(start, end)
+        began = time.perf_counter()
+        with streaming_gc():
+            try:
+                for reader in readers:
+                    _convert_log(reader, Mapper(contract), sink, summary, window, progress,
+                                 should_stop)
+                    if summary.interrupted:
+                        break
+            except OutputError:
+                raise
+            except RobyLogError as exc:   # bad input: the cycles before it make the bag
+                summary.error = exc
+    except BaseException:
+        sink.abort()
+        raise
+    sink.close()
+    summary.counts = dict(sink.counts)
+    summary.seconds = time.perf_counter() - began
     return summary
 
 

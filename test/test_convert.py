@@ -272,4 +272,5 @@ def test_collector_is_paced_during_a_conversion_and_restored_after(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         convert([DATA / 'basic' / 'basic.log'], tmp_path / 'stopped', progress=fail)
     assert gc.get_threshold() == before
-    assert read_mcap(tmp_path / 'stopped')[0]   # the cycle before the stop is in the bag
+    # not a clean stop (should_stop is that): no bag, and nothing half-written
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['paced']

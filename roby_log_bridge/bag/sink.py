@@ -3,15 +3,14 @@
 """
 A bag as a sink for mapped messages, never half-written.
 
-The bag is written under a temporary directory beside the output and moved
-to its name only once closed, so an existing output is never replaced by a
-partial one, and a closed bag (also after an interruption) is always valid.
+The output path follows the rule of ``output_path`` (only an earlier bag is
+replaced, and only with ``overwrite``). The bag is written in a staging
+directory beside it and moved to its name only once closed cleanly; a write
+or close that fails (a full disk, ...) or an ``abort()`` leaves nothing.
 """
 
-import os
-import pathlib
-import shutil
-import tempfile
+import contextlib
+import sqlite3
 
 from rosbags.interfaces import (
     Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime,
@@ -20,9 +19,13 @@ from rosbags.rosbag2 import Writer, WriterError
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
 
 from ..errors import OutputError
+from ..output_path import plan_output
 from ..ros_types import RosbagsBuilder
+from .earlier import bag_output
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+# what the writer raises when the output fails (a full disk, a vanished directory)
+_OUTPUT_ERRORS = (OSError, sqlite3.Error, WriterError)
 _INFINITE = QosTime(9223372036, 854775807)
 _RELIABILITY = {'reliable': QosReliability.RELIABLE, 'best_effort': QosReliability.BEST_EFFORT}
 _DURABILITY = {'volatile': QosDurability.VOLATILE,
@@ -38,43 +41,50 @@ def rosbags_qos(spec):
 
 
 class BagSink:
-    """Writes OutMessages of the contract's topics into one bag."""
+    """
+    Writes OutMessages of the contract's topics into one bag.
 
-    def __init__(self, path, contract, storage='mcap', compress=False, overwrite=False):
-        self.path = pathlib.Path(path)
+    ``inputs``: the files being converted, which the output may never be.
+    Every failure of the output raises OutputError with nothing left behind.
+    """
+
+    def __init__(self, path, contract, storage='mcap', compress=False, overwrite=False,
+                 inputs=()):
+        self.target = plan_output(path, inputs, bag_output(storage), overwrite)
+        self.path = self.target.given
         self.contract = contract
-        if self.path.exists() and not overwrite:
-            raise OutputError('output exists (use --overwrite to replace it)', self.path)
-        parent = self.path.parent
-        if not parent.is_dir():
-            raise OutputError('output directory does not exist or is not a directory', parent)
-        try:
-            self._tmp = pathlib.Path(tempfile.mkdtemp(prefix=f'.{self.path.name}.',
-                                                      suffix='.partial', dir=parent))
-        except OSError as exc:
-            raise OutputError(f'cannot write here: {exc.strerror}', parent) from None
-        self.builder = RosbagsBuilder()
-        self.writer = Writer(self._tmp / self.path.name, version=9,
-                             storage_plugin=STORAGES[storage])
-        if compress:
-            mode = CompressionMode.STORAGE if storage == 'mcap' else CompressionMode.MESSAGE
-            self.writer.set_compression(mode, CompressionFormat.ZSTD)
         self.storage = storage
         self.counts = {}
+        self.builder = RosbagsBuilder()
         self._connections = {}
-        self._open()
-
-    def _open(self):
+        self._staging = self.target.stage()
+        self.writer = None
         try:
-            self.writer.open()
-        except (WriterError, OSError) as exc:
-            shutil.rmtree(self._tmp, ignore_errors=True)
-            raise OutputError(f'cannot create bag: {exc}', self.path) from None
+            self._open(compress)
+        except _OUTPUT_ERRORS as exc:
+            self.abort()
+            raise self._error('cannot create the bag', exc) from None
+        except BaseException:
+            self.abort()
+            raise
+
+    def _open(self, compress):
+        self.writer = Writer(self._staging.path, version=9,
+                             storage_plugin=STORAGES[self.storage])
+        if compress:
+            mode = CompressionMode.STORAGE if self.storage == 'mcap' \
+                else CompressionMode.MESSAGE
+            self.writer.set_compression(mode, CompressionFormat.ZSTD)
+        self.writer.open()
         for topic in self.contract:
             self._connections[topic.name] = self.writer.add_connection(
                 topic.name, topic.type, typestore=self.builder.typestore,
                 offered_qos_profiles=[rosbags_qos(topic.qos)])
             self.counts[topic.name] = 0
+
+    def _error(self, what, exc):
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        return OutputError(f'{what}: {reason}; nothing was left in its place', self.path)
 
     def write(self, messages):
         """Write OutMessages, each at its log time."""
@@ -82,14 +92,31 @@ class BagSink:
         write = self.writer.write
         connections = self._connections
         counts = self.counts
-        for out in messages:
-            write(connections[out.topic], out.stamp_ns, serialize(out.type, out.msg))
-            counts[out.topic] += 1
+        try:
+            for out in messages:
+                write(connections[out.topic], out.stamp_ns, serialize(out.type, out.msg))
+                counts[out.topic] += 1
+        except _OUTPUT_ERRORS as exc:
+            self.abort()
+            raise self._error('cannot write the bag', exc) from None
 
     def close(self):
-        """Close the bag and move it to its name (replacing an old one if allowed)."""
-        self.writer.close()
-        if self.path.exists():
-            shutil.rmtree(self.path) if self.path.is_dir() else self.path.unlink()
-        os.replace(self._tmp / self.path.name, self.path)
-        shutil.rmtree(self._tmp, ignore_errors=True)
+        """Close the bag and move it to its name (replacing an earlier bag if allowed)."""
+        try:
+            self.writer.close()
+        except _OUTPUT_ERRORS as exc:
+            self.abort()
+            raise self._error('cannot close the bag', exc) from None
+        except BaseException:
+            self.abort()
+            raise
+        self.writer = None
+        self._staging.commit()
+
+    def abort(self):
+        """Drop the bag being written: nothing is left behind (safe to call twice)."""
+        writer, self.writer = self.writer, None
+        if writer is not None:
+            with contextlib.suppress(Exception):
+                writer.abort()
+        self._staging.discard()

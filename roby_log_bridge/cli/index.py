@@ -3,22 +3,26 @@
 """``roby-log-bridge rebuild-index``: write a Roby-compatible ``.idx``."""
 
 from ..logfile import LogReader, build_index, index_path_for, write_index
+from ..logfile.index import plan_index_output
 
 
 def add_parser(subparsers):
     """Register the sub-command."""
     p = subparsers.add_parser(
         'rebuild-index', help="write the log's .idx index file",
-        description="Rebuild the index file of a log, as `roby-log rebuild-index` does.")
+        description="Rebuild the index file of a log, as `roby-log rebuild-index` does. "
+                    "An existing index file is replaced; anything else (the log, a "
+                    "directory, another file) is refused.")
     p.add_argument('log', help='Roby event log file')
     p.add_argument('-o', '--output', help='index path (default: LOG with .log -> .idx)')
     p.set_defaults(run=run)
 
 
 def run(args):
-    """Index every complete cycle; a damaged log still gets its good cycles indexed."""
+    """Index every complete cycle, after checking the output path."""
     reader = LogReader(args.log)
     path = args.output or index_path_for(args.log)
+    plan_index_output(path, [args.log])   # refuse before reading the whole log
     index = build_index(reader)
-    write_index(index, path)
+    write_index(index, path, [args.log])
     print(f'{path}: {len(index.entries)} cycles indexed')

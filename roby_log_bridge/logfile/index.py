@@ -13,17 +13,20 @@ prefix in the log).
 import bisect
 import os
 import re
+import stat
 import struct
 from dataclasses import dataclass, field
 
 from ..droby import REGISTRY
 from ..errors import DecodeError, IndexFileError, OutputError
+from ..output_path import OutputKind, plan_output
 from ..ruby_marshal import dumps, make_loads
 from ..ruby_marshal.types import Symbol
 from .reader import open_regular
 
 _HEADER = struct.Struct('<QLL')
 _SIZE = struct.Struct('<I')
+_MARSHAL = b'\x04\x08'
 
 
 def index_path_for(log_path):
@@ -110,17 +113,55 @@ def build_index(reader):
     return index
 
 
-def write_index(index, path):
-    """Write an index file that Roby's Index.read accepts."""
-    path = os.fspath(path)
-    tmp = path + '.tmp'
+def not_an_index(path):
+    """Return None when ``path`` is an index file (safe to rebuild), else why it is not."""
     try:
-        with open(tmp, 'wb') as io:
+        st = os.lstat(path)
+        if not stat.S_ISREG(st.st_mode):
+            return 'not a regular file'
+        with open(path, 'rb') as io:
+            head = io.read(_HEADER.size + _SIZE.size + 2)
+    except OSError as exc:
+        return f'cannot be read: {exc.strerror}'
+    # the 16-byte header, then nothing or a size-prefixed Marshal 4.8 entry
+    entry = _HEADER.size + _SIZE.size
+    if len(head) == _HEADER.size or head[entry:] == _MARSHAL:
+        return None
+    return 'a file that is not a Roby index'
+
+
+INDEX = OutputKind('index', not_an_index)
+
+
+def plan_index_output(path, inputs=()):
+    """
+    Check where an index may be written (see ``output_path``); return the Target.
+
+    An index is derived from its log: an existing index file is replaced (as
+    Roby's rebuild-index does), anything else is refused.
+    """
+    return plan_output(path, inputs, INDEX, overwrite=True)
+
+
+def write_index(index, path, inputs=()):
+    """
+    Write an index file that Roby's Index.read accepts, never half-written.
+
+    The file is written beside its name and moved there once complete; on
+    any failure nothing is left. ``inputs``: files it may never replace.
+    """
+    staging = plan_index_output(path, inputs).stage()
+    try:
+        with open(staging.path, 'wb') as io:
             io.write(_HEADER.pack(index.file_size, index.mtime_sec, index.mtime_nsec))
             for entry in index.entries:
                 data = dumps(entry)
                 io.write(_SIZE.pack(len(data)))
                 io.write(data)
-        os.replace(tmp, path)
     except OSError as exc:
+        staging.discard()
         raise OutputError(f'cannot write index: {exc.strerror}', path) from None
+    except BaseException:
+        staging.discard()
+        raise
+    staging.commit()

@@ -1,0 +1,145 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+Where a command may write: the one output-path rule of every writing command.
+
+No command destroys a user's file. An existing output may be replaced only by
+an output of the same kind (a bag by a bag, an index by an index), only when
+the caller allows it, and never when it is an input, a directory holding an
+input, or anything that is not an earlier output of that kind. The rule is
+checked before any work, so a refusal costs nothing.
+
+An output is written in a staging directory beside its target and appears
+under its name only by ``commit()``, once the writer has closed it cleanly;
+``discard()`` (on any failure or interruption) leaves nothing behind.
+"""
+
+import contextlib
+import os
+import pathlib
+import shutil
+import tempfile
+from dataclasses import dataclass
+from typing import Callable, Iterable, Optional
+
+from .errors import OutputError
+
+
+@dataclass(frozen=True)
+class OutputKind:
+    """
+    What a command writes: its name, and how to recognise an earlier one.
+
+    ``not_ours(path)`` returns None when the existing ``path`` is an earlier
+    output of this kind (safe to replace), else why it is not.
+    """
+
+    name: str
+    not_ours: Callable[[pathlib.Path], Optional[str]]
+
+
+@dataclass(frozen=True)
+class Target:
+    """An output path that passed the rule: where to write, what to replace."""
+
+    given: pathlib.Path     # as the user wrote it (for messages)
+    path: pathlib.Path      # symbolic links resolved: where the output goes
+    kind: OutputKind
+    replaces: bool          # an earlier output of the kind is there
+
+    def stage(self):
+        """Return a Staging beside the target; OutputError if none can be created."""
+        return Staging(self)
+
+
+def plan_output(path, inputs: Iterable, kind: OutputKind, overwrite: bool) -> Target:
+    """
+    Check an output path against the rule; return its Target or raise OutputError.
+
+    ``inputs`` are the files the command reads (compared with symbolic links
+    resolved); ``overwrite`` allows replacing an earlier output of ``kind``.
+    """
+    given = pathlib.Path(os.fspath(path))
+    if not os.fspath(path):
+        raise OutputError('empty output path', "''")
+    if os.path.islink(given) and not os.path.exists(given):
+        raise OutputError('output is a dangling symbolic link (to '
+                          f'{os.readlink(given)}); remove it or give another path', given)
+    real = pathlib.Path(os.path.realpath(given))
+    for source in inputs:
+        source_real = pathlib.Path(os.path.realpath(source))
+        if source_real == real or _same_file(source, real):
+            raise OutputError(f'it is the input {source}: refusing to replace it', given)
+        if real in source_real.parents:
+            raise OutputError(f'it is a directory that holds the input {source}: '
+                              'refusing to replace it', given)
+    replaces = os.path.lexists(real)
+    if replaces:
+        if not overwrite:
+            raise OutputError(f'output exists (use --overwrite to replace an earlier '
+                              f'{kind.name})', given)
+        why = kind.not_ours(real)
+        if why is not None:
+            raise OutputError(f'not an earlier {kind.name} ({why}): refusing to replace it',
+                              given)
+    if not real.parent.is_dir():
+        raise OutputError('output directory does not exist or is not a directory',
+                          given.parent)
+    return Target(given, real, kind, replaces)
+
+
+def _same_file(a, b):
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+class Staging:
+    """A private directory beside a target, where its output is written."""
+
+    def __init__(self, target: Target):
+        self.target = target
+        try:
+            self.directory = pathlib.Path(tempfile.mkdtemp(
+                prefix=f'.{target.path.name}.', suffix='.partial', dir=target.path.parent))
+        except OSError as exc:
+            raise OutputError(f'cannot write here: {exc.strerror}',
+                              target.given.parent) from None
+        self.path = self.directory / target.path.name   # what the writer creates
+
+    def commit(self):
+        """
+        Move the written output to its name, replacing an earlier output.
+
+        The rule is checked once more: the target may have changed while the
+        output was written. The earlier output is moved into the staging
+        directory first, so a crash never leaves the name without an output.
+        """
+        target = self.target
+        replaced = None
+        try:
+            if os.path.lexists(target.path):
+                why = target.kind.not_ours(target.path) if target.replaces \
+                    else 'it appeared while writing'
+                if why is not None:
+                    raise OutputError(f'not an earlier {target.kind.name} ({why}): '
+                                      'refusing to replace it', target.given)
+                if self.path.is_dir() or target.path.is_dir():
+                    replaced = self.directory / f'{target.path.name}.replaced'
+                    os.rename(target.path, replaced)
+            os.replace(self.path, target.path)
+        except BaseException as exc:
+            if replaced is not None and not os.path.lexists(target.path):
+                with contextlib.suppress(OSError):
+                    os.rename(replaced, target.path)   # put the earlier output back
+            self.discard()
+            if isinstance(exc, OSError):
+                raise OutputError(f'cannot move the output into place: {exc.strerror}',
+                                  target.given) from None
+            raise
+        self.discard()
+
+    def discard(self):
+        """Remove the staging directory and all it holds."""
+        shutil.rmtree(self.directory, ignore_errors=True)
