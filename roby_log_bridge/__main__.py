@@ -4,6 +4,9 @@
 
 import sys
 
-from .cli import main
+try:
+    from .cli import main
+except KeyboardInterrupt:   # a SIGINT while Python loads the command line
+    sys.exit(130)
 
 sys.exit(main())

@@ -1,0 +1,175 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+A bag under its name is complete: output failures, exceptions and signals.
+
+exit 0: every message; exit 1 for bad input: every complete cycle before the
+damage; an output failure: nothing at all; exit 130: a valid bag or nothing.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import DATA
+from logtools import repeat_log
+from mapped import cli
+from roby_log_bridge.convert import convert
+from roby_log_bridge.errors import OutputError
+from roby_log_bridge.ruby_marshal import compiled
+from test_convert import read_mcap, read_rosbags
+
+ACTIONS = DATA / 'actions' / 'actions.log'
+
+
+def mount_tmpfs(path, options):
+    """Mount a tmpfs (root only, as in CI); skip with the reason elsewhere."""
+    path.mkdir()
+    out = subprocess.run(['mount', '-t', 'tmpfs', '-o', options, 'tmpfs', str(path)],
+                         capture_output=True, text=True)
+    if out.returncode != 0:
+        pytest.skip(f'cannot mount a tmpfs ({options}): {out.stderr.strip()}')
+    return path
+
+
+def unmount(path):
+    """Unmount, lazily if a file is still open there (never leave a mount behind)."""
+    if subprocess.run(['umount', str(path)]).returncode != 0:
+        subprocess.run(['umount', '-l', str(path)], check=True)
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """Give a 128 KiB file system, to fill."""
+    mount = mount_tmpfs(tmp_path / 'disk', 'size=128k')
+    try:
+        yield mount
+    finally:
+        unmount(mount)
+
+
+def one_line_error(out, *words):
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 1 and 'Traceback' not in out.stderr, out.stderr
+    assert len(lines) == 1 and all(w in lines[0] for w in words), lines
+
+
+@pytest.mark.parametrize('options', [[], ['--compress'], ['--storage', 'sqlite3'],
+                                     ['--storage', 'sqlite3', '--compress']],
+                         ids=['mcap', 'mcap-zstd', 'sqlite3', 'sqlite3-zstd'])
+def test_a_full_disk_leaves_nothing(tmp_path, small_disk, options):
+    log = repeat_log(ACTIONS, tmp_path / 'big.log', 20)   # bags of 0.3 to 4 MiB
+    out = cli('convert', log, '-o', small_disk / 'bag', *options)
+    one_line_error(out, str(small_disk / 'bag'), 'No space left on device'
+                   if 'sqlite3' not in options else 'disk is full')
+    assert os.listdir(small_disk) == []
+    st = os.statvfs(small_disk)
+    assert st.f_bfree == st.f_blocks   # the space is given back
+
+
+def test_a_full_disk_leaves_no_half_index(tmp_path, small_disk):
+    log = repeat_log(ACTIONS, tmp_path / 'big.log', 20)
+    out = cli('rebuild-index', log, '-o', small_disk / 'big.idx')
+    one_line_error(out, str(small_disk / 'big.idx'), 'No space left on device')
+    assert os.listdir(small_disk) == []
+
+
+def test_a_read_only_file_system(tmp_path):
+    mount = mount_tmpfs(tmp_path / 'ro', 'ro,size=16k')
+    try:
+        one_line_error(cli('convert', ACTIONS, '-o', mount / 'bag'), 'cannot write here',
+                       'Read-only file system')
+        one_line_error(cli('rebuild-index', ACTIONS, '-o', mount / 'x.idx'),
+                       'cannot write here')
+    finally:
+        unmount(mount)
+
+
+def test_an_exception_leaves_no_bag(tmp_path):
+    """What ends a conversion other than bad input or a stop request: no bag at all."""
+    def boom(_):
+        raise RuntimeError('a bug')
+    with pytest.raises(RuntimeError):
+        convert([ACTIONS], tmp_path / 'bag', progress=boom)
+    with pytest.raises(KeyboardInterrupt):
+        convert([ACTIONS], tmp_path / 'bag', progress=lambda _: os.kill(
+            os.getpid(), signal.SIGINT))
+    assert os.listdir(tmp_path) == []
+    # and an earlier bag that --overwrite would have replaced is still there
+    convert([DATA / 'basic' / 'basic.log'], tmp_path / 'bag')
+    before = read_mcap(tmp_path / 'bag')[0]
+    with pytest.raises(RuntimeError):
+        convert([ACTIONS], tmp_path / 'bag', overwrite=True, progress=boom)
+    assert read_mcap(tmp_path / 'bag')[0] == before
+    assert os.listdir(tmp_path) == ['bag']
+
+
+def test_output_errors_are_output_errors(tmp_path, small_disk):
+    """In the library too: an OutputError naming the bag, and nothing left."""
+    with pytest.raises(OutputError, match='No space left on device') as err:
+        convert([repeat_log(ACTIONS, tmp_path / 'big.log', 20)], small_disk / 'bag')
+    assert err.value.path == small_disk / 'bag'
+    assert os.listdir(small_disk) == []
+
+
+def handles_sigterm(pid):
+    """Whether a process catches SIGTERM: our main() has started (Python does not)."""
+    with open(f'/proc/{pid}/status') as f:
+        caught = next(int(line.split()[1], 16) for line in f if line.startswith('SigCgt:'))
+    return bool(caught & (1 << (signal.SIGTERM - 1)))
+
+
+def loading(pid):
+    """Whether a process has the compiled decoder mapped: it is importing our modules."""
+    with open(f'/proc/{pid}/maps') as f:
+        return '_cdecoder' in f.read()
+
+
+def start_convert(log, bag):
+    return subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
+                             '-o', str(bag)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def check_bag_or_nothing(bag, tmp_path):
+    assert not [p for p in os.listdir(tmp_path) if p.endswith('.partial')]
+    if bag.exists():
+        msgs, summary = read_mcap(bag)
+        assert summary.statistics.message_count == len(msgs)
+        assert len(read_rosbags(bag)) == len(msgs)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_at_any_moment(tmp_path, signum):
+    assert compiled.AVAILABLE, 'the compiled decoder marks the loading moment: build it'
+    log = repeat_log(ACTIONS, tmp_path / 'big.log', 200)
+    # immediately after the start: Python's own start-up is still running and the
+    # signal has its default effect (the process dies by it: no output either)
+    bag = tmp_path / 'at0'
+    proc = start_convert(log, bag)
+    proc.send_signal(signum)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode in (130, -signum) and 'Traceback' not in stderr, stderr
+    check_bag_or_nothing(bag, tmp_path)
+    # while its modules load (the compiled decoder is mapped, rosbags is to come),
+    # as soon as main() runs, then at later moments, up to the middle of converting
+    for moment, delay in [(loading, 0.0)] + [(handles_sigterm, d)
+                                             for d in (0.0, 0.05, 0.15, 0.3, 0.6)]:
+        bag = tmp_path / f'{moment.__name__}{delay}'
+        proc = start_convert(log, bag)
+        deadline = time.monotonic() + 30
+        while not moment(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.0005)
+        time.sleep(delay)
+        proc.send_signal(signum)
+        stdout, stderr = proc.communicate(timeout=60)
+        lines = stderr.strip().splitlines()
+        assert proc.returncode == 130, stderr
+        assert len(lines) == 1 and 'interrupted' in lines[0], lines
+        check_bag_or_nothing(bag, tmp_path)
+        if bag.exists():
+            assert 'the bag holds the' in lines[0] and 'Messages:' in stdout
