@@ -3,10 +3,14 @@
 """The roby-log-bridge command line, run as users do (a subprocess)."""
 
 import json
+import os
 import shutil
+import subprocess
+import sys
 
 import pytest
 
+from conftest import DATA
 from mapped import cli
 from roby_log_bridge.logfile import read_index
 
@@ -78,3 +82,100 @@ def test_usage_errors_exit_2():
     assert cli().returncode == 2
     assert cli('info').returncode == 2
     assert cli('nope').returncode == 2
+
+
+def usage_error(out, *words):
+    """Assert a usage error: exit 2, the reason on stderr (never stdout), no traceback."""
+    assert out.returncode == 2, (out.stdout, out.stderr)
+    assert out.stdout == '' and 'Traceback' not in out.stderr, out.stderr
+    last = out.stderr.strip().splitlines()[-1]
+    assert 'error:' in last and all(w in last for w in words), out.stderr
+
+
+@pytest.mark.parametrize('command', [['info'], ['decode'], ['echo'], ['rebuild-index'],
+                                     ['convert', '-o', 'bag'], ['replay']])
+def test_a_fifo_or_a_directory_as_log_is_refused_at_once(tmp_path, command):
+    fifo = tmp_path / 'live.log'
+    os.mkfifo(fifo)
+    for log, kind in [(fifo, 'a FIFO'), (tmp_path, 'a directory')]:
+        out = cli(command[0], log, *command[1:], timeout=60, cwd=tmp_path)
+        lines = out.stderr.strip().splitlines()
+        assert out.returncode == 1 and len(lines) == 1, out.stderr
+        assert f'{log}: not a regular file ({kind})' in lines[0]
+    assert os.listdir(tmp_path) == ['live.log']
+
+
+@pytest.mark.parametrize('command', [['info'], ['decode'], ['echo'], ['rebuild-index'],
+                                     ['convert', '-o', 'bag']])
+def test_a_full_standard_output_is_one_line(tmp_path, command):
+    log = tmp_path / 'basic.log'
+    shutil.copyfile(DATA / 'basic' / 'basic.log', log)
+    with open('/dev/full', 'w') as full:
+        out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', command[0], str(log),
+                              *command[1:]], stdout=full, stderr=subprocess.PIPE,
+                             text=True, cwd=tmp_path, timeout=60)
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 1 and len(lines) == 1, out.stderr
+    assert lines[0] == ('roby-log-bridge: error: <stdout>: cannot write: '
+                        'No space left on device')
+
+
+def test_a_closed_pipe_ends_quietly():
+    proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'decode',
+                             DATA / 'actions' / 'actions.log'], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    proc.stdout.read(100)
+    proc.stdout.close()   # as `| head -c 100` does
+    assert proc.wait(timeout=60) == 0
+    assert proc.stderr.read() == b''
+
+
+@pytest.mark.parametrize('choice', ['rust', 'C', ' '])
+def test_an_unknown_decoder_choice_is_a_usage_error(choice):
+    env = {**os.environ, 'ROBY_LOG_BRIDGE_DECODER': choice}
+    out = cli('info', DATA / 'basic' / 'basic.log', env=env)
+    usage_error(out, 'ROBY_LOG_BRIDGE_DECODER', 'expected c or python')
+
+
+@pytest.mark.parametrize('command', [['convert', '-o', 'bag'], ['echo'], ['replay'],
+                                     ['tail']])
+@pytest.mark.parametrize('prefix', ['//bad prefix', 'roby', '/2roby', '/ro-by', '/é'])
+def test_a_prefix_that_is_no_ros_name_is_a_usage_error(tmp_path, command, prefix):
+    out = cli(command[0], DATA / 'basic' / 'basic.log', *command[1:], '--prefix', prefix,
+              timeout=60, cwd=tmp_path)
+    usage_error(out, repr(prefix))
+    assert os.listdir(tmp_path) == []
+
+
+NAMES = ['/roby/events', '/', '/a_b/c9', '//x', '/x/', 'x', '', '/9x', '/x/9y', '/x y',
+         '/x-y', '/~x', '/{x}', '/é', '/x' * 123, '/x' * 124, '/_x', '/x__y', '/X/Y']
+
+
+@pytest.mark.ros
+def test_topic_rules_are_ros_2s(ros):
+    from rclpy.exceptions import InvalidTopicNameException
+    from rclpy.validate_full_topic_name import validate_full_topic_name
+    from roby_log_bridge.topic_names import topic_name_problem
+    for name in NAMES:
+        try:
+            validate_full_topic_name(name)
+            ros_ok = True
+        except InvalidTopicNameException:
+            ros_ok = False
+        assert (topic_name_problem(name) is None) == ros_ok, name
+
+
+@pytest.mark.parametrize('window', [['--start', 'nan'], ['--end', 'NaN'], ['--start', 'inf'],
+                                    ['--end', '-1'], ['--start', 'x'],
+                                    ['--start', '2', '--end', '1']])
+def test_a_time_window_that_selects_nothing_sensible_is_a_usage_error(tmp_path, window):
+    out = cli('convert', DATA / 'basic' / 'basic.log', '-o', tmp_path / 'bag', *window)
+    usage_error(out, window[0] if window[0] != '--start' or len(window) == 2 else '--end')
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize('args, words', [
+    ([], 'give a PATH or --server'), (['--server', 'host:port'], 'HOST[:PORT]'),
+    (['x.log', '--topics', '/nope'], 'unknown topics')])
+def test_tail_usage_errors_go_to_stderr(args, words):
+    usage_error(cli('tail', *args, timeout=60), words)

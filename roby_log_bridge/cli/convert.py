@@ -2,13 +2,16 @@
 
 """``roby-log-bridge convert``: Roby logs -> a ROS 2 bag (MCAP or sqlite3)."""
 
+import argparse
 import datetime
+import math
 import os
 import signal
 import sys
 
 from ..bag import STORAGES
 from ..convert import convert, select_topics
+from . import usage_error
 
 
 def add_parser(subparsers):
@@ -19,7 +22,8 @@ def add_parser(subparsers):
                     'holding exactly the messages `echo` prints. Several LOGs are '
                     'merged into ONE bag, in the order given (each rebuilt with a plan '
                     'of its own). Damaged input: a valid bag of every complete cycle, '
-                    'exit 1. SIGINT/SIGTERM: a valid bag of what was converted, exit 130.')
+                    'exit 1. SIGINT/SIGTERM: a valid bag of what was converted, exit 130. '
+                    'An output that fails (a full disk, ...): no bag at all, exit 1.')
     p.add_argument('logs', nargs='+', metavar='LOG', help='Roby event log file(s)')
     p.add_argument('-o', '--output', required=True, metavar='OUT', help='bag directory')
     p.add_argument('--storage', choices=sorted(STORAGES), default='mcap',
@@ -29,13 +33,26 @@ def add_parser(subparsers):
     p.add_argument('--topics', nargs='+', metavar='T', help='only these topics')
     p.add_argument('--exclude-topics', nargs='+', metavar='T', help='not these topics')
     p.add_argument('--prefix', default=None, help='topic prefix (default /roby)')
-    p.add_argument('--start', type=float, metavar='S',
+    p.add_argument('--start', type=seconds, metavar='S',
                    help='skip messages earlier than S seconds after the log start')
-    p.add_argument('--end', type=float, metavar='S',
+    p.add_argument('--end', type=seconds, metavar='S',
                    help='skip messages later than S seconds after the log start')
-    p.add_argument('--overwrite', action='store_true', help='replace an existing output')
+    p.add_argument('--overwrite', action='store_true',
+                   help='replace an earlier bag (never a log, nor a directory holding '
+                        'anything but a bag)')
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
     p.set_defaults(run=run)
+
+
+def seconds(text):
+    """Parse a time offset: a finite number of seconds >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not a number of seconds: {text!r}') from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f'must be a finite number of seconds >= 0: {text!r}')
+    return value
 
 
 class _StopRequest:
@@ -55,7 +72,7 @@ def _progress_bar(logs, enabled):
     if not enabled:
         return None, None
     from tqdm import tqdm
-    total = sum(os.path.getsize(p) for p in logs)
+    total = sum(os.path.getsize(p) for p in logs if os.path.isfile(p))
     bar = tqdm(total=total, unit='B', unit_scale=True, desc='converting', file=sys.stderr)
     return bar, bar.update
 
@@ -92,11 +109,12 @@ def print_summary(s, out):
 
 def run(args):
     """Convert, with a progress bar on a terminal; return the exit status."""
+    if args.start is not None and args.end is not None and args.end < args.start:
+        return usage_error(f'--end {args.end} is before --start {args.start}')
     try:
         contract = select_topics(args.prefix, args.topics, args.exclude_topics)
     except ValueError as exc:
-        print(f'roby-log-bridge: error: {exc}', file=sys.stderr)
-        return 2
+        return usage_error(exc)
     stop = _StopRequest()
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     bar, progress = _progress_bar(args.logs, sys.stderr.isatty() and not args.no_progress)

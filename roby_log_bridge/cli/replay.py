@@ -2,6 +2,10 @@
 
 """``roby-log-bridge replay``: the replay node with command-line options."""
 
+from ..logfile import LogReader
+from ..mapping import Contract
+from . import usage_error
+
 
 def add_parser(subparsers):
     """Register the sub-command."""
@@ -50,6 +54,11 @@ def ros_arguments(args):
 
 
 def run(args):
-    """Run the node (rclpy is imported only here)."""
+    """Check the log and options, then run the node (rclpy is imported only here)."""
+    try:
+        Contract(args.prefix, args.topics)
+    except ValueError as exc:
+        return usage_error(f'replay: {exc}')
+    LogReader(args.log)   # a bad header (or a FIFO) is refused before ROS starts
     from ..ros.replay import main
     return main(['roby-log-bridge-replay', *ros_arguments(args)])

@@ -2,6 +2,8 @@
 
 """``roby-log-bridge tail``: the tail node with command-line options."""
 
+from ..mapping import Contract
+from . import usage_error
 from .replay import _yaml_string
 
 
@@ -22,11 +24,14 @@ def add_parser(subparsers):
     p.set_defaults(run=run)
 
 
+def server_address(server):
+    """Return ``HOST:PORT`` (default port 20200), '' for none."""
+    return server + ':20200' if server and ':' not in server else server
+
+
 def ros_arguments(args):
     """Return the ``--ros-args`` list equivalent to the options."""
-    server = args.server
-    if server and ':' not in server:
-        server += ':20200'
+    server = server_address(args.server)
     out = ['--ros-args', '-p', f'path:={_yaml_string(args.path)}',
            '-p', f'server:={_yaml_string(server)}',
            '-p', f'topic_prefix:={_yaml_string(args.prefix)}',
@@ -39,7 +44,13 @@ def ros_arguments(args):
 def run(args):
     """Run the node (rclpy is imported only here)."""
     if not args.path and not args.server:
-        print('roby-log-bridge: error: give a PATH or --server HOST:PORT')
-        return 2
+        return usage_error('tail: give a PATH or --server HOST:PORT')
+    host, _, port = server_address(args.server).rpartition(':')
+    if args.server and (not host or not port.isdigit()):
+        return usage_error(f'tail: --server must be HOST[:PORT], got {args.server!r}')
+    try:
+        Contract(args.prefix, args.topics)
+    except ValueError as exc:
+        return usage_error(f'tail: {exc}')
     from ..ros.tail import main
     return main(['roby-log-bridge-tail', *ros_arguments(args)])

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 from importlib import resources
 import json
 
+from ..topic_names import topic_name_problem
+
 
 @dataclass(frozen=True)
 class Topic:
@@ -30,6 +32,10 @@ class Contract:
         for t in spec['topics']:
             topics[t['name']] = Topic(t['name'], f"{prefix}/{t['name']}", t['type'],
                                       spec['qos_profiles'][t['qos']], tuple(t['sources']))
+            problem = topic_name_problem(topics[t['name']].name)
+            if problem is not None:
+                raise ValueError(f"topic prefix {prefix!r} gives the topic name "
+                                 f"{topics[t['name']].name!r}, which {problem}")
         if only:
             wanted = {name.rstrip('/') for name in only}
             unknown = wanted - {t.name for t in topics.values()} - set(topics)
