@@ -19,7 +19,7 @@ def add_parser(subparsers):
 
 
 def run(args):
-    """Index every complete cycle, after checking the output path."""
+    """Check the output path, then index the log (a damaged log: an error, no index)."""
     reader = LogReader(args.log)
     path = args.output or index_path_for(args.log)
     plan_index_output(path, [args.log])   # refuse before reading the whole log
