@@ -59,14 +59,8 @@ class BagSink:
         self._connections = {}
         self._staging = self.target.stage()
         self.writer = None
-        try:
+        with self._or_abort('cannot create the bag'):
             self._open(compress)
-        except _OUTPUT_ERRORS as exc:
-            self.abort()
-            raise self._error('cannot create the bag', exc) from None
-        except BaseException:
-            self.abort()
-            raise
 
     def _open(self, compress):
         self.writer = Writer(self._staging.path, version=9,
@@ -82,9 +76,19 @@ class BagSink:
                 offered_qos_profiles=[rosbags_qos(topic.qos)])
             self.counts[topic.name] = 0
 
-    def _error(self, what, exc):
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        return OutputError(f'{what}: {reason}; nothing was left in its place', self.path)
+    @contextlib.contextmanager
+    def _or_abort(self, what):
+        """Abort the bag on any exception; a writer failure becomes one OutputError."""
+        try:
+            yield
+        except _OUTPUT_ERRORS as exc:
+            self.abort()
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+            raise OutputError(f'{what}: {reason}; nothing was left in its place',
+                              self.path) from None
+        except BaseException:
+            self.abort()
+            raise
 
     def write(self, messages):
         """Write OutMessages, each at its log time."""
@@ -92,24 +96,15 @@ class BagSink:
         write = self.writer.write
         connections = self._connections
         counts = self.counts
-        try:
+        with self._or_abort('cannot write the bag'):
             for out in messages:
                 write(connections[out.topic], out.stamp_ns, serialize(out.type, out.msg))
                 counts[out.topic] += 1
-        except _OUTPUT_ERRORS as exc:
-            self.abort()
-            raise self._error('cannot write the bag', exc) from None
 
     def close(self):
         """Close the bag and move it to its name (replacing an earlier bag if allowed)."""
-        try:
+        with self._or_abort('cannot close the bag'):
             self.writer.close()
-        except _OUTPUT_ERRORS as exc:
-            self.abort()
-            raise self._error('cannot close the bag', exc) from None
-        except BaseException:
-            self.abort()
-            raise
         self.writer = None
         self._staging.commit()
 
