@@ -5,8 +5,6 @@
 import gc
 import os
 import pathlib
-import socket
-import struct
 import subprocess
 import sys
 import threading
@@ -16,15 +14,15 @@ import pytest
 
 from conftest import DATA
 from mapped import echo, per_topic
+from nodetools import node_main
 from logtools import write_live
 from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
 from roby_log_bridge.live import LogFollower, NewLog
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import Cycle
-from roby_log_bridge.ruby_marshal import dumps
-from roby_log_bridge.ruby_marshal.types import Symbol
 from roby_log_bridge.testing import RobyRig
 from rostools import Collector
+from servertools import RobyLogServer
 
 pytestmark = pytest.mark.ros
 
@@ -113,45 +111,6 @@ def test_truncation_and_a_new_log_in_the_directory(collector, tmp_path):
     assert 'file truncated' in err and 'switched to a newer log' in err
 
 
-class RobyLogServer:
-    """
-    A test server speaking Roby's log server protocol byte for byte.
-
-    Pieces are ``piece`` bytes (Roby: 512 KiB) so that they cut chunks.
-    """
-
-    def __init__(self, path, piece=700):
-        self.path = path
-        self.piece = piece
-        self.sock = socket.socket()
-        self.sock.bind(('127.0.0.1', 0))
-        self.sock.listen()
-        self.port = self.sock.getsockname()[1]
-        self.clients = []
-
-    @staticmethod
-    def framed(value):
-        data = dumps(value)
-        return struct.pack('<I', len(data)) + data
-
-    def accept_and_send_initial(self, upto):
-        client, _ = self.sock.accept()
-        data = self.path.read_bytes()[11:upto]
-        pieces = [data[i:i + self.piece] for i in range(0, len(data), self.piece)]
-        client.sendall(self.framed([Symbol('log_server_connection_init'), len(data)]))
-        for p in pieces:
-            client.sendall(p)
-            time.sleep(0.002)
-        client.sendall(self.framed(Symbol('log_server_connection_init_done')))
-        self.clients.append(client)
-        return client
-
-    def close(self):
-        for c in self.clients:
-            c.close()
-        self.sock.close()
-
-
 def test_server_mode_reassembles_and_reconnects(collector):
     log = DATA / 'scheduler' / 'scheduler.log'
     ends = [c.pos + 4 + c.size for c in LogReader(log).cycles()]
@@ -220,7 +179,7 @@ def test_a_file_that_is_not_a_log_is_reported_and_waited_on(tmp_path):
         items.append(item)
         if len(items) == 2:
             write_live(DATA / 'basic' / 'basic.log', path, pace=0)   # replaced by a log
-    errors = [i for i in items if isinstance(i, Status) and i.state == 'error']
+    errors = [i for i in items if isinstance(i, Status) and i.state == 'damaged']
     assert len(errors) == 1 and 'ROBYLOG' in errors[0].detail
     assert sum(isinstance(i, Cycle) for i in items) == 14
 
@@ -269,3 +228,81 @@ def test_tail_node_paces_the_collector_while_following_and_restores_it(ros, tmp_
         node.stop()
         node.destroy_node()
     assert gc.get_threshold() == before
+
+
+@pytest.fixture
+def watcher(ros):
+    """Collect the contract topics and /diagnostics."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import QoSProfile
+    c = Collector(f'watch_{os.getpid()}', extra=[
+        (DiagnosticArray, '/diagnostics', QoSProfile(depth=1000))])
+    yield c
+    c.close()
+
+
+def tail_statuses(collector):
+    return [dict(s, values={v['key']: v['value'] for v in s['values']})
+            for d in collector.messages('/diagnostics') for s in d['status']
+            if s['name'] == 'roby_log_bridge: tail']
+
+
+def contract_messages(collector):
+    return per_topic((t, m) for t, m, _ in collector.received if t != '/diagnostics')
+
+
+def test_tail_reports_a_damaged_log_and_follows_the_next_one(watcher, tmp_path):
+    """0xFFFFFFFF after the last cycle: reported on /diagnostics, then Roby restarts."""
+    first, second = DATA / 'basic' / 'basic.log', DATA / 'events' / 'events.log'
+    log = tmp_path / 'run-events.log'
+    log.write_bytes(first.read_bytes())
+    damage = log.stat().st_size
+    with open(log, 'ab') as out:
+        out.write(b'\xff\xff\xff\xff' + second.read_bytes()[11:])
+    line = f'{log} at byte {damage}: cycle 14: chunk size prefix 4294967295'
+    proc = tail(log)
+    try:
+        found = watcher.wait_until(lambda: [s for s in tail_statuses(watcher)
+                                            if s['values']['state'] == 'damaged'], 30)
+        assert found and line in found[0]['message'] and found[0]['level'] == 2
+        assert found[0]['values']['errors'] == '1'
+        assert watcher.wait_for(total(expected_of(first)), timeout=30)
+        log.write_bytes(b'')   # Roby starts again on the same file
+        write_live(second, log, pace=0.005)
+        want = expected_of(first, second)
+        assert watcher.wait_until(lambda: contract_messages(watcher) == want, 30)
+        assert proc.poll() is None
+    finally:
+        err = stop(proc)
+    assert err.count(line) == 1 and 'Traceback' not in err
+
+
+def test_tail_reports_a_cycle_it_cannot_map_and_goes_on(watcher, ruby, tmp_path):
+    """A real log whose cycle 2 was re-dumped by Ruby with an Array as a DRoby id."""
+    from badlogs import BAD_CYCLE, BASIC, cycle_topic_without, retyped
+    log = tmp_path / 'bad-events.log'
+    offset = retyped(ruby, log)
+    want = cycle_topic_without(BASIC, BAD_CYCLE)
+    line = f'{log} at byte {offset}: cycle {BAD_CYCLE}: cycle not published: '
+    proc = tail(log)
+    try:
+        assert watcher.wait_until(
+            lambda: contract_messages(watcher).get('/roby/cycle') == want, 30)
+        found = watcher.wait_until(lambda: [s for s in tail_statuses(watcher)
+                                            if s['values']['errors'] == '1'], 10)
+        assert found and line in found[0]['message'] and found[0]['level'] == 2
+        assert proc.poll() is None
+    finally:
+        err = stop(proc)
+    assert err.count(line) == 1 and 'Traceback' not in err
+
+
+def test_tail_diagnostics_run_under_use_sim_time(watcher, tmp_path):
+    """use_sim_time:=true and no /clock anywhere: /diagnostics still comes every second."""
+    proc = node_main('tail', '-p', f"path:={DATA / 'basic' / 'basic.log'}",
+                     '-p', 'use_sim_time:=true', '-p', 'wait_for_subscribers:=1')
+    try:
+        assert watcher.wait_until(lambda: len(tail_statuses(watcher)) >= 4, 15)
+    finally:
+        err = stop(proc)
+    assert err.count('use_sim_time is true') == 1

@@ -6,8 +6,6 @@ import contextlib
 import gc
 import json
 import os
-import pathlib
-import shutil
 import subprocess
 import sys
 import time
@@ -21,10 +19,10 @@ from std_srvs.srv import Trigger
 
 from conftest import DATA
 from mapped import echo, per_topic
+from nodetools import node_main
 from rostools import Collector, counting_subscriber, final_count
 
 pytestmark = pytest.mark.ros
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def replay(log, *options, node_name=None):
@@ -134,23 +132,30 @@ def set_rate(node, value, kind=ParameterType.PARAMETER_DOUBLE):
     pv = ParameterValue(type=kind)
     if kind == ParameterType.PARAMETER_DOUBLE:
         pv.double_value = value
+    elif kind == ParameterType.PARAMETER_INTEGER:
+        pv.integer_value = value
     else:
         pv.string_value = value
     req.parameters = [Parameter(name='rate', value=pv)]
     return call(node, '/roby_replay/set_parameters', SetParameters, req).results[0]
 
 
-def test_rate_changes_while_playing(collector):
+@pytest.mark.parametrize('kind', [ParameterType.PARAMETER_DOUBLE,
+                                  ParameterType.PARAMETER_INTEGER])
+def test_rate_changes_while_playing(collector, kind):
+    """``ros2 param set /roby_replay rate 2`` sends an INTEGER: accepted as a double is."""
+    number = float if kind == ParameterType.PARAMETER_DOUBLE else int
     log = DATA / 'scheduler' / 'scheduler.log'
     total = len(echo(log))
     proc = replay(log, '--rate', 0.05, '--wait-for-subscribers', 1)
     try:
         assert collector.wait_for(3, timeout=20)
-        bad = set_rate(collector.node, -1.0)
+        bad = set_rate(collector.node, number(-1), kind)
         assert not bad.successful and bad.reason
         assert not set_rate(collector.node, 'fast', ParameterType.PARAMETER_STRING).successful
+        assert set_rate(collector.node, number(2), kind).successful
         start = time.monotonic()
-        assert set_rate(collector.node, 0.0).successful
+        assert set_rate(collector.node, number(0), kind).successful
         proc.communicate(timeout=30)
         assert proc.returncode == 0
         assert collector.wait_for(total, timeout=10)
@@ -209,40 +214,6 @@ def test_sigint_shuts_down_cleanly(collector):
     _, err = proc.communicate(timeout=20)
     assert proc.returncode == 0, err
     assert 'Traceback' not in err
-
-
-def test_colcon_build_and_ros2_run_resolution(tmp_path):
-    ws = tmp_path / 'ws'
-    shutil.copytree(ROOT, ws / 'src' / 'roby_log_bridge',
-                    ignore=shutil.ignore_patterns('.venv', '.git', 'build', 'install', 'log',
-                                                  'out', '__pycache__', '*.egg-info', '*.so'))
-    colcon = pathlib.Path(sys.executable).parent / 'colcon'
-    out = subprocess.run([str(colcon), 'build', '--packages-select', 'roby_log_bridge'],
-                         cwd=ws, capture_output=True, text=True, timeout=600)
-    assert out.returncode == 0, out.stdout + out.stderr
-    # colcon compiled the C decoder with the system's compiler, as ROS users get it
-    assert list((ws / 'install').rglob('_cdecoder*.so'))
-    env = dict(os.environ, AMENT_PREFIX_PATH=str(ws / 'install' / 'roby_log_bridge'))
-    find = ('from ament_index_python.packages import get_package_prefix; import os; '
-            "p = os.path.join(get_package_prefix('roby_log_bridge'), 'lib', "
-            "'roby_log_bridge'); print(p)")
-    libdir = pathlib.Path(subprocess.run([sys.executable, '-c', find], env=env,
-                                         capture_output=True, text=True,
-                                         check=True).stdout.strip())
-    for exe in ('replay', 'convert'):
-        assert os.access(libdir / exe, os.X_OK), exe
-    log = DATA / 'basic' / 'basic.log'
-    env['PATH'] = f'{pathlib.Path(sys.executable).parent}:{env["PATH"]}'
-    env['PYTHONPATH'] = ''
-    run = subprocess.run([str(libdir / 'replay'), '--ros-args', '-p', f'log_file:={log}',
-                          '-p', 'rate:=0.0'], env=env, capture_output=True, text=True,
-                         timeout=120, cwd=tmp_path)
-    assert run.returncode == 0, run.stderr
-    bag = tmp_path / 'bag'
-    run = subprocess.run([str(libdir / 'convert'), str(log), '-o', str(bag)], env=env,
-                         capture_output=True, text=True, timeout=120, cwd=tmp_path)
-    assert run.returncode == 0, run.stderr
-    assert (bag / 'metadata.yaml').exists()
 
 
 def test_loop_restarts_and_is_announced(ros):
@@ -343,3 +314,56 @@ def test_player_paces_the_collector_while_playing_and_restores_it():
         echo(DATA / 'basic' / 'basic.log')
     assert {t for _, t in seen} == {(max(STREAMING_THRESHOLD, before[0]), *before[1:])}
     assert gc.get_threshold() == before
+
+
+def test_an_integer_rate_is_accepted_on_the_command_line():
+    """``ros2 run roby_log_bridge replay --ros-args -p rate:=0``: YAML makes it an integer."""
+    proc = node_main('replay', '-p', f"log_file:={DATA / 'basic' / 'basic.log'}",
+                     '-p', 'rate:=0')
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+
+
+@pytest.mark.parametrize('rate', ['-1', 'nan', '1e9'])
+def test_a_bad_rate_is_a_one_line_usage_error(rate):
+    proc = replay(DATA / 'basic' / 'basic.log', '--rate', rate)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2
+    assert out == '' and len(err.splitlines()) == 1 and 'rate' in err, err
+
+
+def test_replay_runs_under_use_sim_time(ros):
+    """use_sim_time:=true, as launch files set it: the node is its own /clock source."""
+    log = DATA / 'basic' / 'basic.log'
+    expected = echo(log)
+    c = Collector(f'sim_{os.getpid()}', extra=[
+        (Clock, '/clock', QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))])
+    proc = node_main('replay', '-p', f'log_file:={log}', '-p', 'use_sim_time:=true',
+                     '-p', 'rate:=2.0', '-p', 'publish_clock:=true',
+                     '-p', 'wait_for_subscribers:=1')
+    try:
+        _, err = proc.communicate(timeout=30)   # about a second without sim time
+        assert proc.returncode == 0, err
+        assert c.wait_for(len(expected), timeout=10, topic=None)
+    finally:
+        proc.kill()
+        c.close()
+    got = per_topic((t, m) for t, m, _ in c.received if t != '/clock')
+    assert got == per_topic((m['topic'], m['msg']) for m in expected)
+    assert c.messages('/clock')
+    assert err.count('use_sim_time is true') == 1 and 'steady clock' in err
+
+
+def test_a_cycle_that_cannot_be_mapped_is_reported_and_playback_goes_on(
+        collector, ruby, tmp_path):
+    """Every other cycle is published; exit 1 says a cycle was left out."""
+    from badlogs import BAD_CYCLE, BASIC, cycle_topic_without, retyped
+    log = tmp_path / 'bad.log'
+    offset = retyped(ruby, log)
+    want = cycle_topic_without(BASIC, BAD_CYCLE)
+    proc = replay(log, '--rate', 0, '--wait-for-subscribers', 1)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    assert err.count(f'{log} at byte {offset}: cycle {BAD_CYCLE}: cycle not published: ') == 1
+    assert 'Traceback' not in err
+    assert collector.wait_until(lambda: collector.messages('/roby/cycle') == want, 10)

@@ -24,12 +24,15 @@ def build_parser():
     """Build the argument parser with every sub-command."""
     import argparse
 
-    from . import convert, decode, echo, index, info, replay, tail
+    from . import (
+        convert, current, decode, echo, index, info, replay, stats, tail, timeline, timepoints,
+    )
     parser = argparse.ArgumentParser(
         prog='roby-log-bridge',
         description='Read Roby event logs (DRoby format 5) and bridge them to ROS 2.')
     subparsers = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
-    for module in (info, decode, echo, convert, index, replay, tail):
+    for module in (info, decode, echo, convert, index, replay, tail, stats, timepoints,
+                   current, timeline):
         module.add_parser(subparsers)
     return parser
 
@@ -85,6 +88,11 @@ def _run(args):
         return 0
     finally:
         sys.stdout = stdout
+
+
+def convert_main():
+    """``ros2 run roby_log_bridge convert``: the convert sub-command as an executable."""
+    return main(['convert', *sys.argv[1:]])
 
 
 def usage_error(message):

@@ -1,0 +1,208 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+The timing report of ``roby-log stats``, from a log's index entries.
+
+Every figure is computed as Roby computes it (lib/roby/cli/log.rb): Ruby
+Time arithmetic is exact (a Float added to a Time keeps its exact binary
+value), times are cut, not rounded, to the millisecond, floats are printed
+with Ruby's rounding (:mod:`.rubyfmt`), and the CSV's first column is the
+local time of the cycle start, as Ruby's ``Time#strftime`` prints it.
+"""
+
+import math
+import os
+import time
+from dataclasses import dataclass
+from fractions import Fraction
+
+from .errors import IndexFileError, RobyLogError
+from .logfile import LogReader, index_path_for, read_index
+from .logfile.index import index_entry
+from .rubyfmt import format_fixed, format_int
+
+CSV_HEADER = ','.join((
+    '0_actual_start', '1_cycle_index', '2_log_queue_size', '3_plan_task_count',
+    '4_plan_event_count', '5_utime', '6_stime', '7_dump_time', '8_duration',
+    '9_total_allocated_objects', '10_minor', '11_major', '12_live_object_count',
+    '13_oob_removed', '14_gc_total_time'))
+
+
+@dataclass
+class CycleInfos:
+    """The index entries of a log, and the error that ended them early, if any."""
+
+    entries: list
+    error: RobyLogError | None = None
+
+
+def cycle_infos(path):
+    """
+    Return the log's index entries, as Roby's ``Reader#index`` would.
+
+    A valid ``.idx`` next to the log is read; a missing, stale or invalid one
+    is rebuilt in memory (never written: the log's folder is the user's). A
+    damaged log gives the entries of its complete cycles and the error.
+    """
+    idx = index_path_for(path)
+    reader = LogReader(path)
+    if os.path.exists(idx):
+        try:
+            index = read_index(idx)
+            if index.valid_for(path):
+                return CycleInfos(index.entries)
+        except IndexFileError:
+            pass
+    entries = []
+    try:
+        for cycle in reader.cycles():
+            entries.append(index_entry(cycle))
+    except RobyLogError as exc:
+        return CycleInfos(entries, exc)
+    return CycleInfos(entries)
+
+
+def _field(info, name, entry):
+    """``info[name]``; a missing field ends the report, naming the cycle's offset."""
+    value = info.get(name) if isinstance(info, dict) else None
+    if value is None:
+        raise RobyLogError(f'cycle {entry.get("cycle_index")} has no {name} in its '
+                           'cycle_end timing information', None, entry.get('pos'))
+    return value
+
+
+def _given(value, default):
+    """Ruby's ``value || default``: only nil and false give the default."""
+    return default if value is None or value is False else value
+
+
+def _start(entry):
+    sec, usec = _field(entry, 'start', entry)
+    return Fraction(sec) + Fraction(usec, 1_000_000)
+
+
+def _to_hms(t):
+    """Ruby's ``Time#to_hms``: hours since the epoch, minutes, seconds, ms (cut)."""
+    sec = math.floor(t)
+    ms = math.floor((t - sec) * 1_000_000) // 1000
+    return f'{sec // 3600}:{sec % 3600 // 60:02d}:{sec % 60:02d}.{ms:03d}'
+
+
+def _seconds(delta):
+    """Convert a Time difference as Ruby's ``Time#-`` does: nanoseconds over 1e9."""
+    ns = delta * 1_000_000_000
+    if ns.denominator == 1:
+        return float(ns.numerator) / 1e9
+    if delta.denominator < 2 ** 53 and abs(delta.numerator) < 2 ** 62:
+        return float(delta.numerator) / float(delta.denominator)   # Rational#to_f
+    return float(delta)
+
+
+@dataclass(frozen=True)
+class Summary:
+    """The figures of the report's first lines; times are exact (Fractions)."""
+
+    cycles: int
+    first: Fraction
+    last: Fraction
+    utime: float
+    stime: float
+    real: float
+    events: tuple
+
+    @property
+    def cpu_use(self):
+        """Return (user + sys) / real, as Roby divides them (0 for a zero span)."""
+        return (self.utime + self.stime) / self.real if self.real else 0.0
+
+
+def summarize(entries):
+    """Return the Summary of a non-empty list of index entries."""
+    last = _start(entries[-1]) + Fraction(_field(entries[-1], 'end', entries[-1]))
+    first = _start(entries[0])
+    return Summary(
+        len(entries), first, last, sum(_field(e, 'utime', e) for e in entries),
+        sum(_field(e, 'stime', e) for e in entries), _seconds(last - first),
+        tuple(_field(e, 'event_count', e) for e in entries))
+
+
+def summary_lines(entries):
+    """Return the three lines before the CSV (``empty log file`` without cycles)."""
+    if not entries:
+        return ['empty log file']
+    s = summarize(entries)
+    total = sum(s.events)
+    return [
+        f'{s.cycles} cycles between {_to_hms(s.first)} and {_to_hms(s.last)}',
+        f'Time: {format_fixed(s.utime, 2)}s user / {format_fixed(s.stime, 2)}s sys / '
+        f'{format_fixed(s.real, 2)}s real ({format_int(s.cpu_use * 100)}% CPU use)',
+        f'{total} log events, {total // s.cycles} events/cycle '
+        f'(min: {min(s.events)}, max: {max(s.events)})',
+    ]
+
+
+COLUMNS = ('cycle_index', 'log_queue_size', 'plan_task_count', 'plan_event_count',
+           'utime', 'stime', 'dump_time', 'duration', 'total_allocated_objects',
+           'minor_gc_count', 'major_gc_count', 'live_object_count', 'oob_removed',
+           'gc_total_time')
+_FLOAT_COLUMNS = {'utime', 'stime', 'dump_time', 'duration', 'gc_total_time'}
+
+
+def cycle_values(entry):
+    """
+    Return the CSV's values of one cycle, derived as Roby derives them.
+
+    ``actual_start`` is exact (a Fraction); live objects are allocated minus
+    freed; out-of-band GC removed what ``pre_oob_gc`` had not freed yet (0
+    without it); a missing ``gc_total_time`` is 0.
+    """
+    def field(name, info=entry):
+        return _field(info, name, entry)
+    gc = field('gc')
+    oob = _given(entry.get('pre_oob_gc'), gc)
+    allocated, freed = field('total_allocated_objects', gc), field('total_freed_objects', gc)
+    values = {'actual_start': _start(entry) + Fraction(field('actual_start'))}
+    values.update((k, field(k)) for k in COLUMNS[:7])
+    values.update(
+        duration=field('end'), total_allocated_objects=allocated,
+        minor_gc_count=field('minor_gc_count', gc), major_gc_count=field('major_gc_count', gc),
+        live_object_count=allocated - freed,
+        oob_removed=freed - field('total_freed_objects', oob),
+        gc_total_time=_given(entry.get('gc_total_time'), 0))
+    return values
+
+
+def _local_hms_ms(t):
+    """Format like ``strftime("%H:%M:%S.%3N")`` of a local Time: cut to the ms."""
+    sec = math.floor(t)
+    ms = math.floor((t - sec) * 1000)
+    return time.strftime('%H:%M:%S', time.localtime(sec)) + f'.{ms:03d}'
+
+
+def csv_row(entry):
+    """Return one cycle's CSV line (Roby puts a space, not a comma, after the time)."""
+    values = cycle_values(entry)
+    columns = [format_fixed(values[k], 3) if k in _FLOAT_COLUMNS else format_int(values[k])
+               for k in COLUMNS]
+    return _local_hms_ms(values['actual_start']) + ' ' + ','.join(columns)
+
+
+def as_json(entries):
+    """Return the report's figures as plain numbers (times in s since the epoch)."""
+    rows = []
+    for entry in entries:
+        values = cycle_values(entry)
+        values['actual_start'] = float(values['actual_start'])
+        values['event_count'] = _field(entry, 'event_count', entry)
+        rows.append(values)
+    out = {'cycles': len(rows)}
+    if entries:
+        s = summarize(entries)
+        out.update({
+            'start': float(s.first), 'end': float(s.last), 'user_time': s.utime,
+            'sys_time': s.stime, 'real_time': s.real, 'cpu_use': s.cpu_use,
+            'log_events': sum(s.events), 'events_per_cycle': {
+                'mean': sum(s.events) / s.cycles, 'min': min(s.events),
+                'max': max(s.events)}})
+    out['per_cycle'] = rows
+    return out
