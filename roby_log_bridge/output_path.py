@@ -18,6 +18,7 @@ import contextlib
 import os
 import pathlib
 import shutil
+import stat
 import tempfile
 from dataclasses import dataclass
 from typing import Callable, Iterable, Optional
@@ -69,7 +70,8 @@ def plan_output(path, inputs: Iterable, kind: OutputKind, overwrite: bool) -> Ta
     for source in inputs:
         source_real = pathlib.Path(os.path.realpath(source))
         if source_real == real or _same_file(source, real):
-            raise OutputError(f'it is the input {source}: refusing to replace it', given)
+            raise OutputError(f'it is the input log {source}: refusing to replace it',
+                              given)
         if real in source_real.parents:
             raise OutputError(f'it is a directory that holds the input {source}: '
                               'refusing to replace it', given)
@@ -78,14 +80,21 @@ def plan_output(path, inputs: Iterable, kind: OutputKind, overwrite: bool) -> Ta
         if not overwrite:
             raise OutputError(f'output exists (use --overwrite to replace an earlier '
                               f'{kind.name})', given)
-        why = kind.not_ours(real)
+        why = _why_not_ours(kind, real)
         if why is not None:
             raise OutputError(f'not an earlier {kind.name} ({why}): refusing to replace it',
                               given)
     if not real.parent.is_dir():
-        raise OutputError('output directory does not exist or is not a directory',
-                          given.parent)
+        raise OutputError(f'cannot write the {kind.name} here: the directory does not exist '
+                          'or is not a directory', given.parent)
     return Target(given, real, kind, replaces)
+
+
+def _why_not_ours(kind, path):
+    try:
+        return kind.not_ours(path)
+    except OSError as exc:
+        return f'cannot be read: {exc.strerror}'
 
 
 def _same_file(a, b):
@@ -96,7 +105,13 @@ def _same_file(a, b):
 
 
 class Staging:
-    """A private directory beside a target, where its output is written."""
+    """
+    A private directory beside a target, where its output is written.
+
+    As a context manager it gives the path to write: the output is moved into
+    place when the block ends normally, and dropped on any exception (an
+    OSError becomes one OutputError).
+    """
 
     def __init__(self, target: Target):
         self.target = target
@@ -120,7 +135,7 @@ class Staging:
         replaced = None
         try:
             if os.path.lexists(target.path):
-                why = target.kind.not_ours(target.path) if target.replaces \
+                why = _why_not_ours(target.kind, target.path) if target.replaces \
                     else 'it appeared while writing'
                 if why is not None:
                     raise OutputError(f'not an earlier {target.kind.name} ({why}): '
@@ -143,3 +158,40 @@ class Staging:
     def discard(self):
         """Remove the staging directory and all it holds."""
         shutil.rmtree(self.directory, ignore_errors=True)
+
+    def __enter__(self):
+        return self.path
+
+    def __exit__(self, kind, exc, traceback):
+        if kind is None:
+            self.commit()
+            return False
+        self.discard()
+        if issubclass(kind, OSError):
+            raise OutputError(f'cannot write the {self.target.kind.name}: {exc.strerror}',
+                              self.target.given) from None
+        return False
+
+
+def starting_with(name, *heads: bytes) -> OutputKind:
+    """Return the kind of an output file that begins with one of ``heads`` (or is empty)."""
+    def not_ours(path):
+        try:
+            if not stat.S_ISREG(os.lstat(path).st_mode):
+                return 'not a regular file'
+            with open(path, 'rb') as io:
+                head = io.read(max(map(len, heads)))
+        except OSError as exc:
+            return f'cannot be read: {exc.strerror}'
+        if head and not any(head.startswith(h) for h in heads):
+            return 'a file that does not begin as one'
+        return None
+    return OutputKind(name, not_ours)
+
+
+def write_file(path, data, kind: OutputKind, overwrite: bool, inputs: Iterable = ()):
+    """Write ``data`` (str or bytes) to ``path`` whole or not at all, by the rule."""
+    with plan_output(path, inputs, kind, overwrite).stage() as staged:
+        with open(staged, 'wb' if isinstance(data, bytes) else 'w',
+                  **({} if isinstance(data, bytes) else {'encoding': 'utf-8'})) as io:
+            io.write(data)

@@ -15,7 +15,7 @@ import time
 
 import pytest
 
-from conftest import DATA
+from conftest import corpus_log, DATA
 from logtools import repeat_log
 from mapped import cli
 from roby_log_bridge.convert import convert
@@ -50,6 +50,31 @@ def small_disk(tmp_path):
         yield mount
     finally:
         unmount(mount)
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    """Give a file system of one 4 KiB page, smaller than any output of a real log."""
+    mount = mount_tmpfs(tmp_path / 'tiny', 'size=4k')
+    try:
+        yield mount
+    finally:
+        unmount(mount)
+
+
+@pytest.mark.parametrize('command, option, name', [
+    ('stats', '--save', 'x.csv'), ('timepoints', '--flamegraph', 'x.html'),
+    ('timepoints', '--ctf', 'trace'), ('timeline', '-o', 'x.html')])
+def test_every_writer_leaves_nothing_on_a_full_disk(tmp_path, tiny_disk, command,
+                                                    option, name):
+    # logs whose outputs are larger than the disk (a CSV of 26 kB, pages of 15 to 90 kB)
+    log = corpus_log('timepoints') if command == 'timepoints' \
+        else repeat_log(ACTIONS, tmp_path / 'big.log', 20)
+    out = cli(command, log, option, tiny_disk / name)
+    assert out.returncode == 1 and 'Traceback' not in out.stderr, out.stderr
+    assert out.stderr.strip().splitlines()[-1].startswith('roby-log-bridge: error: ')
+    assert 'No space left on device' in out.stderr
+    assert os.listdir(tiny_disk) == []
 
 
 def one_line_error(out, *words):

@@ -184,3 +184,34 @@ def test_an_output_that_appears_while_writing_is_not_replaced(tmp_path):
     write_index(index, target)
     assert len(read_index(target).entries) == len(index.entries)
     assert sorted(p.name for p in tmp_path.iterdir()) == ['run.idx']
+
+
+@pytest.mark.parametrize('command, option', [
+    ('stats', '--save'), ('timepoints', '--flamegraph'), ('timepoints', '--ctf'),
+    ('timeline', '-o')])
+def test_every_writing_command_follows_the_rule(tmp_path, command, option):
+    log = tmp_path / 'run.log'
+    shutil.copyfile(DATA / 'actions' / 'actions.log', log)
+    name = 'out.html' if command == 'timeline' else 'out'
+    overwrite = ['--overwrite'] if command == 'timeline' else []
+    first = cli(command, log, option, tmp_path / name)
+    assert first.returncode == 0, first.stderr
+    earlier = snapshot(tmp_path)
+    again = cli(command, log, option, tmp_path / name, *overwrite)   # an earlier output
+    assert again.returncode == 0 and again.stdout == first.stdout, again.stderr
+    assert set(snapshot(tmp_path)) == set(earlier)
+    (tmp_path / 'notes.html').write_text('mine')
+    (tmp_path / 'mine.html').mkdir()
+    (tmp_path / 'mine.html' / 'data.csv').write_text('1,2')
+    os.symlink(log, tmp_path / 'alias.html')
+    before = snapshot(tmp_path)
+    targets = [tmp_path / n for n in ('alias.html', 'notes.html', 'mine.html')]
+    if command != 'timeline':   # (whose output must end in .html or .svg)
+        targets += [log, tmp_path]
+    for target in targets:
+        refused(cli(command, log, option, target, *overwrite), 'refusing to replace it')
+    if option == '--ctf':   # the symbol list beside the trace is not replaced either
+        (tmp_path / 'trace.names').write_text('mine')
+        refused(cli(command, log, option, tmp_path / 'trace'), 'not an earlier symbol list')
+        (tmp_path / 'trace.names').unlink()
+    assert snapshot(tmp_path) == before

@@ -243,8 +243,13 @@ def test_outputs_are_never_destroyed(tmp_path):
     out.write_text('mine')
     run = cli('timeline', log, '-o', out)
     assert run.returncode == 1 and 'use --overwrite' in one_line_error(run, out)
+    # --overwrite replaces an earlier timeline only, never a file of the user's
+    run = cli('timeline', log, '-o', out, '--overwrite')
+    assert run.returncode == 1 and 'not an earlier timeline' in one_line_error(run, out)
     assert out.read_text() == 'mine'
-    assert cli('timeline', log, '-o', out, '--overwrite').returncode == 0
+    out.unlink()
+    assert cli('timeline', log, '-o', out).returncode == 0
+    assert cli('timeline', log, '-o', out, '--overwrite', '--end', '1').returncode == 0
     assert out.read_text().startswith('<!DOCTYPE html>')
     before = log.read_bytes()
     same = tmp_path / 'run.svg'

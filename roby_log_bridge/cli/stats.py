@@ -3,10 +3,33 @@
 """``roby-log-bridge stats``: ``roby-log stats``, byte for byte."""
 
 import json
+import os
+import re
+import stat
 import sys
 
-from ..errors import OutputError, RobyLogError
-from ..stats import as_json, csv_row, CSV_HEADER, cycle_infos, summary_lines
+from ..errors import RobyLogError
+from ..output_path import OutputKind, plan_output
+from ..stats import as_json, COLUMNS, csv_row, CSV_HEADER, cycle_infos, summary_lines
+
+# a line of ours: Roby's local time of day, a space, then the columns
+_ROW = re.compile(r'\d\d:\d\d:\d\d\.\d{3} ' + ','.join([r'[^,\s]*'] * len(COLUMNS)) + '$')
+
+
+def not_stats_csv(path):
+    """Return None when ``path`` holds CSV lines of ``stats --save`` (or nothing)."""
+    try:
+        if not stat.S_ISREG(os.lstat(path).st_mode):
+            return 'not a regular file'
+        with open(path, 'rb') as io:
+            first = io.readline(4096).decode('utf-8', 'replace').rstrip('\n')
+    except OSError as exc:
+        return f'cannot be read: {exc.strerror}'
+    return None if not first or _ROW.match(first) else 'a file that is not a stats CSV'
+
+
+# --save replaces the lines of an earlier run, as Roby's does, and nothing else
+STATS_CSV = OutputKind('CSV', not_stats_csv)
 
 
 def add_parser(subparsers):
@@ -26,12 +49,14 @@ def add_parser(subparsers):
 
 def run(args):
     """Print the report; a damaged log is reported up to its last complete cycle."""
+    save = None if args.save is None else plan_output(args.save, [args.log], STATS_CSV,
+                                                      overwrite=True)
     infos = cycle_infos(args.log)
     try:
         if args.json:
             print(json.dumps({'file': args.log, **as_json(infos.entries)}, indent=2))
         else:
-            _report(infos.entries, args.save)
+            _report(infos.entries, save)
     except RobyLogError as exc:
         if exc.path is None:
             exc = exc.located(args.log)
@@ -51,11 +76,14 @@ def _report(entries, save):
     if save is None:
         _rows(entries, out)
         return
-    try:
-        with open(save, 'w') as io:
+    error = None
+    with save.stage() as staged, open(staged, 'w') as io:
+        try:
             _rows(entries, io)
-    except OSError as exc:
-        raise OutputError(f'cannot write the CSV: {exc.strerror}', save) from None
+        except RobyLogError as exc:   # bad input: the file keeps the lines before it
+            error = exc
+    if error is not None:
+        raise error
 
 
 def _rows(entries, io):

@@ -5,10 +5,11 @@
 import os
 import sys
 
-from ..errors import OutputError, RobyLogError
+from ..errors import RobyLogError
 from ..logfile import LogReader
+from ..output_path import plan_output, starting_with
 from ..timepoints import Analysis
-from ..timepoints.ctf import write_trace
+from ..timepoints.ctf import NAMES, TRACE, write_trace
 from ..timepoints.flamegraph import render
 from ..timepoints.raw import raw_lines
 from ..timepoints.source import timepoints_of
@@ -44,8 +45,25 @@ class _Collect:
             self.error = exc
 
 
+# an earlier flame graph page, the only file --flamegraph replaces
+FLAME_GRAPH = starting_with('flame graph page', b'<!DOCTYPE html')
+
+
+def _targets(args):
+    """Check the output paths before any work: earlier outputs are replaced, nothing else."""
+    flame = ctf = names = None
+    if args.flamegraph is not None:
+        flame = plan_output(args.flamegraph, [args.log], FLAME_GRAPH, overwrite=True)
+    if args.ctf is not None:
+        ctf = plan_output(args.ctf, [args.log], TRACE, overwrite=True)
+        names = plan_output(os.path.normpath(args.ctf) + '.names', [args.log], NAMES,
+                            overwrite=True)
+    return flame, ctf, names
+
+
 def run(args):
     """Run one mode; a damaged log is processed up to its last complete cycle."""
+    flame, ctf, names = _targets(args)
     cycles = _Collect(LogReader(args.log))
     timepoints = timepoints_of(cycles)
     if args.raw:
@@ -57,17 +75,15 @@ def run(args):
         for tp in timepoints:
             analysis.feed(tp)
         analysis.finish()
-        if args.ctf:
-            count = write_trace(analysis, args.ctf, os.path.basename(args.log))
+        if ctf is not None:
+            with ctf.stage() as directory, names.stage() as names_path:
+                count = write_trace(analysis, str(directory), os.path.basename(args.log),
+                                    str(names_path))
             print(f'{args.ctf}: {count} events')
-        if args.flamegraph:
+        if flame is not None:
             page = render(analysis.flamegraph(), f'Timepoints of {os.path.basename(args.log)}')
-            try:
-                with open(args.flamegraph, 'w', encoding='utf-8') as io:
-                    io.write(page)
-            except OSError as exc:
-                raise OutputError(f'cannot write the flame graph: {exc.strerror}',
-                                  args.flamegraph) from None
+            with flame.stage() as path, open(path, 'w', encoding='utf-8') as io:
+                io.write(page)
         if not args.ctf and not args.flamegraph:
             print(analysis.format())
     if cycles.error is not None:

@@ -18,7 +18,7 @@ import struct
 from dataclasses import dataclass, field
 
 from ..droby import REGISTRY
-from ..errors import DecodeError, IndexFileError, OutputError
+from ..errors import DecodeError, IndexFileError
 from ..output_path import OutputKind, plan_output
 from ..ruby_marshal import dumps, make_loads
 from ..ruby_marshal.types import Symbol
@@ -150,18 +150,9 @@ def write_index(index, path, inputs=()):
     The file is written beside its name and moved there once complete; on
     any failure nothing is left. ``inputs``: files it may never replace.
     """
-    staging = plan_index_output(path, inputs).stage()
-    try:
-        with open(staging.path, 'wb') as io:
-            io.write(_HEADER.pack(index.file_size, index.mtime_sec, index.mtime_nsec))
-            for entry in index.entries:
-                data = dumps(entry)
-                io.write(_SIZE.pack(len(data)))
-                io.write(data)
-    except OSError as exc:
-        staging.discard()
-        raise OutputError(f'cannot write index: {exc.strerror}', path) from None
-    except BaseException:
-        staging.discard()
-        raise
-    staging.commit()
+    with plan_index_output(path, inputs).stage() as staged, open(staged, 'wb') as io:
+        io.write(_HEADER.pack(index.file_size, index.mtime_sec, index.mtime_nsec))
+        for entry in index.entries:
+            data = dumps(entry)
+            io.write(_SIZE.pack(len(data)))
+            io.write(data)

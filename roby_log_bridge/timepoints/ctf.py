@@ -14,12 +14,15 @@ stream file; ``DIR.names`` maps the function addresses to group names in
 """
 
 import os
+import re
+import stat
 import struct
 import uuid as uuidlib
 
 from .analysis import Group
 from .source import ruby_to_s
 from ..errors import OutputError
+from ..output_path import OutputKind
 
 MAGIC = 0xC1FC1FC1
 EVENT_TIMEPOINT, EVENT_ENTRY, EVENT_EXIT = 0, 1, 2
@@ -131,8 +134,33 @@ def _walk(group, vtid, thread, events):
             events.append((item.time, EVENT_TIMEPOINT, vtid, thread, ruby_to_s(item.name)))
 
 
-def write_trace(analysis, directory, log_name=''):
-    """Write the trace in ``directory`` (created) and ``directory.names``."""
+TRACE_FILES = ('channel0_0', 'metadata')
+
+
+def _not_a_trace(path):
+    if not stat.S_ISDIR(os.lstat(path).st_mode):
+        return 'not a directory'
+    others = sorted(set(os.listdir(path)) - set(TRACE_FILES))
+    return f"it holds files that are not the trace's: {', '.join(others[:3])}" if others \
+        else None
+
+
+def _not_a_names_file(path):
+    if not stat.S_ISREG(os.lstat(path).st_mode):
+        return 'not a regular file'
+    with open(path, 'rb') as io:
+        first = io.readline(4096)
+    return None if not first or re.match(rb'[0-9a-f]{16} T ', first) \
+        else 'a file that is not a symbol list'
+
+
+# what an earlier trace is, the only thing --ctf replaces: its directory, its names
+TRACE = OutputKind('CTF trace', _not_a_trace)
+NAMES = OutputKind('symbol list', _not_a_names_file)
+
+
+def write_trace(analysis, directory, log_name='', names=None):
+    """Write the trace in ``directory`` (created) and ``names`` (``directory.names``)."""
     events = trace_events(analysis)
     offset_s = events[0][0] // 1_000_000 if events else 0
     base = offset_s * 1_000_000
@@ -160,7 +188,7 @@ def write_trace(analysis, directory, log_name=''):
             io.write(metadata)
         with open(os.path.join(directory, 'channel0_0'), 'wb') as io:
             io.write(packet)
-        with open(directory + '.names', 'w') as io:
+        with open(names or directory + '.names', 'w') as io:
             for name, addr in addresses.items():
                 io.write(f'{addr:016x} T {name}\n')
     except OSError as exc:
