@@ -4,6 +4,7 @@
 
 import dataclasses
 import gc
+import json
 import os
 import pathlib
 import random
@@ -12,13 +13,16 @@ import sys
 
 import pytest
 
-from conftest import DATA, ORACLE, SCENARIOS
+from conftest import corpus_log, DATA, ORACLE, OTHER_SCENARIOS, SCENARIOS
 from memtools import growth_over_rounds
-from roby_log_bridge.droby import REGISTRY
+from roby_log_bridge.droby import REGISTRY, v5
 from roby_log_bridge.errors import DecodeError
 from roby_log_bridge.ruby_marshal import (
     ClassRegistry, compiled, default_implementation, make_loads)
-from test_marshal_oracle import chunks
+from roby_log_bridge.ruby_marshal.types import RubyUserDefined
+from test_marshal_oracle import (
+    assert_all_equal, chunks, generic_of_typed, ruby_canonical, variant_corpus, variant_spec,
+    with_absent_fields)
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
@@ -69,6 +73,125 @@ def test_same_objects_on_every_corpus_chunk(both, name):
     c, py = both
     for chunk in chunks(DATA / name / f'{name}.log', 11):
         assert structure(c(chunk)) == structure(py(chunk))
+
+
+@pytest.mark.parametrize('name', OTHER_SCENARIOS)
+def test_other_roby_runs_decode_to_typed_objects_the_same(both, name):
+    """An older Roby release, Roby's own tests: no dump of a typed class left generic."""
+    c, py = both
+    for chunk in chunks(corpus_log(name), 11):
+        value = py(chunk)
+        assert structure(c(chunk)) == structure(value)
+        assert generic_of_typed(value) == []
+
+
+# as a newer Roby or a plugin (an ivar more), an older Roby (one less) would write them
+REDUMP = {'add': {v5.TaskDump.RUBY_CLASS: '@plugin_data',
+                  v5.TaskEventGeneratorDump.RUBY_CLASS: '@plugin_data'},
+          'drop': {v5.EventDump.RUBY_CLASS: '@context',
+                   v5.DRobyConstant.RUBY_CLASS: '@constant_renaming',
+                   v5.LocalizedErrorDump.RUBY_CLASS: '@formatted_message'}}
+
+
+@pytest.mark.parametrize('name', SCENARIOS)
+def test_real_chunks_with_an_ivar_more_or_less_are_typed_the_same(ruby, tmp_path, both, name):
+    """Every chunk of a log, re-dumped by Ruby with such ivars: Ruby's values, typed, in both."""
+    spec = tmp_path / 'spec.json'
+    spec.write_text(json.dumps(REDUMP))
+    log = tmp_path / f'{name}.log'
+    subprocess.run([ruby, str(ORACLE / 'redump.rb'), str(corpus_log(name)), str(log), str(spec)],
+                   check=True)
+    expected = [with_absent_fields(e) for e in ruby_canonical(ruby, log, 11)]
+    assert '"@plugin_data"' in json.dumps(expected)
+    dumps = chunks(log, 11)
+    assert_all_equal(expected, dumps)
+    c, py = both
+    for chunk in dumps:
+        value = py(chunk)
+        assert structure(c(chunk)) == structure(value)
+        assert generic_of_typed(value) == []
+
+
+def test_dumps_with_other_ivars_than_todays_are_typed_the_same(ruby, tmp_path, both):
+    """A lacking ivar takes Roby's default, others are kept in dump order: in both decoders."""
+    c, py = both
+    dumps = chunks(variant_corpus(ruby, tmp_path), 0)
+    objects = variant_spec()['objects']
+    for chunk in dumps:
+        assert structure(c(chunk)) == structure(py(chunk))
+    for loads in both:
+        decoded = [loads(chunk) for chunk in dumps]
+        for (name, ivars), obj in zip(objects, decoded):
+            cls = type(obj)
+            assert cls.RUBY_CLASS == name
+            present = [iv for iv in ivars if iv in cls.IVARS]
+            assert [iv for iv, _ in obj.extra_ivars] == [iv for iv in ivars if iv not in present]
+            assert all(getattr(obj, f) is None for f, iv in zip(cls.FIELDS, cls.IVARS)
+                       if iv.startswith('@') and iv not in ivars
+                       and iv != '@constant_renaming')
+        everything = decoded[len(objects)]   # all of them in one dump, linking names
+        assert structure(everything) == structure(decoded[:len(objects)])
+        lacking = [k for k, (name, ivars) in enumerate(objects)
+                   if name == v5.DRobyConstant.RUBY_CLASS and '@constant_renaming' not in ivars]
+        assert [decoded[k].constant_renaming for k in lacking] == [[]]
+        # a list of its own: Roby's reader would append to it
+        again = loads(dumps[lacking[0]])
+        assert again.constant_renaming is not decoded[lacking[0]].constant_renaming
+        assert all(o.extra_ivars == () for o in decoded[:len(objects):5])
+        arguments = decoded[len(objects) + 1:]
+        assert [type(a) for a in arguments] == [v5.ActionArgument] * 5
+        assert [a.example for a in arguments] == ['value 4', None, 'value 4', 0, None]
+        assert [a.extra_members for a in arguments] == [(), (), (('unit', [5, 'sym']),), (), ()]
+
+
+def test_the_compiled_decoder_fills_the_slots_of_todays_dumps(monkeypatch):
+    """The fast path: a dump with today's ivars is built without running ``__init__``."""
+    loads = make_loads(REGISTRY, implementation='c')
+
+    def refuse(self, *args, **kwargs):
+        raise AssertionError(f'{type(self).__name__}.__init__ called')
+    for cls in v5.OBJECT_CLASSES:
+        assert compiled.slot_fields(cls) == cls.FIELDS + ('extra_ivars',)
+        monkeypatch.setattr(cls, '__init__', refuse)
+    found = []
+
+    def collect(value):
+        if type(value) in v5.OBJECT_CLASSES:
+            found.append(value)
+            for name in value.FIELDS:
+                collect(getattr(value, name))
+        elif type(value) in (list, dict):
+            for item in (value.values() if type(value) is dict else value):
+                collect(item)
+    for chunk in chunks(corpus_log('actions'), 11):
+        collect(loads(chunk))
+    assert len({type(o) for o in found}) > 10
+    assert all(o.extra_ivars == () for o in found)
+
+
+def test_state_payloads_of_any_shape_decode_the_same(ruby, tmp_path, both):
+    """Roby's StateSpace payload gives its fields; any other shape the raw payload: no error."""
+    corpus = tmp_path / 'states.bin'
+    subprocess.run([ruby, str(ORACLE / 'state_payloads.rb'), str(corpus)], check=True)
+    dumps = chunks(corpus, 0)
+    assert len(dumps) == 12
+    c, py = both
+    for chunk in dumps:
+        assert structure(c(chunk)) == structure(py(chunk))
+    for loads in both:
+        good, *bad, nested = [loads(chunk) for chunk in dumps]
+        assert type(good) is v5.StateSpace and list(good.fields) == ['pose', 'count']
+        assert good.fields['pose'].fields == {'x': 1.5, 'y': 'two'}
+        assert good.aliases == {'a': 'pose'}
+        assert [type(b) for b in bad] == [RubyUserDefined] * 10
+        assert all(b.class_name == 'Roby::StateSpace' and b.payload in d
+                   for b, d in zip(bad, dumps[1:]))
+        assert type(nested) is v5.StateSpace and nested.fields['count'] == 3
+        assert type(nested.fields['pose']) is RubyUserDefined
+        assert nested.fields['pose'].class_name == 'Roby::StateField'
+    first = tmp_path / 'good.bin'
+    first.write_bytes(len(dumps[0]).to_bytes(4, 'little') + dumps[0])
+    assert_all_equal(ruby_canonical(ruby, first, 0), dumps[:1])
 
 
 def test_same_objects_on_the_stress_corpus(ruby, tmp_path, both):
