@@ -83,7 +83,7 @@ setup(
         (f'share/{PACKAGE}/msg_defs', [
             'msg_defs/topics.json', 'msg_defs/events.schema.json', 'msg_defs/log.schema.json']),
     ],
-    install_requires=['setuptools', 'rosbags>=0.10', 'tqdm'],
+    install_requires=['setuptools', 'rosbags>=0.10', 'ruamel.yaml', 'tqdm'],
     extras_require={
         'ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
         'test': ['pytest', 'mcap', 'mcap-ros2-support', 'colcon-common-extensions',

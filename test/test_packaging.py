@@ -22,6 +22,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 # missing here fails the test: add it here and to package.xml.
 ROSDEP_KEYS = {
     'rosbags': 'python3-rosbags-pip', 'tqdm': 'python3-tqdm', 'rclpy': 'rclpy',
+    'ruamel': 'python3-ruamel.yaml',
     'std_msgs': 'std_msgs', 'diagnostic_msgs': 'diagnostic_msgs',
     'rosgraph_msgs': 'rosgraph_msgs', 'std_srvs': 'std_srvs',
     'rcl_interfaces': 'rcl_interfaces', 'builtin_interfaces': 'builtin_interfaces',
