@@ -43,23 +43,30 @@ def unmount(path):
 
 
 @pytest.fixture
-def small_disk(tmp_path):
-    """Give a 128 KiB file system, to fill."""
-    mount = mount_tmpfs(tmp_path / 'disk', 'size=128k')
+def tmpfs(tmp_path):
+    """Give a function mounting a new tmpfs with the given options (all unmounted after)."""
+    mounts = []
+
+    def mount(options):
+        mounts.append(mount_tmpfs(tmp_path / f'fs{len(mounts)}', options))
+        return mounts[-1]
     try:
         yield mount
     finally:
-        unmount(mount)
+        for path in mounts:
+            unmount(path)
 
 
 @pytest.fixture
-def tiny_disk(tmp_path):
+def small_disk(tmpfs):
+    """Give a 128 KiB file system, to fill."""
+    return tmpfs('size=128k')
+
+
+@pytest.fixture
+def tiny_disk(tmpfs):
     """Give a file system of one 4 KiB page, smaller than any output of a real log."""
-    mount = mount_tmpfs(tmp_path / 'tiny', 'size=4k')
-    try:
-        yield mount
-    finally:
-        unmount(mount)
+    return tmpfs('size=4k')
 
 
 @pytest.mark.parametrize('command, option, name', [
@@ -103,15 +110,11 @@ def test_a_full_disk_leaves_no_half_index(tmp_path, small_disk):
     assert os.listdir(small_disk) == []
 
 
-def test_a_read_only_file_system(tmp_path):
-    mount = mount_tmpfs(tmp_path / 'ro', 'ro,size=16k')
-    try:
-        one_line_error(cli('convert', ACTIONS, '-o', mount / 'bag'), 'cannot write here',
-                       'Read-only file system')
-        one_line_error(cli('rebuild-index', ACTIONS, '-o', mount / 'x.idx'),
-                       'cannot write here')
-    finally:
-        unmount(mount)
+def test_a_read_only_file_system(tmpfs):
+    mount = tmpfs('ro,size=16k')
+    one_line_error(cli('convert', ACTIONS, '-o', mount / 'bag'), 'cannot write here',
+                   'Read-only file system')
+    one_line_error(cli('rebuild-index', ACTIONS, '-o', mount / 'x.idx'), 'cannot write here')
 
 
 def test_an_exception_leaves_no_bag(tmp_path):
