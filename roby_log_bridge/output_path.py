@@ -176,13 +176,10 @@ class Staging:
 def starting_with(name, *heads: bytes) -> OutputKind:
     """Return the kind of an output file that begins with one of ``heads`` (or is empty)."""
     def not_ours(path):
-        try:
-            if not stat.S_ISREG(os.lstat(path).st_mode):
-                return 'not a regular file'
-            with open(path, 'rb') as io:
-                head = io.read(max(map(len, heads)))
-        except OSError as exc:
-            return f'cannot be read: {exc.strerror}'
+        if not stat.S_ISREG(os.lstat(path).st_mode):
+            return 'not a regular file'
+        with open(path, 'rb') as io:
+            head = io.read(max(map(len, heads)))
         if head and not any(head.startswith(h) for h in heads):
             return 'a file that does not begin as one'
         return None
@@ -191,7 +188,8 @@ def starting_with(name, *heads: bytes) -> OutputKind:
 
 def write_file(path, data, kind: OutputKind, overwrite: bool, inputs: Iterable = ()):
     """Write ``data`` (str or bytes) to ``path`` whole or not at all, by the rule."""
-    with plan_output(path, inputs, kind, overwrite).stage() as staged:
-        with open(staged, 'wb' if isinstance(data, bytes) else 'w',
-                  **({} if isinstance(data, bytes) else {'encoding': 'utf-8'})) as io:
-            io.write(data)
+    binary = isinstance(data, bytes)
+    target = plan_output(path, inputs, kind, overwrite)
+    with target.stage() as staged, open(staged, 'wb' if binary else 'w',
+                                        encoding=None if binary else 'utf-8') as io:
+        io.write(data)

@@ -18,13 +18,10 @@ _ROW = re.compile(r'\d\d:\d\d:\d\d\.\d{3} ' + ','.join([r'[^,\s]*'] * len(COLUMN
 
 def not_stats_csv(path):
     """Return None when ``path`` holds CSV lines of ``stats --save`` (or nothing)."""
-    try:
-        if not stat.S_ISREG(os.lstat(path).st_mode):
-            return 'not a regular file'
-        with open(path, 'rb') as io:
-            first = io.readline(4096).decode('utf-8', 'replace').rstrip('\n')
-    except OSError as exc:
-        return f'cannot be read: {exc.strerror}'
+    if not stat.S_ISREG(os.lstat(path).st_mode):
+        return 'not a regular file'
+    with open(path, 'rb') as io:
+        first = io.readline(4096).decode('utf-8', 'replace').rstrip('\n')
     return None if not first or _ROW.match(first) else 'a file that is not a stats CSV'
 
 

@@ -115,14 +115,10 @@ def build_index(reader):
 
 def not_an_index(path):
     """Return None when ``path`` is an index file (safe to rebuild), else why it is not."""
-    try:
-        st = os.lstat(path)
-        if not stat.S_ISREG(st.st_mode):
-            return 'not a regular file'
-        with open(path, 'rb') as io:
-            head = io.read(_HEADER.size + _SIZE.size + 2)
-    except OSError as exc:
-        return f'cannot be read: {exc.strerror}'
+    if not stat.S_ISREG(os.lstat(path).st_mode):
+        return 'not a regular file'
+    with open(path, 'rb') as io:
+        head = io.read(_HEADER.size + _SIZE.size + 2)
     # the 16-byte header, then nothing or a size-prefixed Marshal 4.8 entry
     entry = _HEADER.size + _SIZE.size
     if len(head) == _HEADER.size or head[entry:] == _MARSHAL:
