@@ -3,6 +3,7 @@
 """``roby-log-bridge rebuild-index``: write a Roby-compatible ``.idx``."""
 
 from ..logfile import LogReader, build_index, index_path_for, write_index
+from ..logfile.index import plan_index_output
 from .report import add_strict, warner
 
 
@@ -10,7 +11,9 @@ def add_parser(subparsers):
     """Register the sub-command."""
     p = subparsers.add_parser(
         'rebuild-index', help="write the log's .idx index file",
-        description="Rebuild the index file of a log, as `roby-log rebuild-index` does.")
+        description="Rebuild the index file of a log, as `roby-log rebuild-index` does. "
+                    "An existing index file is replaced; anything else (the log, a "
+                    "directory, another file) is refused.")
     p.add_argument('log', help='Roby event log file')
     p.add_argument('-o', '--output', help='index path (default: LOG with .log -> .idx)')
     add_strict(p)
@@ -18,12 +21,13 @@ def add_parser(subparsers):
 
 
 def run(args):
-    """Index every complete cycle; a damaged log still gets its good cycles indexed."""
+    """Check the output path, then index the log (a damaged log: an error, no index)."""
     reader = LogReader(args.log)
     path = args.output or index_path_for(args.log)
+    plan_index_output(path, [args.log])   # refuse before reading the whole log
     warn = warner(args.strict)
     for warning in reader.warnings:
         warn(warning)
     index = build_index(reader, warn)
-    write_index(index, path)
+    write_index(index, path, [args.log])
     print(f'{path}: {len(index.entries)} cycles indexed')
