@@ -123,9 +123,15 @@ def test_an_exception_leaves_no_bag(tmp_path):
         raise RuntimeError('a bug')
     with pytest.raises(RuntimeError):
         convert([ACTIONS], tmp_path / 'bag', progress=boom)
-    with pytest.raises(KeyboardInterrupt):
-        convert([ACTIONS], tmp_path / 'bag', progress=lambda _: os.kill(
-            os.getpid(), signal.SIGINT))
+    # Python's own SIGINT handler for the test: rclpy's, if another test
+    # initialized it in this process, would shut down its context instead
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            convert([ACTIONS], tmp_path / 'bag', progress=lambda _: os.kill(
+                os.getpid(), signal.SIGINT))
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert os.listdir(tmp_path) == []
     # and an earlier bag that --overwrite would have replaced is still there
     convert([DATA / 'basic' / 'basic.log'], tmp_path / 'bag')
