@@ -274,8 +274,8 @@ def test_real_chunks_are_far_within_the_expansion_bound(name):
     reader = LogReader(corpus_log(name))
     decode = make_loads(REGISTRY)
     for _, _, payload in reader.chunks():
-        # at most 0.4 values per byte (+ 1000): a tenth of the bound's 4 per byte
-        check_expansion(decode(payload), (len(payload) * 2 // 5 + 1000 - EXPANSION_BASE) // 4)
+        # at most 0.5 values per byte (+ 1000): an eighth of the bound's 4 per byte
+        check_expansion(decode(payload), (len(payload) // 2 + 1000 - EXPANSION_BASE) // 4)
     assert len(list(reader.cycles())) == len(list(reader.chunks()))
 
 

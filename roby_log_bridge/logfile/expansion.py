@@ -19,9 +19,9 @@ from itertools import filterfalse
 from ..errors import DecodeError
 from ..ruby_marshal import DEFAULT_MAX_DEPTH
 
-# Real chunks expand to at most 0.38 values per byte (the corpus, counted as
-# here): a margin of 10x, as much as a chunk without links may hold (1 value
-# per byte), and room for small chunks.
+# Real chunks expand to at most 0.44 values per byte (every corpus, counted
+# as here): a margin of 9x, as much as a chunk without links may hold (1
+# value per byte), and room for small chunks.
 EXPANSION_PER_BYTE = 4
 EXPANSION_BASE = 1_000_000
 
