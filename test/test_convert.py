@@ -204,16 +204,18 @@ def test_a_signal_leaves_a_valid_bag(tmp_path, signum):
     assert len(read_rosbags(bag)) == len(msgs)
 
 
-def test_progress_bar_only_on_a_terminal(tmp_path):
-    log = DATA / 'basic' / 'basic.log'
-    out = cli('convert', log, '-o', tmp_path / 'quiet')
-    assert out.stderr == ''
+# the CLI in a process where tqdm cannot be imported (None in sys.modules)
+WITHOUT_TQDM = ('import sys; sys.modules["tqdm"] = None; '
+                'from roby_log_bridge.cli import main; sys.exit(main(sys.argv[1:]))')
+
+
+def _convert_on_a_terminal(log, out, *python):
+    """Run convert with stderr on a pseudo-terminal; return (exit status, what it showed)."""
     master, slave = pty.openpty()
     # a terminal has a size (a fresh pty is 0x0, where tqdm draws nothing)
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack('HHHH', 24, 80, 0, 0))
-    proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
-                             '-o', str(tmp_path / 'tty')], stdout=subprocess.PIPE,
-                            stderr=slave)
+    proc = subprocess.Popen([sys.executable, *python, 'convert', str(log), '-o', str(out)],
+                            stdout=subprocess.PIPE, stderr=slave)
     os.close(slave)
     proc.communicate(timeout=60)
     seen = b''
@@ -223,8 +225,20 @@ def test_progress_bar_only_on_a_terminal(tmp_path):
     except OSError:
         pass
     os.close(master)
-    assert proc.returncode == 0
+    return proc.returncode, seen
+
+
+def test_progress_bar_only_on_a_terminal(tmp_path):
+    log = DATA / 'basic' / 'basic.log'
+    out = cli('convert', log, '-o', tmp_path / 'quiet')
+    assert out.stderr == ''
+    status, seen = _convert_on_a_terminal(log, tmp_path / 'tty', '-m', 'roby_log_bridge')
+    assert status == 0
     assert b'converting' in seen and b'100%' in seen
+    # without tqdm: no bar, and nothing else changes
+    status, seen = _convert_on_a_terminal(log, tmp_path / 'plain', '-c', WITHOUT_TQDM)
+    assert status == 0 and seen == b''
+    assert read_mcap(tmp_path / 'plain')[0] == read_mcap(tmp_path / 'tty')[0]
 
 
 def test_string_fast_path_is_byte_for_byte_the_typestores(scenario):

@@ -73,7 +73,10 @@ class _StopRequest:
 def _progress_bar(logs, enabled):
     if not enabled:
         return None, None
-    from tqdm import tqdm
+    try:
+        from tqdm import tqdm
+    except ImportError:   # a nicety: without tqdm, no bar
+        return None, None
     total = sum(os.path.getsize(p) for p in logs if os.path.isfile(p))
     bar = tqdm(total=total, unit='B', unit_scale=True, desc='converting', file=sys.stderr)
     return bar, bar.update
