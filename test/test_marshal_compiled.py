@@ -18,7 +18,7 @@ from memtools import growth_over_rounds
 from roby_log_bridge.droby import REGISTRY, v5
 from roby_log_bridge.errors import DecodeError
 from roby_log_bridge.ruby_marshal import (
-    ClassRegistry, compiled, default_implementation, make_loads)
+    ClassRegistry, compiled, decoder, default_implementation, make_loads)
 from roby_log_bridge.ruby_marshal.types import RubyUserDefined
 from test_marshal_oracle import (
     assert_all_equal, chunks, generic_of_typed, ruby_canonical, variant_corpus, variant_spec,
@@ -418,3 +418,14 @@ def test_decoding_leaves_no_garbage_cycles(both):
             assert gc.collect() == 0
         finally:
             gc.enable()
+
+
+@pytest.mark.parametrize('trick', [f.name for f in dataclasses.fields(decoder.Tricks)])
+def test_each_speed_trick_off_gives_the_same_objects(both, trick):
+    """bench/decode.py --tricks times the pure decoder without each: only its speed may change."""
+    tricks = decoder.Tricks(**{trick: False})
+    cache = {}
+    for name in ('actions', 'failure'):
+        for chunk in chunks(DATA / name / f'{name}.log', 11):
+            assert structure(decoder.loads(chunk, REGISTRY, symbol_cache=cache, tricks=tricks)) \
+                == structure(both[1](chunk))

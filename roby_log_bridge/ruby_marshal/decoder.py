@@ -203,6 +203,8 @@ def range_value(excl, begin, end):
 # Ruby's core classes dumped as ``o`` objects: their ivars in the order Ruby
 # writes them and a constructor, as positional classes of a registry are
 CORE_CLASSES = {'Set': (('@hash',), set_value), 'Range': (('excl', 'begin', 'end'), range_value)}
+# the kinds of RubyModule, by type byte
+MODULE_KINDS = {0x63: 'class', 0x6D: 'module', 0x4D: 'old_module'}
 
 
 def positional_object(name, order, make, ivars, by_name=None):
@@ -272,33 +274,74 @@ def make_time(payload, ivars):
     return RubyTime(sec, usec, nano, utc, offset, zone)
 
 
-def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH, symbol_cache=None):
+@dataclass(frozen=True)
+class Tricks:
+    """
+    The speed tricks of the pure decoder, each a fast path it may take.
+
+    All are on by default. One turned off (``loads(..., tricks=Tricks(x=False))``)
+    leaves the same code and the same results; it only never takes that path.
+    They are read once per dump. ``python bench/decode.py --tricks`` times the
+    decoder with each off in turn: bench/README.md has the figures.
+    """
+
+    # read a list of the dump's byte values rather than the bytes: indexing a
+    # list is a specialised instruction, indexing bytes a generic call (dumps
+    # up to LIST_INDEXED_MAX: the list costs 8 bytes a byte)
+    byte_list: bool = True
+    # a length, count or link of one byte read where it is needed, not by r_long
+    short_lengths: bool = True
+    # the leaf values of arrays and objects (bignums, nil, links, fixnums,
+    # symbol links) read by the value loop itself, not by a reader per value
+    inline_leaves: bool = True
+    # a positional class whose name and ivar names are one-byte links in a
+    # dump: its later objects recognised by the link byte of their class name
+    class_links: bool = True
+    # the ivar names of a positional object checked by their link bytes (two
+    # byte comparisons) rather than read and compared as Symbols
+    ivar_links: bool = True
+    # an object's ivar count checked as one byte against its class's
+    count_byte: bool = True
+    # a bignum of 4 shorts (Ruby's object hashes: a third of the values of
+    # long.log's objects) unpacked by struct rather than sliced and converted
+    hash_unpack: bool = True
+    # the Symbols of one decoder shared across its dumps, not built per dump
+    symbol_cache: bool = True
+
+
+TRICKS = Tricks()
+
+
+def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH, symbol_cache=None, tricks=TRICKS):
     """
     Decode one Marshal dump (bytes) and return its value.
 
     ``symbol_cache``: a dict kept by the caller across dumps, to share the
     Symbols (immutable) of their names instead of building them again.
+    ``tricks``: the fast paths to take (all of them by default).
     The collector is paused meanwhile, as in the compiled decoder: all that a
     decode builds is still referenced when it returns (it leaves no garbage
     cycles), so a collection in the middle could only traverse it in vain
     (9% of this decoder's time on long.log).
     """
+    if not tricks.symbol_cache:
+        symbol_cache = None
     enabled = gc.isenabled()
     gc.disable()
     try:
-        return _load(bytes(data), registry or EMPTY_REGISTRY, max_depth, 0, symbol_cache)
+        return _load(bytes(data), registry or EMPTY_REGISTRY, max_depth, 0, symbol_cache, tricks)
     finally:
         if enabled:
             gc.enable()
 
 
-def nested_loader(registry, max_depth, depth):
+def nested_loader(registry, max_depth, depth, tricks=TRICKS):
     """Return a loader of nested Marshal data (a ``_dump`` payload) at ``depth``."""
-    return lambda payload: _load(bytes(payload), registry, max_depth, depth)
+    return lambda payload: _load(bytes(payload), registry, max_depth, depth, None, tricks)
 
 
-def _load(data, registry, max_depth, base_depth, symbol_cache=None):
-    decoder = _Decoder(data, registry, max_depth, base_depth, symbol_cache)
+def _load(data, registry, max_depth, base_depth, symbol_cache, tricks):
+    decoder = _Decoder(data, registry, max_depth, base_depth, symbol_cache, tricks)
     try:
         return decoder.run()
     except DecodeError:
@@ -315,22 +358,32 @@ def _load(data, registry, max_depth, base_depth, symbol_cache=None):
 
 
 class _Decoder:
-    """State of one decoding run; ``run`` builds the reading closures."""
+    """
+    State of one decoding run; ``run`` defines the readers and reads the dump.
 
-    def __init__(self, data, registry, max_depth, base_depth, symbol_cache):
+    The readers are shaped as marshal.c's: ``r_long``, ``r_bytes``,
+    ``r_symbol``, ``r_symreal``, ``r_ivar`` and ``r_object``, which calls the
+    reader of the value's type byte (``r_array``, ``r_typed_object``, ...),
+    each taking the depth of the value that holds it. They are closures over
+    one set of cells (the position, the data, the tables of objects and
+    symbols) rather than methods: a cell is read by one instruction, an
+    attribute of self by a lookup.
+    """
+
+    def __init__(self, data, registry, max_depth, base_depth, symbol_cache, tricks):
         self.data = data
         self.registry = registry
         self.max_depth = max_depth
         self.base_depth = base_depth
         self.symbol_cache = {} if symbol_cache is None else symbol_cache
+        self.tricks = tricks
         self.pos = 0
 
-    def run(self):  # noqa: C901 - one closure per Marshal type, on purpose
+    def run(self):  # noqa: C901 - the readers, one per Marshal type, share its cells
         raw_data = self.data
         n = len(raw_data)
-        # read through a list of the byte values: indexing a list is a
-        # specialised instruction, indexing bytes a generic call
-        data = list(raw_data) if n <= LIST_INDEXED_MAX else raw_data
+        tricks = self.tricks
+        data = list(raw_data) if tricks.byte_list and n <= LIST_INDEXED_MAX else raw_data
         registry = self.registry
         obj_factories = registry.objects
         positional = registry.positional
@@ -342,19 +395,33 @@ class _Decoder:
         # the byte after ';' that links to a plain Symbol (one-byte links only);
         # by that byte of its name, a positional class whose ivar names are all
         # linked so: (name, ivar names, constructor, their link bytes, the byte
-        # of their count). Its later objects are then recognised with three
-        # byte comparisons, and each of their ivar names checked with two
+        # of their count)
         link_bytes = {}
         classes = [None] * 256
         from_bytes = int.from_bytes
         unpack_u64 = UINT64.unpack_from
+        # the fast paths, as a disabled trick leaves them: a bound no byte
+        # meets, a type byte no value has
+        short_max = 128 if tricks.short_lengths else 5
+        leaf_bignum, leaf_nil, leaf_link, leaf_fixnum, leaf_symlink = (
+            (0x6C, 0x30, 0x40, 0x69, 0x3B) if tricks.inline_leaves else (-1,) * 5)
+        hash_span = 11 if tricks.hash_unpack else -1   # type, sign, length, 4 shorts
+        class_links, ivar_links, count_bytes = (
+            tricks.class_links, tricks.ivar_links, tricks.count_byte)
         pos = 0
 
         def fail(message):
             self.pos = pos
             raise DecodeError(message, offset=pos)
 
+        def check_depth(depth):
+            if depth > max_depth:
+                fail(f'nesting deeper than {max_depth} levels')
+
+        # ----------------------------------------------- lengths and names
+
         def r_long():
+            """Read a Marshal long: one byte, or a length byte and up to 4 bytes."""
             nonlocal pos
             c = data[pos]
             pos += 1
@@ -380,9 +447,10 @@ class _Decoder:
             return v
 
         def r_bytes():
+            """Read a length and that many bytes, checked against what is left."""
             nonlocal pos
             size = data[pos]
-            if 4 < size < 128:  # the length of most Symbols and Strings
+            if 4 < size < short_max:  # the length of most Symbols and Strings
                 pos += 1
                 size -= 5
             else:
@@ -398,7 +466,7 @@ class _Decoder:
             """Read a count of items of ``per_item`` bytes or more; checked past one byte."""
             nonlocal pos
             size = data[pos]
-            if 4 < size < 128:  # so few items need no check: each is read checked
+            if 4 < size < short_max:  # so few items need no check: each is read checked
                 pos += 1
                 return size - 5
             size = r_long()
@@ -407,23 +475,28 @@ class _Decoder:
             return size
 
         def r_symbol():
+            """Read a Symbol where one must be: a link, a definition, one with ivars."""
             nonlocal pos
             c = data[pos]
             pos += 1
             if c == 0x3B:
-                i = r_long()
-                if not 0 <= i < len(symbols):
-                    fail(f'symbol link {i} to an undefined symbol')
-                return symbols[i]
+                return r_symlink(0)
             if c == 0x3A:
-                return r_plain_symbol()
+                return r_symreal()
             if c == 0x49 and data[pos] == 0x3A:
                 pos += 1
-                return r_symreal(0)
+                return r_symreal_ivars(0)
             fail(f'expected a Symbol, got type byte 0x{c:02x}')
 
-        def r_plain_symbol():
-            """Read a Symbol without ivars: Latin-1 text, shared through the cache."""
+        def r_symlink(depth):
+            """TYPE_SYMLINK ';': a Symbol defined earlier in the dump."""
+            i = r_long()
+            if not 0 <= i < len(symbols):
+                fail(f'symbol link {i} to an undefined symbol')
+            return symbols[i]
+
+        def r_symreal(depth=0):
+            """TYPE_SYMBOL ':': a Symbol without ivars, Latin-1 text, shared through the cache."""
             raw = r_bytes()
             sym = symbol_cache.get(raw)
             if sym is None:
@@ -436,7 +509,7 @@ class _Decoder:
             symbols.append(sym)
             return sym
 
-        def r_symreal(depth):
+        def r_symreal_ivars(depth):
             """Read a Symbol with ivars (its encoding), registered before them."""
             raw = r_bytes()
             idx = len(symbols)
@@ -446,182 +519,66 @@ class _Decoder:
             return sym
 
         def r_ivars(depth):
+            """Read a count of ivars and the ivars: a dict by name."""
             return r_ivars_counted(r_long(), depth, {})
 
         def r_ivars_counted(count, depth, ivars):
-            """Read ``count`` ivar pairs into ``ivars``."""
+            """Read ``count`` ivar pairs into ``ivars`` (each value as r_object would)."""
+            nonlocal pos
             if count < 0 or 2 * count > n - pos:
                 fail(f'element count {count} exceeds the {n - pos} bytes left')
             for _ in range(count):
                 key = r_symbol()
-                ivars[key] = r_object(depth)
+                pos += 1
+                ivars[key] = readers[data[pos - 1]](depth)
             return ivars
 
-        def r_plain_object(name, depth):
-            """Read an ``o`` object that has no positional Python type."""
-            make = obj_factories.get(name)
-            if make is None:
-                obj = RubyObject(name)
-                append_obj(obj)
-                r_ivars_counted(r_long(), depth, obj.ivars)
-                return obj
-            idx = len(objs)
-            append_obj(PENDING)
-            ivars = r_ivars(depth)
-            obj = make(ivars)
-            objs[idx] = obj
-            return obj
+        # ------------------------------------------------ values, by type
 
-        def check_depth(depth):
-            if depth > max_depth:
-                fail(f'nesting deeper than {max_depth} levels')
-
-        def r_object(depth):  # noqa: C901
+        def r_object(depth):
+            """Read any value: the reader of its type byte (marshal.c's r_object0 switch)."""
             nonlocal pos
             c = data[pos]
             pos += 1
-            if c == 0x6F:  # o object
-                depth += 1
-                if depth > max_depth:
-                    fail(f'nesting deeper than {max_depth} levels')
-                known = classes[data[pos + 1]] if data[pos] == 0x3B else None
-                if known is not None:
-                    pos += 2
-                    name, order, make, slots, count_byte = known
-                else:
-                    name = r_symbol()
-                    spec = positional.get(name)
-                    if spec is None and name not in obj_factories:
-                        spec = CORE_CLASSES.get(name)
-                    if spec is None:
-                        return r_plain_object(name, depth)
-                    order, make = spec
-                    slots = tuple(map(link_bytes.get, order, repeat(-1)))
-                    count_byte = len(order) + 5 if len(order) < 123 else -1
-                    if -1 not in slots and name in link_bytes:
-                        classes[link_bytes[name]] = name, order, make, slots, count_byte
-                idx = len(objs)
-                append_obj(PENDING)
-                if data[pos] == count_byte:  # as many ivars as its class has
-                    pos += 1
-                elif (count := r_long()) != len(order):
-                    obj = positional_object(name, order, make,
-                                            r_ivars_counted(count, depth, {}),
-                                            obj_factories.get(name))
-                    objs[idx] = obj
-                    return obj
-                values = []
-            elif c == 0x5B:  # [ array
-                size = data[pos]
-                if 4 < size < 128:  # as r_count reads it, without a call
-                    pos += 1
-                    size -= 5
-                else:
-                    size = r_count(1)
-                depth += 1
-                if depth > max_depth:
-                    fail(f'nesting deeper than {max_depth} levels')
-                values = []
-                append_obj(values)
-                slots = repeat(None, size)
-            elif c == 0x3B:  # ; symbol link
-                i = data[pos]
-                if 4 < i < 128:
-                    pos += 1
-                    i -= 5
-                else:
-                    i = r_long()
-                if not 0 <= i < len(symbols):
-                    fail(f'symbol link {i} to an undefined symbol')
-                return symbols[i]
-            elif c == 0x40:  # @ object link
-                i = data[pos]
-                if 4 < i < 128:
-                    pos += 1
-                    i -= 5
-                elif i == 1:
-                    i = data[pos + 1]
-                    pos += 2
-                elif i == 2:
-                    i = data[pos + 1] | data[pos + 2] << 8
-                    pos += 3
-                else:
-                    i = r_long()
-                if not 0 <= i < len(objs):
-                    fail(f'object link {i} to an undefined object')
-                obj = objs[i]
-                if obj is PENDING:
-                    fail(f'object link {i} into an object still being decoded')
-                return obj
-            elif c == 0x6C:  # l bignum
-                sign = data[pos]
-                size = data[pos + 1]
-                if 4 < size < 128:
-                    pos += 2
-                    size = (size - 5) * 2
-                else:
-                    pos += 1
-                    size = r_long() * 2
-                end = pos + size
-                if size < 0 or end > n:
-                    fail(f'bignum length {size} exceeds the {n - pos} bytes left')
-                v = from_bytes(raw_data[pos:end], 'little')
-                pos = end
-                if sign == 0x2D:
-                    v = -v
-                append_obj(v)
-                return v
-            elif c == 0x30:
-                return None
-            elif c == 0x69:  # i fixnum
-                c = data[pos]
-                if 4 < c < 128:
-                    pos += 1
-                    return c - 5
-                return r_long()
-            elif c == 0x3A:  # : symbol
-                return r_plain_symbol()
-            elif c == 0x54:
-                return True
-            elif c == 0x46:
-                return False
-            else:
-                return r_other(c, depth)
-            # the values of an object (each after its ivar name: its link byte,
-            # or -1) or of an array (None: no name), the leaf types inline: the
-            # hottest values, read without a call
+            return readers[c](depth)
+
+        def r_values(values, slots, order, depth):
+            """
+            Append the values of an array or a positional object to ``values``.
+
+            ``slots``: per value, None (an array element) or the link byte of
+            the ivar name before it (-1 if it has none). Return None, or the
+            ivar name read where ``order`` expected another (the caller reads
+            the rest by name). The hot loop of the decoder (inline_leaves):
+            most values are leaves inside arrays and objects, read here in the
+            order long.log has them, the others by their reader.
+            """
+            nonlocal pos
             for link in slots:
                 if link is None:
                     pass
                 elif data[pos + 1] == link and data[pos] == 0x3B:
                     pos += 2
                 elif (key := r_symbol()) != order[len(values)]:
-                    # another order or other ivars: by name
-                    ivars = dict(zip(order, values))
-                    ivars[key] = r_object(depth)
-                    r_ivars_counted(len(order) - len(values) - 1, depth, ivars)
-                    obj = positional_object(name, order, make, ivars, obj_factories.get(name))
-                    objs[idx] = obj
-                    return obj
+                    return key
                 t = data[pos]
-                if t == 0x6C and 4 < data[pos + 2] < 128:  # a bignum of up to 122 shorts
+                if t == leaf_bignum and 4 < data[pos + 2] < 128:  # up to 122 shorts
                     end = pos + 3 + (data[pos + 2] - 5) * 2
                     if end > n:
                         fail('bignum runs past the end of the data')
-                    # 4 shorts (every @hash) unpacked without a slice
-                    v = unpack_u64(raw_data, pos + 3)[0] if end - pos == 11 \
+                    v = unpack_u64(raw_data, pos + 3)[0] if end - pos == hash_span \
                         else from_bytes(raw_data[pos + 3:end], 'little')
                     if data[pos + 1] == 0x2D:
                         v = -v
                     append_obj(v)
                     values.append(v)
                     pos = end
-                elif t == 0x30:
+                elif t == leaf_nil:
                     values.append(None)
                     pos += 1
-                elif t == 0x40:  # an object link of up to 2 bytes
+                elif t == leaf_link:  # an object link of up to 2 bytes
                     b = data[pos + 1]
-                    if b == 2:
+                    if b == 2:  # the most common in a chunk of thousands of objects
                         x = data[pos + 2] | data[pos + 3] << 8
                         end = pos + 4
                     elif 4 < b < 128:
@@ -637,7 +594,7 @@ class _Decoder:
                         pos = end
                     else:
                         values.append(r_object(depth))
-                elif t == 0x69:  # a fixnum of up to 3 bytes
+                elif t == leaf_fixnum:  # a fixnum of up to 3 bytes
                     b = data[pos + 1]
                     if 4 < b < 128:
                         values.append(b - 5)
@@ -656,7 +613,7 @@ class _Decoder:
                         pos += 2
                     else:
                         values.append(r_object(depth))
-                elif t == 0x3B and 4 < data[pos + 1] < 128:  # a one-byte symbol link
+                elif t == leaf_symlink and 4 < data[pos + 1] < 128:  # a one-byte symbol link
                     x = data[pos + 1] - 5
                     if x < len(symbols):
                         values.append(symbols[x])
@@ -664,120 +621,156 @@ class _Decoder:
                     else:
                         values.append(r_object(depth))
                 else:
-                    values.append(r_object(depth))
-            if c == 0x5B:
-                return values
-            obj = make(*values)
+                    pos += 1
+                    values.append(readers[t](depth))
+            return None
+
+        def r_array(depth):
+            """TYPE_ARRAY '[': registered before its elements."""
+            nonlocal pos
+            size = data[pos]
+            if 4 < size < short_max:  # as r_count reads it, without a call
+                pos += 1
+                size -= 5
+            else:
+                size = r_count(1)
+            depth += 1
+            if depth > max_depth:
+                fail(f'nesting deeper than {max_depth} levels')
+            values = []
+            append_obj(values)
+            r_values(values, repeat(None, size), None, depth)
+            return values
+
+        def r_typed_object(depth):
+            """
+            TYPE_OBJECT 'o': a positional class by its constructor, others by ivars.
+
+            A positional class (registry.positional, CORE_CLASSES) is found by
+            its name's link byte once known (class_links), its ivar count
+            checked as one byte (count_byte) and its ivar names by their link
+            bytes (ivar_links); a dump that departs from the class's ivars is
+            built by name (positional_object).
+            """
+            nonlocal pos
+            depth += 1
+            if depth > max_depth:
+                fail(f'nesting deeper than {max_depth} levels')
+            known = classes[data[pos + 1]] if data[pos] == 0x3B else None
+            if known is not None:
+                pos += 2
+                name, order, make, slots, count_byte = known
+            else:
+                name = r_symbol()
+                spec = positional.get(name)
+                if spec is None and name not in obj_factories:
+                    spec = CORE_CLASSES.get(name)
+                if spec is None:
+                    return r_plain_object(name, depth)
+                order, make = spec
+                slots = tuple(map(link_bytes.get, order, repeat(-1))) if ivar_links \
+                    else (-1,) * len(order)
+                count_byte = len(order) + 5 if len(order) < 123 and count_bytes else -1
+                if class_links and -1 not in slots and name in link_bytes:
+                    classes[link_bytes[name]] = name, order, make, slots, count_byte
+            idx = len(objs)
+            append_obj(PENDING)
+            if data[pos] == count_byte:  # as many ivars as its class has
+                pos += 1
+            elif (count := r_long()) != len(order):
+                obj = positional_object(name, order, make, r_ivars_counted(count, depth, {}),
+                                        obj_factories.get(name))
+                objs[idx] = obj
+                return obj
+            values = []
+            key = r_values(values, slots, order, depth)
+            if key is None:
+                obj = make(*values)
+            else:  # another order or other ivars: by name
+                ivars = dict(zip(order, values))
+                ivars[key] = r_object(depth)
+                r_ivars_counted(len(order) - len(values) - 1, depth, ivars)
+                obj = positional_object(name, order, make, ivars, obj_factories.get(name))
             objs[idx] = obj
             return obj
 
-        def r_other(c, depth):  # noqa: C901
-            """Read a value of one of the less frequent types, ``c`` its type byte."""
-            nonlocal pos
-            if c == 0x7B or c == 0x7D:  # { } hash, hash with default
-                size = r_count(2)
-                depth += 1
-                if depth > max_depth:
-                    fail(f'nesting deeper than {max_depth} levels')
-                h = {} if c == 0x7B else dict.__new__(HashWithDefault)  # default: below
-                append_obj(h)
-                for _ in range(size):
-                    key = r_object(depth)
-                    value = r_object(depth)
-                    try:
-                        if key in h:
-                            key = ruby_key(h, key)
-                    except TypeError:
-                        key = DistinctKey(key)
-                    h[key] = value
-                if c == 0x7D:
-                    h.default = r_object(depth)
-                return h
-            if c == 0x49:  # I object with ivars
-                return r_with_ivars(depth + 1)
-            if c == 0x22:  # " binary string
-                raw = r_bytes()
-                append_obj(raw)
-                return raw
-            if c == 0x75:  # u _dump
-                check_depth(depth + 1)
-                return r_userdef(depth + 1, False)
-            if c == 0x66:  # f float
-                raw = r_bytes()
-                try:
-                    v = parse_float(raw)
-                except ValueError as exc:
-                    fail(str(exc))
-                append_obj(v)
-                return v
-            if c == 0x55:  # U marshal_dump
-                name = r_symbol()
-                depth += 1
-                check_depth(depth)
-                idx = len(objs)
-                append_obj(PENDING)
-                value = r_object(depth)
-                obj = user_marshal_value(name, value, registry.user_marshal)
-                objs[idx] = obj
-                return obj
-            if c == 0x63 or c == 0x6D or c == 0x4D:  # c m M
-                name = r_bytes().decode('latin-1')
-                kind = 'class' if c == 0x63 else 'module' if c == 0x6D else 'old_module'
-                obj = RubyModule(name, kind)
+        def r_plain_object(name, depth):
+            """Read an ``o`` object that has no positional Python type."""
+            make = obj_factories.get(name)
+            if make is None:
+                obj = RubyObject(name)
                 append_obj(obj)
+                r_ivars_counted(r_long(), depth, obj.ivars)
                 return obj
-            if c == 0x53:  # S struct
-                name = r_symbol()
-                size = r_count(2)
-                depth += 1
-                check_depth(depth)
-                make = registry.structs.get(name)
-                idx = len(objs)
-                if make is None:
-                    obj = RubyStruct(name)
-                    append_obj(obj)
-                    for _ in range(size):
-                        key = r_symbol()
-                        obj.members[key] = r_object(depth)
-                    return obj
-                append_obj(PENDING)
-                members = {}
-                for _ in range(size):
-                    key = r_symbol()
-                    members[key] = r_object(depth)
-                objs[idx] = obj = make(members)
-                return obj
-            if c == 0x2F:  # / regexp
-                return r_regexp(False, depth)
-            if c == 0x65:  # e extended
-                module = r_symbol()
-                return wrap_next(depth, extend, module)
-            if c == 0x43:  # C user class
-                name = r_symbol()
-                return wrap_next(depth, UserClass, name)
-            if c == 0x64:  # d data
-                name = r_symbol()
-                depth += 1
-                check_depth(depth)
-                obj = RubyData(name)
-                append_obj(obj)
-                obj.data = r_object(depth)
-                return obj
-            pos -= 1
-            fail(f'unknown Marshal type byte 0x{c:02x}')
-
-        def wrap_next(depth, wrap, name):
-            """Decode the next object and register ``wrap(name, it)`` in its place."""
-            check_depth(depth + 1)
             idx = len(objs)
-            inner = r_object(depth + 1)
-            outer = wrap(name, inner)
-            if idx < len(objs) and objs[idx] is inner:
-                objs[idx] = outer
-            return outer
+            append_obj(PENDING)
+            ivars = r_ivars(depth)
+            obj = make(ivars)
+            objs[idx] = obj
+            return obj
 
-        def r_with_ivars(depth):
+        def r_link(depth):
+            """TYPE_LINK '@': an object read earlier in the dump."""
+            i = r_long()
+            if not 0 <= i < len(objs):
+                fail(f'object link {i} to an undefined object')
+            obj = objs[i]
+            if obj is PENDING:
+                fail(f'object link {i} into an object still being decoded')
+            return obj
+
+        def r_nil(depth):
+            """TYPE_NIL '0'."""
+            return None
+
+        def r_true(depth):
+            """TYPE_TRUE 'T'."""
+            return True
+
+        def r_false(depth):
+            """TYPE_FALSE 'F'."""
+            return False
+
+        def r_fixnum(depth):
+            """TYPE_FIXNUM 'i'."""
+            return r_long()
+
+        def r_bignum(depth):
+            """TYPE_BIGNUM 'l': a sign byte, a count of shorts, the magnitude."""
             nonlocal pos
+            sign = data[pos]
+            pos += 1
+            size = r_long() * 2
+            end = pos + size
+            if size < 0 or end > n:
+                fail(f'bignum length {size} exceeds the {n - pos} bytes left')
+            v = from_bytes(raw_data[pos:end], 'little')
+            pos = end
+            if sign == 0x2D:
+                v = -v
+            append_obj(v)
+            return v
+
+        def r_float(depth):
+            """TYPE_FLOAT 'f': its text."""
+            raw = r_bytes()
+            try:
+                v = parse_float(raw)
+            except ValueError as exc:
+                fail(str(exc))
+            append_obj(v)
+            return v
+
+        def r_string(depth):
+            """TYPE_STRING '"': bytes (an encoding comes as ivars, under 'I')."""
+            raw = r_bytes()
+            append_obj(raw)
+            return raw
+
+        def r_ivar(depth):
+            """TYPE_IVAR 'I': a value and its ivars, as marshal.c's r_ivar reads them."""
+            nonlocal pos
+            depth += 1
             check_depth(depth)
             t = data[pos]
             if t == 0x22:  # the common case: a String and its encoding
@@ -790,13 +783,13 @@ class _Decoder:
                 return value
             if t == 0x75:
                 pos += 1
-                return r_userdef(depth, True)
+                return r_userdef(depth - 1, True)
             if t == 0x3A:
                 pos += 1
-                return r_symreal(depth)
+                return r_symreal_ivars(depth)
             if t == 0x2F:
                 pos += 1
-                return r_regexp(True, depth)
+                return r_regexp(depth - 1, True)
             idx = len(objs)
             inner = r_object(depth)
             outer = wrap_ivars(inner, r_ivars(depth))
@@ -804,18 +797,74 @@ class _Decoder:
                 objs[idx] = outer
             return outer
 
-        def r_regexp(has_ivars, depth):
+        def r_regexp(depth, has_ivars=False):
+            """TYPE_REGEXP '/': its source, its option flags, then its ivars if under 'I'."""
             nonlocal pos
             raw = r_bytes()
             options = data[pos]
             pos += 1
             idx = len(objs)
             append_obj(PENDING)
-            obj = regexp_value(raw, options, r_ivars(depth) if has_ivars else {})
+            obj = regexp_value(raw, options, r_ivars(depth + 1) if has_ivars else {})
             objs[idx] = obj
             return obj
 
-        def r_userdef(depth, has_ivars):
+        def r_hash(depth):
+            """TYPE_HASH '{'."""
+            return r_entries({}, depth + 1)
+
+        def r_hash_def(depth):
+            """TYPE_HASH_DEF '}': a Hash, then its default."""
+            h = r_entries(dict.__new__(HashWithDefault), depth + 1)
+            h.default = r_object(depth + 1)
+            return h
+
+        def r_entries(h, depth):
+            """Read the pairs of a Hash into ``h``, registered before them (as r_object would)."""
+            nonlocal pos
+            size = r_count(2)
+            check_depth(depth)
+            append_obj(h)
+            for _ in range(size):
+                pos += 1
+                key = readers[data[pos - 1]](depth)
+                pos += 1
+                value = readers[data[pos - 1]](depth)
+                try:
+                    if key in h:
+                        key = ruby_key(h, key)
+                except TypeError:
+                    key = DistinctKey(key)
+                h[key] = value
+            return h
+
+        def r_struct(depth):
+            """TYPE_STRUCT 'S': a class name and its members by name."""
+            name = r_symbol()
+            size = r_count(2)
+            depth += 1
+            check_depth(depth)
+            make = registry.structs.get(name)
+            idx = len(objs)
+            if make is None:
+                obj = RubyStruct(name)
+                append_obj(obj)
+                for _ in range(size):
+                    key = r_symbol()
+                    obj.members[key] = r_object(depth)
+                return obj
+            append_obj(PENDING)
+            members = {}
+            for _ in range(size):
+                key = r_symbol()
+                members[key] = r_object(depth)
+            objs[idx] = obj = make(members)
+            return obj
+
+        def r_userdef(depth, has_ivars=False):
+            """TYPE_USERDEF 'u': a ``_dump`` payload, registered after its ivars."""
+            depth += 1
+            check_depth(depth)
             name = r_symbol()
             payload = r_bytes()
             ivars = r_ivars(depth) if has_ivars else {}
@@ -826,9 +875,73 @@ class _Decoder:
                 if make is None:
                     obj = RubyUserDefined(name, payload, ivars)
                 else:
-                    obj = make(payload, ivars, nested_loader(registry, max_depth, depth + 1))
+                    obj = make(payload, ivars,
+                               nested_loader(registry, max_depth, depth + 1, tricks))
             append_obj(obj)
             return obj
+
+        def r_usrmarshal(depth):
+            """TYPE_USRMARSHAL 'U': a class name and the value of its ``marshal_dump``."""
+            name = r_symbol()
+            depth += 1
+            check_depth(depth)
+            idx = len(objs)
+            append_obj(PENDING)
+            value = r_object(depth)
+            obj = user_marshal_value(name, value, registry.user_marshal)
+            objs[idx] = obj
+            return obj
+
+        def r_module(depth):
+            """TYPE_CLASS 'c', TYPE_MODULE 'm', TYPE_MODULE_OLD 'M': a name."""
+            kind = MODULE_KINDS[data[pos - 1]]
+            obj = RubyModule(r_bytes().decode('latin-1'), kind)
+            append_obj(obj)
+            return obj
+
+        def r_extended(depth):
+            """TYPE_EXTENDED 'e': a module name, then the value it extends."""
+            return r_wrapped(depth, extend, r_symbol())
+
+        def r_uclass(depth):
+            """TYPE_UCLASS 'C': a subclass of String, Array, Hash or Regexp, then the value."""
+            return r_wrapped(depth, UserClass, r_symbol())
+
+        def r_wrapped(depth, wrap, name):
+            """Read the next value and register ``wrap(name, it)`` in its place."""
+            check_depth(depth + 1)
+            idx = len(objs)
+            inner = r_object(depth + 1)
+            outer = wrap(name, inner)
+            if idx < len(objs) and objs[idx] is inner:
+                objs[idx] = outer
+            return outer
+
+        def r_data(depth):
+            """TYPE_DATA 'd': a class name and the value of its ``_dump_data``."""
+            name = r_symbol()
+            depth += 1
+            check_depth(depth)
+            obj = RubyData(name)
+            append_obj(obj)
+            obj.data = r_object(depth)
+            return obj
+
+        def r_unknown(depth):
+            nonlocal pos
+            pos -= 1
+            fail(f'unknown Marshal type byte 0x{data[pos]:02x}')
+
+        readers = [r_unknown] * 256
+        for type_byte, reader in (
+                (0x6F, r_typed_object), (0x5B, r_array), (0x40, r_link), (0x3B, r_symlink),
+                (0x3A, r_symreal), (0x30, r_nil), (0x54, r_true), (0x46, r_false),
+                (0x69, r_fixnum), (0x6C, r_bignum), (0x66, r_float), (0x22, r_string),
+                (0x49, r_ivar), (0x2F, r_regexp), (0x7B, r_hash), (0x7D, r_hash_def),
+                (0x53, r_struct), (0x75, r_userdef), (0x55, r_usrmarshal),
+                (0x63, r_module), (0x6D, r_module), (0x4D, r_module),
+                (0x65, r_extended), (0x43, r_uclass), (0x64, r_data)):
+            readers[type_byte] = reader
 
         try:
             if n < 2:
@@ -842,10 +955,13 @@ class _Decoder:
             return value
         finally:
             self.pos = pos  # where the data ran out, for the error
-            # the closures reach each other through these cells: a reference
+            # the readers reach each other through these cells: a reference
             # cycle per decode (nested ones too) that would wait for the
             # collector, which is paused while a chunk decodes
-            fail = r_long = r_bytes = r_count = r_symbol = None  # noqa: F811
-            r_plain_symbol = r_symreal = r_ivars = r_ivars_counted = None  # noqa: F811
-            r_plain_object = check_depth = r_object = wrap_next = None  # noqa: F811
-            r_other = r_with_ivars = r_regexp = r_userdef = None  # noqa: F811
+            readers = fail = check_depth = r_long = r_bytes = r_count = None  # noqa: F811
+            r_symbol = r_symlink = r_symreal = r_symreal_ivars = None  # noqa: F811
+            r_ivars = r_ivars_counted = r_object = r_values = r_array = None  # noqa: F811
+            r_typed_object = r_plain_object = r_link = r_bignum = r_float = None  # noqa: F811
+            r_ivar = r_regexp = r_hash = r_hash_def = r_entries = r_struct = None  # noqa: F811
+            r_userdef = r_usrmarshal = r_module = r_extended = r_uclass = None  # noqa: F811
+            r_wrapped = r_data = r_unknown = None  # noqa: F811
