@@ -10,6 +10,7 @@ import pathlib
 import random
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -18,7 +19,7 @@ from memtools import growth_over_rounds
 from roby_log_bridge.droby import REGISTRY, v5
 from roby_log_bridge.errors import DecodeError
 from roby_log_bridge.ruby_marshal import (
-    ClassRegistry, compiled, decoder, default_implementation, make_loads)
+    ClassRegistry, compiled, decoder, default_implementation, IMPLEMENTATIONS, make_loads)
 from roby_log_bridge.ruby_marshal.types import RubyUserDefined
 from test_marshal_oracle import (
     assert_all_equal, chunks, generic_of_typed, ruby_canonical, variant_corpus, variant_spec,
@@ -377,34 +378,46 @@ def test_ranges_and_sets_are_typed_by_their_ivars_in_any_order(both):
         assert list(decoded[3].ivars) == ['@hash', '@x']
 
 
-def test_the_collector_is_paused_while_a_chunk_decodes(both):
-    """A chunk is more new containers than the collector's threshold, yet it never runs."""
+def test_decoding_leaves_the_collector_alone_in_any_thread():
+    """Embedding: a decode from a thread neither pauses the collector nor turns it back on."""
     chunk = max(chunks(DATA / 'actions' / 'actions.log', 11), key=len)
+    seen = []
+
+    def recording(make):
+        return lambda *values: seen.append(gc.isenabled()) or make(*values)
+
+    registry = dataclasses.replace(REGISTRY, positional={
+        name: (order, recording(make)) for name, (order, make) in REGISTRY.positional.items()})
     runs = []
     callback = lambda phase, info: runs.append(phase)  # noqa: E731
-    for loads in both:
-        gc.collect()
-        gc.callbacks.append(callback)
-        try:
-            value = loads(chunk)
-            assert gc.get_count()[0] > gc.get_threshold()[0]
-        finally:
-            gc.callbacks.remove(callback)
-        del value
-        assert runs == [] and gc.isenabled()
-        gc.disable()
-        try:
+    threshold = gc.get_threshold()
+    for implementation in IMPLEMENTATIONS:
+        loads = make_loads(registry, implementation=implementation)
+
+        def decode():
             loads(chunk)
-            assert not gc.isenabled()
-        finally:
-            gc.enable()
-        with pytest.raises(DecodeError):
-            loads(chunk[:-1])
-        assert gc.isenabled()
+            with pytest.raises(DecodeError):
+                loads(chunk[:-1])
+
+        for enabled in (True, False):
+            seen.clear()
+            runs.clear()
+            gc.collect()
+            gc.callbacks.append(callback)
+            (gc.enable if enabled else gc.disable)()
+            try:
+                with ThreadPoolExecutor(1) as pool:
+                    pool.submit(decode).result()
+                assert gc.isenabled() is enabled and gc.get_threshold() == threshold
+            finally:
+                gc.enable()
+                gc.callbacks.remove(callback)
+            assert len(seen) > 1000 and set(seen) == {enabled}, implementation
+            assert (runs != []) is enabled, implementation   # it collected mid-chunk
 
 
 def test_decoding_leaves_no_garbage_cycles(both):
-    """What the paused collector would have freed: nothing, nested Marshal dumps included."""
+    """Nothing for the collector to free after a decode, nested Marshal dumps included."""
     chunk = chunks(DATA / 'actions' / 'actions.log', 11)[3]
     assert b'Roby::StateSpace' in chunk
     for loads in both:

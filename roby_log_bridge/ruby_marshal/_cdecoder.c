@@ -1271,11 +1271,8 @@ decode(Decoder *dec, const unsigned char *data, Py_ssize_t n, int base_depth)
         goto done;
     }
     st.pos = 2;
-    /* decoded values are young and acyclic: collecting them mid-chunk is wasted work */
-    int gc_was_enabled = PyGC_Disable();
+    /* the collector is left alone: the streaming entry points pace it (gc_pacing.py) */
     value = r_object(&st, base_depth);
-    if (gc_was_enabled)
-        PyGC_Enable();
     if (value != NULL && st.pos != n) {
         Py_CLEAR(value);
         fail(&st, "%zd bytes left after the Marshal data", n - st.pos);

@@ -12,7 +12,6 @@ than ``max_depth`` is refused.
 """
 
 import codecs
-import gc
 import struct
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -318,21 +317,13 @@ def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH, symbol_cache=None, t
 
     ``symbol_cache``: a dict kept by the caller across dumps, to share the
     Symbols (immutable) of their names instead of building them again.
-    ``tricks``: the fast paths to take (all of them by default).
-    The collector is paused meanwhile, as in the compiled decoder: all that a
-    decode builds is still referenced when it returns (it leaves no garbage
-    cycles), so a collection in the middle could only traverse it in vain
-    (9% of this decoder's time on long.log).
+    ``tricks``: the fast paths to take (all of them by default). The
+    collector is left alone: a decode leaves no garbage cycles, and the
+    streaming entry points set their own collection policy (gc_pacing.py).
     """
     if not tricks.symbol_cache:
         symbol_cache = None
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        return _load(bytes(data), registry or EMPTY_REGISTRY, max_depth, 0, symbol_cache, tricks)
-    finally:
-        if enabled:
-            gc.enable()
+    return _load(bytes(data), registry or EMPTY_REGISTRY, max_depth, 0, symbol_cache, tricks)
 
 
 def nested_loader(registry, max_depth, depth, tricks=TRICKS):
@@ -956,8 +947,7 @@ class _Decoder:
         finally:
             self.pos = pos  # where the data ran out, for the error
             # the readers reach each other through these cells: a reference
-            # cycle per decode (nested ones too) that would wait for the
-            # collector, which is paused while a chunk decodes
+            # cycle per decode (nested ones too) left to the collector
             readers = fail = check_depth = r_long = r_bytes = r_count = None  # noqa: F811
             r_symbol = r_symlink = r_symreal = r_symreal_ivars = None  # noqa: F811
             r_ivars = r_ivars_counted = r_object = r_values = r_array = None  # noqa: F811
