@@ -8,9 +8,11 @@ import json
 import os
 import pathlib
 import random
+import re
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
+from types import SimpleNamespace
 
 import pytest
 
@@ -431,6 +433,39 @@ def test_decoding_leaves_no_garbage_cycles(both):
             assert gc.collect() == 0
         finally:
             gc.enable()
+
+
+def test_every_helper_of_the_compiled_decoder_is_given_and_fetched_at_init():
+    """The C list of helper names is compiled.py's; one missing fails the init by its name."""
+    source = (ROOT / 'roby_log_bridge' / 'ruby_marshal' / '_cdecoder.c').read_text()
+    listed = re.findall(r'^    X\(H_\w+, "(\w+)"\)', source, re.MULTILINE)
+    assert sorted(listed) == sorted(vars(compiled._HELPERS))
+    for name in listed:
+        helpers = SimpleNamespace(**{k: v for k, v in vars(compiled._HELPERS).items()
+                                     if k != name})
+        with pytest.raises(AttributeError, match=name):
+            compiled._CDecoder(REGISTRY, helpers, 200, {}, {})
+
+
+def test_bignums_of_every_length_equal_ruby(ruby, both):
+    """Up to 8 bytes the compiled decoder builds them itself, longer ones through int."""
+    script = ('STDOUT.write Marshal.dump('
+              '(1..40).flat_map { |k| x = (1 << (8 * k - 1)) + k; [x, -x] })')
+    data = subprocess.run([ruby, '-e', script], capture_output=True, check=True).stdout
+    expected = [v for k in range(1, 41) for v in ((1 << (8 * k - 1)) + k, -(1 << (8 * k - 1)) - k)]
+    for loads in both:
+        assert loads(data) == expected
+
+
+def test_a_helper_refusing_the_data_is_the_same_decode_error(both):
+    """A Time payload of 7 bytes: make_time's ValueError, as a DecodeError at the same byte."""
+    refusals = []
+    for loads in both:
+        with pytest.raises(DecodeError) as refused:
+            loads(b'\x04\x08u:\tTime\x0c1234567')
+        refusals.append((str(refused.value), refused.value.offset))
+    assert refusals[0] == refusals[1]
+    assert 'invalid Marshal data: Time payload of 7 bytes, expected 8' in refusals[0][0]
 
 
 @pytest.mark.parametrize('trick', [f.name for f in dataclasses.fields(decoder.Tricks)])

@@ -11,26 +11,50 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
-#include <structmember.h>
+#if PY_VERSION_HEX < 0x030C0000
+#include <structmember.h>      /* PyMember_SetOne, in Python.h from 3.12 */
+#define Py_T_OBJECT_EX T_OBJECT_EX
+#define Py_READONLY READONLY
+#endif
 #include <string.h>
 
-/* Python helpers, fetched by name from the namespace given to Decoder(). */
-enum {
-    H_SYMBOL, H_PENDING, H_DECODE_ERROR, H_MAKE_STRING, H_MAKE_TIME, H_RUBY_KEY,
-    H_DISTINCT_KEY, H_HASH_WITH_DEFAULT, H_RUBY_OBJECT, H_CORE_OBJECT,
-    H_RUBY_USER_DEFINED, H_USER_MARSHAL_VALUE, H_RUBY_MODULE, H_RUBY_STRUCT,
-    H_STRING_VALUE, H_SYMBOL_VALUE, H_REGEXP_VALUE, H_WRAP_IVARS, H_EXTEND,
-    H_USER_CLASS, H_RUBY_DATA, H_PARSE_FLOAT, H_NESTED_LOADER, H_RUBY_SET, H_RUBY_TIME,
-    H_SYMBOL_CACHE_MAX, H_POSITIONAL_OBJECT, H_COUNT
-};
-static const char *const HELPER_NAMES[H_COUNT] = {
-    "Symbol", "PENDING", "DecodeError", "make_string", "make_time", "ruby_key",
-    "DistinctKey", "HashWithDefault", "RubyObject", "core_object",
-    "RubyUserDefined", "user_marshal_value", "RubyModule", "RubyStruct",
-    "string_value", "symbol_value", "regexp_value", "wrap_ivars", "extend",
-    "UserClass", "RubyData", "parse_float", "nested_loader", "RubySet", "RubyTime",
-    "SYMBOL_CACHE_MAX", "positional_object",
-};
+/*
+ * Python helpers, fetched by name from the namespace given to Decoder(): each
+ * enum constant and its name come from one line of this list, so none can lack
+ * the other.
+ */
+#define HELPERS(X) \
+    X(H_SYMBOL, "Symbol") \
+    X(H_PENDING, "PENDING") \
+    X(H_DECODE_ERROR, "DecodeError") \
+    X(H_MAKE_STRING, "make_string") \
+    X(H_MAKE_TIME, "make_time") \
+    X(H_RUBY_KEY, "ruby_key") \
+    X(H_DISTINCT_KEY, "DistinctKey") \
+    X(H_HASH_WITH_DEFAULT, "HashWithDefault") \
+    X(H_RUBY_OBJECT, "RubyObject") \
+    X(H_CORE_OBJECT, "core_object") \
+    X(H_RUBY_USER_DEFINED, "RubyUserDefined") \
+    X(H_USER_MARSHAL_VALUE, "user_marshal_value") \
+    X(H_RUBY_MODULE, "RubyModule") \
+    X(H_RUBY_STRUCT, "RubyStruct") \
+    X(H_STRING_VALUE, "string_value") \
+    X(H_SYMBOL_VALUE, "symbol_value") \
+    X(H_REGEXP_VALUE, "regexp_value") \
+    X(H_WRAP_IVARS, "wrap_ivars") \
+    X(H_EXTEND, "extend") \
+    X(H_USER_CLASS, "UserClass") \
+    X(H_RUBY_DATA, "RubyData") \
+    X(H_PARSE_FLOAT, "parse_float") \
+    X(H_NESTED_LOADER, "nested_loader") \
+    X(H_RUBY_SET, "RubySet") \
+    X(H_RUBY_TIME, "RubyTime") \
+    X(H_SYMBOL_CACHE_MAX, "SYMBOL_CACHE_MAX") \
+    X(H_POSITIONAL_OBJECT, "positional_object")
+#define HELPER_ENUM(id, name) id,
+enum { HELPERS(HELPER_ENUM) H_COUNT };
+#define HELPER_NAME(id, name) [id] = name,
+static const char *const HELPER_NAMES[H_COUNT] = {HELPERS(HELPER_NAME)};
 
 /* Constructor arguments of up to this many ivars are gathered on the stack. */
 #define MAX_POSITIONAL 32
@@ -47,9 +71,9 @@ typedef struct {
     PyObject *str_E, *str_ivars, *str_members, *str_data, *str_default;
     PyObject *str_time, *str_range, *str_set, *kind_class, *kind_module,
              *kind_old_module;
-    PyObject *user_marshal_slots; /* factory -> slot offsets, for U objects */
-    PyObject *time_slots;         /* RubyTime's slot offsets */
-    PyObject *hash_default_slot;  /* HashWithDefault.default's offset */
+    PyObject *user_marshal_slots; /* factory -> slot members, for U objects */
+    PyObject *time_slots;         /* RubyTime's slot members */
+    PyObject *hash_default_slot;  /* HashWithDefault.default's member */
     PyObject *str_hash, *str_rational, *empty_tuple;
     PyObject *time_ivars[5];      /* nano_num nano_den submicro offset zone */
     int max_depth;
@@ -89,6 +113,28 @@ fail(State *st, const char *fmt, ...)
     Py_XDECREF(offset);
     Py_DECREF(msg);
     return NULL;
+}
+
+/*
+ * The exception being raised, taken from the thread's state (a new reference;
+ * NULL if none): PyErr_GetRaisedException from 3.12, before it PyErr_Fetch,
+ * normalized.
+ */
+static PyObject *
+take_exception(void)
+{
+#if PY_VERSION_HEX >= 0x030C0000
+    return PyErr_GetRaisedException();
+#else
+    PyObject *type, *value, *tb;
+    PyErr_Fetch(&type, &value, &tb);
+    PyErr_NormalizeException(&type, &value, &tb);
+    if (value != NULL && tb != NULL)
+        PyException_SetTraceback(value, tb);
+    Py_XDECREF(type);
+    Py_XDECREF(tb);
+    return value;
+#endif
 }
 
 #define NEED(st, k) \
@@ -188,34 +234,43 @@ set_obj(State *st, Py_ssize_t idx, PyObject *obj)
 }
 
 /*
- * A new instance of tp with its first slots (at offsets) set to values,
- * stolen, and the slots after them to the defaults (a tuple), as its
- * __init__ would for arguments not given.
+ * A new instance of tp with its first slots (members: see slot_members) set
+ * to values, stolen, and the slots after them to the defaults (a tuple), as
+ * its __init__ would for arguments not given. Set through the public member
+ * API (PyMember_SetOne), as the descriptors themselves would set them.
  */
 static PyObject *
-fill_slots_defaults(PyObject *type, PyObject *offsets, PyObject **values, Py_ssize_t count,
+fill_slots_defaults(PyObject *type, PyObject *members, PyObject **values, Py_ssize_t count,
                     PyObject *defaults)
 {
     PyTypeObject *tp = (PyTypeObject *)type;
-    const Py_ssize_t *at = (const Py_ssize_t *)PyBytes_AS_STRING(offsets);
+    PyMemberDef *const *at = (PyMemberDef *const *)PyBytes_AS_STRING(members);
     PyObject *obj = tp->tp_alloc(tp, 0);
-    if (obj == NULL) {
-        for (Py_ssize_t k = 0; k < count; k++)
+    Py_ssize_t k = 0;
+    for (; obj != NULL && k < count; k++) {
+        if (PyMember_SetOne((char *)obj, at[k], values[k]) < 0)
+            break;
+        Py_DECREF(values[k]);
+    }
+    if (obj == NULL || k < count) {
+        for (; k < count; k++)
             Py_DECREF(values[k]);
+        Py_XDECREF(obj);
         return NULL;
     }
-    for (Py_ssize_t k = 0; k < count; k++)
-        *(PyObject **)((char *)obj + at[k]) = values[k];
-    for (Py_ssize_t k = 0; defaults != NULL && k < PyTuple_GET_SIZE(defaults); k++)
-        *(PyObject **)((char *)obj + at[count + k]) = Py_NewRef(PyTuple_GET_ITEM(defaults, k));
+    for (k = 0; defaults != NULL && k < PyTuple_GET_SIZE(defaults); k++)
+        if (PyMember_SetOne((char *)obj, at[count + k], PyTuple_GET_ITEM(defaults, k)) < 0) {
+            Py_DECREF(obj);
+            return NULL;
+        }
     return obj;
 }
 
-/* A new instance of tp with its slots (at offsets) set to values, stolen. */
+/* A new instance of tp with its slots (members) set to values, stolen. */
 static PyObject *
-fill_slots(PyObject *type, PyObject *offsets, PyObject **values, Py_ssize_t count)
+fill_slots(PyObject *type, PyObject *members, PyObject **values, Py_ssize_t count)
 {
-    return fill_slots_defaults(type, offsets, values, count, NULL);
+    return fill_slots_defaults(type, members, values, count, NULL);
 }
 
 static int
@@ -598,18 +653,16 @@ r_hash(State *st, int depth, int with_default)
     if (r_count(st, 2, &size) < 0 || check_depth(st, depth + 1) < 0)
         return NULL;
     PyObject *h;
-    Py_ssize_t default_at = 0;
+    PyMemberDef *default_slot = NULL;
     if (!with_default) {
         h = PyDict_New();
     } else if (dec->hash_default_slot != Py_None) {
         /* HashWithDefault(): an empty dict subclass whose default slot is None */
         PyTypeObject *tp = (PyTypeObject *)dec->h[H_HASH_WITH_DEFAULT];
-        default_at = *(const Py_ssize_t *)PyBytes_AS_STRING(dec->hash_default_slot);
+        default_slot = *(PyMemberDef *const *)PyBytes_AS_STRING(dec->hash_default_slot);
         h = tp->tp_new(tp, dec->empty_tuple, NULL);
-        if (h != NULL) {
-            Py_INCREF(Py_None);
-            *(PyObject **)((char *)h + default_at) = Py_None;
-        }
+        if (h != NULL && PyMember_SetOne((char *)h, default_slot, Py_None) < 0)
+            Py_CLEAR(h);
     } else {
         h = PyObject_CallNoArgs(dec->h[H_HASH_WITH_DEFAULT]);
     }
@@ -648,15 +701,11 @@ r_hash(State *st, int depth, int with_default)
         PyObject *value = r_object(st, depth + 1);
         if (value == NULL)
             goto error;
-        if (default_at) {
-            PyObject **slot = (PyObject **)((char *)h + default_at);
-            Py_XSETREF(*slot, value);
-        } else {
-            int rc = PyObject_SetAttr(h, dec->str_default, value);
-            Py_DECREF(value);
-            if (rc < 0)
-                goto error;
-        }
+        int rc = default_slot ? PyMember_SetOne((char *)h, default_slot, value)
+                              : PyObject_SetAttr(h, dec->str_default, value);
+        Py_DECREF(value);
+        if (rc < 0)
+            goto error;
     }
     return h;
 error:
@@ -969,6 +1018,30 @@ r_link(State *st)
     return obj;
 }
 
+/*
+ * The unsigned int of n little-endian bytes. Up to 8 bytes (Ruby's object
+ * hashes, most bignums of a log) from an unsigned long long; longer ones by
+ * the public API of the Python version: PyLong_FromUnsignedNativeBytes
+ * (3.13+), else int.from_bytes.
+ */
+static PyObject *
+long_from_le_bytes(const unsigned char *p, Py_ssize_t n)
+{
+    if (n <= 8) {
+        unsigned long long x = 0;
+        for (Py_ssize_t i = 0; i < n; i++)
+            x |= (unsigned long long)p[i] << (8 * i);
+        return PyLong_FromUnsignedLongLong(x);
+    }
+#if PY_VERSION_HEX >= 0x030D0000
+    return PyLong_FromUnsignedNativeBytes(p, (size_t)n, Py_ASNATIVEBYTES_LITTLE_ENDIAN
+                                          | Py_ASNATIVEBYTES_UNSIGNED_BUFFER);
+#else
+    return PyObject_CallMethod((PyObject *)&PyLong_Type, "from_bytes", "y#s",
+                               (const char *)p, n, "little");
+#endif
+}
+
 static PyObject *
 r_bignum(State *st)
 {
@@ -980,7 +1053,7 @@ r_bignum(State *st)
     if (words < 0 || words * 2 > st->n - st->pos)
         return fail(st, "bignum length %lld exceeds the %zd bytes left",
                     words * 2, st->n - st->pos);
-    PyObject *v = _PyLong_FromByteArray(st->data + st->pos, (size_t)(words * 2), 1, 0);
+    PyObject *v = long_from_le_bytes(st->data + st->pos, (Py_ssize_t)(words * 2));
     st->pos += (Py_ssize_t)(words * 2);
     if (v != NULL && sign == '-') {
         PyObject *neg = PyNumber_Negative(v);
@@ -1027,12 +1100,9 @@ r_float(State *st)
     if (v == NULL) {
         if (!PyErr_ExceptionMatches(PyExc_ValueError))
             return NULL;
-        PyObject *type, *value, *tb;
-        PyErr_Fetch(&type, &value, &tb);
+        PyObject *value = take_exception();
         PyObject *msg = value ? PyObject_Str(value) : NULL;
-        Py_XDECREF(type);
         Py_XDECREF(value);
-        Py_XDECREF(tb);
         if (msg == NULL)
             return NULL;
         fail(st, "%U", msg);
@@ -1286,17 +1356,13 @@ done:
                 || PyErr_ExceptionMatches(PyExc_ZeroDivisionError)
                 || PyErr_ExceptionMatches(PyExc_RecursionError))) {
         /* a helper refused the data: the same DecodeError as the pure decoder */
-        PyObject *type, *exc, *tb;
-        PyErr_Fetch(&type, &exc, &tb);
-        PyErr_NormalizeException(&type, &exc, &tb);
+        PyObject *exc = take_exception();
         PyObject *msg = exc ? PyObject_Str(exc) : NULL;
         if (msg != NULL) {
             fail(&st, "invalid Marshal data: %U", msg);
             Py_DECREF(msg);
         }
-        Py_XDECREF(type);
         Py_XDECREF(exc);
-        Py_XDECREF(tb);
     }
     Py_XDECREF(st.symbols);
     Py_XDECREF(st.objs);
@@ -1384,63 +1450,66 @@ dict_attr(PyObject *obj, const char *name)
     return v;
 }
 
-/* The byte offsets of a slots class's fields, as a bytes object; NULL if any is not a slot. */
+/*
+ * The members of a slots class's fields, from their member descriptors (a
+ * slot of a base class is found too): PyMemberDef pointers in a bytes object.
+ * They live as long as the class, which whoever holds them holds too. NULL
+ * if any is not a writable object slot.
+ */
 static PyObject *
-slot_offsets(PyObject *make, PyObject *names)
+slot_members(PyObject *make, PyObject *names)
 {
     if (!PyType_Check(make) || !PyTuple_Check(names))
         return NULL;
     Py_ssize_t k, count = PyTuple_GET_SIZE(names);
-    PyObject *out = PyBytes_FromStringAndSize(NULL, count * (Py_ssize_t)sizeof(Py_ssize_t));
+    PyObject *out = PyBytes_FromStringAndSize(NULL, count * (Py_ssize_t)sizeof(PyMemberDef *));
     if (out == NULL)
         return NULL;
-    Py_ssize_t *offsets = (Py_ssize_t *)PyBytes_AS_STRING(out);
+    PyMemberDef **members = (PyMemberDef **)PyBytes_AS_STRING(out);
     for (k = 0; k < count; k++) {
-        /* the type's attribute: a slot of a base class is found too */
         PyObject *descr = PyObject_GetAttr(make, PyTuple_GET_ITEM(names, k));
         if (descr == NULL)
             PyErr_Clear();
-        if (descr == NULL || !Py_IS_TYPE(descr, &PyMemberDescr_Type)
-                || ((PyMemberDescrObject *)descr)->d_member->type != T_OBJECT_EX
-                || (((PyMemberDescrObject *)descr)->d_member->flags & READONLY)) {
-            Py_XDECREF(descr);
+        PyMemberDef *def = descr != NULL && Py_IS_TYPE(descr, &PyMemberDescr_Type)
+            ? ((PyMemberDescrObject *)descr)->d_member : NULL;
+        Py_XDECREF(descr);
+        if (def == NULL || def->type != Py_T_OBJECT_EX || (def->flags & Py_READONLY)) {
             Py_DECREF(out);
             return NULL;
         }
-        offsets[k] = ((PyMemberDescrObject *)descr)->d_member->offset;
-        Py_DECREF(descr);
+        members[k] = def;
     }
     return out;
 }
 
-/* The slot offsets of a factory named in slot_fields (by itself), or None. */
+/* The slot members of a factory named in slot_fields (by itself), or None. */
 static PyObject *
-offsets_or_none(PyObject *make, PyObject *slot_fields)
+members_or_none(PyObject *make, PyObject *slot_fields)
 {
     PyObject *names = PyDict_GetItemWithError(slot_fields, make);
-    PyObject *offsets = names ? slot_offsets(make, names) : NULL;
-    if (offsets == NULL && !PyErr_Occurred())
+    PyObject *members = names ? slot_members(make, names) : NULL;
+    if (members == NULL && !PyErr_Occurred())
         Py_RETURN_NONE;
-    return offsets;
+    return members;
 }
 
-/* factory -> slot offsets for the U factories that have them. */
+/* factory -> slot members for the U factories that have them. */
 static PyObject *
 user_marshal_slots(PyObject *user_marshal, PyObject *slot_fields)
 {
     PyObject *out = PyDict_New(), *name, *make;
     Py_ssize_t i = 0;
     while (out != NULL && PyDict_Next(user_marshal, &i, &name, &make)) {
-        PyObject *offsets = offsets_or_none(make, slot_fields);
-        if (offsets == NULL || (offsets != Py_None && PyDict_SetItem(out, make, offsets) < 0))
+        PyObject *members = members_or_none(make, slot_fields);
+        if (members == NULL || (members != Py_None && PyDict_SetItem(out, make, members) < 0))
             Py_CLEAR(out);
-        Py_XDECREF(offsets);
+        Py_XDECREF(members);
     }
     return out;
 }
 
 /*
- * registry.positional as name -> (order, make, slot offsets or None, defaults):
+ * registry.positional as name -> (order, make, slot members or None, defaults):
  * the slots are the ivars' then those of the defaults (slot_defaults[make],
  * a tuple: the fields no ivar fills).
  */
@@ -1467,17 +1536,17 @@ positional_specs(PyObject *registry, PyObject *slot_fields, PyObject *slot_defau
         }
         if (defaults == NULL || !PyTuple_Check(defaults))
             defaults = empty;
-        PyObject *offsets = offsets_or_none(make, slot_fields);
+        PyObject *members = members_or_none(make, slot_fields);
         Py_ssize_t nslots = PyTuple_GET_SIZE(order) + PyTuple_GET_SIZE(defaults);
-        if (offsets != NULL && offsets != Py_None
-                && PyBytes_GET_SIZE(offsets) != nslots * (Py_ssize_t)sizeof(Py_ssize_t))
-            Py_SETREF(offsets, Py_NewRef(Py_None));
-        if (offsets == NULL) {
+        if (members != NULL && members != Py_None
+                && PyBytes_GET_SIZE(members) != nslots * (Py_ssize_t)sizeof(PyMemberDef *))
+            Py_SETREF(members, Py_NewRef(Py_None));
+        if (members == NULL) {
             Py_CLEAR(out);
             break;
         }
-        PyObject *entry = PyTuple_Pack(4, order, make, offsets, defaults);
-        Py_DECREF(offsets);
+        PyObject *entry = PyTuple_Pack(4, order, make, members, defaults);
+        Py_DECREF(members);
         if (entry == NULL || PyDict_SetItem(out, name, entry) < 0)
             Py_CLEAR(out);
         Py_XDECREF(entry);
@@ -1534,8 +1603,8 @@ Decoder_init(Decoder *self, PyObject *args, PyObject *kwds)
         if (!(self->time_ivars[k] = PyUnicode_InternFromString(time_ivars[k])))
             return -1;
     if (!(self->user_marshal_slots = user_marshal_slots(self->user_marshal, slot_fields))
-            || !(self->time_slots = offsets_or_none(self->h[H_RUBY_TIME], slot_fields))
-            || !(self->hash_default_slot = offsets_or_none(self->h[H_HASH_WITH_DEFAULT],
+            || !(self->time_slots = members_or_none(self->h[H_RUBY_TIME], slot_fields))
+            || !(self->hash_default_slot = members_or_none(self->h[H_HASH_WITH_DEFAULT],
                                                            slot_fields))
             || !(self->str_hash = PyUnicode_InternFromString("@hash"))
             || !(self->str_rational = PyUnicode_InternFromString("Rational")))
@@ -1565,8 +1634,8 @@ static PyMethodDef Decoder_methods[] = {
 static PyTypeObject DecoderType = {
     PyVarObject_HEAD_INIT(NULL, 0)
     .tp_name = "roby_log_bridge.ruby_marshal._cdecoder.Decoder",
-    .tp_doc = "Decoder(registry, helpers, max_depth, slot_fields, slot_defaults): "
-              "the compiled Marshal decoder.",
+    .tp_doc = "Decoder(registry, helpers, max_depth, slot_fields, slot_defaults): the "
+              "compiled Marshal decoder (compiled.make_loads gives its arguments).",
     .tp_basicsize = sizeof(Decoder),
     .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
     .tp_new = PyType_GenericNew,
