@@ -1,9 +1,10 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
 """
-A pure-Python decoder for Ruby Marshal format 4.8.
+A pure-Python decoder for Ruby Marshal format 4.8, shaped as Ruby's marshal.c.
 
-Object links and symbol links are numbered exactly as Ruby's marshal.c does
+A reader per type (``_Decoder.run``), the fast paths listed in ``Tricks``.
+Object links and symbol links are numbered exactly as marshal.c does
 (notably, a ``_dump`` object is registered *after* the instance variables of
 its payload). Nothing in the data is executed: unknown classes decode to
 generic objects. Hostile input is bounded: every length is checked against
