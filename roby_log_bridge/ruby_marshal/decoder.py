@@ -285,27 +285,32 @@ class Tricks:
     decoder with each off in turn: bench/README.md has the figures.
     """
 
-    # read a list of the dump's byte values rather than the bytes: indexing a
-    # list is a specialised instruction, indexing bytes a generic call (dumps
-    # up to LIST_INDEXED_MAX: the list costs 8 bytes a byte)
+    # Each with the time the decoder takes without it, all others on, on
+    # long.log (bench/decode.py --tricks; bench/README.md has the history).
+    # A list of the dump's byte values indexed rather than the bytes: a list
+    # index is a specialised instruction, a bytes index a generic call (dumps
+    # up to LIST_INDEXED_MAX: the list costs 8 bytes a byte). +7.8%.
     byte_list: bool = True
-    # a length, count or link of one byte read where it is needed, not by r_long
+    # A length, count or link of one byte read where it is needed, not by
+    # r_long. +10.2%.
     short_lengths: bool = True
-    # the leaf values of arrays and objects (bignums, nil, links, fixnums,
-    # symbol links) read by the value loop itself, not by a reader per value
+    # The leaf values of arrays and objects (bignums, nil, links, fixnums,
+    # symbol links) read by the value loop itself, not by a reader each. +21.2%.
     inline_leaves: bool = True
-    # a positional class whose name and ivar names are one-byte links in a
-    # dump: its later objects recognised by the link byte of their class name
+    # A positional class whose name and ivar names are one-byte links in a
+    # dump: its later objects found by the link byte of their class name,
+    # with the class's slots and count byte. +34.4%.
     class_links: bool = True
-    # the ivar names of a positional object checked by their link bytes (two
-    # byte comparisons) rather than read and compared as Symbols
+    # The ivar names of a positional object checked by their link bytes (two
+    # byte comparisons), not read and compared as Symbols. +42.7%.
     ivar_links: bool = True
-    # an object's ivar count checked as one byte against its class's
+    # An object's ivar count checked as one byte against its class's. +5.8%.
     count_byte: bool = True
-    # a bignum of 4 shorts (Ruby's object hashes: a third of the values of
-    # long.log's objects) unpacked by struct rather than sliced and converted
+    # A bignum of 4 shorts (Ruby's object hashes: a third of the values of
+    # long.log's objects) unpacked by struct, not sliced and converted. +4.6%.
     hash_unpack: bool = True
-    # the Symbols of one decoder shared across its dumps, not built per dump
+    # The Symbols of one decoder shared across its dumps, not built per dump.
+    # +6.2%.
     symbol_cache: bool = True
 
 
@@ -543,7 +548,9 @@ class _Decoder:
             ivar name read where ``order`` expected another (the caller reads
             the rest by name). The hot loop of the decoder (inline_leaves):
             most values are leaves inside arrays and objects, read here in the
-            order long.log has them, the others by their reader.
+            order long.log has them, the others by their reader. ``values``
+            grows by ``values.append(v)``, which CPython calls without making
+            a bound method per container (4%, 159aa6a).
             """
             nonlocal pos
             for link in slots:
