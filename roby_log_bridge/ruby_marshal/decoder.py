@@ -918,12 +918,10 @@ class _Decoder:
 
         def r_data(depth):
             """TYPE_DATA 'd': a class name and the value of its ``_dump_data``."""
-            name = r_symbol()
-            depth += 1
-            check_depth(depth)
-            obj = RubyData(name)
+            obj = RubyData(r_symbol())
+            check_depth(depth + 1)
             append_obj(obj)
-            obj.data = r_object(depth)
+            obj.data = r_object(depth + 1)
             return obj
 
         def r_unknown(depth):
