@@ -8,8 +8,11 @@ import json
 import os
 import pathlib
 import random
+import re
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
+from types import SimpleNamespace
 
 import pytest
 
@@ -18,7 +21,7 @@ from memtools import growth_over_rounds
 from roby_log_bridge.droby import REGISTRY, v5
 from roby_log_bridge.errors import DecodeError
 from roby_log_bridge.ruby_marshal import (
-    ClassRegistry, compiled, default_implementation, make_loads)
+    ClassRegistry, compiled, decoder, default_implementation, IMPLEMENTATIONS, make_loads)
 from roby_log_bridge.ruby_marshal.types import RubyUserDefined
 from test_marshal_oracle import (
     assert_all_equal, chunks, generic_of_typed, ruby_canonical, variant_corpus, variant_spec,
@@ -377,34 +380,46 @@ def test_ranges_and_sets_are_typed_by_their_ivars_in_any_order(both):
         assert list(decoded[3].ivars) == ['@hash', '@x']
 
 
-def test_the_collector_is_paused_while_a_chunk_decodes(both):
-    """A chunk is more new containers than the collector's threshold, yet it never runs."""
+def test_decoding_leaves_the_collector_alone_in_any_thread():
+    """Embedding: a decode from a thread neither pauses the collector nor turns it back on."""
     chunk = max(chunks(DATA / 'actions' / 'actions.log', 11), key=len)
+    seen = []
+
+    def recording(make):
+        return lambda *values: seen.append(gc.isenabled()) or make(*values)
+
+    registry = dataclasses.replace(REGISTRY, positional={
+        name: (order, recording(make)) for name, (order, make) in REGISTRY.positional.items()})
     runs = []
     callback = lambda phase, info: runs.append(phase)  # noqa: E731
-    for loads in both:
-        gc.collect()
-        gc.callbacks.append(callback)
-        try:
-            value = loads(chunk)
-            assert gc.get_count()[0] > gc.get_threshold()[0]
-        finally:
-            gc.callbacks.remove(callback)
-        del value
-        assert runs == [] and gc.isenabled()
-        gc.disable()
-        try:
+    threshold = gc.get_threshold()
+    for implementation in IMPLEMENTATIONS:
+        loads = make_loads(registry, implementation=implementation)
+
+        def decode():
             loads(chunk)
-            assert not gc.isenabled()
-        finally:
-            gc.enable()
-        with pytest.raises(DecodeError):
-            loads(chunk[:-1])
-        assert gc.isenabled()
+            with pytest.raises(DecodeError):
+                loads(chunk[:-1])
+
+        for enabled in (True, False):
+            seen.clear()
+            runs.clear()
+            gc.collect()
+            gc.callbacks.append(callback)
+            (gc.enable if enabled else gc.disable)()
+            try:
+                with ThreadPoolExecutor(1) as pool:
+                    pool.submit(decode).result()
+                assert gc.isenabled() is enabled and gc.get_threshold() == threshold
+            finally:
+                gc.enable()
+                gc.callbacks.remove(callback)
+            assert len(seen) > 1000 and set(seen) == {enabled}, implementation
+            assert (runs != []) is enabled, implementation   # it collected mid-chunk
 
 
 def test_decoding_leaves_no_garbage_cycles(both):
-    """What the paused collector would have freed: nothing, nested Marshal dumps included."""
+    """Nothing for the collector to free after a decode, nested Marshal dumps included."""
     chunk = chunks(DATA / 'actions' / 'actions.log', 11)[3]
     assert b'Roby::StateSpace' in chunk
     for loads in both:
@@ -418,3 +433,47 @@ def test_decoding_leaves_no_garbage_cycles(both):
             assert gc.collect() == 0
         finally:
             gc.enable()
+
+
+def test_every_helper_of_the_compiled_decoder_is_given_and_fetched_at_init():
+    """The C list of helper names is compiled.py's; one missing fails the init by its name."""
+    source = (ROOT / 'roby_log_bridge' / 'ruby_marshal' / '_cdecoder.c').read_text()
+    listed = re.findall(r'^    X\(H_\w+, "(\w+)"\)', source, re.MULTILINE)
+    assert sorted(listed) == sorted(vars(compiled._HELPERS))
+    for name in listed:
+        helpers = SimpleNamespace(**{k: v for k, v in vars(compiled._HELPERS).items()
+                                     if k != name})
+        with pytest.raises(AttributeError, match=name):
+            compiled._CDecoder(REGISTRY, helpers, 200, {}, {})
+
+
+def test_bignums_of_every_length_equal_ruby(ruby, both):
+    """Up to 8 bytes the compiled decoder builds them itself, longer ones through int."""
+    script = ('STDOUT.write Marshal.dump('
+              '(1..40).flat_map { |k| x = (1 << (8 * k - 1)) + k; [x, -x] })')
+    data = subprocess.run([ruby, '-e', script], capture_output=True, check=True).stdout
+    expected = [v for k in range(1, 41) for v in ((1 << (8 * k - 1)) + k, -(1 << (8 * k - 1)) - k)]
+    for loads in both:
+        assert loads(data) == expected
+
+
+def test_a_helper_refusing_the_data_is_the_same_decode_error(both):
+    """A Time payload of 7 bytes: make_time's ValueError, as a DecodeError at the same byte."""
+    refusals = []
+    for loads in both:
+        with pytest.raises(DecodeError) as refused:
+            loads(b'\x04\x08u:\tTime\x0c1234567')
+        refusals.append((str(refused.value), refused.value.offset))
+    assert refusals[0] == refusals[1]
+    assert 'invalid Marshal data: Time payload of 7 bytes, expected 8' in refusals[0][0]
+
+
+@pytest.mark.parametrize('trick', [f.name for f in dataclasses.fields(decoder.Tricks)])
+def test_each_speed_trick_off_gives_the_same_objects(both, trick):
+    """bench/decode.py --tricks times the pure decoder without each: only its speed may change."""
+    tricks = decoder.Tricks(**{trick: False})
+    cache = {}
+    for name in ('actions', 'failure'):
+        for chunk in chunks(DATA / name / f'{name}.log', 11):
+            assert structure(decoder.loads(chunk, REGISTRY, symbol_cache=cache, tricks=tricks)) \
+                == structure(both[1](chunk))
