@@ -54,6 +54,12 @@ class CorruptChunk(RobyLogError):
         super().__init__(message, path, offset)
         self.cycle = cycle
 
+    @classmethod
+    def undecodable(cls, exc, path, pos, cycle):
+        """Return the error of cycle's chunk at pos whose payload raised exc (a DecodeError)."""
+        return cls(f'cycle {cycle} cannot be decoded: {exc.message}',
+                   path, pos + 4 + (exc.offset or 0), cycle)
+
     def located(self, path, base=0):
         """Keep the cycle number when relocating."""
         err = super().located(path, base)

@@ -70,8 +70,10 @@ def test_bad_input_is_one_line_and_exit_1(tmp_path, scenario):
         out = cli(*args)
         assert out.returncode == 1
         lines = out.stderr.strip().splitlines()
-        assert len(lines) == 1 and what in lines[0] and 'at byte' in lines[0] \
-            or 'cannot read' in lines[0], lines
+        assert len(lines) == 1, lines
+        assert what in lines[0], lines
+        # a file that cannot be opened has no byte position; every other error names one
+        assert what == 'cannot read log' or 'at byte' in lines[0], lines
     # the complete cycles before the damage were still decoded
     out = cli('decode', cut)
     cycles = {json.loads(line)['cycle'] for line in out.stdout.splitlines()}

@@ -19,6 +19,7 @@ from rosbags.rosbag2 import Writer, WriterError
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
 
 from ..errors import OutputError
+from ..mapping.contract import QosSpec, qos_policies
 from ..output_path import plan_output
 from ..ros_types import RosbagsBuilder
 from .earlier import bag_output
@@ -27,16 +28,13 @@ STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 # what the writer raises when the output fails (a full disk, a vanished directory)
 _OUTPUT_ERRORS = (OSError, sqlite3.Error, WriterError)
 _INFINITE = QosTime(9223372036, 854775807)
-_RELIABILITY = {'reliable': QosReliability.RELIABLE, 'best_effort': QosReliability.BEST_EFFORT}
-_DURABILITY = {'volatile': QosDurability.VOLATILE,
-               'transient_local': QosDurability.TRANSIENT_LOCAL}
-_HISTORY = {'keep_last': QosHistory.KEEP_LAST, 'keep_all': QosHistory.KEEP_ALL}
 
 
-def rosbags_qos(spec):
+def rosbags_qos(spec: QosSpec) -> Qos:
     """Return the rosbags Qos of a msg_defs QoS profile."""
-    return Qos(_HISTORY[spec['history']], spec['depth'], _RELIABILITY[spec['reliability']],
-               _DURABILITY[spec['durability']], _INFINITE, _INFINITE,
+    history, reliability, durability = qos_policies(
+        spec, QosHistory, QosReliability, QosDurability)
+    return Qos(history, spec['depth'], reliability, durability, _INFINITE, _INFINITE,
                QosLiveliness.AUTOMATIC, _INFINITE, False)
 
 

@@ -3,7 +3,6 @@
 """``roby-log-bridge convert``: Roby logs -> a ROS 2 bag (MCAP or sqlite3)."""
 
 import argparse
-import datetime
 import math
 import os
 import signal
@@ -12,7 +11,7 @@ import sys
 from ..bag import STORAGES
 from ..convert import convert, select_topics
 from . import usage_error
-from .report import add_strict, warner
+from .report import add_strict, warner, when
 
 
 def add_parser(subparsers):
@@ -83,10 +82,7 @@ def _progress_bar(logs, enabled):
 
 
 def _when(ns):
-    if ns is None:
-        return '-'
-    t = datetime.datetime.fromtimestamp(ns / 1e9, datetime.timezone.utc)
-    return f'{t.isoformat()} ({ns / 1e9:.6f})'
+    return '-' if ns is None else f'{when(ns / 1e9)} ({ns / 1e9:.6f})'
 
 
 def _bag_size(path):

@@ -3,7 +3,6 @@
 """``roby-log-bridge info``: what ``roby-log stats`` and ``ros2 bag info`` show."""
 
 import collections
-import datetime
 import json
 import os
 
@@ -12,7 +11,7 @@ from ..logfile import LogReader, index_path_for, read_index
 from ..logfile.reader import FORMAT_VERSION, out_of_range
 from ..plan import PlanModel
 from ..plan.model import serving
-from .report import add_strict, warner
+from .report import add_strict, warner, when
 
 
 def add_parser(subparsers):
@@ -90,12 +89,6 @@ def summarize(path, on_warning=None):
     }
 
 
-def _when(t):
-    if t is None:
-        return '-'
-    return datetime.datetime.fromtimestamp(t, datetime.timezone.utc).isoformat()
-
-
 def run(args):
     """Print the summary, as text or JSON."""
     s = summarize(args.log, warner(args.strict))
@@ -107,8 +100,8 @@ def run(args):
         ('File', s['file']), ('Format version', s['format_version']),
         ('Plugins', ', '.join(map(str, s['plugins'])) or 'none'),
         ('Size', f"{s['file_size']} bytes"), ('Cycles', s['cycles']),
-        ('Messages', s['messages']), ('Start', _when(s['start'])),
-        ('End', _when(s['end'])), ('Duration', f"{s['duration']:.3f} s"),
+        ('Messages', s['messages']), ('Start', when(s['start'])),
+        ('End', when(s['end'])), ('Duration', f"{s['duration']:.3f} s"),
         ('Per cycle', f"min {mpc['min']} / mean {mpc['mean']:.1f} / max {mpc['max']}"),
         ('Tasks seen', s['tasks_seen']),
         ('Unknown refs', s['unknown_references']), ('Warnings', s['warnings']),

@@ -1,7 +1,8 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""Warnings of the commands that read logs: one line each, or with --strict an error."""
+"""What the log-reading commands report: one-line warnings (errors with --strict), times."""
 
+import datetime
 import sys
 
 
@@ -22,3 +23,10 @@ def warn(warning, strict, out=None):
 def warner(strict):
     """Return ``warn(warning)`` for the ``--strict`` option given."""
     return lambda warning: warn(warning, strict)
+
+
+def when(t):
+    """Return the ISO 8601 UTC form of t (seconds since the epoch), '-' for None."""
+    if t is None:
+        return '-'
+    return datetime.datetime.fromtimestamp(t, datetime.timezone.utc).isoformat()

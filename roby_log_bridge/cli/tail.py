@@ -2,6 +2,7 @@
 
 """``roby-log-bridge tail``: the tail node with command-line options."""
 
+from ..live.server import DEFAULT_PORT
 from ..mapping import Contract
 from . import usage_error
 from .replay import _yaml_string
@@ -16,7 +17,7 @@ def add_parser(subparsers):
                     'as soon as it is complete. Needs rclpy (the ros extra).')
     p.add_argument('path', nargs='?', default='', help='log file or log directory')
     p.add_argument('--server', default='', metavar='HOST:PORT',
-                   help="connect to Roby's log server (default port 20200)")
+                   help=f"connect to Roby's log server (default port {DEFAULT_PORT})")
     p.add_argument('--prefix', default='/roby', help='topic prefix (default /roby)')
     p.add_argument('--topics', nargs='+', metavar='T', help='only these topics')
     p.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
@@ -25,8 +26,8 @@ def add_parser(subparsers):
 
 
 def server_address(server):
-    """Return ``HOST:PORT`` (default port 20200), '' for none."""
-    return server + ':20200' if server and ':' not in server else server
+    """Return ``HOST:PORT`` (DEFAULT_PORT if none is given), '' for no server."""
+    return f'{server}:{DEFAULT_PORT}' if server and ':' not in server else server
 
 
 def ros_arguments(args):

@@ -195,9 +195,7 @@ class LogFollower:
             try:
                 cycle = Cycle(index, pos, length, self._decode(payload))
             except DecodeError as exc:
-                yield Status('error', str(CorruptChunk(
-                    f'cycle {index} cannot be decoded: {exc.message}',
-                    str(target), pos + 4 + (exc.offset or 0), index)))
+                yield Status('error', str(CorruptChunk.undecodable(exc, str(target), pos, index)))
                 continue
             yield cycle
         if budget <= 0:

@@ -1,7 +1,7 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
 """
-A client of Roby's log server (lib/roby/droby/logfile/server.rb, port 20200).
+A client of Roby's log server (lib/roby/droby/logfile/server.rb, on DEFAULT_PORT).
 
 The server sends size-prefixed chunks: ``Marshal.dump([:log_server_connection_init,
 size])``, then the log file after its 11-byte prologue (the options chunk,
@@ -24,6 +24,8 @@ from ..ruby_marshal import loads
 from .framing import complete_chunks
 from .items import NewLog, Status
 
+# the port Roby's log server listens on unless told otherwise (Roby's DEFAULT_PORT)
+DEFAULT_PORT = 20200
 INIT = 'log_server_connection_init'
 INIT_DONE = 'log_server_connection_init_done'
 
@@ -40,7 +42,7 @@ class ServerSource:
     session that delivered the log and ended without a protocol error.
     """
 
-    def __init__(self, host, port=20200, backoff=(0.2, 5.0), timeout=1.0):
+    def __init__(self, host, port=DEFAULT_PORT, backoff=(0.2, 5.0), timeout=1.0):
         self.host = host
         self.port = port
         self.backoff = backoff

@@ -227,8 +227,7 @@ class LogReader:
             try:
                 messages = self._decode(payload)
             except DecodeError as exc:
-                err = CorruptChunk(f'cycle {index} cannot be decoded: {exc.message}',
-                                   self.path, pos + 4 + (exc.offset or 0), index)
+                err = CorruptChunk.undecodable(exc, self.path, pos, index)
                 if not self.skip_corrupt:
                     raise err from None
                 self.errors.append(err)

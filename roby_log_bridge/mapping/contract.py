@@ -3,10 +3,26 @@
 """The topic contract, read from msg_defs/topics.json (its one written form)."""
 
 from dataclasses import dataclass
+from enum import Enum
 from importlib import resources
 import json
+from typing import Any, Collection, Iterator, Optional, TypedDict, TypeVar
 
 from ..topic_names import topic_name_problem
+
+
+class QosSpec(TypedDict):
+    """A QoS profile of the contract (``qos_profiles`` of topics.json)."""
+
+    history: str
+    depth: int
+    reliability: str
+    durability: str
+
+
+H = TypeVar('H', bound=Enum)
+R = TypeVar('R', bound=Enum)
+D = TypeVar('D', bound=Enum)
 
 
 @dataclass(frozen=True)
@@ -16,19 +32,32 @@ class Topic:
     key: str
     name: str
     type: str
-    qos: dict
-    sources: tuple
+    qos: QosSpec
+    sources: tuple[str, ...]
+
+
+def qos_policies(spec: QosSpec, history: type[H], reliability: type[R],
+                 durability: type[D]) -> tuple[H, R, D]:
+    """
+    Return the members of the given policy enums that a contract QoS profile names.
+
+    The contract spells a policy as the enum member's name in lower case
+    (``'transient_local'``), which is how both rclpy and rosbags name theirs.
+    """
+    return (history[spec['history'].upper()], reliability[spec['reliability'].upper()],
+            durability[spec['durability'].upper()])
 
 
 class Contract:
     """The topics under a prefix (default ``/roby``), optionally only some of them."""
 
-    def __init__(self, prefix=None, only=None):
+    def __init__(self, prefix: Optional[str] = None,
+                 only: Optional[Collection[str]] = None) -> None:
         spec = self.spec()
         prefix = (prefix if prefix is not None else spec['default_prefix']).rstrip('/')
         self.prefix = prefix
-        self.clock_qos = spec['qos_profiles']['clock']
-        topics = {}
+        self.clock_qos: QosSpec = spec['qos_profiles']['clock']
+        topics: dict[str, Topic] = {}
         for t in spec['topics']:
             topics[t['name']] = Topic(t['name'], f"{prefix}/{t['name']}", t['type'],
                                       spec['qos_profiles'][t['qos']], tuple(t['sources']))
@@ -46,16 +75,16 @@ class Contract:
         self.topics = topics
 
     @staticmethod
-    def spec():
+    def spec() -> Any:
         """Return the parsed msg_defs/topics.json."""
         text = resources.files('roby_log_bridge.msg_defs').joinpath('topics.json').read_text()
         return json.loads(text)
 
-    def __contains__(self, key):
+    def __contains__(self, key: object) -> bool:
         return key in self.topics
 
-    def __getitem__(self, key):
+    def __getitem__(self, key: str) -> Topic:
         return self.topics[key]
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Topic]:
         return iter(self.topics.values())

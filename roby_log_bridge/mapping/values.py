@@ -34,7 +34,6 @@ def time_of(value):
     return value.to_float() if isinstance(value, RubyTime) else None
 
 
-_PREFIX = 'Roby::DRoby::V5::'
 _EXCEPTION_DUMPS = (v5.ExceptionDump, v5.LocalizedErrorDump, v5.PlanningFailedErrorDump)
 
 
