@@ -15,7 +15,6 @@ import time
 
 from .bag import BagSink
 from .errors import OutputError, RobyLogError
-from .gc_pacing import streaming_gc
 from .logfile import LogReader
 from .mapping import Contract, Mapper
 
@@ -99,17 +98,16 @@ def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=N
         summary = Summary(sink.path, storage, types={t.name: t.type for t in contract})
         window = _Window(start, end)
         began = time.perf_counter()
-        with streaming_gc():
-            try:
-                for reader in readers:
-                    _convert_log(reader, Mapper(contract, source=reader.path), sink, summary,
-                                 window, progress, should_stop, report)
-                    if summary.interrupted:
-                        break
-            except OutputError:
-                raise
-            except RobyLogError as exc:   # bad input: the cycles before it make the bag
-                summary.error = exc
+        try:
+            for reader in readers:
+                _convert_log(reader, Mapper(contract, source=reader.path), sink, summary,
+                             window, progress, should_stop, report)
+                if summary.interrupted:
+                    break
+        except OutputError:
+            raise
+        except RobyLogError as exc:   # bad input: the cycles before it make the bag
+            summary.error = exc
     except BaseException:
         sink.abort()
         raise

@@ -11,6 +11,9 @@ reference counting anyway: about 8% of a conversion; in the replay and tail
 nodes it also made most of the lateness above 1 ms (replay at rate 1) and
 the worst tail latencies. A higher threshold keeps it for what it is for,
 garbage cycles, which are still collected.
+
+The threshold is the process's: only entry points (the CLI's ``main``, the
+nodes) enter ``streaming_gc``, never library code a user may call from a thread.
 """
 
 import contextlib

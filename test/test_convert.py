@@ -4,6 +4,8 @@
 
 import dataclasses
 import fcntl
+import gc
+import io
 import json
 import os
 import pty
@@ -12,6 +14,7 @@ import struct
 import subprocess
 import sys
 import termios
+import threading
 import time
 
 from mcap.reader import make_reader
@@ -268,23 +271,39 @@ def test_diagnostic_array_fast_path_is_byte_for_byte_the_typestores(scenario):
         assert builder.serialize(DIAGNOSTIC_ARRAY, plain) == bytes(expected)
 
 
-def test_collector_is_paced_during_a_conversion_and_restored_after(tmp_path):
-    import gc
+def test_convert_leaves_the_collector_of_a_library_user_alone(tmp_path):
+    # convert() from a worker thread, as an application embedding it would
     from roby_log_bridge.convert import convert
+    before = gc.get_threshold()
+    seen, results = [], []
+    worker = threading.Thread(target=lambda: results.append(convert(
+        [DATA / 'basic' / 'basic.log'], tmp_path / 'embedded',
+        progress=lambda _: seen.append(gc.get_threshold()))))
+    worker.start()
+    worker.join(60)
+    assert results and results[0].cycles == len(seen) > 0 and results[0].messages > 0
+    assert set(seen) == {before} and gc.get_threshold() == before
+
+
+class _ThresholdsSeen(io.StringIO):
+    """A standard output that records the collector's thresholds at each write."""
+
+    def __init__(self):
+        super().__init__()
+        self.thresholds = set()
+
+    def write(self, text):
+        self.thresholds.add(gc.get_threshold())
+        return super().write(text)
+
+
+def test_the_cli_paces_the_collector_while_it_converts_and_restores_it(tmp_path, monkeypatch):
+    from roby_log_bridge.cli import main
     from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
     before = gc.get_threshold()
-    seen = []
-    summary = convert([DATA / 'basic' / 'basic.log'], tmp_path / 'paced',
-                      progress=lambda _: seen.append(gc.get_threshold()))
-    assert summary.cycles == len(seen) > 0 and summary.messages > 0
-    assert {t[0] for t in seen} == {max(STREAMING_THRESHOLD, before[0])}
-    assert {t[1:] for t in seen} == {before[1:]}
+    out = _ThresholdsSeen()
+    monkeypatch.setattr(sys, 'stdout', out)
+    assert main(['convert', str(DATA / 'basic' / 'basic.log'), '-o', str(tmp_path / 'paced')]) == 0
+    assert 'Converted' in out.getvalue()
+    assert out.thresholds == {(max(STREAMING_THRESHOLD, before[0]), *before[1:])}
     assert gc.get_threshold() == before
-
-    def fail(_):
-        raise KeyboardInterrupt
-    with pytest.raises(KeyboardInterrupt):
-        convert([DATA / 'basic' / 'basic.log'], tmp_path / 'stopped', progress=fail)
-    assert gc.get_threshold() == before
-    # not a clean stop (should_stop is that): no bag, and nothing half-written
-    assert sorted(p.name for p in tmp_path.iterdir()) == ['paced']

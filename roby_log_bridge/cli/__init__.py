@@ -16,6 +16,7 @@ import signal
 import sys
 
 from ..errors import OutputError, RobyLogError
+from ..gc_pacing import streaming_gc
 
 INTERRUPTED = 130
 
@@ -75,7 +76,8 @@ def _run(args):
     if stdout is not None:   # None: started with its standard output closed
         sys.stdout = _Checked(stdout)
     try:
-        status = args.run(args) or 0
+        with streaming_gc():   # every sub-command streams a log: pace the collector
+            status = args.run(args) or 0
         sys.stdout.flush()
         return status
     except RobyLogError as exc:

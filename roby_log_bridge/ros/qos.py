@@ -4,12 +4,15 @@
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from ..mapping.contract import qos_policies
+_RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE,
+                'best_effort': ReliabilityPolicy.BEST_EFFORT}
+_DURABILITY = {'volatile': DurabilityPolicy.VOLATILE,
+               'transient_local': DurabilityPolicy.TRANSIENT_LOCAL}
+_HISTORY = {'keep_last': HistoryPolicy.KEEP_LAST, 'keep_all': HistoryPolicy.KEEP_ALL}
 
 
 def qos_profile(spec):
     """Return the rclpy QoSProfile of a msg_defs profile dict."""
-    history, reliability, durability = qos_policies(
-        spec, HistoryPolicy, ReliabilityPolicy, DurabilityPolicy)
-    return QoSProfile(history=history, depth=spec['depth'], reliability=reliability,
-                      durability=durability)
+    return QoSProfile(history=_HISTORY[spec['history']], depth=spec['depth'],
+                      reliability=_RELIABILITY[spec['reliability']],
+                      durability=_DURABILITY[spec['durability']])
