@@ -135,7 +135,7 @@ class _Report:
                 self.on_warning(warning)
 
 
-def _convert_log(reader, mapper, sink, summary, window, progress, should_stop, report):
+def _convert_log(reader, mapper, sink, summary, window, progress, should_stop, report) -> None:
     """Write the cycles of one log; set ``summary.interrupted`` on a stop request."""
     for cycle in reader.cycles():
         mapped = mapper.map_cycle(cycle)

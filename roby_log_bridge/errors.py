@@ -7,23 +7,35 @@ Every error names the file and the byte offset where it was detected, so a
 CLI can print it as a single line and exit non-zero.
 """
 
+import os
+from typing import Optional, TypeVar, Union
+
+# a file's path, as the functions that open files take it
+StrPath = Union[str, 'os.PathLike[str]']
+# where an error was found: a file (its path), a stream's name ('<stdout>'), or unknown
+Location = Optional[StrPath]
+E = TypeVar('E', bound='RobyLogError')
+C = TypeVar('C', bound='CorruptChunk')
+M = TypeVar('M', bound='MessageWarning')
+
 
 class RobyLogError(Exception):
     """Base of every error raised for bad input or bad output."""
 
-    def __init__(self, message, path=None, offset=None):
+    def __init__(self, message: str, path: Location = None,
+                 offset: Optional[int] = None) -> None:
         super().__init__(message)
         self.message = message
         self.path = path
         self.offset = offset
 
-    def __str__(self):
+    def __str__(self) -> str:
         where = str(self.path) if self.path is not None else '<data>'
         if self.offset is not None:
             where += f' at byte {self.offset}'
         return f'{where}: {self.message}'
 
-    def located(self, path, base=0):
+    def located(self: E, path: Location, base: int = 0) -> E:
         """Return this error relocated into a file: path set, offset shifted by base."""
         offset = None if self.offset is None else self.offset + base
         err = type(self)(self.message, path, offset)
@@ -50,17 +62,19 @@ class TruncatedLog(RobyLogError):
 class CorruptChunk(RobyLogError):
     """A complete cycle chunk could not be decoded."""
 
-    def __init__(self, message, path=None, offset=None, cycle=None):
+    def __init__(self, message: str, path: Location = None, offset: Optional[int] = None,
+                 cycle: Optional[int] = None) -> None:
         super().__init__(message, path, offset)
         self.cycle = cycle
 
     @classmethod
-    def undecodable(cls, exc, path, pos, cycle):
+    def undecodable(cls, exc: DecodeError, path: Location, pos: int,
+                    cycle: int) -> 'CorruptChunk':
         """Return the error of cycle's chunk at pos whose payload raised exc (a DecodeError)."""
         return cls(f'cycle {cycle} cannot be decoded: {exc.message}',
                    path, pos + 4 + (exc.offset or 0), cycle)
 
-    def located(self, path, base=0):
+    def located(self: C, path: Location, base: int = 0) -> C:
         """Keep the cycle number when relocating."""
         err = super().located(path, base)
         err.cycle = self.cycle
@@ -83,7 +97,8 @@ class ContentWarning(RobyLogError):
     What the log holds is quoted in the message, escaped to keep it one line.
     """
 
-    def __init__(self, message, path=None, offset=None):
+    def __init__(self, message: str, path: Location = None,
+                 offset: Optional[int] = None) -> None:
         message = ''.join(c if c.isprintable() else ascii(c)[1:-1] for c in message)
         super().__init__(message, path, offset)
 
@@ -91,18 +106,20 @@ class ContentWarning(RobyLogError):
 class MessageWarning(ContentWarning):
     """A message the plan model or the mapping cannot apply, named as Roby names it."""
 
-    def __init__(self, message, path=None, offset=None, cycle=None, index=None, name=None):
+    def __init__(self, message: str, path: Location = None, offset: Optional[int] = None,
+                 cycle: Optional[int] = None, index: Optional[int] = None,
+                 name: Optional[str] = None) -> None:
         super().__init__(message, path, offset)
         self.cycle = cycle
         self.index = index
         self.name = name
 
-    def __str__(self):
+    def __str__(self) -> str:
         where = RobyLogError(f'cycle {self.cycle}, message {self.index}', self.path,
                              self.offset)
         return f'{where}: {self.message}'
 
-    def located(self, path, base=0):
+    def located(self: M, path: Location, base: int = 0) -> M:
         """Keep the cycle, message index and name when relocating."""
         err = super().located(path, base)
         err.cycle, err.index, err.name = self.cycle, self.index, self.name

@@ -21,9 +21,10 @@ import shutil
 import stat
 import tempfile
 from dataclasses import dataclass
-from typing import Callable, Iterable, Optional
+from types import TracebackType
+from typing import Callable, Iterable, Literal, Optional, Union
 
-from .errors import OutputError
+from .errors import OutputError, StrPath
 
 
 @dataclass(frozen=True)
@@ -48,12 +49,13 @@ class Target:
     kind: OutputKind
     replaces: bool          # an earlier output of the kind is there
 
-    def stage(self):
+    def stage(self) -> 'Staging':
         """Return a Staging beside the target; OutputError if none can be created."""
         return Staging(self)
 
 
-def plan_output(path, inputs: Iterable, kind: OutputKind, overwrite: bool) -> Target:
+def plan_output(path: StrPath, inputs: Iterable[StrPath], kind: OutputKind,
+                overwrite: bool) -> Target:
     """
     Check an output path against the rule; return its Target or raise OutputError.
 
@@ -90,14 +92,14 @@ def plan_output(path, inputs: Iterable, kind: OutputKind, overwrite: bool) -> Ta
     return Target(given, real, kind, replaces)
 
 
-def _why_not_ours(kind, path):
+def _why_not_ours(kind: OutputKind, path: pathlib.Path) -> Optional[str]:
     try:
         return kind.not_ours(path)
     except OSError as exc:
         return f'cannot be read: {exc.strerror}'
 
 
-def _same_file(a, b):
+def _same_file(a: StrPath, b: StrPath) -> bool:
     try:
         return os.path.samefile(a, b)
     except OSError:
@@ -113,7 +115,7 @@ class Staging:
     OSError becomes one OutputError).
     """
 
-    def __init__(self, target: Target):
+    def __init__(self, target: Target) -> None:
         self.target = target
         try:
             self.directory = pathlib.Path(tempfile.mkdtemp(
@@ -123,7 +125,7 @@ class Staging:
                               target.given.parent) from None
         self.path = self.directory / target.path.name   # what the writer creates
 
-    def commit(self):
+    def commit(self) -> None:
         """
         Move the written output to its name, replacing an earlier output.
 
@@ -132,7 +134,7 @@ class Staging:
         directory first, so a crash never leaves the name without an output.
         """
         target = self.target
-        replaced = None
+        replaced: Optional[pathlib.Path] = None
         try:
             if os.path.lexists(target.path):
                 why = _why_not_ours(target.kind, target.path) if target.replaces \
@@ -155,27 +157,28 @@ class Staging:
             raise
         self.discard()
 
-    def discard(self):
+    def discard(self) -> None:
         """Remove the staging directory and all it holds."""
         shutil.rmtree(self.directory, ignore_errors=True)
 
-    def __enter__(self):
+    def __enter__(self) -> pathlib.Path:
         return self.path
 
-    def __exit__(self, kind, exc, traceback):
+    def __exit__(self, kind: Optional[type[BaseException]], exc: Optional[BaseException],
+                 traceback: Optional[TracebackType]) -> Literal[False]:
         if kind is None:
             self.commit()
             return False
         self.discard()
-        if issubclass(kind, OSError):
+        if isinstance(exc, OSError):
             raise OutputError(f'cannot write the {self.target.kind.name}: {exc.strerror}',
                               self.target.given) from None
         return False
 
 
-def starting_with(name, *heads: bytes) -> OutputKind:
+def starting_with(name: str, *heads: bytes) -> OutputKind:
     """Return the kind of an output file that begins with one of ``heads`` (or is empty)."""
-    def not_ours(path):
+    def not_ours(path: pathlib.Path) -> Optional[str]:
         if not stat.S_ISREG(os.lstat(path).st_mode):
             return 'not a regular file'
         with open(path, 'rb') as io:
@@ -186,7 +189,8 @@ def starting_with(name, *heads: bytes) -> OutputKind:
     return OutputKind(name, not_ours)
 
 
-def write_file(path, data, kind: OutputKind, overwrite: bool, inputs: Iterable = ()):
+def write_file(path: StrPath, data: Union[str, bytes], kind: OutputKind, overwrite: bool,
+               inputs: Iterable[StrPath] = ()) -> None:
     """Write ``data`` (str or bytes) to ``path`` whole or not at all, by the rule."""
     binary = isinstance(data, bytes)
     target = plan_output(path, inputs, kind, overwrite)

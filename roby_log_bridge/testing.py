@@ -47,7 +47,7 @@ def plain(msg):
 class Subscriptions:
     """Subscribes to contract topics and records (topic, plain msg, receive time)."""
 
-    def __init__(self, name, topics=None, prefix=None, extra=()):
+    def __init__(self, name, topics=None, prefix=None, extra=()) -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -72,14 +72,14 @@ class Subscriptions:
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
-    def _subscribe(self, cls, topic, qos):
-        def callback(msg, topic=topic):
+    def _subscribe(self, cls, topic, qos) -> None:
+        def callback(msg, topic=topic) -> None:
             with self._arrived:
                 self.received.append((topic, plain(msg), time.monotonic()))
                 self._arrived.notify_all()
         self.node.create_subscription(cls, topic, callback, qos)
 
-    def _spin(self):
+    def _spin(self) -> None:
         while not self._stop:
             self.executor.spin_once(timeout_sec=0.05)
 
@@ -120,7 +120,7 @@ class Subscriptions:
             return all(self.node.count_publishers(t.name) >= 1 for t in self.contract)
         return bool(self.wait_until(matched, timeout))
 
-    def close(self):
+    def close(self) -> None:
         """Stop spinning and destroy the node."""
         self._stop = True
         self._thread.join(timeout=5)
@@ -136,7 +136,7 @@ def _statuses(msgs):
 class RobyRig:
     """A bridge process and subscriptions to its topics."""
 
-    def __init__(self, source, mode='tail', prefix='/roby', options=(), name=None):
+    def __init__(self, source, mode='tail', prefix='/roby', options=(), name=None) -> None:
         self.source = str(source)
         self.mode = mode
         self.prefix = prefix.rstrip('/')
@@ -177,7 +177,7 @@ class RobyRig:
         self._output.seek(0)
         return self._output.read()
 
-    def stop(self):
+    def stop(self) -> None:
         """Stop the bridge (SIGINT, as a user would) and the subscriptions."""
         if self.process is not None and self.process.poll() is None:
             self.process.send_signal(2)
@@ -197,7 +197,7 @@ class RobyRig:
     def __enter__(self):
         return self.start()
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc) -> None:
         self.stop()
 
     def events(self):

@@ -7,12 +7,12 @@ import subprocess
 
 import pytest
 
-from conftest import DATA, ORACLE, SCENARIOS
+from conftest import corpus_log, DATA, ORACLE, OTHER_SCENARIOS, SCENARIOS
 from memtools import growth_over_rounds
 from roby_log_bridge.droby import REGISTRY
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.mapping import encoding, Mapper
-from roby_log_bridge.mapping.encoding import json_encoder, python_json, python_json_in
+from roby_log_bridge.mapping.encoding import JsonEncoder, python_json, python_json_in
 from roby_log_bridge.ruby_marshal import make_loads
 from roby_log_bridge.ruby_marshal.types import DistinctKey, HashWithDefault, Symbol
 from test_marshal_oracle import chunks
@@ -21,21 +21,26 @@ from test_marshal_oracle import chunks
 @pytest.fixture(scope='module')
 def encoders():
     assert encoding.AVAILABLE, 'the _cjson extension was not built'
-    return json_encoder()
+    return JsonEncoder()
 
 
 @pytest.fixture(scope='module')
 def encode(encoders):
-    return encoders[0]
+    return encoders.encode
 
 
-@pytest.mark.parametrize('name', SCENARIOS)
-def test_every_message_of_the_corpus(encoders, name):
-    """Arguments of every message, raw and with references resolved through the plan."""
-    encode, encode_in = encoders
+@pytest.mark.parametrize('name', SCENARIOS + OTHER_SCENARIOS)
+def test_every_message_of_the_corpus(name):
+    """
+    Arguments of every message, raw and with references resolved through the plan.
+
+    The compiled encoder gives them all: not one goes to the Python walk.
+    """
+    encoders = JsonEncoder()
+    encode, encode_in = encoders.encode, encoders.encode_in
     mapper = Mapper()
     count = 0
-    for cycle in LogReader(DATA / name / f'{name}.log').cycles():
+    for cycle in LogReader(corpus_log(name)).cycles():
         for msg in cycle.messages:
             for hook in (None, mapper.resolver._hook):
                 assert encode(msg.args, hook) == python_json(msg.args, hook)
@@ -44,7 +49,9 @@ def test_every_message_of_the_corpus(encoders, name):
             assert encode_in(head, 'args', msg.args, mapper.resolver._hook) \
                 == python_json_in(head, 'args', msg.args, mapper.resolver._hook)
         mapper.map_cycle(cycle)
-    assert count > 100
+    assert count > 20
+    assert encoders.fallbacks == 0, f'{encoders.fallbacks} values refused by _cjson'
+    assert mapper.resolver.encoder.fallbacks == 0
 
 
 def test_every_type_of_the_stress_corpus(encode, ruby, tmp_path):
@@ -68,9 +75,14 @@ def test_edge_values(encode, value):
     assert encode(value) == python_json(value)
 
 
-def test_what_the_compiled_encoder_refuses_goes_to_python(encode):
+def test_what_the_compiled_encoder_refuses_goes_to_python():
+    encoders = JsonEncoder()
+    encode = encoders.encode
     lone = '\ud800 lone surrogate'
     assert encode([lone]) == python_json([lone])
+    assert encoders.fallbacks == 1
+    assert encoders.encode_in({'a': 1}, 'b', [lone]) == python_json_in({'a': 1}, 'b', [lone])
+    assert encoders.fallbacks == 2
     deep = []
     for _ in range(5000):
         deep = [deep]
@@ -107,7 +119,7 @@ def test_no_memory_is_leaked(encode):
 
 @pytest.mark.parametrize('head', [{}, {'a': 1}, {'name': Symbol('n'), 'x': [1.5, None]}])
 def test_encode_in_adds_the_key_last(encoders, head):
-    encode_in = encoders[1]
+    encode_in = encoders.encode_in
     value = [Symbol('s'), {1: 2}]
     assert encode_in(head, 'args', value) == python_json_in(head, 'args', value)
     with pytest.raises(ValueError):

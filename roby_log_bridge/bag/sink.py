@@ -47,7 +47,7 @@ class BagSink:
     """
 
     def __init__(self, path, contract, storage='mcap', compress=False, overwrite=False,
-                 inputs=()):
+                 inputs=()) -> None:
         self.target = plan_output(path, inputs, bag_output(storage), overwrite)
         self.path = self.target.given
         self.contract = contract
@@ -60,7 +60,7 @@ class BagSink:
         with self._or_abort('cannot create the bag'):
             self._open(compress)
 
-    def _open(self, compress):
+    def _open(self, compress) -> None:
         self.writer = Writer(self._staging.path, version=9,
                              storage_plugin=STORAGES[self.storage])
         if compress:
@@ -88,7 +88,7 @@ class BagSink:
             self.abort()
             raise
 
-    def write(self, messages):
+    def write(self, messages) -> None:
         """Write OutMessages, each at its log time."""
         serialize = self.builder.serialize
         write = self.writer.write
@@ -99,14 +99,14 @@ class BagSink:
                 write(connections[out.topic], out.stamp_ns, serialize(out.type, out.msg))
                 counts[out.topic] += 1
 
-    def close(self):
+    def close(self) -> None:
         """Close the bag and move it to its name (replacing an earlier bag if allowed)."""
         with self._or_abort('cannot close the bag'):
             self.writer.close()
         self.writer = None
         self._staging.commit()
 
-    def abort(self):
+    def abort(self) -> None:
         """Drop the bag being written: nothing is left behind (safe to call twice)."""
         writer, self.writer = self.writer, None
         if writer is not None:

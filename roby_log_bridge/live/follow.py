@@ -57,7 +57,7 @@ def _read_at(io, offset, size):
 class LogFollower:
     """Yields NewLog, Status and Cycle items from a growing log or log directory."""
 
-    def __init__(self, path, poll=0.05, use_inotify=True):
+    def __init__(self, path, poll=0.05, use_inotify=True) -> None:
         self.path = pathlib.Path(path)
         self.directory_mode = self.path.is_dir()
         self.poll = poll
@@ -68,7 +68,7 @@ class LogFollower:
         self._ident = None
         self._reset()
 
-    def _reset(self):
+    def _reset(self) -> None:
         self._pos = None      # where the next chunk starts; None: header not read yet
         self._index = 0
         self._seen = None     # (size, mtime) of the file when the last look finished

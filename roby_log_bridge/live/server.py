@@ -42,7 +42,7 @@ class ServerSource:
     session that delivered the log and ended without a protocol error.
     """
 
-    def __init__(self, host, port=DEFAULT_PORT, backoff=(0.2, 5.0), timeout=1.0):
+    def __init__(self, host, port=DEFAULT_PORT, backoff=(0.2, 5.0), timeout=1.0) -> None:
         self.host = host
         self.port = port
         self.backoff = backoff
@@ -52,7 +52,7 @@ class ServerSource:
         self._seen = 0
 
     @property
-    def name(self):
+    def name(self) -> str:
         """Return HOST:PORT."""
         return f'{self.host}:{self.port}'
 

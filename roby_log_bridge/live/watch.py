@@ -16,7 +16,7 @@ _MASK = _IN_MODIFY | _IN_ATTRIB | _IN_CLOSE_WRITE | _IN_MOVED_TO | _IN_CREATE | 
 class DirectoryWatch:
     """``wait(timeout)`` returns when something in the directory changed, or at timeout."""
 
-    def __init__(self, directory, use_inotify=True):
+    def __init__(self, directory, use_inotify=True) -> None:
         self.fd = None
         if use_inotify and hasattr(select, 'poll'):
             self.fd = self._inotify(os.fspath(directory))
@@ -37,11 +37,11 @@ class DirectoryWatch:
         return fd
 
     @property
-    def uses_inotify(self):
+    def uses_inotify(self) -> bool:
         """Tell whether change notification is used (else polling)."""
         return self.fd is not None
 
-    def wait(self, timeout):
+    def wait(self, timeout) -> None:
         """Block until a change (inotify) or for timeout seconds (polling)."""
         if self.fd is None:
             time.sleep(timeout)
@@ -54,7 +54,7 @@ class DirectoryWatch:
             except BlockingIOError:
                 pass
 
-    def close(self):
+    def close(self) -> None:
         """Release the inotify descriptor."""
         if self.fd is not None:
             os.close(self.fd)

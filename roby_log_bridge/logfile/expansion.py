@@ -31,7 +31,7 @@ _is_container = gc.is_tracked   # str, bytes, int, float, None: untracked leaves
 _is_class = callable
 
 
-def check_expansion(value, size, max_depth=DEFAULT_MAX_DEPTH):
+def check_expansion(value: object, size: int, max_depth: int = DEFAULT_MAX_DEPTH) -> None:
     """Raise DecodeError when value, links expanded, is too large for a chunk of size bytes."""
     limit = EXPANSION_BASE + EXPANSION_PER_BYTE * size
     level = [value]

@@ -15,21 +15,25 @@ import re
 import stat
 import struct
 from dataclasses import dataclass, field
+from typing import Any, Callable, Iterable, Optional
 
 from ..droby import REGISTRY
-from ..errors import DecodeError, IndexFileError, MessageWarning
-from ..output_path import OutputKind, plan_output
+from ..errors import DecodeError, IndexFileError, MessageWarning, StrPath
+from ..output_path import OutputKind, plan_output, Target
 from ..ruby_marshal import dumps, make_loads
 from ..ruby_marshal.types import Symbol
 from ..shapes import describe
-from .reader import is_log_time, open_regular
+from .reader import Cycle, is_log_time, LogReader, open_regular
+
+# an index entry: the cycle_end info Hash, with event_count and pos
+Entry = dict[Any, Any]
 
 _HEADER = struct.Struct('<QLL')
 _SIZE = struct.Struct('<I')
 _MARSHAL = b'\x04\x08'
 
 
-def index_path_for(log_path):
+def index_path_for(log_path: StrPath) -> str:
     """Roby's default index path: the log path with ``.log`` replaced by ``.idx``."""
     return re.sub(r'\.log$', '', os.fspath(log_path)) + '.idx'
 
@@ -41,19 +45,19 @@ class LogIndex:
     file_size: int
     mtime_sec: int
     mtime_nsec: int
-    entries: list = field(default_factory=list)
+    entries: list[Entry] = field(default_factory=list)
 
-    def valid_for(self, log_path):
+    def valid_for(self, log_path: StrPath) -> bool:
         """Whether the log file still has the size and mtime recorded here."""
         st = os.stat(log_path)
         return (st.st_size == self.file_size
                 and st.st_mtime_ns == self.mtime_sec * 1_000_000_000 + self.mtime_nsec)
 
-    def positions(self):
+    def positions(self) -> list[int]:
         """File position of every cycle."""
         return [entry[Symbol('pos')] for entry in self.entries]
 
-    def cycle_at_time(self, time):
+    def cycle_at_time(self, time: float) -> int:
         """
         Return the number of the first cycle starting at or after ``time`` (float s).
 
@@ -64,7 +68,7 @@ class LogIndex:
         return next((i for i, start in enumerate(starts) if start >= time), len(self.entries))
 
 
-def read_index(path):
+def read_index(path: StrPath) -> LogIndex:
     """Read an index file; raise IndexFileError naming the offset when malformed."""
     path = os.fspath(path)
     try:
@@ -96,7 +100,7 @@ def read_index(path):
     return index
 
 
-def index_entry(cycle, warn=None):
+def index_entry(cycle: Cycle, warn: Optional[Callable[[str], None]] = None) -> Entry:
     """
     Return the index entry of a decoded cycle, as Roby's Index.process_one_cycle.
 
@@ -129,12 +133,13 @@ def index_entry(cycle, warn=None):
     return entry
 
 
-def _report(warn, problem):
+def _report(warn: Optional[Callable[[str], None]], problem: str) -> None:
     if warn is not None:
         warn(problem)
 
 
-def build_index(reader, on_warning=None):
+def build_index(reader: LogReader,
+                on_warning: Optional[Callable[[MessageWarning], None]] = None) -> LogIndex:
     """
     Index every complete cycle of an open LogReader (file size and mtime now).
 
@@ -144,7 +149,7 @@ def build_index(reader, on_warning=None):
     index = LogIndex(st.st_size, st.st_mtime_ns // 1_000_000_000,
                      st.st_mtime_ns % 1_000_000_000)
     for cycle in reader.cycles():
-        def warn(problem, cycle=cycle):
+        def warn(problem: str, cycle: Cycle = cycle) -> None:
             if on_warning is not None:
                 last = cycle.messages[-1]
                 on_warning(MessageWarning(f'{problem} while serving {last.name}',
@@ -154,7 +159,7 @@ def build_index(reader, on_warning=None):
     return index
 
 
-def not_an_index(path):
+def not_an_index(path: StrPath) -> Optional[str]:
     """Return None when ``path`` is an index file (safe to rebuild), else why it is not."""
     if not stat.S_ISREG(os.lstat(path).st_mode):
         return 'not a regular file'
@@ -170,7 +175,7 @@ def not_an_index(path):
 INDEX = OutputKind('index', not_an_index)
 
 
-def plan_index_output(path, inputs=()):
+def plan_index_output(path: StrPath, inputs: Iterable[StrPath] = ()) -> Target:
     """
     Check where an index may be written (see ``output_path``); return the Target.
 
@@ -180,7 +185,7 @@ def plan_index_output(path, inputs=()):
     return plan_output(path, inputs, INDEX, overwrite=True)
 
 
-def write_index(index, path, inputs=()):
+def write_index(index: LogIndex, path: StrPath, inputs: Iterable[StrPath] = ()) -> None:
     """
     Write an index file that Roby's Index.read accepts, never half-written.
 

@@ -13,13 +13,14 @@ import os
 import stat
 import struct
 from dataclasses import dataclass
+from typing import Any, BinaryIO, Callable, Iterator, Optional
 
 from ..droby import REGISTRY
 from ..errors import (
-    ContentWarning, CorruptChunk, DecodeError, NotARobyLog, RobyLogError, TruncatedLog,
+    Location, ContentWarning, CorruptChunk, DecodeError, NotARobyLog, RobyLogError, TruncatedLog,
     UnsupportedVersion,
 )
-from ..ruby_marshal import loads, make_loads
+from ..ruby_marshal import ClassRegistry, loads, make_loads
 from ..shapes import describe
 from .expansion import check_expansion
 
@@ -32,7 +33,7 @@ _SIZE = struct.Struct('<I')
 MAX_SEC = 2**31 - 1
 
 
-def out_of_range(raw_time):
+def out_of_range(raw_time: tuple[int, int]) -> str:
     """Say what the time rule did with a log time out of range."""
     shown = ', '.join(str(n) if abs(n) < 10**20 else f'a {n.bit_length()}-bit Integer'
                       for n in raw_time)
@@ -40,7 +41,7 @@ def out_of_range(raw_time):
             '0 <= usec < 1000000): stamped with the time before it')
 
 
-def is_log_time(value):
+def is_log_time(value: object) -> bool:
     """Whether value is a ``[sec, usec]`` Array of a log time in range (cycle_end's start)."""
     return type(value) is list and len(value) == 2 and type(value[0]) is int \
         and type(value[1]) is int and 0 <= value[0] <= MAX_SEC and 0 <= value[1] < 1_000_000
@@ -59,16 +60,16 @@ class Message:
     name: str
     sec: int
     usec: int
-    args: list
-    raw_time: tuple = None
+    args: list[Any]
+    raw_time: Optional[tuple[int, int]] = None
 
     @property
-    def time(self):
+    def time(self) -> float:
         """Log time in float seconds."""
         return self.sec + self.usec / 1e6
 
     @property
-    def stamp_ns(self):
+    def stamp_ns(self) -> int:
         """Log time in integer nanoseconds."""
         return self.sec * 1_000_000_000 + self.usec * 1000
 
@@ -80,10 +81,11 @@ class Cycle:
     index: int
     pos: int
     size: int
-    messages: list
+    messages: list[Message]
 
 
-def open_regular(path, what='log', error=RobyLogError):
+def open_regular(path: str, what: str = 'log',
+                 error: type[RobyLogError] = RobyLogError) -> BinaryIO:
     """
     Open a regular file for reading, refusing anything else at once.
 
@@ -108,14 +110,14 @@ def open_regular(path, what='log', error=RobyLogError):
         raise
 
 
-def _file_type(mode):
+def _file_type(mode: int) -> str:
     kinds = ((stat.S_ISDIR, 'a directory'), (stat.S_ISFIFO, 'a FIFO'),
              (stat.S_ISSOCK, 'a socket'), (stat.S_ISCHR, 'a character device'),
              (stat.S_ISBLK, 'a block device'))
     return next((name for test, name in kinds if test(mode)), 'not a file')
 
 
-def cycle_decoder(registry=REGISTRY):
+def cycle_decoder(registry: ClassRegistry = REGISTRY) -> Callable[[bytes], list[Message]]:
     """
     Return ``decode(payload)``: one cycle chunk into its list of Messages.
 
@@ -125,7 +127,7 @@ def cycle_decoder(registry=REGISTRY):
     loads_chunk = make_loads(registry)
     last = [0, 0]
 
-    def decode(payload):
+    def decode(payload: bytes) -> list[Message]:
         value = loads_chunk(payload)
         if b'@' in payload:   # no '@' byte, no object link: nothing to expand
             check_expansion(value, len(payload))
@@ -133,7 +135,7 @@ def cycle_decoder(registry=REGISTRY):
     return decode
 
 
-def messages_of(value, last=None):
+def messages_of(value: object, last: Optional[list[int]] = None) -> list[Message]:
     """
     Check a decoded cycle chunk and return its list of Messages.
 
@@ -143,7 +145,7 @@ def messages_of(value, last=None):
         raise DecodeError('chunk is not a flat array of name, sec, usec, args')
     if last is None:
         last = [0, 0]
-    messages = []
+    messages: list[Message] = []
     add = messages.append
     for name, sec, usec, args in zip(value[::4], value[1::4], value[2::4], value[3::4]):
         if not isinstance(name, str) or type(sec) is not int \
@@ -167,32 +169,36 @@ class LogReader:
     ContentWarnings of the header.
     """
 
-    def __init__(self, path, registry=REGISTRY, skip_corrupt=False):
+    def __init__(self, path: 'str | os.PathLike[str]', registry: ClassRegistry = REGISTRY,
+                 skip_corrupt: bool = False) -> None:
         self.path = os.fspath(path)
         self._decode = cycle_decoder(registry)
         self.skip_corrupt = skip_corrupt
-        self.errors = []
+        self.errors: list[CorruptChunk] = []
         with open_regular(self.path) as io:
             try:
                 self.version, self.options, self.data_pos = read_header(io, self.path)
             except OSError as exc:
                 raise RobyLogError(f'cannot read log: {exc.strerror}', self.path) from None
         plugins = self.options.get('plugins')
-        self.warnings = [] if plugins is None or isinstance(plugins, list) else [
-            ContentWarning(f'the header\'s plugins is {describe(plugins)}, not an Array: '
-                           'read as none', self.path, PROLOGUE_SIZE + 4)]
+        self.warnings: list[ContentWarning] = []
+        if plugins is not None and not isinstance(plugins, list):
+            self.warnings.append(ContentWarning(
+                f'the header\'s plugins is {describe(plugins)}, not an Array: read as none',
+                self.path, PROLOGUE_SIZE + 4))
 
     @property
-    def plugins(self):
+    def plugins(self) -> list[Any]:
         """Return the Roby plugins the log was written with."""
         plugins = self.options.get('plugins')
         return list(plugins) if isinstance(plugins, list) else []
 
-    def file_size(self):
+    def file_size(self) -> int:
         """Return the current size of the log file."""
         return os.stat(self.path).st_size
 
-    def chunks(self, start_pos=None, start_index=0):
+    def chunks(self, start_pos: Optional[int] = None,
+               start_index: int = 0) -> Iterator[tuple[int, int, bytes]]:
         """
         Yield ``(index, pos, payload)`` for every complete chunk.
 
@@ -221,7 +227,8 @@ class LogReader:
                 index += 1
                 pos += 4 + size
 
-    def cycles(self, start_pos=None, start_index=0):
+    def cycles(self, start_pos: Optional[int] = None,
+               start_index: int = 0) -> Iterator[Cycle]:
         """Yield every complete cycle, decoded, in file order."""
         for index, pos, payload in self.chunks(start_pos, start_index):
             try:
@@ -235,7 +242,7 @@ class LogReader:
             yield Cycle(index, pos, len(payload), messages)
 
 
-def read_header(io, path):
+def read_header(io: BinaryIO, path: Location) -> tuple[int, dict[Any, Any], int]:
     """
     Read and check the prologue and options chunk of an open log file.
 

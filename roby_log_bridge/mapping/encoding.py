@@ -9,6 +9,7 @@ it was built (one pass, no intermediate dicts), else that Python expression.
 """
 
 import json
+from typing import Any, Callable, cast, Optional
 
 from ..canonical import to_canonical
 from ..droby.v5 import OBJECT_CLASSES
@@ -20,45 +21,56 @@ except ImportError:  # not built: no compiler when the package was installed
     _CEncoder = None
 
 AVAILABLE = _CEncoder is not None
+# what to_canonical calls on an object it has no form for: its replacement, or NotImplemented
+Hook = Callable[[Any], Any]
 
 # Payloads are compact JSON (NaN-free: canonical JSON has no NaN); one encoder serves all.
 dumps = json.JSONEncoder(ensure_ascii=False, separators=(',', ':')).encode
 
 
-def python_json(value, hook=None):
+def python_json(value: object, hook: Optional[Hook] = None) -> str:
     """Return ``dumps(to_canonical(value, hook))``: the canonical form as compact JSON."""
     return dumps(to_canonical(value, hook))
 
 
-def python_json_in(head, key, value, hook=None):
+def python_json_in(head: dict[str, Any], key: str, value: object,
+                   hook: Optional[Hook] = None) -> str:
     """Return the JSON of ``head`` (plain data) with ``key``: the canonical form of value."""
     if key in head:
         raise ValueError('key already in head')
     return dumps(dict(head, **{key: to_canonical(value, hook)}))
 
 
-def json_encoder():
+class JsonEncoder:
     """
-    Return ``(encode, encode_in)``, equal to ``python_json`` and ``python_json_in``.
+    ``encode`` and ``encode_in``, equal to ``python_json`` and ``python_json_in``.
 
     They are compiled when built. A value the compiled encoder refuses (a
     string with a lone surrogate, say) is left to the Python walk, whose
-    result or error is then the answer.
+    result or error is then the answer; ``fallbacks`` counts those values,
+    so a test can tell that real data never takes the slow path.
     """
-    if not AVAILABLE:
-        return python_json, python_json_in
-    encoder = _CEncoder(Symbol, DistinctKey, HashWithDefault, frozenset(OBJECT_CLASSES),
-                        to_canonical)
 
-    def encode(value, hook=None):
-        try:
-            return encoder.encode(value, hook)
-        except (TypeError, ValueError, RecursionError):
-            return python_json(value, hook)
+    def __init__(self) -> None:
+        self.fallbacks = 0
+        self._compiled = None if _CEncoder is None else _CEncoder(
+            Symbol, DistinctKey, HashWithDefault, frozenset(OBJECT_CLASSES), to_canonical)
 
-    def encode_in(head, key, value, hook=None):
-        try:
-            return encoder.encode_in(head, key, value, hook)
-        except (TypeError, ValueError, RecursionError):
-            return python_json_in(head, key, value, hook)
-    return encode, encode_in
+    def encode(self, value: object, hook: Optional[Hook] = None) -> str:
+        """Return ``python_json(value, hook)``."""
+        if self._compiled is not None:
+            try:
+                return cast(str, self._compiled.encode(value, hook))
+            except (TypeError, ValueError, RecursionError):
+                self.fallbacks += 1
+        return python_json(value, hook)
+
+    def encode_in(self, head: dict[str, Any], key: str, value: object,
+                  hook: Optional[Hook] = None) -> str:
+        """Return ``python_json_in(head, key, value, hook)``."""
+        if self._compiled is not None:
+            try:
+                return cast(str, self._compiled.encode_in(head, key, value, hook))
+            except (TypeError, ValueError, RecursionError):
+                self.fallbacks += 1
+        return python_json_in(head, key, value, hook)

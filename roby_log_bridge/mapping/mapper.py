@@ -68,7 +68,7 @@ def text(value):
 class Mapper:
     """Maps the cycles of one log, in order, through one plan model."""
 
-    def __init__(self, contract=None, plan=None, source=None):
+    def __init__(self, contract=None, plan=None, source=None) -> None:
         self.contract = contract or Contract()
         self.plan = plan or PlanModel()
         self.resolver = Resolver(self.plan)
@@ -80,7 +80,7 @@ class Mapper:
         warnings, self.warnings = self.warnings, []
         return warnings
 
-    def _warn(self, cycle, index, problem):
+    def _warn(self, cycle, index, problem) -> None:
         msg = cycle.messages[index]
         self.warnings.append(MessageWarning(problem, self.source, cycle.pos, cycle.index,
                                             index, str(msg.name)))
@@ -144,7 +144,7 @@ class Mapper:
         return OutMessage(topic.name, topic.type, msg.stamp_ns,
                           {'data': python_json_in(head, 'args', msg.args)})
 
-    def _flush_tasks(self, out, sec, usec, cycle, index):
+    def _flush_tasks(self, out, sec, usec, cycle, index) -> None:
         changed = self.plan.end_cycle()
         if changed and 'tasks' in self.contract.topics:
             topic = self.contract['tasks']
@@ -274,7 +274,7 @@ def _cycle_info(messages):
     return {}
 
 
-def _flatten(values, prefix, value, json_text):
+def _flatten(values, prefix, value, json_text) -> None:
     """Append the KeyValues of a cycle_end info tree, keys joined with '.'."""
     if isinstance(value, StateSpace):
         value = value.fields

@@ -7,7 +7,7 @@ from ..droby import v5
 from ..plan import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
 from ..plan.text import ruby_text
 from ..ruby_marshal.types import RubyTime
-from .encoding import json_encoder
+from .encoding import JsonEncoder
 
 
 def ref(obj):
@@ -54,9 +54,9 @@ def _reported(reason):
 class Resolver:
     """Turns decoded values into JSON, resolving droby references in a plan."""
 
-    def __init__(self, plan):
+    def __init__(self, plan) -> None:
         self.plan = plan
-        self._encode, self._encode_in = json_encoder()
+        self.encoder = JsonEncoder()
 
     def json(self, value):
         """Return the JSON form of value (canonical, references resolved)."""
@@ -64,11 +64,11 @@ class Resolver:
 
     def json_text(self, value):
         """Return ``dumps(self.json(value))``, the compact JSON text, in one pass."""
-        return self._encode(value, self._hook)
+        return self.encoder.encode(value, self._hook)
 
     def json_text_in(self, head, key, value):
         """Return ``dumps(dict(head, key=self.json(value)))``, in one pass."""
-        return self._encode_in(head, key, value, self._hook)
+        return self.encoder.encode_in(head, key, value, self._hook)
 
     def exception_class(self, dump):
         """

@@ -11,9 +11,10 @@ meant; the mapping turns records into ROS messages.
 """
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable, Optional, Union
 
 from ..droby import v5
+from ..logfile.reader import Message
 from ..shapes import describe, expect, UnexpectedShape
 from .objects import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
 from .text import ruby_text
@@ -49,8 +50,8 @@ class ErrorReport:
     mode: str
     exception: Any
     failure_point: Any = None
-    involved: list = field(default_factory=list)
-    trace: list = field(default_factory=list)
+    involved: list[Any] = field(default_factory=list)
+    trace: list[Any] = field(default_factory=list)
     handled: Any = None
     task: Any = None
 
@@ -72,11 +73,19 @@ class Record:
     """
 
     name: str
-    what: Any
-    problem: str = None
+    what: Optional['Meaning']
+    problem: Optional[str] = None
 
 
-def _constant_name(name):
+# what a message meant, on its topic
+Meaning = Union[Fired, ErrorReport, TaskUpdate]
+# the arguments of a logged message, as decoded
+Args = list[Any]
+# a task's state change: (state before, state after, the event that made it or None)
+Transition = tuple[str, str, Optional[str]]
+
+
+def _constant_name(name: object) -> Optional[str]:
     """
     Return the text of a dumped model name (a String, or a Class by name), or None.
 
@@ -86,7 +95,7 @@ def _constant_name(name):
     return text.lstrip(':') if text is not None and text.startswith('::') else text
 
 
-def droby_id(obj):
+def droby_id(obj: Any) -> Any:
     """Return the droby id an object denotes, or None."""
     t = type(obj)
     if t is v5.DRobyID:
@@ -97,7 +106,7 @@ def droby_id(obj):
     return None
 
 
-def sibling_id(dump):
+def sibling_id(dump: object) -> Any:
     """Return the droby id of a dump from its ``remote_siblings`` ({nil => id})."""
     siblings = getattr(dump, 'remote_siblings', None)
     if isinstance(siblings, dict):
@@ -110,28 +119,26 @@ def sibling_id(dump):
 class PlanModel:
     """The plan of one log, rebuilt message by message."""
 
-    def __init__(self):
-        self.objects = {}
-        self.models = {}
+    def __init__(self) -> None:
+        self.objects: dict[Any, Union[Task, TaskEvent, FreeEvent]] = {}
+        self.models: dict[Any, Union[Model, Plan]] = {}
         self.unknown_refs = 0
         self.tasks_seen = 0
         self.cycle = 0
-        self._changed = {}
-        self._finalized = []
+        self._changed: dict[Any, Task] = {}
+        self._finalized: list[Any] = []
         # message name -> its handler, the methods _on_<name>
-        self._handlers = {attr[4:]: getattr(self, attr) for attr in dir(self)
-                          if attr.startswith('_on_')}
+        self._handlers: dict[str, Callable[[Args], Optional[Meaning]]] = {
+            attr[4:]: getattr(self, attr) for attr in dir(self) if attr.startswith('_on_')}
 
     # -- resolution ---------------------------------------------------------
 
-    def resolve(self, obj):
+    def resolve(self, obj: Any) -> Any:
         """Return the plan object, model or value a dumped reference denotes."""
         t = type(obj)
         if t is v5.DRobyID or t is v5.RemoteDRobyID:
             ident = obj.id if t is v5.DRobyID else droby_id(obj)
-            found = self.objects.get(ident)
-            if found is None:
-                found = self.models.get(ident)
+            found = self.objects.get(ident) or self.models.get(ident)
             if found is None:
                 self.unknown_refs += 1
                 return Unknown(ident)
@@ -145,7 +152,7 @@ class PlanModel:
             return found if found is not None else Unknown(ident)
         return obj
 
-    def model(self, dump):
+    def model(self, dump: Any) -> Any:
         """Register (once) and return the Model of a model or class dump."""
         if type(dump) not in _MODEL_DUMPS:
             return self.resolve(dump) if droby_id(dump) is not None else dump
@@ -174,11 +181,11 @@ class PlanModel:
 
     # -- messages -----------------------------------------------------------
 
-    def begin_cycle(self, index):
+    def begin_cycle(self, index: int) -> None:
         """Start a cycle (its chunk number)."""
         self.cycle = index
 
-    def end_cycle(self):
+    def end_cycle(self) -> list[tuple[Task, list[Transition]]]:
         """
         Return (task, its transitions) for each task changed in this cycle.
 
@@ -193,7 +200,7 @@ class PlanModel:
         self._finalized = []
         return changed
 
-    def apply(self, msg):
+    def apply(self, msg: Message) -> Record:
         """
         Update the plan with one Message; return its Record.
 
@@ -212,21 +219,21 @@ class PlanModel:
             return Record(name, None, serving(exc, name, args))
         return Record(name, what)
 
-    def _arg_object(self, args, i):
+    def _arg_object(self, args: Args, i: int) -> Any:
         return self.resolve(args[i]) if len(args) > i else None
 
-    def _touch(self, task):
+    def _touch(self, task: object) -> None:
         if isinstance(task, Task):
             task.last_cycle = self.cycle
             self._changed[task.id] = task
 
-    def _on_register_executable_plan(self, args):
+    def _on_register_executable_plan(self, args: Args) -> Optional[Meaning]:
         ident = _ident(args[0], 'the plan id')
         if ident is not None:
             self.models[ident] = Plan(ident)
         return None
 
-    def _on_merged_plan(self, args):
+    def _on_merged_plan(self, args: Args) -> Optional[Meaning]:
         dump = args[1]
         if not isinstance(dump, v5.PlanDump):
             return None
@@ -264,7 +271,7 @@ class PlanModel:
                 event.permanent = True
         return None
 
-    def _add_task(self, ident, tdump):
+    def _add_task(self, ident: Any, tdump: v5.TaskDump) -> None:
         args = tdump.arguments if isinstance(tdump.arguments, dict) else {}
         task = Task(ident, self.model(tdump.model), dict(args), self.cycle)
         flags = tdump.flags if isinstance(tdump.flags, dict) else {}
@@ -281,7 +288,7 @@ class PlanModel:
         self.objects[ident] = task
         self._touch(task)
 
-    def _set_status(self, task, status):
+    def _set_status(self, task: object, status: str) -> None:
         if not isinstance(task, Task):
             return
         task.mission = status == 'mission'
@@ -290,7 +297,7 @@ class PlanModel:
         task.permanent_ever |= task.permanent
         self._touch(task)
 
-    def _on_task_status_change(self, args):
+    def _on_task_status_change(self, args: Args) -> Optional[Meaning]:
         target = self.resolve(args[0])
         status = str(args[1])
         if isinstance(target, FreeEvent):
@@ -299,13 +306,13 @@ class PlanModel:
         self._set_status(target, status)
         return TaskUpdate(target) if isinstance(target, Task) else None
 
-    def _on_event_status_change(self, args):
+    def _on_event_status_change(self, args: Args) -> Optional[Meaning]:
         event = self.resolve(args[0])
         if isinstance(event, FreeEvent):
             event.permanent = str(args[1]) == 'permanent'
         return None
 
-    def _on_task_arguments_updated(self, args):
+    def _on_task_arguments_updated(self, args: Args) -> Optional[Meaning]:
         task = self.resolve(args[0])
         if isinstance(task, Task):
             task.arguments[args[1]] = args[2]
@@ -313,7 +320,7 @@ class PlanModel:
             return TaskUpdate(task)
         return None
 
-    def _on_generator_fired(self, args):
+    def _on_generator_fired(self, args: Args) -> Optional[Meaning]:
         event = args[0]
         if not isinstance(event, v5.EventDump):
             return None
@@ -326,7 +333,7 @@ class PlanModel:
             self._transition(generator.task, generator.symbol)
         return Fired(generator, event.propagation_id, event.time, event.context)
 
-    def _transition(self, task, symbol):
+    def _transition(self, task: Task, symbol: Optional[str]) -> None:
         task.emitted.add(symbol)
         before = task.state
         if symbol == 'start' and before == 'pending':
@@ -338,7 +345,7 @@ class PlanModel:
             self._touch(task)
             task.transitions.append((before, task.state, symbol))
 
-    def _on_task_failed_to_start(self, args):
+    def _on_task_failed_to_start(self, args: Args) -> Optional[Meaning]:
         task = self.resolve(args[0])
         if isinstance(task, Task):
             task.transitions.append((task.state, 'failed_to_start', None))
@@ -347,21 +354,21 @@ class PlanModel:
         return ErrorReport('task_failed_to_start', 'failed_to_start', args[1],
                            task=task, involved=[task])
 
-    def _on_generator_emit_failed(self, args):
+    def _on_generator_emit_failed(self, args: Args) -> Optional[Meaning]:
         generator = self.resolve(args[0])
         task = generator.task if isinstance(generator, TaskEvent) else None
         return ErrorReport('generator_emit_failed', 'emit_failed', args[1],
                            failure_point=generator, task=task,
                            involved=[task] if task is not None else [])
 
-    def _on_exception_notification(self, args):
+    def _on_exception_notification(self, args: Args) -> Optional[Meaning]:
         error = args[2]
         involved = [self.resolve(o) for o in args[3]] \
             if isinstance(args[3], list) else []
         if not isinstance(error, v5.ExecutionExceptionDump):
             return ErrorReport('exception_notification', str(args[1]), error,
                                involved=involved)
-        trace = []
+        trace: list[Any] = []
         graph = error.trace
         if isinstance(graph, v5.BidirectionalGraphDump):
             expect(graph.vertices, list, 'the trace\'s @vertices')
@@ -370,26 +377,26 @@ class PlanModel:
         return ErrorReport('exception_notification', str(args[1]), error.exception,
                            involved=involved, trace=trace, handled=error.handled)
 
-    def _on_garbage_task(self, args):
+    def _on_garbage_task(self, args: Args) -> Optional[Meaning]:
         task = self.resolve(args[1])
         if isinstance(task, Task):
             task.garbage = True
         return None
 
-    def _on_garbage_event(self, args):
+    def _on_garbage_event(self, args: Args) -> Optional[Meaning]:
         event = self.resolve(args[1])
         if isinstance(event, FreeEvent):
             event.garbage = True
         return None
 
-    def _on_quarantined_task(self, args):
+    def _on_quarantined_task(self, args: Args) -> Optional[Meaning]:
         task = self.resolve(args[1])
         if isinstance(task, Task):
             task.quarantined = True
             self._touch(task)
         return None
 
-    def _on_finalized_task(self, args):
+    def _on_finalized_task(self, args: Args) -> Optional[Meaning]:
         task = self.resolve(args[1])
         if isinstance(task, Task):
             task.finalized = True
@@ -397,7 +404,7 @@ class PlanModel:
             self._finalized.append(task.id)
         return None
 
-    def _on_finalized_event(self, args):
+    def _on_finalized_event(self, args: Args) -> Optional[Meaning]:
         ident = droby_id(args[1])
         if ident in self.objects:
             self._finalized.append(ident)
@@ -413,7 +420,7 @@ _ARITY = {
 }
 
 
-def serving(exc, name, args):
+def serving(exc: BaseException, name: str, args: Args) -> str:
     """Return ``<problem> while serving name(args)``, as Roby's PlanRebuilder says it."""
     shown = ', '.join(_display(a) for a in args)
     if len(shown) > 120:
@@ -421,7 +428,7 @@ def serving(exc, name, args):
     return f'{exc} while serving {name}({shown})'
 
 
-def _display(value):
+def _display(value: Any) -> str:
     if value is None or value is True or value is False:
         return {None: 'nil', True: 'true', False: 'false'}[value]
     t = type(value)
@@ -434,7 +441,7 @@ def _display(value):
     return f'#<{describe(value).split(" ", 1)[1]}>'
 
 
-def _int64(value, what):
+def _int64(value: object, what: str) -> Optional[int]:
     """Check an id (or nil): an Integer of 64 bits at most, as Ruby's object ids."""
     if value is not None and type(value) is not int:
         raise UnexpectedShape(f'{what} is {describe(value)}, not an Integer')
@@ -444,19 +451,19 @@ def _int64(value, what):
     return value
 
 
-def _ident(ref, what):
+def _ident(ref: object, what: str) -> Optional[int]:
     """Return the droby id of a reference; raise UnexpectedShape if it is not an Integer."""
     return _int64(droby_id(ref), what)
 
 
-def _model_ref(dumped, what, refs=True):
+def _model_ref(dumped: object, what: str, refs: bool = True) -> None:
     """Check that a dumped model is a model dump (or, if refs, a reference to one)."""
     if type(dumped) not in _MODEL_DUMPS and (not refs or type(dumped) not in _REFS) \
             and dumped is not None:
         raise UnexpectedShape(f'{what} is {describe(dumped)}, not a model')
 
 
-def _pairs(dump, ivar, dump_types, what):
+def _pairs(dump: object, ivar: str, dump_types: type, what: str) -> list[Any]:
     """Check an Array of id, dump pairs (@tasks, @task_events, @free_events); return the dumps."""
     pairs = expect(getattr(dump, ivar[1:]), list, ivar) or []
     for i, (rid, item) in enumerate(zip(pairs[::2], pairs[1::2])):
@@ -465,7 +472,7 @@ def _pairs(dump, ivar, dump_types, what):
     return pairs[1::2]
 
 
-def _check_plan_dump(dump):
+def _check_plan_dump(dump: v5.PlanDump) -> None:
     """Check the shape of a PlanDump before merging it."""
     _ident(dump.droby_id, '@droby_id')
     for tdump in _pairs(dump, '@tasks', v5.TaskDump, 'a task'):
@@ -478,11 +485,11 @@ def _check_plan_dump(dump):
         expect(getattr(dump, ivar[1:]), list, ivar)
 
 
-def _check_model_dump(dump):
+def _check_model_dump(dump: object) -> None:
     for ivar in ('@provided_models', '@arguments', '@events'):
         expect(getattr(dump, ivar[1:], None), list, ivar)
 
 
-def _valid(name, args):
+def _valid(name: str, args: Args) -> bool:
     """Check a message has the arguments its handler reads (else: logged raw)."""
     return len(args) >= _ARITY.get(name, 0)

@@ -3,7 +3,7 @@
 """The rebuilt plan objects, identified by their droby id."""
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Optional
 
 
 @dataclass(eq=False, slots=True)
@@ -11,11 +11,11 @@ class Model:
     """A task model, event model or exception class, by name (None: an anonymous class)."""
 
     id: Any
-    name: Any
+    name: Optional[str]
     supermodel: Any = None
-    provided: list = field(default_factory=list)
-    arguments: list = field(default_factory=list)
-    events: list = field(default_factory=list)
+    provided: list[Any] = field(default_factory=list)
+    arguments: list[Any] = field(default_factory=list)
+    events: list[Any] = field(default_factory=list)
 
 
 @dataclass(eq=False, slots=True)
@@ -23,23 +23,23 @@ class Task:
     """A task: model, arguments, flags and the state derived from its events."""
 
     id: int
-    model: Any
-    arguments: dict
+    model: Model
+    arguments: dict[Any, Any]
     first_cycle: int
     state: str = 'pending'
     mission: bool = False
     permanent: bool = False
     mission_ever: bool = False
     permanent_ever: bool = False
-    emitted: set = field(default_factory=set)
+    emitted: set[Optional[str]] = field(default_factory=set)
     garbage: bool = False
     quarantined: bool = False
     finalized: bool = False
     last_cycle: int = 0
-    transitions: list = field(default_factory=list)
+    transitions: list[Any] = field(default_factory=list)
 
     @property
-    def model_name(self):
+    def model_name(self) -> Optional[str]:
         """Return the name of the task's model."""
         return self.model.name
 
@@ -50,7 +50,7 @@ class TaskEvent:
 
     id: int
     task: Task
-    symbol: str
+    symbol: Optional[str]   # None: a dumped symbol that is no Ruby String or Symbol
     controllable: Any = None
 
 
@@ -59,13 +59,13 @@ class FreeEvent:
     """An event generator that belongs to no task."""
 
     id: int
-    model: Any
+    model: Model
     controllable: Any = None
     permanent: bool = False
     garbage: bool = False
 
     @property
-    def model_name(self):
+    def model_name(self) -> Optional[str]:
         """Return the name of the generator's model."""
         return self.model.name
 

@@ -14,11 +14,12 @@ b.bytes.map { |c| format('\x%02X', c) }.join }.encode('UTF-8')``.
 """
 
 import codecs
+from typing import Optional
 
 from ..ruby_marshal.types import EncodedBytes
 
 
-def ruby_text(value):
+def ruby_text(value: object) -> Optional[str]:
     """Return the text of a Ruby String or Symbol (the rule above), None for anything else."""
     if isinstance(value, str):          # UTF-8 String, Symbol, or text in its encoding
         return str(value)
@@ -33,7 +34,7 @@ def ruby_text(value):
     return None
 
 
-def _scrubbed(raw, codec):
+def _scrubbed(raw: bytes, codec: str) -> str:
     r"""Decode raw bytes, writing every byte of an invalid sequence as ``\xNN`` (hex)."""
     parts = []
     while raw:

@@ -9,6 +9,7 @@ when it was built, and the pure-Python one (``decoder.py``), the fallback.
 """
 
 import os
+from typing import Any, Callable, Optional
 
 from . import compiled, decoder
 from .decoder import ClassRegistry, DEFAULT_MAX_DEPTH, EMPTY_REGISTRY
@@ -17,7 +18,7 @@ from .encoder import dumps
 IMPLEMENTATIONS = ('c', 'python')
 
 
-def default_implementation():
+def default_implementation() -> str:
     """Return the decoder to use: the environment's choice, else the fastest built."""
     chosen = os.environ.get('ROBY_LOG_BRIDGE_DECODER')
     if chosen:
@@ -27,16 +28,18 @@ def default_implementation():
     return 'c' if compiled.AVAILABLE else 'python'
 
 
-def make_loads(registry=None, max_depth=DEFAULT_MAX_DEPTH, implementation=None):
+def make_loads(registry: Optional[ClassRegistry] = None, max_depth: int = DEFAULT_MAX_DEPTH,
+               implementation: Optional[str] = None) -> Callable[[bytes], Any]:
     """Return ``loads(data)`` for many dumps decoded with one registry."""
     registry = registry or EMPTY_REGISTRY
     if (implementation or default_implementation()) == 'c':
         return compiled.make_loads(registry, max_depth)
-    symbol_cache = {}
+    symbol_cache: dict[bytes, Any] = {}
     return lambda data: decoder.loads(data, registry, max_depth, symbol_cache)
 
 
-def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH):
+def loads(data: bytes, registry: Optional[ClassRegistry] = None,
+          max_depth: int = DEFAULT_MAX_DEPTH) -> Any:
     """Decode one Marshal dump (bytes) and return its value."""
     return make_loads(registry, max_depth)(data)
 

@@ -16,7 +16,7 @@ _FIXNUM_MAX = (1 << 30) - 1
 _FIXNUM_MIN = -(1 << 30)
 
 
-def dumps(value):
+def dumps(value: object) -> bytes:
     """Return the Marshal dump (bytes) of value."""
     out = bytearray(b'\x04\x08')
     _Encoder(out).write(value)

@@ -28,8 +28,9 @@ class EncodedStr(str):
     """A Ruby String in a text encoding other than UTF-8 (e.g. US-ASCII)."""
 
     __slots__ = ('encoding',)
+    encoding: str
 
-    def __new__(cls, text, encoding):
+    def __new__(cls, text: str, encoding: str) -> 'EncodedStr':
         obj = super().__new__(cls, text)
         obj.encoding = encoding
         return obj
@@ -41,7 +42,9 @@ class EncodedStr(str):
 class EncodedBytes(bytes):
     """A Ruby String whose bytes are not valid in its declared encoding."""
 
-    def __new__(cls, data, encoding):
+    encoding: str
+
+    def __new__(cls, data: bytes, encoding: str) -> 'EncodedBytes':
         obj = super().__new__(cls, data)
         obj.encoding = encoding
         return obj
