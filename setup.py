@@ -75,7 +75,8 @@ setup(
     # roby_log_bridge/msg_defs is a link to the contract, msg_defs/, so that
     # an editable install (colcon --symlink-install) finds it like a wheel does
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'msg_defs']),
-    package_data={PACKAGE: ['samples/*.log', 'samples/*.idx', 'timeline/page.*'],
+    package_data={PACKAGE: ['py.typed', 'samples/*.log', 'samples/*.idx', 'timeline/page.*',
+                            'mapping/_cjson.pyi'],
                   f'{PACKAGE}.msg_defs': ['*.json']},
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),

@@ -14,6 +14,7 @@ for the rest. ``decode`` prints it, and the Ruby oracle
 import math
 from fractions import Fraction
 from itertools import chain
+from typing import Any, Callable, Optional
 
 from .droby.v5 import ActionArgument, CompiledPredicate, StateSpace
 from .ruby_marshal.types import (
@@ -27,6 +28,10 @@ from .ruby_marshal.types import (
 # Python writes Integers of at most 4300 digits as text (the default of
 # sys.set_int_max_str_digits); a larger one is written in hex.
 _HUGE = 10 ** 4300
+# the canonical form: plain JSON data (None, bool, int, float, str, list, dict)
+Canonical = Any
+# called with a value of no known type: its canonical form, or NotImplemented
+Hook = Callable[[Any], Any]
 
 
 def _int(value):
@@ -59,7 +64,8 @@ def _ivars(pairs, hook):
     return {str(k): to_canonical(v, hook) for k, v in pairs}
 
 
-def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
+# one branch per Ruby type
+def to_canonical(value: object, hook: Optional[Hook] = None) -> Canonical:  # noqa: C901
     """
     Return the canonical JSON-ready form of a decoded value.
 

@@ -9,20 +9,20 @@ it was built (one pass, no intermediate dicts), else that Python expression.
 """
 
 import json
-from typing import Any, Callable, cast, Optional
+from typing import Any, Optional
 
-from ..canonical import to_canonical
+from ..canonical import Hook, to_canonical
 from ..droby.v5 import OBJECT_CLASSES
 from ..ruby_marshal.types import DistinctKey, HashWithDefault, Symbol
 
+_CEncoder: Optional[type['_cjson.Encoder']]
 try:
-    from ._cjson import Encoder as _CEncoder
+    from . import _cjson
+    _CEncoder = _cjson.Encoder
 except ImportError:  # not built: no compiler when the package was installed
     _CEncoder = None
 
 AVAILABLE = _CEncoder is not None
-# what to_canonical calls on an object it has no form for: its replacement, or NotImplemented
-Hook = Callable[[Any], Any]
 
 # Payloads are compact JSON (NaN-free: canonical JSON has no NaN); one encoder serves all.
 dumps = json.JSONEncoder(ensure_ascii=False, separators=(',', ':')).encode
@@ -60,7 +60,7 @@ class JsonEncoder:
         """Return ``python_json(value, hook)``."""
         if self._compiled is not None:
             try:
-                return cast(str, self._compiled.encode(value, hook))
+                return self._compiled.encode(value, hook)
             except (TypeError, ValueError, RecursionError):
                 self.fallbacks += 1
         return python_json(value, hook)
@@ -70,7 +70,7 @@ class JsonEncoder:
         """Return ``python_json_in(head, key, value, hook)``."""
         if self._compiled is not None:
             try:
-                return cast(str, self._compiled.encode_in(head, key, value, hook))
+                return self._compiled.encode_in(head, key, value, hook)
             except (TypeError, ValueError, RecursionError):
                 self.fallbacks += 1
         return python_json_in(head, key, value, hook)

@@ -12,12 +12,15 @@ model or the mapping cannot apply is published on the log topic unresolved
 """
 
 from dataclasses import dataclass
+from typing import Any, Callable, Optional, TypedDict
 
 from ..droby.v5 import EventDump, StateSpace
 from ..errors import MessageWarning
-from ..logfile.reader import is_log_time, out_of_range
+from ..logfile.reader import Cycle, is_log_time, Message, out_of_range
 from ..plan import PlanModel, Task
-from ..plan.model import CONTENT_ERRORS, droby_id, ErrorReport, Fired, serving, TaskUpdate
+from ..plan.model import (
+    CONTENT_ERRORS, droby_id, ErrorReport, Fired, Record, serving, TaskUpdate, Transition,
+)
 from ..ruby_marshal.types import Symbol
 from ..shapes import describe
 from .contract import Contract
@@ -29,6 +32,23 @@ _MODE_LEVEL = {'fatal': ERROR, 'nonfatal': WARN, 'free_event': WARN, 'handled': 
 _FAILED_STATES = ('failed', 'failed_to_start')
 
 
+class KeyValue(TypedDict):
+    """A diagnostic_msgs/KeyValue."""
+
+    key: str
+    value: str
+
+
+class Status(TypedDict):
+    """A diagnostic_msgs/DiagnosticStatus."""
+
+    level: int
+    name: str
+    message: str
+    hardware_id: str
+    values: list[KeyValue]
+
+
 @dataclass(slots=True)
 class OutMessage:
     """One message for one topic, stamped with its Roby log time."""
@@ -36,25 +56,25 @@ class OutMessage:
     topic: str
     type: str
     stamp_ns: int
-    msg: dict
+    msg: dict[str, Any]   # the message's fields, by their ROS names
 
-    def to_json(self):
+    def to_json(self) -> dict[str, Any]:
         """Return the echo form: ``{"topic", "type", "stamp_ns", "msg"}``."""
         return {'topic': self.topic, 'type': self.type, 'stamp_ns': self.stamp_ns,
                 'msg': self.msg}
 
 
-def header(sec, usec):
+def header(sec: int, usec: int) -> dict[str, Any]:
     """Return a std_msgs/Header at a log time."""
     return {'stamp': {'sec': sec, 'nanosec': usec * 1000}, 'frame_id': ''}
 
 
-def kv(key, value):
+def kv(key: str, value: Optional[str]) -> KeyValue:
     """Return a diagnostic_msgs/KeyValue; '' where there is no value (a class without a name)."""
     return {'key': key, 'value': '' if value is None else value}
 
 
-def text(value):
+def text(value: object) -> str:
     """Return the string form of a scalar for a KeyValue."""
     if value is True:
         return 'true'
@@ -68,24 +88,25 @@ def text(value):
 class Mapper:
     """Maps the cycles of one log, in order, through one plan model."""
 
-    def __init__(self, contract=None, plan=None, source=None) -> None:
+    def __init__(self, contract: Optional[Contract] = None, plan: Optional[PlanModel] = None,
+                 source: Optional[str] = None) -> None:
         self.contract = contract or Contract()
         self.plan = plan or PlanModel()
         self.resolver = Resolver(self.plan)
         self.source = source
-        self.warnings = []
+        self.warnings: list[MessageWarning] = []
 
-    def take_warnings(self):
+    def take_warnings(self) -> list[MessageWarning]:
         """Return the MessageWarnings of the cycles mapped since the last call."""
         warnings, self.warnings = self.warnings, []
         return warnings
 
-    def _warn(self, cycle, index, problem) -> None:
+    def _warn(self, cycle: Cycle, index: int, problem: str) -> None:
         msg = cycle.messages[index]
         self.warnings.append(MessageWarning(problem, self.source, cycle.pos, cycle.index,
                                             index, str(msg.name)))
 
-    def map_cycle(self, cycle):
+    def map_cycle(self, cycle: Cycle) -> list[OutMessage]:
         """Return the OutMessages of one decoded cycle, in publication order."""
         plan = self.plan
         plan.begin_cycle(cycle.index)
@@ -98,7 +119,7 @@ class Mapper:
                 f'the cycle_index is {describe(cycle_index)}, not an Integer in range: read '
                 'as nil', 'cycle_end', messages[-1].args))
             cycle_index = None
-        out = []
+        out: list[OutMessage] = []
         wants = self.contract.topics
         ended = False
         for index, msg in enumerate(messages):
@@ -136,7 +157,8 @@ class Mapper:
             self._flush_tasks(out, last.sec, last.usec, cycle, len(messages) - 1)
         return out
 
-    def _unresolved(self, msg, name, cycle, cycle_index, problem):
+    def _unresolved(self, msg: Message, name: str, cycle: int, cycle_index: Optional[int],
+                    problem: str) -> OutMessage:
         """Return the log topic message of a message that could not be applied."""
         topic = self.contract['log']
         head = {'name': name, 'time': msg.time, 'cycle': cycle, 'cycle_index': cycle_index,
@@ -144,7 +166,8 @@ class Mapper:
         return OutMessage(topic.name, topic.type, msg.stamp_ns,
                           {'data': python_json_in(head, 'args', msg.args)})
 
-    def _flush_tasks(self, out, sec, usec, cycle, index) -> None:
+    def _flush_tasks(self, out: list[OutMessage], sec: int, usec: int, cycle: Cycle,
+                     index: int) -> None:
         changed = self.plan.end_cycle()
         if changed and 'tasks' in self.contract.topics:
             topic = self.contract['tasks']
@@ -152,7 +175,8 @@ class Mapper:
                 'header': header(sec, usec),
                 'status': [self._status_of(t, tr, cycle, index) for t, tr in changed]}))
 
-    def _status_of(self, task, transitions, cycle, index):
+    def _status_of(self, task: Task, transitions: list[Transition], cycle: Cycle,
+                   index: int) -> Status:
         """Return a task's status; its arguments unresolved if they cannot be resolved."""
         try:
             return self._task_status(task, transitions)
@@ -162,7 +186,8 @@ class Mapper:
                 str(cycle.messages[index].name), cycle.messages[index].args))
             return self._task_status(task, transitions, python_json)
 
-    def _task_status(self, task, transitions, json_text=None):
+    def _task_status(self, task: Task, transitions: list[Transition],
+                     json_text: Optional[Callable[[object], str]] = None) -> Status:
         values = [kv('id', str(task.id)), kv('model', task.model_name),
                   kv('state', task.state), kv('mission', text(task.mission)),
                   kv('permanent', text(task.permanent)),
@@ -176,7 +201,8 @@ class Mapper:
                 'name': f'roby: {task.model_name} {task.id}', 'message': task.state,
                 'hardware_id': 'roby', 'values': values}
 
-    def _event(self, msg, fired, cycle, cycle_index):
+    def _event(self, msg: Message, fired: Fired, cycle: int,
+               cycle_index: Optional[int]) -> OutMessage:
         topic = self.contract['events']
         gen = fired.generator
         task = getattr(gen, 'task', None)
@@ -193,7 +219,8 @@ class Mapper:
             'cycle_index': cycle_index, 'cycle': cycle}
         return OutMessage(topic.name, topic.type, msg.stamp_ns, {'data': dumps(payload)})
 
-    def _exception(self, msg, name, report, cycle_index):
+    def _exception(self, msg: Message, name: str, report: ErrorReport,
+                   cycle_index: Optional[int]) -> OutMessage:
         topic = self.contract['exceptions']
         r = self.resolver
         dump = report.exception
@@ -225,9 +252,9 @@ class Mapper:
             'status': [{'level': level, 'name': f'roby: {cls or name}', 'message': exc['message'],
                         'hardware_id': 'roby', 'values': values}]})
 
-    def _cycle(self, msg, info):
+    def _cycle(self, msg: Message, info: dict[Any, Any]) -> OutMessage:
         topic = self.contract['cycle']
-        values = []
+        values: list[KeyValue] = []
         _flatten(values, '', info, self.resolver.json_text)
         return OutMessage(topic.name, topic.type, msg.stamp_ns, {
             'header': header(msg.sec, msg.usec),
@@ -235,7 +262,8 @@ class Mapper:
                         'message': f"cycle {info.get('cycle_index')}",
                         'hardware_id': 'roby', 'values': values}]})
 
-    def _log(self, msg, rec, cycle, cycle_index):
+    def _log(self, msg: Message, rec: Record, cycle: int,
+             cycle_index: Optional[int]) -> OutMessage:
         topic = self.contract['log']
         head = {'name': rec.name, 'time': msg.time, 'cycle': cycle, 'cycle_index': cycle_index}
         if rec.name == 'merged_plan' and len(msg.args) > 1:
@@ -250,10 +278,10 @@ class Mapper:
             data = self.resolver.json_text_in(head, 'args', msg.args)
         return OutMessage(topic.name, topic.type, msg.stamp_ns, {'data': data})
 
-    def _merged_summary(self, dump):
+    def _merged_summary(self, dump: Any) -> dict[str, Any]:
         plan = self.plan
         json_of = self.resolver.json
-        tasks = []
+        tasks: list[Any] = []
         for rid in (getattr(dump, 'tasks', None) or [])[::2]:
             task = plan.resolve(rid)
             entry = ref(task) or json_of(rid)
@@ -267,14 +295,15 @@ class Mapper:
                 'task_event_count': len(getattr(dump, 'task_events', None) or []) // 2}
 
 
-def _cycle_info(messages):
+def _cycle_info(messages: list[Message]) -> dict[Any, Any]:
     if messages and messages[-1].name == 'cycle_end' and messages[-1].args \
             and isinstance(messages[-1].args[0], dict):
         return messages[-1].args[0]
     return {}
 
 
-def _flatten(values, prefix, value, json_text) -> None:
+def _flatten(values: list[KeyValue], prefix: str, value: Any,
+             json_text: Callable[[object], str]) -> None:
     """Append the KeyValues of a cycle_end info tree, keys joined with '.'."""
     if isinstance(value, StateSpace):
         value = value.fields

@@ -2,15 +2,17 @@
 
 """JSON forms of decoded values with Roby references resolved through the plan."""
 
-from ..canonical import to_canonical
+from typing import Any, Optional
+
+from ..canonical import Canonical, to_canonical
 from ..droby import v5
-from ..plan import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
+from ..plan import FreeEvent, Model, Plan, PlanModel, Task, TaskEvent, Unknown
 from ..plan.text import ruby_text
 from ..ruby_marshal.types import RubyTime
 from .encoding import JsonEncoder
 
 
-def ref(obj):
+def ref(obj: Any) -> Optional[dict[str, Any]]:
     """Return the JSON reference of a plan object (expected.json's conventions)."""
     t = type(obj)
     if t is Task:
@@ -29,7 +31,7 @@ def ref(obj):
     return None
 
 
-def time_of(value):
+def time_of(value: object) -> Optional[float]:
     """Return float seconds of a Ruby Time, None for anything else."""
     return value.to_float() if isinstance(value, RubyTime) else None
 
@@ -37,7 +39,7 @@ def time_of(value):
 _EXCEPTION_DUMPS = (v5.ExceptionDump, v5.LocalizedErrorDump, v5.PlanningFailedErrorDump)
 
 
-def _reported(reason):
+def _reported(reason: Any) -> list[Any]:
     """
     Return the exceptions a failure reason reports, as Roby's ``report_exceptions_from``.
 
@@ -54,23 +56,23 @@ def _reported(reason):
 class Resolver:
     """Turns decoded values into JSON, resolving droby references in a plan."""
 
-    def __init__(self, plan) -> None:
+    def __init__(self, plan: PlanModel) -> None:
         self.plan = plan
         self.encoder = JsonEncoder()
 
-    def json(self, value):
+    def json(self, value: object) -> Canonical:
         """Return the JSON form of value (canonical, references resolved)."""
         return to_canonical(value, self._hook)
 
-    def json_text(self, value):
+    def json_text(self, value: object) -> str:
         """Return ``dumps(self.json(value))``, the compact JSON text, in one pass."""
         return self.encoder.encode(value, self._hook)
 
-    def json_text_in(self, head, key, value):
+    def json_text_in(self, head: dict[str, Any], key: str, value: object) -> str:
         """Return ``dumps(dict(head, key=self.json(value)))``, in one pass."""
         return self.encoder.encode_in(head, key, value, self._hook)
 
-    def exception_class(self, dump):
+    def exception_class(self, dump: Any) -> Optional[str]:
         """
         Return the Ruby class name of an exception dump.
 
@@ -87,10 +89,10 @@ class Resolver:
         name = getattr(dump, 'class_name', None)   # an exception of a class not typed here
         return str(name) if name is not None else None
 
-    def exception_message(self, dump):
+    def exception_message(self, dump: Any) -> str:
         """Return the message of an exception dump, or the text of a reason that is none."""
         if type(dump) is v5.PlanningFailedErrorDump:
-            return self.exception_class(dump)
+            return self.exception_class(dump) or ''
         if type(dump) in _EXCEPTION_DUMPS or hasattr(dump, 'class_name'):
             message = ruby_text(getattr(dump, 'message', None))
             return message if message is not None else self.exception_class(dump) or ''
@@ -99,23 +101,23 @@ class Resolver:
         message = ruby_text(dump)
         return message if message is not None else self.json_text(dump)
 
-    def failure_point(self, dump):
+    def failure_point(self, dump: Any) -> Any:
         """Return the plan object an exception dump points at, or None."""
         if type(dump) is v5.PlanningFailedErrorDump:
             return self.plan.resolve(dump.planned_task)
         point = getattr(dump, 'failure_point', None)
         return self.plan.resolve(point) if point is not None else None
 
-    def original_exceptions(self, dump):
+    def original_exceptions(self, dump: Any) -> list[Any]:
         """Return the exceptions an exception dump wraps."""
         if type(dump) is v5.PlanningFailedErrorDump:
             return _reported(dump.failure_reason)
         return list(getattr(dump, 'original_exceptions', None) or [])
 
-    def exception(self, dump):
+    def exception(self, dump: Any) -> dict[str, Any]:
         """Return the JSON form of an exception dump, as expected.json's ``_exception``."""
-        out = {'_exception': self.exception_class(dump),
-               'message': self.exception_message(dump)}
+        out: dict[str, Any] = {'_exception': self.exception_class(dump),
+                               'message': self.exception_message(dump)}
         point = self.failure_point(dump)
         if point is not None:
             out['failure_point'] = ref(point) or self.json(point)
@@ -124,13 +126,13 @@ class Resolver:
             out['original_exceptions'] = [self.exception(e) for e in originals]
         return out
 
-    def _name(self, model_ref):
+    def _name(self, model_ref: Any) -> Optional[str]:
         """Return a class name: None for an anonymous class, as Roby's rebuilt one."""
         if model_ref is None:
             return '<unknown>'
         return getattr(self.plan.model(model_ref), 'name', '<unknown>')
 
-    def _hook(self, value):
+    def _hook(self, value: Any) -> Any:
         t = type(value)
         if t is v5.DRobyID or t is v5.RemoteDRobyID or t is v5.TaskDump \
                 or t is v5.TaskEventGeneratorDump or t is v5.EventGeneratorDump:

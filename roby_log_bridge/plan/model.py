@@ -420,7 +420,7 @@ _ARITY = {
 }
 
 
-def serving(exc: BaseException, name: str, args: Args) -> str:
+def serving(exc: Union[BaseException, str], name: str, args: Args) -> str:
     """Return ``<problem> while serving name(args)``, as Roby's PlanRebuilder says it."""
     shown = ', '.join(_display(a) for a in args)
     if len(shown) > 120:

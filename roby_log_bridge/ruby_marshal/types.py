@@ -189,15 +189,15 @@ class RubyTime:
     zone: Any = None
 
     @property
-    def subsec(self):
+    def subsec(self) -> Fraction:
         """Return the fractional second, exact."""
         return Fraction(self.usec, 1_000_000) + Fraction(self.nano) / 1_000_000_000
 
     @property
-    def nsec(self):
+    def nsec(self) -> int:
         """Whole nanoseconds within the second, as Ruby's Time#nsec."""
         return self.usec * 1000 + int(self.nano)
 
-    def to_float(self):
+    def to_float(self) -> float:
         """Seconds since the epoch as a float."""
         return self.sec + self.usec / 1e6 + float(self.nano) / 1e9

@@ -1,0 +1,17 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The compiled canonical JSON encoder (_cjson.c): its types, for checkers."""
+
+from typing import Any, Callable, Optional
+
+
+class Encoder:
+    """Encodes decoded values as canonical JSON text in one pass."""
+
+    def __init__(self, symbol: type, distinct_key: type, hash_with_default: type,
+                 object_classes: frozenset[type], to_canonical: Callable[..., Any]) -> None: ...
+
+    def encode(self, value: object, hook: Optional[Callable[[Any], Any]]) -> str: ...
+
+    def encode_in(self, head: dict[str, Any], key: str, value: object,
+                  hook: Optional[Callable[[Any], Any]]) -> str: ...
