@@ -11,38 +11,42 @@ KeyboardInterrupt) leaves no bag at all: a bag under its name is complete.
 """
 
 from dataclasses import dataclass, field
+import pathlib
 import time
+from typing import Callable, Optional, Sequence
 
 from .bag import BagSink
-from .errors import OutputError, RobyLogError
+from .errors import ContentWarning, OutputError, RobyLogError, StrPath
 from .logfile import LogReader
-from .mapping import Contract, Mapper
+from .mapping import Contract, Mapper, OutMessage
+from .sink import Sink
 
 
 @dataclass
 class Summary:
     """What a conversion wrote."""
 
-    path: object
+    path: pathlib.Path
     storage: str
     cycles: int = 0
     roby_messages: int = 0
-    counts: dict = field(default_factory=dict)
-    types: dict = field(default_factory=dict)
-    first_ns: int = None
-    last_ns: int = None
+    counts: dict[str, int] = field(default_factory=dict)   # messages per topic
+    types: dict[str, str] = field(default_factory=dict)    # ROS type per topic
+    first_ns: Optional[int] = None   # None: no message written
+    last_ns: Optional[int] = None
     seconds: float = 0.0
     interrupted: bool = False
-    error: RobyLogError = None
+    error: Optional[RobyLogError] = None   # the bad input that ended it early
     warnings: int = 0
 
     @property
-    def messages(self):
+    def messages(self) -> int:
         """Return the number of ROS messages written."""
         return sum(self.counts.values())
 
 
-def select_topics(prefix=None, topics=None, exclude=None):
+def select_topics(prefix: Optional[str] = None, topics: Optional[Sequence[str]] = None,
+                  exclude: Optional[Sequence[str]] = None) -> Contract:
     """Return the contract with only ``topics`` (if given) and without ``exclude``."""
     contract = Contract(prefix, topics)
     if exclude:
@@ -58,23 +62,27 @@ def select_topics(prefix=None, topics=None, exclude=None):
 class _Window:
     """The ``start``/``end`` selection, in seconds from the first message."""
 
-    start: float = None
-    end: float = None
-    origin: int = None
+    start: Optional[float] = None
+    end: Optional[float] = None
+    origin: Optional[int] = None   # the stamp of the first message, once read
 
-    def select(self, messages):
+    def select(self, messages: list[OutMessage]) -> list[OutMessage]:
         """Return the OutMessages within the window."""
         if self.start is None and self.end is None:
             return messages
-        start, end, origin = self.start, self.end, self.origin
+        start, end = self.start, self.end
+        origin = self.origin or 0   # set by the cycle of the first message
         return [m for m in messages
                 if (start is None or (m.stamp_ns - origin) / 1e9 >= start)
                 and (end is None or (m.stamp_ns - origin) / 1e9 <= end)]
 
 
-def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=None,
-            end=None, overwrite=False, progress=None, should_stop=None, strict=False,
-            on_warning=None):
+def convert(logs: Sequence[StrPath], out: StrPath, *, storage: str = 'mcap',
+            compress: bool = False, contract: Optional[Contract] = None,
+            start: Optional[float] = None, end: Optional[float] = None,
+            overwrite: bool = False, progress: Optional[Callable[[int], None]] = None,
+            should_stop: Optional[Callable[[], bool]] = None, strict: bool = False,
+            on_warning: Optional[Callable[[ContentWarning], None]] = None) -> Summary:
     """
     Convert logs into the bag ``out``; return a Summary.
 
@@ -92,9 +100,8 @@ def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=N
     report = _Report(strict, on_warning)
     for reader in readers:
         report(reader.warnings)
-    sink = BagSink(out, contract, storage=storage, compress=compress, overwrite=overwrite,
-                   inputs=logs)
-    try:
+    with BagSink(out, contract, storage=storage, compress=compress, overwrite=overwrite,
+                 inputs=logs) as sink:   # closed at the end, aborted on any exception
         summary = Summary(sink.path, storage, types={t.name: t.type for t in contract})
         window = _Window(start, end)
         began = time.perf_counter()
@@ -108,10 +115,6 @@ def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=N
             raise
         except RobyLogError as exc:   # bad input: the cycles before it make the bag
             summary.error = exc
-    except BaseException:
-        sink.abort()
-        raise
-    sink.close()
     summary.counts = dict(sink.counts)
     summary.warnings = report.count
     summary.seconds = time.perf_counter() - began
@@ -123,10 +126,10 @@ class _Report:
     """Hands warnings on, or raises the first one when strict."""
 
     strict: bool
-    on_warning: object
+    on_warning: Optional[Callable[[ContentWarning], None]]
     count: int = 0
 
-    def __call__(self, warnings):
+    def __call__(self, warnings: Sequence[ContentWarning]) -> None:
         if warnings and self.strict:
             raise warnings[0]
         self.count += len(warnings)
@@ -135,7 +138,9 @@ class _Report:
                 self.on_warning(warning)
 
 
-def _convert_log(reader, mapper, sink, summary, window, progress, should_stop, report) -> None:
+def _convert_log(reader: LogReader, mapper: Mapper, sink: Sink, summary: Summary,
+                 window: _Window, progress: Optional[Callable[[int], None]],
+                 should_stop: Optional[Callable[[], bool]], report: _Report) -> None:
     """Write the cycles of one log; set ``summary.interrupted`` on a stop request."""
     for cycle in reader.cycles():
         mapped = mapper.map_cycle(cycle)

@@ -10,6 +10,7 @@ rclpy is imported only when the rclpy builder is used.
 """
 
 import importlib
+from typing import Any
 
 from rosbags.typesys import get_typestore, Stores
 from rosbags.typesys.store import Nodetype
@@ -73,11 +74,11 @@ def jazzy_typestore():
 class RosbagsBuilder:
     """Plain dict -> rosbags message object, CDR bytes."""
 
-    def __init__(self, typestore=None):
+    def __init__(self, typestore: Any = None) -> None:
         self.typestore = typestore or jazzy_typestore()
         self._fields = {}
 
-    def build(self, msgtype, plain):
+    def build(self, msgtype: str, plain: dict[str, Any]) -> Any:
         """Return the typestore object of type msgtype holding plain."""
         fields = self._fields.get(msgtype)
         if fields is None:
@@ -94,7 +95,7 @@ class RosbagsBuilder:
             kwargs[name] = value
         return self.typestore.types[msgtype](**kwargs)
 
-    def serialize(self, msgtype, plain):
+    def serialize(self, msgtype: str, plain: dict[str, Any]) -> bytes:
         """Return the CDR serialization of plain as msgtype."""
         if msgtype == STRING:
             # most messages: the header and one CDR string (aligned: the header

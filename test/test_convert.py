@@ -307,3 +307,21 @@ def test_the_cli_paces_the_collector_while_it_converts_and_restores_it(tmp_path,
     assert 'Converted' in out.getvalue()
     assert out.thresholds == {(max(STREAMING_THRESHOLD, before[0]), *before[1:])}
     assert gc.get_threshold() == before
+
+
+def test_bag_sink_as_a_context_manager_keeps_a_whole_bag_or_nothing(tmp_path):
+    from roby_log_bridge.bag import BagSink
+    from roby_log_bridge.logfile import LogReader
+    from roby_log_bridge.mapping import Contract, Mapper
+    mapper = Mapper()
+    messages = [m for c in LogReader(DATA / 'basic' / 'basic.log').cycles()
+                for m in mapper.map_cycle(c)]
+    with BagSink(tmp_path / 'kept', Contract()) as sink:
+        sink.write(messages)
+    with Reader(tmp_path / 'kept') as bag:
+        assert bag.message_count == len(messages) > 0
+    with pytest.raises(ValueError, match='the application failed'):
+        with BagSink(tmp_path / 'dropped', Contract()) as sink:
+            sink.write(messages)
+            raise ValueError('the application failed')
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['kept']

@@ -12,8 +12,10 @@ import os
 import pathlib
 import sqlite3
 import stat
+from typing import Optional
 
-from ruamel.yaml import YAML, YAMLError
+from ruamel.yaml import YAML
+from ruamel.yaml.error import YAMLError
 
 from ..output_path import OutputKind
 
@@ -21,12 +23,12 @@ _MAGIC = {'mcap': b'\x89MCAP0\r\n', 'sqlite3': b'SQLite format 3\x00'}
 _SQLITE_TABLES = {'topics', 'messages'}   # every rosbag2 sqlite3 database has them
 
 
-def bag_output(storage):
+def bag_output(storage: str) -> OutputKind:
     """Return the OutputKind of a bag written with ``storage``."""
     return OutputKind('bag', lambda path: not_a_bag(path, storage))
 
 
-def not_a_bag(path: pathlib.Path, storage: str):
+def not_a_bag(path: pathlib.Path, storage: str) -> Optional[str]:
     """Return None when ``path`` is an earlier bag, else why it is not one."""
     try:
         st = os.lstat(path)
@@ -39,7 +41,7 @@ def not_a_bag(path: pathlib.Path, storage: str):
     return 'neither a directory nor a regular file'
 
 
-def _not_a_bag_directory(path):
+def _not_a_bag_directory(path: pathlib.Path) -> Optional[str]:
     entries = set(os.listdir(path))
     if 'metadata.yaml' not in entries:
         return 'a directory without metadata.yaml'
@@ -62,7 +64,7 @@ def _not_a_bag_directory(path):
     return None
 
 
-def _not_a_bag_file(path, storage):
+def _not_a_bag_file(path: pathlib.Path, storage: str) -> Optional[str]:
     with open(path, 'rb') as io:
         head = io.read(len(_MAGIC[storage]))
     if head != _MAGIC[storage]:

@@ -11,14 +11,17 @@ or close that fails (a full disk, ...) or an ``abort()`` leaves nothing.
 
 import contextlib
 import sqlite3
+from types import TracebackType
+from typing import Iterable, Iterator, Literal, Optional
 
 from rosbags.interfaces import (
-    Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime,
+    Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime,
 )
 from rosbags.rosbag2 import Writer, WriterError
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
 
-from ..errors import OutputError
+from ..errors import OutputError, StrPath
+from ..mapping import Contract, OutMessage
 from ..mapping.contract import QosSpec, qos_policies
 from ..output_path import plan_output
 from ..ros_types import RosbagsBuilder
@@ -40,42 +43,56 @@ def rosbags_qos(spec: QosSpec) -> Qos:
 
 class BagSink:
     """
-    Writes OutMessages of the contract's topics into one bag.
+    Writes OutMessages of the contract's topics into one bag (a Sink).
 
     ``inputs``: the files being converted, which the output may never be.
     Every failure of the output raises OutputError with nothing left behind.
+    As a context manager, the bag is closed when the block ends normally and
+    aborted (nothing left) when it raises.
     """
 
-    def __init__(self, path, contract, storage='mcap', compress=False, overwrite=False,
-                 inputs=()) -> None:
+    def __init__(self, path: StrPath, contract: Contract, storage: str = 'mcap',
+                 compress: bool = False, overwrite: bool = False,
+                 inputs: Iterable[StrPath] = ()) -> None:
         self.target = plan_output(path, inputs, bag_output(storage), overwrite)
         self.path = self.target.given
         self.contract = contract
         self.storage = storage
-        self.counts = {}
+        self.counts: dict[str, int] = {}
         self.builder = RosbagsBuilder()
-        self._connections = {}
+        self._connections: dict[str, Connection] = {}
         self._staging = self.target.stage()
-        self.writer = None
+        self.writer: Optional[Writer] = None
         with self._or_abort('cannot create the bag'):
             self._open(compress)
 
-    def _open(self, compress) -> None:
-        self.writer = Writer(self._staging.path, version=9,
-                             storage_plugin=STORAGES[self.storage])
+    def __enter__(self) -> 'BagSink':
+        return self
+
+    def __exit__(self, kind: Optional[type[BaseException]], exc: Optional[BaseException],
+                 traceback: Optional[TracebackType]) -> Literal[False]:
+        if kind is None:
+            self.close()
+        else:
+            self.abort()
+        return False
+
+    def _open(self, compress: bool) -> None:
+        writer = self.writer = Writer(self._staging.path, version=9,
+                                      storage_plugin=STORAGES[self.storage])
         if compress:
             mode = CompressionMode.STORAGE if self.storage == 'mcap' \
                 else CompressionMode.MESSAGE
-            self.writer.set_compression(mode, CompressionFormat.ZSTD)
-        self.writer.open()
+            writer.set_compression(mode, CompressionFormat.ZSTD)
+        writer.open()
         for topic in self.contract:
-            self._connections[topic.name] = self.writer.add_connection(
+            self._connections[topic.name] = writer.add_connection(
                 topic.name, topic.type, typestore=self.builder.typestore,
                 offered_qos_profiles=[rosbags_qos(topic.qos)])
             self.counts[topic.name] = 0
 
     @contextlib.contextmanager
-    def _or_abort(self, what):
+    def _or_abort(self, what: str) -> Iterator[None]:
         """Abort the bag on any exception; a writer failure becomes one OutputError."""
         try:
             yield
@@ -88,10 +105,10 @@ class BagSink:
             self.abort()
             raise
 
-    def write(self, messages) -> None:
+    def write(self, messages: Iterable[OutMessage]) -> None:
         """Write OutMessages, each at its log time."""
         serialize = self.builder.serialize
-        write = self.writer.write
+        write = self._open_writer().write
         connections = self._connections
         counts = self.counts
         with self._or_abort('cannot write the bag'):
@@ -102,9 +119,14 @@ class BagSink:
     def close(self) -> None:
         """Close the bag and move it to its name (replacing an earlier bag if allowed)."""
         with self._or_abort('cannot close the bag'):
-            self.writer.close()
+            self._open_writer().close()
         self.writer = None
         self._staging.commit()
+
+    def _open_writer(self) -> Writer:
+        if self.writer is None:
+            raise OutputError('the bag is already closed or aborted', self.path)
+        return self.writer
 
     def abort(self) -> None:
         """Drop the bag being written: nothing is left behind (safe to call twice)."""
