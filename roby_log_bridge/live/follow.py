@@ -32,24 +32,25 @@ most ``READ_BUDGET`` bytes of complete chunks (plus one chunk of at most
 
 import os
 import pathlib
+from typing import BinaryIO, Callable, Iterator, Optional, Union
 
-from ..errors import CorruptChunk, DecodeError, RobyLogError, TruncatedLog
+from ..errors import CorruptChunk, DecodeError, RobyLogError, StrPath, TruncatedLog
 from ..logfile.reader import Cycle, cycle_decoder, MAGIC, PROLOGUE_SIZE, read_header
 from .framing import check_frame
-from .items import NewLog, Status
+from .items import Item, NewLog, Status
 from .watch import DirectoryWatch
 
 READ_BUDGET = 16 << 20
 _MARK = 16   # bytes compared to tell a rewritten file or removed damage
 
 
-def newest_log(directory):
+def newest_log(directory: StrPath) -> Optional[pathlib.Path]:
     """Return the newest ``*-events.log`` of a directory (by mtime), or None."""
     logs = [p for p in pathlib.Path(directory).glob('*-events.log') if p.is_file()]
     return max(logs, key=lambda p: (p.stat().st_mtime_ns, p.name), default=None)
 
 
-def _read_at(io, offset, size):
+def _read_at(io: BinaryIO, offset: int, size: int) -> bytes:
     io.seek(offset)
     return io.read(size)
 
@@ -57,26 +58,30 @@ def _read_at(io, offset, size):
 class LogFollower:
     """Yields NewLog, Status and Cycle items from a growing log or log directory."""
 
-    def __init__(self, path, poll=0.05, use_inotify=True) -> None:
+    def __init__(self, path: StrPath, poll: float = 0.05, use_inotify: bool = True) -> None:
         self.path = pathlib.Path(path)
         self.directory_mode = self.path.is_dir()
         self.poll = poll
         self.watch = DirectoryWatch(self.path if self.directory_mode else self.path.parent,
                                     use_inotify)
         self._decode = cycle_decoder()
-        self._file = None
-        self._ident = None
+        self._file: Optional[pathlib.Path] = None
+        self._ident: Optional[tuple[int, int]] = None
         self._reset()
 
     def _reset(self) -> None:
-        self._pos = None      # where the next chunk starts; None: header not read yet
+        # where the next chunk starts; None: header not read yet
+        self._pos: Optional[int] = None
         self._index = 0
-        self._seen = None     # (size, mtime) of the file when the last look finished
+        # (size, mtime) of the file when the last look finished
+        self._seen: Optional[tuple[int, int]] = None
         self._need = 0        # the file size the next read needs (a chunk being written)
-        self._mark = None     # (offset, bytes) before _pos: changed means rewritten
-        self._damage = None   # (offset, bytes) of the damage while following is stopped
+        # (offset, bytes) before _pos: changed means rewritten
+        self._mark: Optional[tuple[int, bytes]] = None
+        # (offset, bytes) of the damage while following is stopped
+        self._damage: Optional[tuple[int, bytes]] = None
 
-    def items(self, stop):
+    def items(self, stop: Callable[[], bool]) -> Iterator[Item]:
         """Yield items until ``stop()`` is true; waits on change notification."""
         try:
             while not stop():
@@ -89,12 +94,12 @@ class LogFollower:
         finally:
             self.watch.close()
 
-    def _target(self):
+    def _target(self) -> Optional[pathlib.Path]:
         if self.directory_mode:
             return newest_log(self.path)
         return self.path if self.path.exists() else None
 
-    def _step(self):
+    def _step(self) -> Iterator[Item]:
         target = self._target()
         if target is None:
             if self._file is not None:
@@ -108,7 +113,8 @@ class LogFollower:
         with io:
             yield from self._look(io, target, os.fstat(io.fileno()))
 
-    def _look(self, io, target, st):
+    def _look(self, io: BinaryIO, target: pathlib.Path,
+              st: os.stat_result) -> Iterator[Item]:
         ident = (st.st_dev, st.st_ino)
         size = st.st_size
         reason = ('first log' if self._file is None else
@@ -139,14 +145,14 @@ class LogFollower:
         if self._pos is not None and self._damage is None:
             yield from self._read_cycles(io, target, size)
 
-    def _damaged(self, io, err, size):
+    def _damaged(self, io: BinaryIO, err: RobyLogError, size: int) -> Status:
         """Stop following at err.offset until the bytes there change; report it once."""
         offset = err.offset or 0
         self._damage = (offset, _read_at(io, offset, min(_MARK, size - offset)))
         return Status('damaged', f'{err}; following stopped until the file is truncated, '
                                  'replaced or rewritten')
 
-    def _read_header(self, io, target, size):
+    def _read_header(self, io: BinaryIO, target: pathlib.Path, size: int) -> Iterator[Status]:
         head = _read_at(io, 0, PROLOGUE_SIZE + 6)
         try:
             if len(head) < PROLOGUE_SIZE + 4 and MAGIC.startswith(head[:len(MAGIC)]):
@@ -169,10 +175,12 @@ class LogFollower:
         self._pos = pos
         self._mark = (pos - _MARK, _read_at(io, pos - _MARK, _MARK))
 
-    def _read_cycles(self, io, target, size):
+    def _read_cycles(self, io: BinaryIO, target: pathlib.Path,
+                     size: int) -> Iterator[Union[Cycle, Status]]:
         budget = READ_BUDGET
-        while budget > 0 and size - self._pos >= 4:
-            pos, index = self._pos, self._index
+        pos = self._pos
+        while pos is not None and budget > 0 and size - pos >= 4:
+            index = self._index
             head = _read_at(io, pos, min(6, size - pos))
             try:
                 length = check_frame(head, pos)
@@ -197,6 +205,8 @@ class LogFollower:
             except DecodeError as exc:
                 yield Status('error', str(CorruptChunk.undecodable(exc, str(target), pos, index)))
                 continue
+            finally:
+                pos = end
             yield cycle
         if budget <= 0:
             self._seen = None   # more to read: look again at once

@@ -10,6 +10,7 @@ so that garbage is reported at once instead of being waited on forever.
 """
 
 import struct
+from typing import Iterator, Union
 
 from ..errors import DecodeError
 
@@ -21,14 +22,14 @@ MARSHAL_VERSION = b'\x04\x08'
 _SIZE = struct.Struct('<I')
 
 
-def check_frame(head, offset=0):
+def check_frame(head: Union[bytes, bytearray], offset: int = 0) -> int:
     """
     Check the start of a chunk: its size prefix and up to two payload bytes.
 
     Returns the chunk's payload length; raises DecodeError located at
     ``offset`` (the size prefix) when the chunk cannot be a Marshal chunk.
     """
-    (length,) = _SIZE.unpack_from(head)
+    length: int = _SIZE.unpack_from(head)[0]
     if length > MAX_CHUNK:
         raise DecodeError(f'chunk size prefix {length} exceeds the {MAX_CHUNK}-byte bound '
                           '(not a chunk boundary)', offset=offset)
@@ -39,7 +40,7 @@ def check_frame(head, offset=0):
     return length
 
 
-def complete_chunks(data):
+def complete_chunks(data: bytearray) -> Iterator[tuple[int, bytes]]:
     """
     Yield ``(end, payload)`` for each complete chunk at the start of data.
 

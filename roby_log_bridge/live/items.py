@@ -3,6 +3,9 @@
 """What live sources yield besides cycles: a new log begins, a state change."""
 
 from dataclasses import dataclass
+from typing import Union
+
+from ..logfile.reader import Cycle
 
 
 @dataclass(frozen=True)
@@ -19,3 +22,7 @@ class Status:
 
     state: str
     detail: str = ''
+
+
+# what a live source yields
+Item = Union[Cycle, NewLog, Status]

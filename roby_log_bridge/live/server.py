@@ -17,17 +17,28 @@ is a NewLog. A frame is checked as soon as its size prefix arrives (see
 import hashlib
 import socket
 import time
+from typing import Callable, Generator, Iterator, TypedDict, Union
 
 from ..errors import DecodeError
 from ..logfile.reader import Cycle, cycle_decoder
 from ..ruby_marshal import loads
 from .framing import complete_chunks
-from .items import NewLog, Status
+from .items import Item, NewLog, Status
 
 # the port Roby's log server listens on unless told otherwise (Roby's DEFAULT_PORT)
 DEFAULT_PORT = 20200
 INIT = 'log_server_connection_init'
 INIT_DONE = 'log_server_connection_init_done'
+
+
+class _Session(TypedDict):
+    """What one connection has seen: the server's init, the header, cycles, where."""
+
+    live: bool      # the initial data was received: a healthy session
+    init: bool
+    header: bool
+    index: int      # the number of the next cycle
+    at: int         # the stream offset of the chunk being read
 
 
 class ServerSource:
@@ -42,13 +53,14 @@ class ServerSource:
     session that delivered the log and ended without a protocol error.
     """
 
-    def __init__(self, host, port=DEFAULT_PORT, backoff=(0.2, 5.0), timeout=1.0) -> None:
+    def __init__(self, host: str, port: int = DEFAULT_PORT,
+                 backoff: tuple[float, float] = (0.2, 5.0), timeout: float = 1.0) -> None:
         self.host = host
         self.port = port
         self.backoff = backoff
         self.timeout = timeout
         self._decode = cycle_decoder()
-        self._log_key = None
+        self._log_key: Union[str, None] = None
         self._seen = 0
 
     @property
@@ -56,11 +68,11 @@ class ServerSource:
         """Return HOST:PORT."""
         return f'{self.host}:{self.port}'
 
-    def items(self, stop):
+    def items(self, stop: Callable[[], bool]) -> Iterator[Item]:
         """Yield items until ``stop()``; reconnect with exponential backoff."""
         delay = self.backoff[0]
         while not stop():
-            state = {'live': False}
+            state = _Session(live=False, init=False, header=False, index=0, at=0)
             try:
                 sock = socket.create_connection((self.host, self.port), timeout=self.timeout)
             except OSError as exc:
@@ -76,12 +88,13 @@ class ServerSource:
                 time.sleep(0.05)
             delay = min(delay * 2, self.backoff[1])
 
-    def _connected(self, sock, stop, state):
+    def _connected(self, sock: socket.socket, stop: Callable[[], bool],
+                   state: '_Session') -> Generator[Item, None, Status]:
         """Run one session; return the Status that ended it."""
         try:
             yield from self._session(sock, stop, state)
         except DecodeError as exc:   # what Roby's log server never sends
-            return Status('error', f'{self.name} at byte {state.get("at", 0)} of the '
+            return Status('error', f'{self.name} at byte {state["at"]} of the '
                                    f'stream: {exc.message}')
         except OSError as exc:
             return Status('disconnected', f'{self.name}: {exc.strerror or exc}')
@@ -89,10 +102,10 @@ class ServerSource:
             sock.close()
         return Status('disconnected', f'{self.name}: the server closed the connection')
 
-    def _session(self, sock, stop, state):
+    def _session(self, sock: socket.socket, stop: Callable[[], bool],
+                 state: '_Session') -> Iterator[Item]:
         sock.settimeout(0.1)
         buf = bytearray()
-        state.update(init=False, header=False, index=0, at=0)
         received = 0   # stream offset of buf[0]
         while not stop():
             try:
@@ -114,7 +127,7 @@ class ServerSource:
             del buf[:consumed]
             received += consumed
 
-    def _chunk(self, payload, state):
+    def _chunk(self, payload: bytes, state: '_Session') -> Iterator[Item]:
         if not state['init']:
             try:
                 value = loads(payload)

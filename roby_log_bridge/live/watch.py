@@ -7,6 +7,9 @@ import ctypes.util
 import os
 import select
 import time
+from typing import Optional
+
+from ..errors import StrPath
 
 _IN_MODIFY, _IN_ATTRIB, _IN_CLOSE_WRITE = 0x002, 0x004, 0x008
 _IN_MOVED_TO, _IN_CREATE, _IN_DELETE = 0x080, 0x100, 0x200
@@ -16,17 +19,17 @@ _MASK = _IN_MODIFY | _IN_ATTRIB | _IN_CLOSE_WRITE | _IN_MOVED_TO | _IN_CREATE | 
 class DirectoryWatch:
     """``wait(timeout)`` returns when something in the directory changed, or at timeout."""
 
-    def __init__(self, directory, use_inotify=True) -> None:
-        self.fd = None
+    def __init__(self, directory: StrPath, use_inotify: bool = True) -> None:
+        self.fd: Optional[int] = None
         if use_inotify and hasattr(select, 'poll'):
             self.fd = self._inotify(os.fspath(directory))
 
     @staticmethod
-    def _inotify(directory):
+    def _inotify(directory: str) -> Optional[int]:
         name = ctypes.util.find_library('c')
         try:
             libc = ctypes.CDLL(name, use_errno=True)
-            fd = libc.inotify_init1(os.O_NONBLOCK | os.O_CLOEXEC)
+            fd: int = libc.inotify_init1(os.O_NONBLOCK | os.O_CLOEXEC)
         except (OSError, AttributeError):
             return None
         if fd < 0:
@@ -41,7 +44,7 @@ class DirectoryWatch:
         """Tell whether change notification is used (else polling)."""
         return self.fd is not None
 
-    def wait(self, timeout) -> None:
+    def wait(self, timeout: float) -> None:
         """Block until a change (inotify) or for timeout seconds (polling)."""
         if self.fd is None:
             time.sleep(timeout)

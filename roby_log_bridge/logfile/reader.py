@@ -79,7 +79,7 @@ class Cycle:
     """One execution cycle: chunk number, file position of its size prefix."""
 
     index: int
-    pos: int
+    pos: Optional[int]   # None: not read from a file (Roby's log server)
     size: int
     messages: list[Message]
 
