@@ -82,6 +82,8 @@ setup(
         (f'share/{PACKAGE}', ['package.xml']),
         (f'share/{PACKAGE}/msg_defs', [
             'msg_defs/topics.json', 'msg_defs/events.schema.json', 'msg_defs/log.schema.json']),
+        (f'share/{PACKAGE}/launch', ['launch/replay.launch.py', 'launch/tail.launch.py']),
+        (f'share/{PACKAGE}/config', ['config/replay.yaml', 'config/tail.yaml']),
     ],
     install_requires=['setuptools', 'rosbags>=0.10', 'tqdm'],
     extras_require={

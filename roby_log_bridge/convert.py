@@ -82,7 +82,8 @@ def convert(logs, out, *, storage='mcap', compress=False, contract=None, start=N
     """
     contract = contract or Contract()
     readers = [LogReader(log) for log in logs]   # bad headers fail before any output
-    sink = BagSink(out, contract, storage=storage, compress=compress, overwrite=overwrite)
+    sink = BagSink(out, contract, storage=storage, compress=compress, overwrite=overwrite,
+                   sources=logs)
     summary = Summary(sink.path, storage, types={t.name: t.type for t in contract})
     window = _Window(start, end)
     began = time.perf_counter()

@@ -52,6 +52,7 @@ class LogClock:
         self._base_mono = None
         self._steps = 0
         self._stopped = False
+        self._interrupts = 0
 
     @property
     def rate(self):
@@ -124,10 +125,17 @@ class LogClock:
             self._stopped = True
             self._cond.notify_all()
 
-    def wait_until(self, log_ns):
-        """Block until log time reaches log_ns; False if stopped first."""
+    def interrupt(self):
+        """Make the current ``wait_until`` return False (a seek)."""
         with self._cond:
-            while not self._stopped:
+            self._interrupts += 1
+            self._cond.notify_all()
+
+    def wait_until(self, log_ns):
+        """Block until log time reaches log_ns; False if stopped or interrupted first."""
+        with self._cond:
+            interrupts = self._interrupts
+            while not self._stopped and self._interrupts == interrupts:
                 if self._paused:
                     if self._steps:
                         self._steps -= 1
@@ -168,6 +176,36 @@ class PlayerState:
     finished: bool = False
 
 
+@dataclass(frozen=True)
+class Window:
+    """
+    What to play of a log, as ``ros2 bag play`` selects it.
+
+    ``start_offset``: log seconds after the first message; ``duration``: log
+    seconds after that start (None: to the end); ``until_ns``: the last log
+    time to play (None: no limit); ``delay``: wall seconds to wait before
+    each pass; ``min_spacing``: at a rate > 0, the fewest wall seconds between
+    two publications, so that a burst of the log reaches a subscriber with a
+    short history one message at a time (0: exactly at the log times).
+    """
+
+    start_offset: float = 0.0
+    duration: float = None
+    until_ns: int = None
+    delay: float = 0.0
+    min_spacing: float = 0.0
+
+    def end_ns(self, start_ns):
+        """Return the last log time to play from ``start_ns`` (None: no end)."""
+        ends = [e for e in (self.until_ns, None if self.duration is None
+                            else start_ns + int(self.duration * 1e9)) if e is not None]
+        return min(ends) if ends else None
+
+
+# how a pass over the log ended
+END, STOP, SEEK = 'end', 'stop', 'seek'
+
+
 class Player:
     """
     Plays one log through a contract into ``publish``.
@@ -178,10 +216,13 @@ class Player:
     mapped, or messages that cannot be prepared or published, are counted in
     ``state.failed`` and handed to ``on_error`` (an ``unpublished`` error);
     playback goes on. An error of the log itself (truncation, a corrupt
-    chunk) ends it in ``state.error``.
+    chunk) ends it in ``state.error``. Messages before the start (the start
+    offset, or a seek) only rebuild the plan; the latest plan view among them
+    (the contract's ``plan`` topic) is published at the start, so that the
+    plan is current from there.
     """
 
-    def __init__(self, path, contract, clock, publish, loop=False, start_offset=0.0,
+    def __init__(self, path, contract, clock, publish, loop=False, window=Window(),
                  on_loop=None, lag_samples=None, prepare=None, on_error=None):
         self.path = path
         self.contract = contract
@@ -189,24 +230,41 @@ class Player:
         self.publish = publish
         self.prepare = prepare
         self.loop = loop
-        self.start_offset_ns = int(start_offset * 1e9)
+        self.window = window
         self.on_loop = on_loop
         self.lag_samples = lag_samples
         self.on_error = on_error
         self.state = PlayerState()
         self._stop = threading.Event()
+        self._seek_ns = None
+        self._last_publication = 0.0
+        self._plan_topic = contract['plan'].name if 'plan' in contract else None
 
     def stop(self):
         """Ask the player to finish now (this also wakes it up)."""
         self._stop.set()
         self.clock.stop()
 
+    def seek(self, log_ns):
+        """Go on playing from log time ``log_ns`` (the plan is rebuilt up to it)."""
+        self._seek_ns = log_ns
+        self.clock.interrupt()
+
     def run(self):
         """Play until the end (or forever with loop); errors land in state.error."""
         try:
             with streaming_gc():
+                start = None   # the start offset
                 while not self._stop.is_set():
-                    if not self._play_once() or not self.loop:
+                    if start is None and self.window.delay > 0 \
+                            and self._stop.wait(self.window.delay):
+                        break
+                    outcome = self._play_once(start)
+                    if outcome == SEEK:
+                        start, self._seek_ns = self._seek_ns, None
+                        continue
+                    start = None
+                    if outcome == STOP or not self.loop:
                         break
                     self.state.loops += 1
                     if self.on_loop is not None:
@@ -217,10 +275,12 @@ class Player:
             self.clock.pause()   # log time stays where playback ended
             self.state.finished = True
 
-    def _play_once(self):
+    def _play_once(self, seek_ns):
+        """Play one pass from the start offset or ``seek_ns``; return how it ended."""
         mapper = Mapper(self.contract)
-        start = None
         state = self.state
+        start = end = None
+        plan = None   # the latest plan view before the start, not published yet
         for cycle in LogReader(self.path).cycles():
             try:
                 outs = mapper.map_cycle(cycle)
@@ -228,29 +288,63 @@ class Player:
                 self._failed(cycle, exc)
                 continue
             if start is None and cycle.messages:
-                state.origin_ns = cycle.messages[0].stamp_ns
-                start = state.origin_ns + self.start_offset_ns
+                if state.origin_ns is None:
+                    state.origin_ns = cycle.messages[0].stamp_ns
+                first = state.origin_ns + int(self.window.start_offset * 1e9)
+                start = first if seek_ns is None else seek_ns
+                end = self.window.end_ns(first)
                 self.clock.start(start)
-            ready, failure = self._prepared([m for m in outs if m.stamp_ns >= start])
-            for m, item in ready:
-                if not self.clock.wait_until(m.stamp_ns) or self._stop.is_set():
-                    return False
-                try:
-                    self.publish(item)
-                except Exception as exc:  # noqa: BLE001 - reported, the next one is tried
-                    if self._stop.is_set():
-                        return False
-                    failure = failure or exc
-                    continue
-                state.published += 1
-                state.position_ns = m.stamp_ns
-                state.last_lag = self.clock.lateness(m.stamp_ns)
-                if self.lag_samples is not None:
-                    self.lag_samples.append(state.last_lag)
-            if failure is not None:
-                self._failed(cycle, failure, 'some messages')
-            state.cycles += 1
-        return True
+            kept = []
+            for m in outs:
+                if m.stamp_ns >= start:
+                    kept.append(m)
+                elif m.topic == self._plan_topic:
+                    plan = m
+            if kept and plan is not None:
+                kept.insert(0, plan)
+                plan = None
+            past_end = end is not None and any(m.stamp_ns > end for m in kept)
+            if past_end:
+                kept = [m for m in kept if m.stamp_ns <= end]
+            outcome = self._publish_cycle(cycle, kept)
+            if outcome != END or past_end:
+                return outcome
+        return END
+
+    def _publish_cycle(self, cycle, outs):
+        """Publish a cycle's messages at their log times; return END unless stopped or seeking."""
+        state = self.state
+        ready, failure = self._prepared(outs)
+        for m, item in ready:
+            if not self.clock.wait_until(m.stamp_ns) or self._stop.is_set() \
+                    or self._seek_ns is not None:
+                return STOP if self._stop.is_set() else SEEK
+            self._space_out()
+            try:
+                self.publish(item)
+            except Exception as exc:  # noqa: BLE001 - reported, the next one is tried
+                if self._stop.is_set():
+                    return STOP
+                failure = failure or exc
+                continue
+            state.published += 1
+            state.position_ns = m.stamp_ns
+            state.last_lag = self.clock.lateness(m.stamp_ns)
+            if self.lag_samples is not None:
+                self.lag_samples.append(state.last_lag)
+        if failure is not None:
+            self._failed(cycle, failure, 'some messages')
+        state.cycles += 1
+        return SEEK if self._seek_ns is not None else END
+
+    def _space_out(self):
+        """At a rate > 0, keep ``min_spacing`` wall seconds since the last publication."""
+        spacing = self.window.min_spacing
+        if spacing > 0 and self.clock.rate > 0 and not self.clock.paused:
+            wait = self._last_publication + spacing - time.monotonic()
+            if wait > 0:
+                time.sleep(wait)
+        self._last_publication = time.monotonic()
 
     def _prepared(self, outs):
         """Return ``[(OutMessage, prepared)]`` and the first exception of ``prepare``."""

@@ -10,7 +10,7 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PATHS = [str(ROOT / 'roby_log_bridge'), str(ROOT / 'test'), str(ROOT / 'setup.py'),
-         str(ROOT / 'msg_defs'),
+         str(ROOT / 'msg_defs'), str(ROOT / 'launch'),
          str(ROOT / 'bench')]
 COPYRIGHT = '# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.'
 

@@ -248,8 +248,12 @@ def test_start_offset(collector):
     log = DATA / 'basic' / 'basic.log'
     expected = echo(log)
     origin = expected[0]['stamp_ns']
-    # the plan is rebuilt from the start, but only what is after the offset is sent
-    want = [m for m in expected if m['stamp_ns'] >= origin + 0.7e9]
+    # the plan is rebuilt from the start, but only what is after the offset is sent,
+    # and first the plan view as it was at the offset
+    start = origin + 0.7e9
+    plan = [m for m in expected if m['stamp_ns'] < start and m['topic'] == '/roby/plan'][-1:]
+    assert plan
+    want = plan + [m for m in expected if m['stamp_ns'] >= start]
     proc = replay(log, '--rate', 0, '--start-offset', 0.7, '--wait-for-subscribers', 1)
     proc.communicate(timeout=60)
     assert proc.returncode == 0

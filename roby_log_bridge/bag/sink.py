@@ -6,10 +6,14 @@ A bag as a sink for mapped messages, never half-written.
 The bag is written under a temporary directory beside the output and moved
 to its name only once closed, so an existing output is never replaced by a
 partial one, and a closed bag (also after an interruption) is always valid.
+Its metadata names the ROS distribution as rosbag2 does (``ros_distro``) and
+the source logs in ``custom_data``.
 """
 
+import hashlib
 import os
 import pathlib
+import re
 import shutil
 import tempfile
 
@@ -28,6 +32,24 @@ _RELIABILITY = {'reliable': QosReliability.RELIABLE, 'best_effort': QosReliabili
 _DURABILITY = {'volatile': QosDurability.VOLATILE,
                'transient_local': QosDurability.TRANSIENT_LOCAL}
 _HISTORY = {'keep_last': QosHistory.KEEP_LAST, 'keep_all': QosHistory.KEEP_ALL}
+# the distribution of the typestore; rosbags writes its own name there
+ROS_DISTRO = 'jazzy'
+_ROSBAGS_DISTRO = re.compile(r'^(\s*ros_distro:) rosbags$', re.MULTILINE)
+
+
+def source_data(logs):
+    """Return the ``custom_data`` of source logs: ``roby_log.N.name``, ``.size``, ``.sha256``."""
+    data = {}
+    for i, log in enumerate(logs):
+        digest = hashlib.sha256()
+        size = 0
+        with open(log, 'rb') as f:
+            while block := f.read(1 << 20):
+                digest.update(block)
+                size += len(block)
+        data.update({f'roby_log.{i}.name': os.path.basename(log),
+                     f'roby_log.{i}.size': str(size), f'roby_log.{i}.sha256': digest.hexdigest()})
+    return data
 
 
 def rosbags_qos(spec):
@@ -40,9 +62,11 @@ def rosbags_qos(spec):
 class BagSink:
     """Writes OutMessages of the contract's topics into one bag."""
 
-    def __init__(self, path, contract, storage='mcap', compress=False, overwrite=False):
+    def __init__(self, path, contract, storage='mcap', compress=False, overwrite=False,
+                 sources=()):
         self.path = pathlib.Path(path)
         self.contract = contract
+        self.sources = list(sources)
         if self.path.exists() and not overwrite:
             raise OutputError('output exists (use --overwrite to replace it)', self.path)
         parent = self.path.parent
@@ -88,7 +112,11 @@ class BagSink:
 
     def close(self):
         """Close the bag and move it to its name (replacing an old one if allowed)."""
+        for key, value in source_data(self.sources).items():
+            self.writer.set_custom_data(key, value)
         self.writer.close()
+        metadata = self._tmp / self.path.name / 'metadata.yaml'
+        metadata.write_text(_ROSBAGS_DISTRO.sub(rf'\1 {ROS_DISTRO}', metadata.read_text()))
         if self.path.exists():
             shutil.rmtree(self.path) if self.path.is_dir() else self.path.unlink()
         os.replace(self._tmp / self.path.name, self.path)

@@ -14,6 +14,7 @@ from ..errors import RobyLogError
 from . import (
     convert, current, decode, echo, index, info, replay, stats, tail, timeline, timepoints,
 )
+from .rosargs import split_ros_args
 
 COMMANDS = (info, decode, echo, convert, index, replay, tail, stats, timepoints, current,
             timeline)
@@ -32,7 +33,12 @@ def build_parser():
 
 def main(argv=None):
     """Run the command line; return the exit status."""
-    args = build_parser().parse_args(argv)
+    argv, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if ros_args and not getattr(args, 'takes_ros_args', False):
+        parser.error('--ros-args: only replay and tail are ROS nodes')
+    args.ros_args = ros_args
     try:
         return args.run(args) or 0
     except RobyLogError as exc:

@@ -2,54 +2,56 @@
 
 """``roby-log-bridge replay``: the replay node with command-line options."""
 
+from .rosargs import add_contract_options, contract_parameters, ros_parameters, yaml_string
+
 
 def add_parser(subparsers):
     """Register the sub-command."""
     p = subparsers.add_parser(
         'replay', help='publish a log on ROS topics (the replay node)',
         description='Run the replay node (the same as `ros2 run roby_log_bridge replay '
-                    '--ros-args -p log_file:=LOG ...`). Needs rclpy (the ros extra).')
+                    '--ros-args -p log_file:=LOG ...`). Options left out keep the node\'s '
+                    'defaults; ROS arguments may follow: LOG --ros-args -r __node:=NAME '
+                    '--params-file FILE. Needs rclpy (the ros extra).')
     p.add_argument('log', help='Roby event log file')
-    p.add_argument('-r', '--rate', type=float, default=1.0,
-                   help='playback rate (default 1.0; 0 = as fast as possible)')
-    p.add_argument('-l', '--loop', action='store_true', help='restart at the end')
-    p.add_argument('--start-offset', type=float, default=0.0, metavar='S',
+    p.add_argument('-r', '--rate', type=float, help='playback rate (default 1.0; 0 = as '
+                   'fast as possible)')
+    p.add_argument('-l', '--loop', action='store_true', default=None,
+                   help='restart at the end')
+    p.add_argument('--start-offset', type=float, metavar='S',
                    help='start S seconds into the log')
-    p.add_argument('--start-paused', action='store_true', help='start paused')
+    p.add_argument('--start-paused', action='store_true', default=None, help='start paused')
+    p.add_argument('-d', '--delay', type=float, metavar='S',
+                   help='wait S wall seconds before playing (each loop)')
+    p.add_argument('--playback-duration', type=float, metavar='S',
+                   help='play S log seconds from the start offset')
+    p.add_argument('--playback-until', type=float, metavar='SEC',
+                   help='play until log time SEC (seconds since the epoch)')
+    p.add_argument('--min-spacing', type=float, metavar='S',
+                   help='at a rate > 0, at least S wall seconds between two messages '
+                        '(default 0.0005; 0: exactly at the log times)')
     p.add_argument('--clock', type=float, nargs='?', const=100.0, default=None,
                    metavar='HZ', help='publish /clock (default 100 Hz)')
-    p.add_argument('--prefix', default='/roby', help='topic prefix (default /roby)')
-    p.add_argument('--topics', nargs='+', metavar='T', help='only these topics')
-    p.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
-                   help='wait for N subscribers on <prefix>/events before playing')
-    p.set_defaults(run=run)
-
-
-def _yaml_string(text):
-    return "'" + str(text).replace("'", "''") + "'"
+    p.add_argument('--disable-keyboard-controls', action='store_true', default=None,
+                   help='no SPACE / arrow keys controls on a terminal')
+    add_contract_options(p, 'playing')
+    p.set_defaults(run=run, takes_ros_args=True)
 
 
 def ros_arguments(args):
-    """Return the ``--ros-args`` list equivalent to the options."""
-    params = {
-        'log_file': _yaml_string(args.log), 'rate': repr(float(args.rate)),
-        'loop': str(args.loop).lower(), 'start_offset': repr(float(args.start_offset)),
-        'start_paused': str(args.start_paused).lower(),
-        'publish_clock': str(args.clock is not None).lower(),
-        'topic_prefix': _yaml_string(args.prefix),
-        'wait_for_subscribers': str(args.wait_for_subscribers),
-    }
+    """Return the ``--ros-args`` list of the options given (the others keep the defaults)."""
+    params = {'log_file': yaml_string(args.log), 'rate': args.rate, 'loop': args.loop,
+              'start_offset': args.start_offset, 'start_paused': args.start_paused,
+              'delay': args.delay, 'playback_duration': args.playback_duration,
+              'playback_until': args.playback_until, 'min_spacing': args.min_spacing,
+              'disable_keyboard_controls': args.disable_keyboard_controls}
     if args.clock is not None:
-        params['clock_frequency'] = repr(float(args.clock))
-    if args.topics:
-        params['topics'] = '[' + ','.join(_yaml_string(t) for t in args.topics) + ']'
-    out = ['--ros-args']
-    for key, value in params.items():
-        out += ['-p', f'{key}:={value}']
-    return out
+        params.update(publish_clock=True, clock_frequency=args.clock)
+    params.update(contract_parameters(args))
+    return ros_parameters(params)
 
 
 def run(args):
     """Run the node (rclpy is imported only here)."""
     from ..ros.replay import main
-    return main(['roby-log-bridge-replay', *ros_arguments(args)])
+    return main(['roby-log-bridge-replay', *ros_arguments(args), *args.ros_args])

@@ -2,7 +2,7 @@
 
 """``roby-log-bridge tail``: the tail node with command-line options."""
 
-from .replay import _yaml_string
+from .rosargs import add_contract_options, contract_parameters, ros_parameters, yaml_string
 
 
 def add_parser(subparsers):
@@ -11,35 +11,30 @@ def add_parser(subparsers):
         'tail', help='publish a log while Roby writes it (the tail node)',
         description='Follow a log file, the newest *-events.log of a Roby log '
                     'directory, or (--server) Roby\'s log server, and publish every cycle '
-                    'as soon as it is complete. Needs rclpy (the ros extra).')
+                    'as soon as it is complete. ROS arguments may follow: --ros-args '
+                    '-r __node:=NAME --params-file FILE. Needs rclpy (the ros extra).')
     p.add_argument('path', nargs='?', default='', help='log file or log directory')
     p.add_argument('--server', default='', metavar='HOST:PORT',
                    help="connect to Roby's log server (default port 20200)")
-    p.add_argument('--prefix', default='/roby', help='topic prefix (default /roby)')
-    p.add_argument('--topics', nargs='+', metavar='T', help='only these topics')
-    p.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
-                   help='wait for N subscribers on <prefix>/events before reading')
-    p.set_defaults(run=run)
+    add_contract_options(p, 'reading')
+    p.set_defaults(run=run, takes_ros_args=True)
 
 
 def ros_arguments(args):
-    """Return the ``--ros-args`` list equivalent to the options."""
+    """Return the ``--ros-args`` list of the options given (the others keep the defaults)."""
     server = args.server
     if server and ':' not in server:
         server += ':20200'
-    out = ['--ros-args', '-p', f'path:={_yaml_string(args.path)}',
-           '-p', f'server:={_yaml_string(server)}',
-           '-p', f'topic_prefix:={_yaml_string(args.prefix)}',
-           '-p', f'wait_for_subscribers:={args.wait_for_subscribers}']
-    if args.topics:
-        out += ['-p', 'topics:=[' + ','.join(_yaml_string(t) for t in args.topics) + ']']
-    return out
+    params = {'path': yaml_string(args.path) if args.path else None,
+              'server': yaml_string(server) if server else None}
+    params.update(contract_parameters(args))
+    return ros_parameters(params)
 
 
 def run(args):
     """Run the node (rclpy is imported only here)."""
-    if not args.path and not args.server:
+    if not args.path and not args.server and not args.ros_args:
         print('roby-log-bridge: error: give a PATH or --server HOST:PORT')
         return 2
     from ..ros.tail import main
-    return main(['roby-log-bridge-tail', *ros_arguments(args)])
+    return main(['roby-log-bridge-tail', *ros_arguments(args), *args.ros_args])

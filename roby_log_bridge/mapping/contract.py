@@ -26,6 +26,7 @@ class Contract:
         prefix = (prefix if prefix is not None else spec['default_prefix']).rstrip('/')
         self.prefix = prefix
         self.clock_qos = spec['qos_profiles']['clock']
+        self.state_codes = spec['state_codes']
         topics = {}
         for t in spec['topics']:
             topics[t['name']] = Topic(t['name'], f"{prefix}/{t['name']}", t['type'],

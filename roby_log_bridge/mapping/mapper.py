@@ -4,7 +4,9 @@
 Map decoded cycles onto the contract topics, as plain data.
 
 Every message of a cycle goes to exactly one topic (events, exceptions,
-cycle, tasks, or log for everything else), so nothing is dropped. The output
+cycle, tasks, or log for everything else), so nothing is dropped; the plan
+topic is a view derived from the plan model (every task with its state,
+latched), for subscribers that join late. The output
 is plain dicts in ROS field names; ``ros_types`` turns them into rosbags or
 rclpy messages, so bags and nodes cannot drift apart.
 """
@@ -67,6 +69,7 @@ class Mapper:
         self.contract = contract or Contract()
         self.plan = plan or PlanModel()
         self.resolver = Resolver(self.plan)
+        self._last_status = {}   # task id -> its last status, for the plan view
 
     def map_cycle(self, cycle):
         """Return the OutMessages of one decoded cycle, in publication order."""
@@ -103,15 +106,35 @@ class Mapper:
 
     def _flush_tasks(self, out, sec, usec):
         changed = self.plan.end_cycle()
-        if changed and 'tasks' in self.contract.topics:
+        if not changed:
+            return
+        statuses = [self._task_status(t, tr) for t, tr in changed]
+        stamp = sec * 10**9 + usec * 1000
+        wants = self.contract.topics
+        if 'tasks' in wants:
             topic = self.contract['tasks']
-            out.append(OutMessage(topic.name, topic.type, sec * 10**9 + usec * 1000, {
-                'header': header(sec, usec),
-                'status': [self._task_status(t, tr) for t, tr in changed]}))
+            out.append(OutMessage(topic.name, topic.type, stamp, {
+                'header': header(sec, usec), 'status': statuses}))
+        if 'plan' in wants:
+            self._plan_view(out, changed, statuses, stamp, sec, usec)
+
+    def _plan_view(self, out, changed, statuses, stamp, sec, usec):
+        """Append the plan view: the last status of every task still in the plan."""
+        last = self._last_status
+        for (task, _), status in zip(changed, statuses):
+            last[task.id] = status
+        objects = self.plan.objects
+        for ident in [i for i in last if not isinstance(objects.get(i), Task)]:
+            del last[ident]   # finalized: out of the plan
+        topic = self.contract['plan']
+        out.append(OutMessage(topic.name, topic.type, stamp, {
+            'header': header(sec, usec), 'status': list(last.values())}))
 
     def _task_status(self, task, transitions):
         values = [kv('id', str(task.id)), kv('model', task.model_name),
-                  kv('state', task.state), kv('mission', text(task.mission)),
+                  kv('state', task.state),
+                  kv('state_code', str(self.contract.state_codes[task.state])),
+                  kv('mission', text(task.mission)),
                   kv('permanent', text(task.permanent)),
                   kv('quarantined', text(task.quarantined)),
                   kv('finalized', text(task.finalized)),

@@ -2,6 +2,7 @@
 
 """What every bridge node shares: the contract's publishers and the main loop."""
 
+import re
 import sys
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -10,11 +11,13 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.qos import HistoryPolicy, ReliabilityPolicy
 
+from ..convert import select_topics
 from ..mapping import Contract
 from ..ros_types import RclpyBuilder
 from .publish import publish_reliably
-from .qos import qos_profile
+from .qos import load_overrides, qos_profile
 
 
 def descriptor(description, kind, read_only=True, **ranges):
@@ -28,6 +31,14 @@ CONTRACT_PARAMETERS = (
                                          ParameterType.PARAMETER_STRING)),
     ('topics', [''], descriptor('only these topics (empty: all)',
                                 ParameterType.PARAMETER_STRING_ARRAY)),
+    ('exclude_topics', [''], descriptor('not these topics',
+                                        ParameterType.PARAMETER_STRING_ARRAY)),
+    ('topics_regex', '', descriptor('only the topics whose full name this regular '
+                                    'expression matches (re.search; empty: all)',
+                                    ParameterType.PARAMETER_STRING)),
+    ('qos_profile_overrides_path', '', descriptor(
+        'YAML file of QoS policies per topic, as ros2 bag play --qos-profile-overrides-path',
+        ParameterType.PARAMETER_STRING)),
 )
 
 
@@ -53,9 +64,21 @@ def steady_clock(node):
 
 
 def contract_of(params):
-    """Return the Contract that the ``topic_prefix`` and ``topics`` parameters select."""
-    topics = [t for t in params['topics'] if t]
-    return Contract(params['topic_prefix'], topics or None)
+    """Return the Contract of ``topic_prefix``, ``topics``, ``exclude_topics`` and the regex."""
+    prefix = params['topic_prefix']
+    contract = select_topics(prefix, [t for t in params['topics'] if t] or None,
+                             [t for t in params['exclude_topics'] if t] or None)
+    if params['topics_regex']:
+        try:
+            pattern = re.compile(params['topics_regex'])
+        except re.error as exc:
+            raise ValueError(f"topics_regex '{params['topics_regex']}': {exc}") from None
+        keep = [t.name for t in contract if pattern.search(t.name)]
+        if not keep:
+            raise ValueError(f"topics_regex '{params['topics_regex']}' matches no topic of "
+                             f"{', '.join(t.name for t in contract)}")
+        contract = Contract(prefix, keep)
+    return contract
 
 
 def diagnostic_array(stamp, level, name, message, hardware_id, values):
@@ -69,14 +92,26 @@ def diagnostic_array(stamp, level, name, message, hardware_id, values):
 
 
 class ContractPublishers:
-    """One publisher per contract topic, with its QoS from msg_defs."""
+    """One publisher per contract topic, with its QoS from msg_defs or an override file."""
 
-    def __init__(self, node, contract):
+    def __init__(self, node, contract, overrides_path='', extra_topics=()):
         self.builder = RclpyBuilder()
         self.contract = contract
-        self.pubs = {t.name: node.create_publisher(self.builder.message_class(t.type),
-                                                   t.name, qos_profile(t.qos))
-                     for t in contract}
+        self.overrides = load_overrides(overrides_path,
+                                        [t.name for t in contract] + list(extra_topics))
+        self.pubs = {}
+        self._keep_last = set()   # reliable keep-last publishers: acked before each sample
+        for t in contract:
+            qos = self.qos(t.name, t.qos)
+            pub = node.create_publisher(self.builder.message_class(t.type), t.name, qos)
+            self.pubs[t.name] = pub
+            if qos.history == HistoryPolicy.KEEP_LAST \
+                    and qos.reliability == ReliabilityPolicy.RELIABLE:
+                self._keep_last.add(pub)
+
+    def qos(self, name, spec):
+        """Return the QoSProfile of a topic: its msg_defs profile with the overrides."""
+        return qos_profile(spec, self.overrides.get(name))
 
     def prepare(self, out):
         """Build the ROS message of an OutMessage: (publisher, message)."""
@@ -84,7 +119,8 @@ class ContractPublishers:
 
     def publish(self, item):
         """Publish a prepared (publisher, message), with backpressure."""
-        publish_reliably(*item)
+        pub, msg = item
+        publish_reliably(pub, msg, acked_first=pub in self._keep_last)
 
     def subscribers(self, key):
         """Return the number of subscribers matched on a contract topic."""

@@ -4,10 +4,11 @@
 
 import time
 
+from rclpy.duration import Duration
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
 
-def publish_reliably(publisher, msg, timeout=30.0):
+def publish_reliably(publisher, msg, timeout=30.0, acked_first=False):
     """
     Publish msg, waiting while the publisher's history is full.
 
@@ -15,7 +16,12 @@ def publish_reliably(publisher, msg, timeout=30.0):
     history slot holds one that a subscriber has not acknowledged yet. Retrying
     until a slot frees up makes a slow subscriber slow the bridge down instead
     of losing messages; after ``timeout`` seconds the error is raised.
+    ``acked_first`` (reliable keep-last topics, such as the latched plan
+    view): first wait up to ``timeout`` until subscribers acknowledged what
+    was published, which the new sample would otherwise replace unseen.
     """
+    if acked_first:
+        publisher.wait_for_all_acked(Duration(seconds=timeout))
     deadline = None
     delay = 0.0005
     while True:

@@ -5,31 +5,39 @@ The replay node: ``ros2 run roby_log_bridge replay --ros-args -p log_file:=LOG``
 
 Publishes a Roby log onto the contract topics at its log-time offsets scaled
 by ``rate``, with the controls of ``ros2 bag play``: rate (changeable while
-playing), loop, start offset, start paused, pause / resume / toggle / play
-next services, and /clock. The bridge is the time source: its playback and
-timers run on the steady clock, never on ROS time, so it also runs under
-``use_sim_time:=true`` (where it may be the only /clock source itself).
+playing), loop, start offset, delay, playback duration / until, start paused,
+pause / resume / toggle / play next / is_paused / get_rate services, set_rate
+and seek topics, keyboard controls on a terminal, and /clock. The bridge is
+the time source: its playback and timers run on the steady clock, never on
+ROS time, so it also runs under ``use_sim_time:=true`` (where it may be the
+only /clock source itself).
 """
 
+import sys
 import threading
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterType, SetParametersResult,
 )
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from ..playback import LogClock, Player
+from ..keyboard import HELP, Keyboard
+from ..playback import LogClock, Player, Window
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
     diagnostic_array, run, steady_clock,
 )
-from .qos import qos_profile
 
 NAME = 'roby_log_bridge: replay'
 MAX_RATE = 1000.0
+MIN_SPACING = 0.0005
+RATE_STEP = 1.1   # the up / down arrow keys
 RATE_RULE = f'rate must be a number from 0 to {MAX_RATE:g} (0: as fast as possible)'
 
 
@@ -55,6 +63,22 @@ PARAMETERS = (
         floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)])),
     ('start_paused', False, descriptor('start paused (see ~/resume, ~/play_next)',
                                        ParameterType.PARAMETER_BOOL)),
+    ('delay', 0.0, descriptor(
+        'wall seconds to wait before playing (each loop)', ParameterType.PARAMETER_DOUBLE,
+        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)])),
+    ('playback_duration', -1.0, descriptor(
+        'log seconds to play from the start offset (negative: to the end)',
+        ParameterType.PARAMETER_DOUBLE)),
+    ('playback_until', -1.0, descriptor(
+        'log time (seconds since the epoch) to play until (negative: to the end)',
+        ParameterType.PARAMETER_DOUBLE)),
+    ('min_spacing', MIN_SPACING, descriptor(
+        'at a rate > 0, the fewest wall seconds between two publications, so that '
+        'subscribers with a short history get the bursts of a log (0: exact log times)',
+        ParameterType.PARAMETER_DOUBLE,
+        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0)])),
+    ('disable_keyboard_controls', False, descriptor(
+        'no keyboard controls, even on a terminal', ParameterType.PARAMETER_BOOL)),
     ('publish_clock', False, descriptor('publish log time on /clock',
                                         ParameterType.PARAMETER_BOOL)),
     ('clock_frequency', 100.0, descriptor(
@@ -82,12 +106,16 @@ class ReplayNode(Node):
         if rate is None:
             raise ValueError(f"{RATE_RULE}, got {p['rate']!r}")
         self.contract = contract_of(p)
-        self.out = ContractPublishers(self, self.contract)
+        self.out = ContractPublishers(self, self.contract, p['qos_profile_overrides_path'],
+                                      extra_topics=['/clock'])
         self.clock = LogClock(rate, paused=p['start_paused'])
+        window = Window(
+            start_offset=p['start_offset'], delay=p['delay'], min_spacing=p['min_spacing'],
+            duration=p['playback_duration'] if p['playback_duration'] >= 0 else None,
+            until_ns=int(p['playback_until'] * 1e9) if p['playback_until'] >= 0 else None)
         self.player = Player(p['log_file'], self.contract, self.clock, self.out.publish,
-                             loop=p['loop'], start_offset=p['start_offset'],
-                             on_loop=self._announce_loop, prepare=self.out.prepare,
-                             on_error=self._cycle_failed)
+                             loop=p['loop'], window=window, on_loop=self._announce_loop,
+                             prepare=self.out.prepare, on_error=self._cycle_failed)
         self.log_file = p['log_file']
         self.wait_for = p['wait_for_subscribers']
         self.last_failure = None
@@ -95,14 +123,23 @@ class ReplayNode(Node):
         self.steady = steady_clock(self)
         self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
         if p['publish_clock']:
-            self.clock_pub = self.create_publisher(Clock, '/clock',
-                                                   qos_profile(self.contract.clock_qos))
+            self.clock_pub = self.create_publisher(
+                Clock, '/clock', self.out.qos('/clock', self.contract.clock_qos))
             self.create_timer(1.0 / p['clock_frequency'], self._publish_clock,
                               clock=self.steady)
         for name, handler in (('pause', self._srv_pause), ('resume', self._srv_resume),
                               ('toggle_paused', self._srv_toggle),
-                              ('play_next', self._srv_play_next)):
+                              ('play_next', self._srv_play_next),
+                              ('is_paused', self._srv_is_paused),
+                              ('get_rate', self._srv_get_rate)):
             self.create_service(Trigger, f'~/{name}', handler)
+        self.create_subscription(Float64, '~/set_rate', self._on_set_rate, 10)
+        self.create_subscription(Time, '~/seek', self._on_seek, 10)
+        self.keyboard = None
+        if not p['disable_keyboard_controls'] and sys.stdin is not None \
+                and sys.stdin.isatty():
+            self.keyboard = Keyboard(sys.stdin.fileno(), self._on_key)
+            self.get_logger().info(HELP)
         self._thread = None
         self._stopping = False
         self._waiting = self.create_timer(0.05, self._maybe_start, clock=self.steady)
@@ -147,11 +184,13 @@ class ReplayNode(Node):
         self._publish_diagnostics()
 
     def stop(self):
-        """Stop playing and wait for the player thread."""
+        """Stop playing, wait for the player thread, give the terminal back."""
         self._stopping = True
         self.player.stop()
         if self._thread is not None:
             self._thread.join(timeout=5)
+        if self.keyboard is not None:
+            self.keyboard.close()
 
     # -- controls ------------------------------------------------------------
 
@@ -183,6 +222,42 @@ class ReplayNode(Node):
         response.message = 'next message released' if response.success \
             else 'play_next works only while paused'
         return response
+
+    def _srv_is_paused(self, request, response):
+        response.success = self.clock.paused
+        response.message = 'paused' if self.clock.paused else 'playing'
+        return response
+
+    def _srv_get_rate(self, request, response):
+        response.success, response.message = True, repr(self.clock.rate)
+        return response
+
+    def _set_rate(self, rate):
+        """Set the ``rate`` parameter (checked as ``ros2 param set`` is); return the result."""
+        result = self.set_parameters([Parameter('rate', value=rate)])[0]
+        if not result.successful:
+            self.get_logger().warning(f'rate {rate!r} refused: {result.reason}')
+        return result
+
+    def _on_set_rate(self, msg):
+        self._set_rate(msg.data)
+
+    def _on_seek(self, msg):
+        target = msg.sec * 1_000_000_000 + msg.nanosec
+        self.get_logger().info(f'seeking to log time {target / 1e9:.6f}')
+        self.player.seek(target)
+
+    def _on_key(self, action):
+        if action == 'toggle_paused':
+            self.clock.resume() if self.clock.paused else self.clock.pause()
+        elif action == 'play_next':
+            self.clock.step()
+        else:
+            rate = self.clock.rate * RATE_STEP if action == 'faster' \
+                else self.clock.rate / RATE_STEP
+            self._set_rate(min(rate, MAX_RATE))
+        self.get_logger().info(f"{'paused' if self.clock.paused else 'playing'}, "
+                               f'rate {self.clock.rate:.3g}')
 
     # -- clock and health ----------------------------------------------------
 

@@ -1,0 +1,76 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""Command-line options of the node sub-commands, as ``--ros-args`` parameters."""
+
+ROS_ARGS = '--ros-args'
+
+
+def split_ros_args(argv):
+    """
+    Return (our arguments, the ROS arguments) of a command line.
+
+    As rcl reads them: from ``--ros-args`` up to a ``--`` that ends them (or
+    the end); what follows a ``--`` is ours again.
+    """
+    ours, ros = [], []
+    inside = False
+    for arg in argv:
+        if arg == ROS_ARGS:
+            inside = True
+        elif inside and arg == '--':
+            inside = False
+            ros.append(arg)
+            continue
+        (ros if inside else ours).append(arg)
+    return ours, ros
+
+
+def yaml_string(text):
+    """Return text as a single-quoted YAML string (a ``-p name:=value`` value)."""
+    return "'" + str(text).replace("'", "''") + "'"
+
+
+def _yaml_value(value):
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def ros_parameters(params):
+    """Return ``--ros-args -p name:=value ...`` for the parameters that are not None."""
+    out = [ROS_ARGS]
+    for key, value in params.items():
+        if value is not None:
+            out += ['-p', f'{key}:={_yaml_value(value)}']
+    return out
+
+
+def _string_array(names):
+    return '[' + ','.join(yaml_string(t) for t in names) + ']'
+
+
+def add_contract_options(p, doing):
+    """Add the options of the contract parameters (prefix, topic selection, QoS)."""
+    p.add_argument('--prefix', help='topic prefix (default /roby)')
+    p.add_argument('--topics', nargs='+', metavar='T', help='only these topics')
+    p.add_argument('--exclude-topics', nargs='+', metavar='T', help='not these topics')
+    p.add_argument('-e', '--regex', metavar='REGEX',
+                   help='only the topics whose full name matches REGEX (re.search)')
+    p.add_argument('--qos-profile-overrides-path', metavar='FILE',
+                   help='QoS policies per topic (the YAML of ros2 bag play)')
+    p.add_argument('--wait-for-subscribers', type=int, metavar='N',
+                   help=f'wait for N subscribers on <prefix>/events before {doing}')
+
+
+def contract_parameters(args):
+    """Return the parameters of the contract options given."""
+    return {
+        'topic_prefix': None if args.prefix is None else yaml_string(args.prefix),
+        'topics': _string_array(args.topics) if args.topics else None,
+        'exclude_topics': _string_array(args.exclude_topics) if args.exclude_topics else None,
+        'topics_regex': None if args.regex is None else yaml_string(args.regex),
+        'qos_profile_overrides_path': None if args.qos_profile_overrides_path is None
+        else yaml_string(args.qos_profile_overrides_path),
+        'wait_for_subscribers': args.wait_for_subscribers}

@@ -1,0 +1,51 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+What the launch files share: a bridge node with one launch argument per parameter.
+
+Each launch file lists its node's parameters literally (a test holds them to
+the node's), so ``ros2 launch roby_log_bridge replay.launch.py --show-args``
+documents them. An argument left empty keeps the node's default, or the
+value of ``params_file``; string parameters stay strings (a log named
+``2024.log`` is not a number).
+"""
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
+import yaml
+
+
+def node_launch(executable, node_name, parameters):
+    """
+    Return the LaunchDescription of a bridge node.
+
+    ``parameters``: {name: (kind, description)}, kind 'string' or 'yaml'
+    (the argument's text is read as YAML: numbers, booleans, lists).
+    """
+    declared = [
+        DeclareLaunchArgument('node_name', default_value=node_name, description='node name'),
+        DeclareLaunchArgument('namespace', default_value='', description='node namespace'),
+        DeclareLaunchArgument('params_file', default_value='',
+                              description='parameter file (YAML), under the arguments given'),
+    ] + [DeclareLaunchArgument(name, default_value='',
+                               description=f'{description} (empty: the default)')
+         for name, (_, description) in parameters.items()]
+
+    def node(context):
+        given = {}
+        for name, (kind, _) in parameters.items():
+            text = LaunchConfiguration(name).perform(context)
+            if text:
+                given[name] = ParameterValue(text, value_type=str) if kind == 'string' \
+                    else yaml.safe_load(text)
+        params_file = LaunchConfiguration('params_file').perform(context)
+        return [Node(package='roby_log_bridge', executable=executable,
+                     name=LaunchConfiguration('node_name'),
+                     namespace=LaunchConfiguration('namespace'),
+                     parameters=[params_file, given] if params_file else [given],
+                     output='screen')]
+
+    return LaunchDescription([*declared, OpaqueFunction(function=node)])

@@ -1,0 +1,191 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""Launch files, parameter files and ``--ros-args``: the nodes as ROS users start them."""
+
+import ast
+import os
+import pathlib
+import subprocess
+import sys
+import time
+
+import pytest
+from rcl_interfaces.msg import ParameterType
+import yaml
+
+from conftest import DATA
+from mapped import echo
+from nodetools import node_main
+from rostools import Collector
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+LOG = DATA / 'basic' / 'basic.log'
+
+
+def node_parameters(node):
+    """Return {name: (default, descriptor)} of a node module's PARAMETERS."""
+    module = __import__(f'roby_log_bridge.ros.{node}', fromlist=['PARAMETERS'])
+    return {name: (default, desc) for name, default, desc in module.PARAMETERS}
+
+
+def launch_parameters(path):
+    """Return the literal PARAMETERS dict of a launch file, read with ast (no launch needed)."""
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, ast.Assign) and [t.id for t in node.targets] == ['PARAMETERS']:
+            return ast.literal_eval(node.value)
+    raise AssertionError(f'{path}: no PARAMETERS')
+
+
+@pytest.mark.parametrize('node', ['replay', 'tail'])
+def test_launch_file_declares_every_parameter_of_its_node(node):
+    declared = launch_parameters(ROOT / 'launch' / f'{node}.launch.py')
+    params = node_parameters(node)
+    assert set(declared) == set(params) | {'use_sim_time'}
+    for name, (kind, description) in declared.items():
+        assert kind in ('string', 'yaml') and description, name
+        if name in params:   # strings stay strings: a log named 2024 is no number
+            is_string = params[name][1].type == ParameterType.PARAMETER_STRING
+            assert (kind == 'string') == is_string, name
+    # the launch file hands them to the shared helper, which names the node
+    text = (ROOT / 'launch' / f'{node}.launch.py').read_text()
+    assert f"node_launch('{node}', 'roby_{node}', PARAMETERS)" in text
+
+
+@pytest.mark.parametrize('node', ['replay', 'tail'])
+def test_config_file_holds_every_parameter_with_its_default(node):
+    config = yaml.safe_load((ROOT / 'config' / f'{node}.yaml').read_text())
+    assert list(config) == ['/**']
+    assert config['/**']['ros__parameters'] == {
+        name: default for name, (default, _) in node_parameters(node).items()}
+
+
+def test_setup_installs_launch_and_config_files():
+    text = (ROOT / 'setup.py').read_text()
+    for name in ('launch/replay.launch.py', 'launch/tail.launch.py', 'config/replay.yaml',
+                 'config/tail.yaml'):
+        assert f"'{name}'" in text, name
+
+
+def _wait(predicate, timeout):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        found = predicate()
+        if found:
+            return found
+        time.sleep(0.1)
+    return None
+
+
+def _call(node, name, srv, timeout=15.0):
+    from test_replay import call
+    return call(node, name, srv, timeout=timeout)
+
+
+@pytest.fixture
+def client(ros):
+    c = Collector(f'launch_client_{os.getpid()}', topics=['/roby/events'])
+    yield c
+    c.close()
+
+
+def _stop(*procs):
+    errs = []
+    for proc in procs:
+        if proc.poll() is None:
+            proc.send_signal(2)
+        errs.append(proc.communicate(timeout=30)[1])
+    return errs
+
+
+@pytest.mark.ros
+def test_two_replays_side_by_side_with_ros_args(client):
+    """``roby-log-bridge replay LOG --ros-args -r __node:=...`` and ``ros2 run`` style."""
+    from std_srvs.srv import Trigger
+    cli = subprocess.Popen(
+        [sys.executable, '-m', 'roby_log_bridge', 'replay', str(LOG), '--start-paused',
+         '--ros-args', '-r', '__node:=replay_a', '-p', 'rate:=2.5'],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    run = node_main('replay', '-r', '__node:=replay_b', '-r', '__ns:=/other',
+                    '-p', f'log_file:={LOG}', '-p', 'start_paused:=true')
+    try:
+        names = _wait(lambda: {n for n in client.node.get_node_names_and_namespaces()
+                               if n in (('replay_a', '/'), ('replay_b', '/other'))} == {
+            ('replay_a', '/'), ('replay_b', '/other')}, 20)
+        assert names, client.node.get_node_names_and_namespaces()
+        assert _call(client.node, '/replay_a/get_rate', Trigger).message == '2.5'
+        assert _call(client.node, '/other/replay_b/get_rate', Trigger).message == '1.0'
+        assert _call(client.node, '/replay_a/is_paused', Trigger).success
+        assert _call(client.node, '/other/replay_b/is_paused', Trigger).success
+    finally:
+        errs = _stop(cli, run)
+    assert cli.returncode == 0 and run.returncode == 0, errs
+    assert not any('Traceback' in e for e in errs)
+
+
+PARAMS = '''
+/my_replay:
+  ros__parameters:
+    rate: 3.0
+    start_paused: true
+    topic_prefix: /mine
+'''
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('how', ['cli', 'node'])
+def test_params_file_written_by_the_test(client, tmp_path, how):
+    from std_srvs.srv import Trigger
+    params = tmp_path / 'params.yaml'
+    params.write_text(PARAMS)
+    ros_args = ['--ros-args', '-r', '__node:=my_replay', '--params-file', str(params)]
+    if how == 'cli':
+        proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'replay', str(LOG),
+                                 *ros_args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True)
+    else:
+        proc = node_main('replay', *ros_args[1:], '-p', f'log_file:={LOG}')
+    try:
+        assert _call(client.node, '/my_replay/get_rate', Trigger).message == '3.0'
+        assert _call(client.node, '/my_replay/is_paused', Trigger).success
+        assert _wait(lambda: client.node.count_publishers('/mine/events') == 1, 10)
+    finally:
+        _stop(proc)
+    assert proc.returncode == 0
+
+
+@pytest.mark.ros
+def test_the_config_file_runs_the_replay_as_is(ros):
+    """config/replay.yaml (what is installed), with only the log given: all is published."""
+    expected = echo(LOG)
+    c = Collector(f'config_{os.getpid()}')
+    try:
+        proc = node_main('replay', '--params-file', str(ROOT / 'config' / 'replay.yaml'),
+                         '-p', f'log_file:={LOG}', '-p', 'rate:=0', '-p',
+                         'wait_for_subscribers:=1')
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 0, err
+        assert c.wait_for(len(expected), timeout=20)
+    finally:
+        c.close()
+
+
+def test_launch_files_run_the_nodes(tmp_path):
+    """Where launch_ros is importable: ``replay.launch.py`` publishes the log under its name."""
+    pytest.importorskip('launch_ros', reason='launch_ros is not installed here (not on PyPI): '
+                        'the launch files are checked without it above')
+    from launch import LaunchService
+    from launch.actions import IncludeLaunchDescription
+    from launch.launch_description_sources import PythonLaunchDescriptionSource
+    expected = echo(LOG)
+    c = Collector(f'launched_{os.getpid()}', prefix='/launched')
+    try:
+        ls = LaunchService()
+        ls.include_launch_description(IncludeLaunchDescription(
+            PythonLaunchDescriptionSource(str(ROOT / 'launch' / 'replay.launch.py')),
+            launch_arguments={'log_file': str(LOG), 'rate': '0', 'node_name': 'launched',
+                              'topic_prefix': '/launched',
+                              'wait_for_subscribers': '1'}.items()))
+        assert ls.run() == 0
+        assert c.wait_for(len(expected), timeout=20)
+    finally:
+        c.close()
