@@ -83,7 +83,7 @@ def test_bag_holds_exactly_what_echo_prints(scenario, tmp_path, storage):
     topics = by_topic(got)
     assert counts == {k: len(topics.get(k, [])) for k in counts}
     assert set(counts) == {'/roby/events', '/roby/tasks', '/roby/exceptions',
-                           '/roby/cycle', '/roby/log'}
+                           '/roby/cycle', '/roby/log', '/roby/plan'}
     qos = meta['topics_with_message_count'][0]['topic_metadata']['offered_qos_profiles']
     assert qos[0]['reliability'] == 'reliable' and qos[0]['depth'] == 1000
     assert 'Topic information: Topic: /roby/events' in out.stdout
@@ -114,7 +114,7 @@ def test_topic_selection_and_time_window(tmp_path):
     assert cli('convert', log, '-o', bag, '--exclude-topics', '/roby/log').returncode == 0
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert {t['topic_metadata']['name'] for t in meta['topics_with_message_count']} == {
-        '/roby/events', '/roby/tasks', '/roby/exceptions', '/roby/cycle'}
+        '/roby/events', '/roby/tasks', '/roby/exceptions', '/roby/cycle', '/roby/plan'}
     all_msgs = echo(log)
     t0 = all_msgs[0]['stamp_ns']
     bag = tmp_path / 'win'

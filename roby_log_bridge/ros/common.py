@@ -100,12 +100,13 @@ class ContractPublishers:
         self.overrides = load_overrides(overrides_path,
                                         [t.name for t in contract] + list(extra_topics))
         self.pubs = {}
-        self._keep_last = set()   # reliable keep-last publishers: acked before each sample
+        # reliable keep-last-1 publishers (the latched plan view): acked before each sample
+        self._keep_last = set()
         for t in contract:
             qos = self.qos(t.name, t.qos)
             pub = node.create_publisher(self.builder.message_class(t.type), t.name, qos)
             self.pubs[t.name] = pub
-            if qos.history == HistoryPolicy.KEEP_LAST \
+            if qos.history == HistoryPolicy.KEEP_LAST and qos.depth == 1 \
                     and qos.reliability == ReliabilityPolicy.RELIABLE:
                 self._keep_last.add(pub)
 

@@ -16,9 +16,11 @@ def publish_reliably(publisher, msg, timeout=30.0, acked_first=False):
     history slot holds one that a subscriber has not acknowledged yet. Retrying
     until a slot frees up makes a slow subscriber slow the bridge down instead
     of losing messages; after ``timeout`` seconds the error is raised.
-    ``acked_first`` (reliable keep-last topics, such as the latched plan
-    view): first wait up to ``timeout`` until subscribers acknowledged what
-    was published, which the new sample would otherwise replace unseen.
+    ``acked_first`` (reliable keep-last-1 topics: the latched plan view):
+    first wait up to ``timeout`` until subscribers acknowledged the last
+    sample, which the new one would otherwise replace unseen. (Only for
+    depth 1: with more samples held, rmw_fastrtps answers after its 3 s
+    heartbeat period, measured.)
     """
     if acked_first:
         publisher.wait_for_all_acked(Duration(seconds=timeout))

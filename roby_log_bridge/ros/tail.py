@@ -71,7 +71,7 @@ class TailNode(Node):
         self.source_name = p['server'] or p['path']
         self.wait_for = p['wait_for_subscribers']
         self.contract = contract_of(p)
-        self.out = ContractPublishers(self, self.contract)
+        self.out = ContractPublishers(self, self.contract, p['qos_profile_overrides_path'])
         self.exit_code = 0
         self.finished = False
         self.state = 'starting'

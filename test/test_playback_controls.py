@@ -1,0 +1,234 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The habits of ``ros2 bag play``: services, topics, keys, window and topic selection."""
+
+import os
+import pty
+import sys
+import termios
+import time
+
+import pytest
+from builtin_interfaces.msg import Time
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+from conftest import DATA
+from mapped import echo, per_topic
+from rostools import Collector
+from test_replay import call, replay
+
+pytestmark = pytest.mark.ros
+SCHEDULER = DATA / 'scheduler' / 'scheduler.log'
+
+
+@pytest.fixture
+def collector(ros):
+    c = Collector(f'controls_{os.getpid()}')
+    yield c
+    c.close()
+
+
+def _publish(node, cls, topic, msg, until, timeout=10.0):
+    """Publish msg on topic (again every 0.2 s) until ``until()`` is true; return it."""
+    pub = node.create_publisher(cls, topic, 10)
+    try:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if pub.get_subscription_count():
+                pub.publish(msg)
+                time.sleep(0.2)
+                if until():
+                    return True
+            else:
+                time.sleep(0.05)
+        return False
+    finally:
+        node.destroy_publisher(pub)
+
+
+def _rate(node):
+    return call(node, '/roby_replay/get_rate').message
+
+
+def test_is_paused_get_rate_and_set_rate(collector):
+    proc = replay(SCHEDULER, '--start-paused', '--wait-for-subscribers', 1)
+    try:
+        node = collector.node
+        paused = call(node, '/roby_replay/is_paused')
+        assert (paused.success, paused.message) == (True, 'paused')
+        assert _rate(node) == '1.0'
+        assert _publish(node, Float64, '/roby_replay/set_rate', Float64(data=2.5),
+                        lambda: _rate(node) == '2.5')
+        # a rate the parameter refuses changes nothing (and says so in the node's log)
+        assert not _publish(node, Float64, '/roby_replay/set_rate', Float64(data=-3.0),
+                            lambda: _rate(node) != '2.5', timeout=1.5)
+        assert call(node, '/roby_replay/resume').success
+        playing = call(node, '/roby_replay/is_paused')
+        assert (playing.success, playing.message) == (False, 'playing')
+        _, err = proc.communicate(timeout=30)
+        assert proc.returncode == 0
+        assert "rate -3.0 refused" in err
+    finally:
+        proc.kill()
+
+
+def test_seek_while_playing_rebuilds_the_plan(collector):
+    """Seek back to a log time: the plan view as it was there, then the log from there."""
+    expected = echo(SCHEDULER)
+    origin = expected[0]['stamp_ns']
+    target = origin + 600_000_000
+    plan = [m for m in expected if m['stamp_ns'] < target and m['topic'] == '/roby/plan'][-1]
+    after = [m for m in expected if m['stamp_ns'] >= target]
+    proc = replay(SCHEDULER, '--rate', 0.5, '--wait-for-subscribers', 1)
+    try:
+        assert collector.wait_for(1, timeout=20, topic='/roby/cycle')
+        node = collector.node
+        assert call(node, '/roby_replay/pause').success
+        time.sleep(0.3)
+        before = len(collector.received)
+        seek = Time(sec=target // 10**9, nanosec=target % 10**9)
+        # paused: seeking publishes nothing (the plan view comes with the next message)
+        assert not _publish(node, Time, '/roby_replay/seek', seek,
+                            lambda: len(collector.received) > before, timeout=1.0)
+        assert _publish(node, Float64, '/roby_replay/set_rate', Float64(data=0.0),
+                        lambda: _rate(node) == '0.0')
+        assert call(node, '/roby_replay/resume').success
+        _, err = proc.communicate(timeout=30)
+        assert proc.returncode == 0, err
+        assert collector.wait_for(before + 1 + len(after), timeout=10)
+        time.sleep(0.2)
+    finally:
+        proc.kill()
+    got = collector.received[before:]
+    assert len(got) == 1 + len(after)
+    assert per_topic((t, m) for t, m, _ in got) == \
+        per_topic((m['topic'], m['msg']) for m in [plan, *after])
+
+
+def _played(collector, log, *options):
+    proc = replay(log, '--rate', 0, '--wait-for-subscribers', 1, *options)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    return proc
+
+
+def _window(expected, start, end):
+    """What playing [start, end] gives: the plan view before start, then the messages."""
+    plan = [m for m in expected if m['stamp_ns'] < start and m['topic'] == '/roby/plan'][-1:]
+    return plan + [m for m in expected if start <= m['stamp_ns'] <= end]
+
+
+@pytest.mark.parametrize('option', ['duration', 'until'])
+def test_playback_duration_and_until(collector, option):
+    expected = echo(SCHEDULER)
+    origin = expected[0]['stamp_ns']
+    start, end = origin + 300_000_000, origin + 800_000_000
+    window = ['--playback-duration', 0.5] if option == 'duration' else \
+        ['--playback-until', f'{end / 1e9:.9f}']
+    want = _window(expected, start, end)
+    assert 0 < len(want) < len(expected) - 100
+    _played(collector, SCHEDULER, '--start-offset', 0.3, *window)
+    assert collector.wait_for(len(want), timeout=10)
+    time.sleep(0.3)
+    assert per_topic((t, m) for t, m, _ in collector.received) == \
+        per_topic((m['topic'], m['msg']) for m in want)
+
+
+def test_delay_waits_before_playing(collector):
+    start = time.monotonic()
+    _played(collector, DATA / 'basic' / 'basic.log', '--delay', 2.0)
+    took = time.monotonic() - start
+    first = min(collector.times())
+    assert first - start >= 2.0, (first - start, took)
+
+
+@pytest.mark.parametrize('options, topics', [
+    (['--exclude-topics', '/roby/log', 'plan'],
+     {'/roby/events', '/roby/tasks', '/roby/exceptions', '/roby/cycle'}),
+    (['--regex', 'ev|cyc'], {'/roby/events', '/roby/cycle'}),
+])
+def test_exclude_topics_and_regex(collector, options, topics):
+    expected = [m for m in echo(SCHEDULER) if m['topic'] in topics]
+    _played(collector, SCHEDULER, *options)
+    assert collector.wait_for(len(expected), timeout=10)
+    time.sleep(0.3)
+    assert per_topic((t, m) for t, m, _ in collector.received) == \
+        per_topic((m['topic'], m['msg']) for m in expected)
+
+
+@pytest.mark.parametrize('options, error', [
+    (['--regex', 'nothing'], "topics_regex 'nothing' matches no topic"),
+    (['--regex', '('], "topics_regex '('"),
+    (['--exclude-topics', '/roby/nope'], 'unknown topics'),
+])
+def test_bad_topic_selection_is_a_usage_error(options, error):
+    proc = replay(SCHEDULER, *options)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2
+    assert len(err.splitlines()) == 1 and error in err, err
+
+
+def _keyboard_replay(*options):
+    """Run the replay CLI on a pseudo-terminal (its stdin); return (process, pty master)."""
+    master, slave = pty.openpty()
+    import subprocess
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'roby_log_bridge', 'replay', str(SCHEDULER), *map(str, options)],
+        stdin=slave, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    os.close(slave)
+    return proc, master
+
+
+def _wait(predicate, timeout=10.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def test_keyboard_controls_on_a_terminal(collector):
+    proc, master = _keyboard_replay('--start-paused', '--wait-for-subscribers', 1)
+    node = collector.node
+    try:
+        assert call(node, '/roby_replay/is_paused').success
+        saved = termios.tcgetattr(master)
+        assert not saved[3] & termios.ICANON   # the node put its terminal in cbreak mode
+        os.write(master, b'\x1b[C')             # right arrow: one message
+        assert collector.wait_for(1, timeout=10)
+        time.sleep(0.5)
+        assert len(collector.received) == 1
+        os.write(master, b'\x1b[A')             # up: x1.1
+        assert _wait(lambda: _rate(node) == repr(1.0 * 1.1))
+        os.write(master, b'\x1b[B\x1b[B')       # down twice: /1.1 twice
+        assert _wait(lambda: _rate(node) == repr(1.0 * 1.1 / 1.1 / 1.1))
+        os.write(master, b' ')                  # space: resume
+        assert _wait(lambda: not call(node, '/roby_replay/is_paused').success)
+        os.write(master, b' ')                  # space: pause again
+        assert _wait(lambda: call(node, '/roby_replay/is_paused').success)
+        os.write(master, b' ')
+        _, err = proc.communicate(timeout=30)
+        assert proc.returncode == 0, err
+        assert 'keyboard controls: SPACE pause/resume' in err
+        assert termios.tcgetattr(master)[3] & termios.ICANON   # given back
+    finally:
+        proc.kill()
+        os.close(master)
+
+
+def test_keyboard_controls_can_be_disabled(collector):
+    proc, master = _keyboard_replay('--start-paused', '--disable-keyboard-controls',
+                                    '--wait-for-subscribers', 1)
+    node = collector.node
+    try:
+        assert call(node, '/roby_replay/is_paused').success
+        assert termios.tcgetattr(master)[3] & termios.ICANON
+        os.write(master, b' \x1b[A')
+        time.sleep(1.0)
+        assert call(node, '/roby_replay/is_paused').success and _rate(node) == '1.0'
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+        os.close(master)
