@@ -22,6 +22,22 @@ HELP = ('keyboard controls: SPACE pause/resume, RIGHT ARROW play next (paused), 
         'UP ARROW rate x1.1, DOWN ARROW rate /1.1')
 
 
+def on_a_terminal(stream):
+    """
+    Tell whether ``stream`` is a terminal this process may read keys from.
+
+    That is, a terminal whose foreground process group is ours: a process in
+    the background (``replay LOG &``) would be stopped (SIGTTOU) when it
+    changes the terminal's mode, and would steal the keys of the shell.
+    """
+    if stream is None or not stream.isatty():
+        return False
+    try:
+        return os.tcgetpgrp(stream.fileno()) == os.getpgrp()
+    except OSError:
+        return False
+
+
 def actions(data):
     """Return the action names of the keys in ``data`` (other keys are ignored)."""
     found = []

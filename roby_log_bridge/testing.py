@@ -166,8 +166,9 @@ class RobyRig:
         cmd += ['--prefix', self.prefix, *self.options]
         # a file, not a pipe: a chatty bridge would block once a pipe is full
         self._output = tempfile.TemporaryFile('w+')
-        self.process = subprocess.Popen(cmd, stdout=self._output, stderr=subprocess.STDOUT,
-                                        text=True)
+        # no terminal for the bridge: its keyboard controls stay off
+        self.process = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=self._output,
+                                        stderr=subprocess.STDOUT, text=True)
         return self
 
     def output(self):

@@ -10,4 +10,5 @@ def node_main(node, *ros_args):
     """Start ``roby_log_bridge.ros.NODE.main`` with ``--ros-args ROS_ARGS`` (a process)."""
     code = f'import sys; from roby_log_bridge.ros.{node} import main; sys.exit(main(sys.argv))'
     return subprocess.Popen([sys.executable, '-c', code, '--ros-args', *ros_args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)

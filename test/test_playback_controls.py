@@ -2,8 +2,10 @@
 
 """The habits of ``ros2 bag play``: services, topics, keys, window and topic selection."""
 
+import fcntl
 import os
 import pty
+import subprocess
 import sys
 import termios
 import time
@@ -11,7 +13,6 @@ import time
 import pytest
 from builtin_interfaces.msg import Time
 from std_msgs.msg import Float64
-from std_srvs.srv import Trigger
 
 from conftest import DATA
 from mapped import echo, per_topic
@@ -170,12 +171,17 @@ def test_bad_topic_selection_is_a_usage_error(options, error):
 
 
 def _keyboard_replay(*options):
-    """Run the replay CLI on a pseudo-terminal (its stdin); return (process, pty master)."""
+    """
+    Run the replay CLI on a pseudo-terminal; return (process, pty master).
+
+    As from a shell: the terminal is the process' controlling terminal (its
+    stdin) and the process is in its foreground group.
+    """
     master, slave = pty.openpty()
-    import subprocess
     proc = subprocess.Popen(
         [sys.executable, '-m', 'roby_log_bridge', 'replay', str(SCHEDULER), *map(str, options)],
-        stdin=slave, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        stdin=slave, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True, preexec_fn=lambda: fcntl.ioctl(0, termios.TIOCSCTTY, 0))
     os.close(slave)
     return proc, master
 
@@ -215,6 +221,26 @@ def test_keyboard_controls_on_a_terminal(collector):
         assert termios.tcgetattr(master)[3] & termios.ICANON   # given back
     finally:
         proc.kill()
+        os.close(master)
+
+
+def test_no_keyboard_controls_on_a_terminal_not_in_our_foreground(collector):
+    """A terminal that is not the process' own foreground one: the node leaves it alone."""
+    master, slave = pty.openpty()
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'roby_log_bridge', 'replay', str(SCHEDULER), '--start-paused',
+         '--wait-for-subscribers', '1'],
+        stdin=slave, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    os.close(slave)
+    try:
+        assert call(collector.node, '/roby_replay/is_paused').success
+        assert termios.tcgetattr(master)[3] & termios.ICANON
+        os.write(master, b' ')
+        time.sleep(1.0)
+        assert call(collector.node, '/roby_replay/is_paused').success
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
         os.close(master)
 
 

@@ -27,7 +27,8 @@ pytestmark = pytest.mark.ros
 
 def replay(log, *options, node_name=None):
     cmd = [sys.executable, '-m', 'roby_log_bridge', 'replay', str(log), *map(str, options)]
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
 
 
 @pytest.fixture

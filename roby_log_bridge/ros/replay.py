@@ -27,7 +27,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from ..keyboard import HELP, Keyboard
+from ..keyboard import HELP, Keyboard, on_a_terminal
 from ..playback import LogClock, Player, Window
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
@@ -136,8 +136,7 @@ class ReplayNode(Node):
         self.create_subscription(Float64, '~/set_rate', self._on_set_rate, 10)
         self.create_subscription(Time, '~/seek', self._on_seek, 10)
         self.keyboard = None
-        if not p['disable_keyboard_controls'] and sys.stdin is not None \
-                and sys.stdin.isatty():
+        if not p['disable_keyboard_controls'] and on_a_terminal(sys.stdin):
             self.keyboard = Keyboard(sys.stdin.fileno(), self._on_key)
             self.get_logger().info(HELP)
         self._thread = None
@@ -189,8 +188,17 @@ class ReplayNode(Node):
         self.player.stop()
         if self._thread is not None:
             self._thread.join(timeout=5)
+        self._close_keyboard()
+
+    def _close_keyboard(self):
         if self.keyboard is not None:
             self.keyboard.close()
+            self.keyboard = None
+
+    def destroy_node(self):
+        """Destroy the node; the terminal gets its settings back in any case."""
+        self._close_keyboard()
+        super().destroy_node()
 
     # -- controls ------------------------------------------------------------
 
