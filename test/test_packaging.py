@@ -151,6 +151,10 @@ def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
     libdir = pathlib.Path(prefix) / 'lib' / 'roby_log_bridge'
     assert sorted(p.name for p in libdir.iterdir()) == [
         'convert', 'replay', 'roby-log-bridge', 'tail']
+    share = pathlib.Path(prefix) / 'share' / 'roby_log_bridge'
+    for name in ('launch/replay.launch.py', 'launch/tail.launch.py', 'config/replay.yaml',
+                 'config/tail.yaml'):
+        assert (share / name).read_text() == (ROOT / name).read_text(), name
     log = DATA / 'basic' / 'basic.log'
     expected = echo(log)
 
@@ -169,8 +173,11 @@ def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
     with AnyReader([bag]) as reader:
         assert reader.message_count == len(expected)
 
-    for exe, params in (('replay', ['-p', f'log_file:={log}', '-p', 'rate:=0.0']),
-                        ('tail', ['-p', f'path:={log}'])):
+    # the installed parameter files, as --params-file, with the source given
+    for exe, params in (('replay', ['--params-file', str(share / 'config' / 'replay.yaml'),
+                                    '-p', f'log_file:={log}', '-p', 'rate:=0.0']),
+                        ('tail', ['--params-file', str(share / 'config' / 'tail.yaml'),
+                                  '-p', f'path:={log}'])):
         collector = Collector(f'packaging_{exe}_{os.getpid()}')
         proc = subprocess.Popen([str(libdir / exe), '--ros-args', *params,
                                  '-p', 'wait_for_subscribers:=1'], env=env, cwd=tmp_path,

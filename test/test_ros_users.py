@@ -148,8 +148,8 @@ def test_bag_metadata_names_the_distro_and_the_source_log(bag):
     plan = [t for t in meta['topics_with_message_count']
             if t['topic_metadata']['name'] == '/roby/plan']
     [qos] = plan[0]['topic_metadata']['offered_qos_profiles']
-    assert (qos['durability'], qos['history'], qos['depth']) == ('transient_local',
-                                                                  'keep_last', 1)
+    assert (qos['durability'], qos['history'], qos['depth']) == \
+        ('transient_local', 'keep_last', 1)
     assert plan[0]['message_count'] == sum(1 for t, _, _ in msgs if t == '/roby/plan') > 0
 
 
