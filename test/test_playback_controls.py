@@ -115,7 +115,7 @@ def _played(collector, log, *options):
 
 
 def _window(expected, start, end):
-    """What playing [start, end] gives: the plan view before start, then the messages."""
+    """Return what playing [start, end] gives: the plan view before start, the messages."""
     plan = [m for m in expected if m['stamp_ns'] < start and m['topic'] == '/roby/plan'][-1:]
     return plan + [m for m in expected if start <= m['stamp_ns'] <= end]
 
