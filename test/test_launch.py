@@ -104,7 +104,7 @@ def test_two_replays_side_by_side_with_ros_args(client):
     cli = subprocess.Popen(
         [sys.executable, '-m', 'roby_log_bridge', 'replay', str(LOG), '--start-paused',
          '--ros-args', '-r', '__node:=replay_a', '-p', 'rate:=2.5'],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     run = node_main('replay', '-r', '__node:=replay_b', '-r', '__ns:=/other',
                     '-p', f'log_file:={LOG}', '-p', 'start_paused:=true')
     try:
@@ -140,8 +140,8 @@ def test_params_file_written_by_the_test(client, tmp_path, how):
     ros_args = ['--ros-args', '-r', '__node:=my_replay', '--params-file', str(params)]
     if how == 'cli':
         proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'replay', str(LOG),
-                                 *ros_args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                text=True)
+                                 *ros_args], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
     else:
         proc = node_main('replay', *ros_args[1:], '-p', f'log_file:={LOG}')
     try:
@@ -189,3 +189,25 @@ def test_launch_files_run_the_nodes(tmp_path):
         assert c.wait_for(len(expected), timeout=20)
     finally:
         c.close()
+
+
+@pytest.mark.ros
+def test_tail_takes_ros_args_too(client):
+    proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', str(LOG),
+                             '--ros-args', '-r', '__node:=my_tail'], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert _wait(lambda: ('my_tail', '/') in client.node.get_node_names_and_namespaces(),
+                     20)
+    finally:
+        _stop(proc)
+    assert proc.returncode == 0
+
+
+def test_ros_args_are_for_the_nodes_only():
+    out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'info', str(LOG),
+                          '--ros-args', '-r', '__node:=x'], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 2
+    assert out.stderr.splitlines()[-1] == \
+        'roby-log-bridge: error: --ros-args: only replay and tail are ROS nodes'
