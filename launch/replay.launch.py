@@ -9,7 +9,8 @@ Also ``node_name:=``, ``namespace:=`` (two replays side by side) and
 
 from roby_log_bridge.ros.launch import node_launch
 
-# the node's parameters: name -> (kind, description); test_launch.py checks them
+# the node's own parameters: name -> (kind, description), with the helper's COMMON
+# ones (test_launch.py checks that they are all the node's)
 PARAMETERS = {
     'log_file': ('string', 'Roby event log to play'),
     'rate': ('yaml', 'log seconds per wall second, 0 = as fast as possible'),
@@ -23,13 +24,6 @@ PARAMETERS = {
     'disable_keyboard_controls': ('yaml', 'no keyboard controls'),
     'publish_clock': ('yaml', 'publish log time on /clock'),
     'clock_frequency': ('yaml', '/clock frequency (Hz)'),
-    'wait_for_subscribers': ('yaml', 'wait for this many subscribers on <prefix>/events'),
-    'topic_prefix': ('string', 'prefix of the contract topics'),
-    'topics': ('yaml', "only these topics, a YAML list: ['/roby/events']"),
-    'exclude_topics': ('yaml', 'not these topics, a YAML list'),
-    'topics_regex': ('string', 'only the topics matching this regular expression'),
-    'qos_profile_overrides_path': ('string', 'QoS overrides file (ros2 bag play format)'),
-    'use_sim_time': ('yaml', 'ROS time from /clock (the bridge keeps the steady clock)'),
 }
 
 

@@ -9,18 +9,12 @@ Or ``server:=HOST:PORT``; also ``node_name:=``, ``namespace:=`` and
 
 from roby_log_bridge.ros.launch import node_launch
 
-# the node's parameters: name -> (kind, description); test_launch.py checks them
+# the node's own parameters: name -> (kind, description), with the helper's COMMON
+# ones (test_launch.py checks that they are all the node's)
 PARAMETERS = {
     'path': ('string', 'log file or Roby log directory to follow'),
     'server': ('string', "Roby log server HOST:PORT (instead of 'path')"),
     'poll_period': ('yaml', 'longest wait between two looks at the file (s)'),
-    'wait_for_subscribers': ('yaml', 'wait for this many subscribers on <prefix>/events'),
-    'topic_prefix': ('string', 'prefix of the contract topics'),
-    'topics': ('yaml', "only these topics, a YAML list: ['/roby/events']"),
-    'exclude_topics': ('yaml', 'not these topics, a YAML list'),
-    'topics_regex': ('string', 'only the topics matching this regular expression'),
-    'qos_profile_overrides_path': ('string', 'QoS overrides file (ros2 bag play format)'),
-    'use_sim_time': ('yaml', 'ROS time from /clock (the bridge keeps the steady clock)'),
 }
 
 

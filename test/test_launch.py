@@ -28,12 +28,20 @@ def node_parameters(node):
     return {name: (default, desc) for name, default, desc in module.PARAMETERS}
 
 
-def launch_parameters(path):
-    """Return the literal PARAMETERS dict of a launch file, read with ast (no launch needed)."""
+def literal(path, name):
+    """Return the literal assigned to ``name`` in a Python file, read with ast (no launch)."""
     for node in ast.parse(path.read_text()).body:
-        if isinstance(node, ast.Assign) and [t.id for t in node.targets] == ['PARAMETERS']:
+        if isinstance(node, ast.Assign) and [t.id for t in node.targets] == [name]:
             return ast.literal_eval(node.value)
-    raise AssertionError(f'{path}: no PARAMETERS')
+    raise AssertionError(f'{path}: no {name}')
+
+
+def launch_parameters(path):
+    """Return the parameters a launch file declares: its own and the helper's COMMON ones."""
+    own = literal(path, 'PARAMETERS')
+    common = literal(ROOT / 'roby_log_bridge' / 'ros' / 'launch.py', 'COMMON')
+    assert not set(own) & set(common)
+    return {**own, **common}
 
 
 @pytest.mark.parametrize('node', ['replay', 'tail'])

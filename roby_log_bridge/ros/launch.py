@@ -17,14 +17,27 @@ from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 import yaml
 
+# the parameters both nodes have: name -> (kind, description)
+COMMON = {
+    'wait_for_subscribers': ('yaml', 'wait for this many subscribers on <prefix>/events'),
+    'topic_prefix': ('string', 'prefix of the contract topics'),
+    'topics': ('yaml', "only these topics, a YAML list: ['/roby/events']"),
+    'exclude_topics': ('yaml', 'not these topics, a YAML list'),
+    'topics_regex': ('string', 'only the topics matching this regular expression'),
+    'qos_profile_overrides_path': ('string', 'QoS overrides file (ros2 bag play format)'),
+    'use_sim_time': ('yaml', 'ROS time from /clock (the bridge keeps the steady clock)'),
+}
+
 
 def node_launch(executable, node_name, parameters):
     """
     Return the LaunchDescription of a bridge node.
 
-    ``parameters``: {name: (kind, description)}, kind 'string' or 'yaml'
-    (the argument's text is read as YAML: numbers, booleans, lists).
+    ``parameters``: {name: (kind, description)}, its own besides ``COMMON``;
+    kind 'string' or 'yaml' (the argument's text is read as YAML: numbers,
+    booleans, lists).
     """
+    parameters = {**parameters, **COMMON}
     declared = [
         DeclareLaunchArgument('node_name', default_value=node_name, description='node name'),
         DeclareLaunchArgument('namespace', default_value='', description='node namespace'),
