@@ -13,6 +13,7 @@ for the rest. ``decode`` prints it, and the Ruby oracle
 
 import math
 from fractions import Fraction
+from itertools import chain
 
 from .droby.v5 import ActionArgument, CompiledPredicate, StateSpace
 from .ruby_marshal.types import (
@@ -21,6 +22,15 @@ from .ruby_marshal.types import (
     RubyUserDefined, RubyUserMarshal, Symbol, DistinctKey, UserClass,
     WithIvars,
 )
+
+
+# Python writes Integers of at most 4300 digits as text (the default of
+# sys.set_int_max_str_digits); a larger one is written in hex.
+_HUGE = 10 ** 4300
+
+
+def _int(value):
+    return value if -_HUGE < value < _HUGE else {'_int_hex': hex(value)}
 
 
 def _float(value):
@@ -34,8 +44,11 @@ def _float(value):
 
 
 def _time(t):
-    out = {'_time': [t.sec, t.usec], 'nsec': t.nsec, 'utc_offset': t.utc_offset,
-           'utc': t.utc, 'zone': t.zone}
+    offset, zone = to_canonical(t.utc_offset), t.zone   # valid Marshal may hold anything
+    if zone is not None and not isinstance(zone, str):   # a String of any encoding: as is
+        zone = to_canonical(zone)
+    out = {'_time': [_int(t.sec), t.usec], 'nsec': t.nsec, 'utc_offset': offset,
+           'utc': t.utc, 'zone': zone}
     sub = t.subsec
     if (sub * 1_000_000_000).denominator != 1:
         out['subsec'] = [sub.numerator, sub.denominator]
@@ -52,12 +65,16 @@ def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
 
     ``hook``, if given, is called first for every typed Roby object (classes
     with ``IVARS``); what it returns other than None replaces the default form.
+    That form lists a typed object's fields, then the ivars it has no field
+    for (``extra_ivars``, the members of a Struct likewise): so a dump of
+    another Roby release shows all it holds, and a field its dump lacked
+    shows the default it was given.
     """
     if value is None or value is True or value is False:
         return value
     t = type(value)
     if t is int:
-        return value
+        return value if -_HUGE < value < _HUGE else {'_int_hex': hex(value)}
     if t is str:
         return value
     if t is float:
@@ -83,7 +100,7 @@ def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
     if t is RubyTime:
         return _time(value)
     if t is Fraction:
-        return {'_rational': [value.numerator, value.denominator]}
+        return {'_rational': [_int(value.numerator), _int(value.denominator)]}
     if t is RubyRange:
         return {'_range': [to_canonical(value.begin, hook), to_canonical(value.end, hook),
                            value.exclude_end]}
@@ -97,8 +114,9 @@ def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
         return {'_struct': str(value.class_name),
                 'members': _ivars(value.members.items(), hook)}
     if t is ActionArgument:
-        return {'_struct': value.RUBY_CLASS, 'members': _ivars(
-            ((name, getattr(value, name)) for name in value.__slots__), hook)}
+        members = ((name, getattr(value, name)) for name in ActionArgument.MEMBERS)
+        return {'_struct': value.RUBY_CLASS,
+                'members': _ivars(chain(members, value.extra_members), hook)}
     if t is RubyUserDefined:
         return {'_userdef': str(value.class_name), 'payload_hex': value.payload.hex(),
                 'ivars': _ivars(value.ivars.items(), hook)}
@@ -124,6 +142,6 @@ def to_canonical(value, hook=None):  # noqa: C901 - one branch per Ruby type
             out = hook(value)
             if out is not None:
                 return out
-        return {'_object': t.RUBY_CLASS, 'ivars': _ivars(
-            zip(ivars, (getattr(value, name) for name in t.__slots__)), hook)}
+        return {'_object': t.RUBY_CLASS, 'ivars': _ivars(chain(
+            zip(ivars, (getattr(value, name) for name in t.FIELDS)), value.extra_ivars), hook)}
     raise TypeError(f'no canonical form for {t.__name__}')

@@ -168,6 +168,7 @@ class PlayerState:
     cycles: int = 0
     published: int = 0
     loops: int = 0
+    warnings: int = 0
     origin_ns: int = None
     position_ns: int = None
     last_lag: float = 0.0
@@ -216,14 +217,16 @@ class Player:
     mapped, or messages that cannot be prepared or published, are counted in
     ``state.failed`` and handed to ``on_error`` (an ``unpublished`` error);
     playback goes on. An error of the log itself (truncation, a corrupt
-    chunk) ends it in ``state.error``. Messages before the start (the start
-    offset, or a seek) only rebuild the plan; the latest plan view among them
-    (the contract's ``plan`` topic) is published at the start, so that the
-    plan is current from there.
+    chunk) ends it in ``state.error``. ``on_warning`` gets each
+    MessageWarning (what was published unresolved). Messages before the start
+    (the start offset, or a seek) only rebuild the plan; the latest plan view
+    among them (the contract's ``plan`` topic) is published at the start, so
+    that the plan is current from there.
     """
 
     def __init__(self, path, contract, clock, publish, loop=False, window=Window(),
-                 on_loop=None, lag_samples=None, prepare=None, on_error=None):
+                 on_loop=None, lag_samples=None, prepare=None, on_error=None,
+                 on_warning=None):
         self.path = path
         self.contract = contract
         self.clock = clock
@@ -234,6 +237,7 @@ class Player:
         self.on_loop = on_loop
         self.lag_samples = lag_samples
         self.on_error = on_error
+        self.on_warning = on_warning
         self.state = PlayerState()
         self._stop = threading.Event()
         self._seek_ns = None
@@ -277,16 +281,20 @@ class Player:
 
     def _play_once(self, seek_ns):
         """Play one pass from the start offset or ``seek_ns``; return how it ended."""
-        mapper = Mapper(self.contract)
+        reader = LogReader(self.path)
+        mapper = Mapper(self.contract, source=reader.path)
         state = self.state
         start = end = None
         plan = None   # the latest plan view before the start, not published yet
-        for cycle in LogReader(self.path).cycles():
+        self._report(reader.warnings)
+        for cycle in reader.cycles():
             try:
                 outs = mapper.map_cycle(cycle)
             except Exception as exc:  # noqa: BLE001 - one cycle never stops playback
                 self._failed(cycle, exc)
                 continue
+            finally:
+                self._report(mapper.take_warnings())
             if start is None and cycle.messages:
                 if state.origin_ns is None:
                     state.origin_ns = cycle.messages[0].stamp_ns
@@ -362,3 +370,9 @@ class Player:
         self.state.failed += 1
         if self.on_error is not None:
             self.on_error(unpublished(self.path, cycle, exc, what))
+
+    def _report(self, warnings):
+        self.state.warnings += len(warnings)
+        if self.on_warning is not None:
+            for warning in warnings:
+                self.on_warning(warning)

@@ -3,6 +3,7 @@
 """Live bridging: tail a log being written, Roby's log server, and rig helpers."""
 
 import gc
+import json
 import os
 import pathlib
 import subprocess
@@ -147,7 +148,13 @@ def test_rig_waits_for_success_on_a_live_log(ros, tmp_path):
         event = rig.wait_for_event(task='Demo::Worker', event='success', timeout=20)
         assert event['task_id'] in (29, 40)
         mission = rig.wait_for_task_state(model='Demo::Mission', state='success', timeout=20)
-        assert mission['mission'] in ('true', 'false')
+        # the status at the end of the cycle in which it succeeded, as Roby had it
+        exp = json.loads((DATA / 'basic' / 'expected.json').read_text())
+        done = next(t['cycle'] for t in exp['task_state_changes']
+                    if t['task'] == int(mission['id']) and t['to'] == 'success')
+        status = [s['status'] for s in exp['status_changes']
+                  if s.get('task') == int(mission['id']) and s['cycle'] <= done][-1]
+        assert mission['mission'] == json.dumps(status == 'mission')
         writer.join()
         rig.expect_no_exception(within=0.2)
         with pytest.raises(AssertionError, match='timed out'):
@@ -271,26 +278,6 @@ def test_tail_reports_a_damaged_log_and_follows_the_next_one(watcher, tmp_path):
         write_live(second, log, pace=0.005)
         want = expected_of(first, second)
         assert watcher.wait_until(lambda: contract_messages(watcher) == want, 30)
-        assert proc.poll() is None
-    finally:
-        err = stop(proc)
-    assert err.count(line) == 1 and 'Traceback' not in err
-
-
-def test_tail_reports_a_cycle_it_cannot_map_and_goes_on(watcher, ruby, tmp_path):
-    """A real log whose cycle 2 was re-dumped by Ruby with an Array as a DRoby id."""
-    from badlogs import BAD_CYCLE, BASIC, cycle_topic_without, retyped
-    log = tmp_path / 'bad-events.log'
-    offset = retyped(ruby, log)
-    want = cycle_topic_without(BASIC, BAD_CYCLE)
-    line = f'{log} at byte {offset}: cycle {BAD_CYCLE}: cycle not published: '
-    proc = tail(log)
-    try:
-        assert watcher.wait_until(
-            lambda: contract_messages(watcher).get('/roby/cycle') == want, 30)
-        found = watcher.wait_until(lambda: [s for s in tail_statuses(watcher)
-                                            if s['values']['errors'] == '1'], 10)
-        assert found and line in found[0]['message'] and found[0]['level'] == 2
         assert proc.poll() is None
     finally:
         err = stop(proc)

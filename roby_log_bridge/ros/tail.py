@@ -25,7 +25,7 @@ from ..mapping import Mapper
 from ..playback import unpublished
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
-    diagnostic_array, run, steady_clock,
+    diagnostic_array, run, steady_clock, warning_logger,
 )
 
 NAME = 'roby_log_bridge: tail'
@@ -81,10 +81,12 @@ class TailNode(Node):
         self.cycles = 0
         self.published = 0
         self.errors = 0
+        self.warnings = 0
         self.lag = 0.0
         self._stop = False
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady_clock(self))
+        self._log_warning = warning_logger(self)
         self._thread = threading.Thread(target=self._follow, name='roby-tail', daemon=True)
         self._thread.start()
 
@@ -100,7 +102,7 @@ class TailNode(Node):
                     if isinstance(item, Cycle):
                         self._publish_cycle(mapper, item)
                     elif isinstance(item, NewLog):
-                        mapper = Mapper(self.contract)
+                        mapper = Mapper(self.contract, source=item.name)
                         self.log, self.logs = item.name, self.logs + 1
                         self.get_logger().info(f'following {item.name} ({item.reason})')
                         self._on_status(Status('following', f'{item.reason}: {item.name}'))
@@ -119,6 +121,10 @@ class TailNode(Node):
             outs = mapper.map_cycle(cycle)
         except Exception as exc:  # noqa: BLE001 - one cycle never stops the bridge
             failure, outs = exc, []
+        warnings = mapper.take_warnings()
+        self.warnings += len(warnings)
+        for warning in warnings:
+            self._log_warning(warning)
         for out in outs:
             try:
                 self.out.publish(self.out.prepare(out))
@@ -158,6 +164,7 @@ class TailNode(Node):
         values = {'source': self.source_name, 'state': self.state, 'log': self.log,
                   'logs': str(self.logs), 'cycles': str(self.cycles),
                   'messages_published': str(self.published), 'errors': str(self.errors),
+                  'warnings': str(self.warnings),
                   'lag': f'{self.lag:.6f}'}
         msg = diagnostic_array(self.get_clock().now(), level, NAME, self.detail or self.state,
                                self.source_name, values)
