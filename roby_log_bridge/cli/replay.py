@@ -25,7 +25,7 @@ def add_parser(subparsers):
                    help='wait S wall seconds before playing (each loop)')
     p.add_argument('--playback-duration', type=float, metavar='S',
                    help='play S log seconds from the start offset')
-    p.add_argument('--playback-until', type=float, metavar='SEC',
+    p.add_argument('--playback-until', '--playback-until-sec', type=float, metavar='SEC',
                    help='play until log time SEC (seconds since the epoch)')
     p.add_argument('--min-spacing', type=float, metavar='S',
                    help='at a rate > 0, at least S wall seconds between two messages '
