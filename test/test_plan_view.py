@@ -27,10 +27,7 @@ def _plan_views(out):
             yield dict(alive), m
 
 
-TESTSUITE = [n for n in OTHER_SCENARIOS if n.startswith('roby-testsuite/')]
-
-
-@pytest.mark.parametrize('name', SCENARIOS + TESTSUITE, ids=str)
+@pytest.mark.parametrize('name', SCENARIOS + OTHER_SCENARIOS, ids=str)
 def test_plan_view_is_every_task_alive_with_its_state(name):
     out = mapped(corpus_log(name))
     views = list(_plan_views(out))
