@@ -85,7 +85,7 @@ setup(
         (f'share/{PACKAGE}/launch', ['launch/replay.launch.py', 'launch/tail.launch.py']),
         (f'share/{PACKAGE}/config', ['config/replay.yaml', 'config/tail.yaml']),
     ],
-    install_requires=['setuptools', 'rosbags>=0.10', 'tqdm'],
+    install_requires=['setuptools', 'rosbags>=0.10', 'ruamel.yaml', 'tqdm'],
     extras_require={
         'ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
         'test': ['pytest', 'mcap', 'mcap-ros2-support', 'colcon-common-extensions',

@@ -2,6 +2,9 @@
 
 """``roby-log-bridge replay``: the replay node with command-line options."""
 
+from ..logfile import LogReader
+from ..mapping import Contract
+from . import usage_error
 from .rosargs import add_contract_options, contract_parameters, ros_parameters, yaml_string
 
 
@@ -52,6 +55,11 @@ def ros_arguments(args):
 
 
 def run(args):
-    """Run the node (rclpy is imported only here)."""
+    """Check the log and options, then run the node (rclpy is imported only here)."""
+    try:
+        Contract(args.prefix, args.topics)
+    except ValueError as exc:
+        return usage_error(f'replay: {exc}')
+    LogReader(args.log)   # a bad header (or a FIFO) is refused before ROS starts
     from ..ros.replay import main
     return main(['roby-log-bridge-replay', *ros_arguments(args), *args.ros_args])

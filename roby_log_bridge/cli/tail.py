@@ -2,6 +2,8 @@
 
 """``roby-log-bridge tail``: the tail node with command-line options."""
 
+from ..mapping import Contract
+from . import usage_error
 from .rosargs import add_contract_options, contract_parameters, ros_parameters, yaml_string
 
 
@@ -20,11 +22,14 @@ def add_parser(subparsers):
     p.set_defaults(run=run, takes_ros_args=True)
 
 
+def server_address(server):
+    """Return ``HOST:PORT`` (default port 20200), '' for none."""
+    return server + ':20200' if server and ':' not in server else server
+
+
 def ros_arguments(args):
     """Return the ``--ros-args`` list of the options given (the others keep the defaults)."""
-    server = args.server
-    if server and ':' not in server:
-        server += ':20200'
+    server = server_address(args.server)
     params = {'path': yaml_string(args.path) if args.path else None,
               'server': yaml_string(server) if server else None}
     params.update(contract_parameters(args))
@@ -34,7 +39,13 @@ def ros_arguments(args):
 def run(args):
     """Run the node (rclpy is imported only here)."""
     if not args.path and not args.server and not args.ros_args:
-        print('roby-log-bridge: error: give a PATH or --server HOST:PORT')
-        return 2
+        return usage_error('tail: give a PATH or --server HOST:PORT')
+    host, _, port = server_address(args.server).rpartition(':')
+    if args.server and (not host or not port.isdigit()):
+        return usage_error(f'tail: --server must be HOST[:PORT], got {args.server!r}')
+    try:
+        Contract(args.prefix, args.topics)
+    except ValueError as exc:
+        return usage_error(f'tail: {exc}')
     from ..ros.tail import main
     return main(['roby-log-bridge-tail', *ros_arguments(args), *args.ros_args])

@@ -12,18 +12,21 @@ prefix in the log).
 
 import os
 import re
+import stat
 import struct
 from dataclasses import dataclass, field
 
 from ..droby import REGISTRY
-from ..errors import DecodeError, IndexFileError, MessageWarning, OutputError
+from ..errors import DecodeError, IndexFileError, MessageWarning
+from ..output_path import OutputKind, plan_output
 from ..ruby_marshal import dumps, make_loads
 from ..ruby_marshal.types import Symbol
 from ..shapes import describe
-from .reader import is_log_time
+from .reader import is_log_time, open_regular
 
 _HEADER = struct.Struct('<QLL')
 _SIZE = struct.Struct('<I')
+_MARSHAL = b'\x04\x08'
 
 
 def index_path_for(log_path):
@@ -65,7 +68,7 @@ def read_index(path):
     """Read an index file; raise IndexFileError naming the offset when malformed."""
     path = os.fspath(path)
     try:
-        with open(path, 'rb') as io:
+        with open_regular(path, 'index', IndexFileError) as io:
             data = io.read()
     except OSError as exc:
         raise IndexFileError(f'cannot read index: {exc.strerror}', path) from None
@@ -151,28 +154,42 @@ def build_index(reader, on_warning=None):
     return index
 
 
-def write_index(index, path):
-    """Write an index file that Roby's Index.read accepts."""
-    path = os.fspath(path)
-    tmp = path + '.tmp'
-    try:
-        with open(tmp, 'wb') as io:
-            io.write(_HEADER.pack(index.file_size, index.mtime_sec, index.mtime_nsec))
-            for entry in index.entries:
-                data = dumps(entry)
-                io.write(_SIZE.pack(len(data)))
-                io.write(data)
-        os.replace(tmp, path)
-    except OSError as exc:
-        _remove(tmp)
-        raise OutputError(f'cannot write index: {exc.strerror}', path) from None
-    except BaseException:
-        _remove(tmp)
-        raise
+def not_an_index(path):
+    """Return None when ``path`` is an index file (safe to rebuild), else why it is not."""
+    if not stat.S_ISREG(os.lstat(path).st_mode):
+        return 'not a regular file'
+    with open(path, 'rb') as io:
+        head = io.read(_HEADER.size + _SIZE.size + 2)
+    # the 16-byte header, then nothing or a size-prefixed Marshal 4.8 entry
+    entry = _HEADER.size + _SIZE.size
+    if len(head) == _HEADER.size or head[entry:] == _MARSHAL:
+        return None
+    return 'a file that is not a Roby index'
 
 
-def _remove(path):
-    try:
-        os.unlink(path)
-    except OSError:
-        pass
+INDEX = OutputKind('index', not_an_index)
+
+
+def plan_index_output(path, inputs=()):
+    """
+    Check where an index may be written (see ``output_path``); return the Target.
+
+    An index is derived from its log: an existing index file is replaced (as
+    Roby's rebuild-index does), anything else is refused.
+    """
+    return plan_output(path, inputs, INDEX, overwrite=True)
+
+
+def write_index(index, path, inputs=()):
+    """
+    Write an index file that Roby's Index.read accepts, never half-written.
+
+    The file is written beside its name and moved there once complete; on
+    any failure nothing is left. ``inputs``: files it may never replace.
+    """
+    with plan_index_output(path, inputs).stage() as staged, open(staged, 'wb') as io:
+        io.write(_HEADER.pack(index.file_size, index.mtime_sec, index.mtime_nsec))
+        for entry in index.entries:
+            data = dumps(entry)
+            io.write(_SIZE.pack(len(data)))
+            io.write(data)
