@@ -61,8 +61,14 @@ def ruby():
 
 @pytest.fixture(scope='session')
 def ros():
-    """Initialize rclpy once for the session (DDS on loopback, see above)."""
+    """
+    Initialize rclpy once for the session (DDS on loopback, see above).
+
+    Without rclpy's signal handlers: a test that sends this process SIGINT
+    (test_convert_failures) would otherwise shut the session's context down.
+    """
     import rclpy
-    rclpy.init()
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     yield rclpy
     rclpy.try_shutdown()
