@@ -29,6 +29,7 @@ ROSDEP_KEYS = {
     'pytest': 'python3-pytest', 'yaml': 'python3-yaml', 'mcap': 'python3-mcap-pip',
     'mcap_ros2': 'python3-mcap-ros2-support-pip', 'ament_flake8': 'ament_flake8',
     'ament_pep257': 'ament_pep257', 'ament_index_python': 'ament_index_python',
+    'launch': 'launch', 'launch_ros': 'launch_ros',
 }
 # the tests' own modules, imported from test/ by name
 TEST_MODULES = {p.stem for p in (ROOT / 'test').glob('*.py')}
@@ -151,6 +152,10 @@ def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
     libdir = pathlib.Path(prefix) / 'lib' / 'roby_log_bridge'
     assert sorted(p.name for p in libdir.iterdir()) == [
         'convert', 'replay', 'roby-log-bridge', 'tail']
+    share = pathlib.Path(prefix) / 'share' / 'roby_log_bridge'
+    for name in ('launch/replay.launch.py', 'launch/tail.launch.py', 'config/replay.yaml',
+                 'config/tail.yaml'):
+        assert (share / name).read_text() == (ROOT / name).read_text(), name
     log = DATA / 'basic' / 'basic.log'
     expected = echo(log)
 
@@ -169,8 +174,11 @@ def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
     with AnyReader([bag]) as reader:
         assert reader.message_count == len(expected)
 
-    for exe, params in (('replay', ['-p', f'log_file:={log}', '-p', 'rate:=0.0']),
-                        ('tail', ['-p', f'path:={log}'])):
+    # the installed parameter files, as --params-file, with the source given
+    for exe, params in (('replay', ['--params-file', str(share / 'config' / 'replay.yaml'),
+                                    '-p', f'log_file:={log}', '-p', 'rate:=0.0']),
+                        ('tail', ['--params-file', str(share / 'config' / 'tail.yaml'),
+                                  '-p', f'path:={log}'])):
         collector = Collector(f'packaging_{exe}_{os.getpid()}')
         proc = subprocess.Popen([str(libdir / exe), '--ros-args', *params,
                                  '-p', 'wait_for_subscribers:=1'], env=env, cwd=tmp_path,

@@ -27,7 +27,8 @@ pytestmark = pytest.mark.ros
 
 def replay(log, *options, node_name=None):
     cmd = [sys.executable, '-m', 'roby_log_bridge', 'replay', str(log), *map(str, options)]
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
 
 
 @pytest.fixture
@@ -248,8 +249,12 @@ def test_start_offset(collector):
     log = DATA / 'basic' / 'basic.log'
     expected = echo(log)
     origin = expected[0]['stamp_ns']
-    # the plan is rebuilt from the start, but only what is after the offset is sent
-    want = [m for m in expected if m['stamp_ns'] >= origin + 0.7e9]
+    # the plan is rebuilt from the start, but only what is after the offset is sent,
+    # and first the plan view as it was at the offset
+    start = origin + 0.7e9
+    plan = [m for m in expected if m['stamp_ns'] < start and m['topic'] == '/roby/plan'][-1:]
+    assert plan
+    want = plan + [m for m in expected if m['stamp_ns'] >= start]
     proc = replay(log, '--rate', 0, '--start-offset', 0.7, '--wait-for-subscribers', 1)
     proc.communicate(timeout=60)
     assert proc.returncode == 0

@@ -7,9 +7,14 @@ The output path follows the rule of ``output_path`` (only an earlier bag is
 replaced, and only with ``overwrite``). The bag is written in a staging
 directory beside it and moved to its name only once closed cleanly; a write
 or close that fails (a full disk, ...) or an ``abort()`` leaves nothing.
+Its metadata names the ROS distribution as rosbag2 does (``ros_distro``) and
+the source logs in ``custom_data``.
 """
 
 import contextlib
+import hashlib
+import os
+import re
 import sqlite3
 from types import TracebackType
 from typing import Iterable, Iterator, Literal, Optional
@@ -31,6 +36,24 @@ STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 # what the writer raises when the output fails (a full disk, a vanished directory)
 _OUTPUT_ERRORS = (OSError, sqlite3.Error, WriterError)
 _INFINITE = QosTime(9223372036, 854775807)
+# the distribution of the typestore; rosbags writes its own name there
+ROS_DISTRO = 'jazzy'
+_ROSBAGS_DISTRO = re.compile(r'^(\s*ros_distro:) rosbags$', re.MULTILINE)
+
+
+def source_data(logs: Iterable[StrPath]) -> dict[str, str]:
+    """Return the ``custom_data`` of source logs: ``roby_log.N.name``, ``.size``, ``.sha256``."""
+    data = {}
+    for i, log in enumerate(logs):
+        digest = hashlib.sha256()
+        size = 0
+        with open(log, 'rb') as f:
+            while block := f.read(1 << 20):
+                digest.update(block)
+                size += len(block)
+        data.update({f'roby_log.{i}.name': os.path.basename(log),
+                     f'roby_log.{i}.size': str(size), f'roby_log.{i}.sha256': digest.hexdigest()})
+    return data
 
 
 def rosbags_qos(spec: QosSpec) -> Qos:
@@ -45,10 +68,10 @@ class BagSink:
     """
     Writes OutMessages of the contract's topics into one bag (a Sink).
 
-    ``inputs``: the files being converted, which the output may never be.
-    Every failure of the output raises OutputError with nothing left behind.
-    As a context manager, the bag is closed when the block ends normally and
-    aborted (nothing left) when it raises.
+    ``inputs``: the files being converted, which the output may never be
+    (and which ``custom_data`` names). Every failure of the output raises
+    OutputError with nothing left behind. As a context manager, the bag is
+    closed when the block ends normally and aborted (nothing left) when it raises.
     """
 
     def __init__(self, path: StrPath, contract: Contract, storage: str = 'mcap',
@@ -57,6 +80,7 @@ class BagSink:
         self.target = plan_output(path, inputs, bag_output(storage), overwrite)
         self.path = self.target.given
         self.contract = contract
+        self.inputs = list(inputs)
         self.storage = storage
         self.counts: dict[str, int] = {}
         self.builder = RosbagsBuilder()
@@ -119,7 +143,12 @@ class BagSink:
     def close(self) -> None:
         """Close the bag and move it to its name (replacing an earlier bag if allowed)."""
         with self._or_abort('cannot close the bag'):
-            self._open_writer().close()
+            writer = self._open_writer()
+            for key, value in source_data(self.inputs).items():
+                writer.set_custom_data(key, value)
+            writer.close()
+            metadata = self._staging.path / 'metadata.yaml'
+            metadata.write_text(_ROSBAGS_DISTRO.sub(rf'\1 {ROS_DISTRO}', metadata.read_text()))
         self.writer = None
         self._staging.commit()
 

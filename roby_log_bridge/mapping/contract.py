@@ -57,6 +57,7 @@ class Contract:
         prefix = (prefix if prefix is not None else spec['default_prefix']).rstrip('/')
         self.prefix = prefix
         self.clock_qos: QosSpec = spec['qos_profiles']['clock']
+        self.state_codes: dict[str, int] = spec['state_codes']
         topics: dict[str, Topic] = {}
         for t in spec['topics']:
             topics[t['name']] = Topic(t['name'], f"{prefix}/{t['name']}", t['type'],
