@@ -15,7 +15,6 @@ import threading
 import time
 
 from .errors import RobyLogError
-from .gc_pacing import streaming_gc
 from .logfile import LogReader
 from .mapping import Mapper
 
@@ -257,22 +256,21 @@ class Player:
     def run(self):
         """Play until the end (or forever with loop); errors land in state.error."""
         try:
-            with streaming_gc():
-                start = None   # the start offset
-                while not self._stop.is_set():
-                    if start is None and self.window.delay > 0 \
-                            and self._stop.wait(self.window.delay):
-                        break
-                    outcome = self._play_once(start)
-                    if outcome == SEEK:
-                        start, self._seek_ns = self._seek_ns, None
-                        continue
-                    start = None
-                    if outcome == STOP or not self.loop:
-                        break
-                    self.state.loops += 1
-                    if self.on_loop is not None:
-                        self.on_loop(self.state.loops)
+            start = None   # the start offset
+            while not self._stop.is_set():
+                if start is None and self.window.delay > 0 \
+                        and self._stop.wait(self.window.delay):
+                    break
+                outcome = self._play_once(start)
+                if outcome == SEEK:
+                    start, self._seek_ns = self._seek_ns, None
+                    continue
+                start = None
+                if outcome == STOP or not self.loop:
+                    break
+                self.state.loops += 1
+                if self.on_loop is not None:
+                    self.on_loop(self.state.loops)
         except Exception as exc:  # noqa: BLE001 - reported by the node, exit non-zero
             self.state.error = exc
         finally:

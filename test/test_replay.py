@@ -8,6 +8,7 @@ import json
 import os
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
@@ -305,19 +306,41 @@ def test_a_stalled_reliable_subscriber_still_gets_everything(ros, tmp_path):
         sub.kill()
 
 
-def test_player_paces_the_collector_while_playing_and_restores_it():
-    from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
+def test_the_player_leaves_the_collector_of_a_library_user_alone():
+    # the Player run from a thread of an application, as the replay node runs it
     from roby_log_bridge.mapping import Contract
     from roby_log_bridge.playback import LogClock, Player
     before = gc.get_threshold()
     seen = []
     player = Player(DATA / 'basic' / 'basic.log', Contract(), LogClock(rate=0.0),
                     publish=lambda m: seen.append((m, gc.get_threshold())))
-    player.run()
+    worker = threading.Thread(target=player.run)
+    worker.start()
+    worker.join(60)
     assert player.state.error is None and player.state.finished
     assert [json.loads(json.dumps(m.to_json())) for m, _ in seen] == \
         echo(DATA / 'basic' / 'basic.log')
-    assert {t for _, t in seen} == {(max(STREAMING_THRESHOLD, before[0]), *before[1:])}
+    assert {t for _, t in seen} == {before} and gc.get_threshold() == before
+
+
+def test_the_replay_node_paces_the_collector_while_playing_and_restores_it(ros):
+    from rclpy.parameter import Parameter as Param
+    from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
+    from roby_log_bridge.ros.replay import ReplayNode
+    before = gc.get_threshold()
+    node = ReplayNode(parameter_overrides=[
+        Param('log_file', value=str(DATA / 'basic' / 'basic.log')), Param('rate', value=1.0)])
+    try:
+        deadline = time.monotonic() + 20
+        while node.player.state.published == 0 and time.monotonic() < deadline:
+            ros.spin_once(node, timeout_sec=0.05)
+        assert node.player.state.published > 0 and not node.finished
+        assert gc.get_threshold() == (max(STREAMING_THRESHOLD, before[0]), *before[1:])
+        ros.spin_until_future_complete(node, node.finished.future, timeout_sec=60)
+        assert node.finished and node.exit_code == 0
+    finally:
+        node.stop()
+        node.destroy_node()
     assert gc.get_threshold() == before
 
 

@@ -4,6 +4,7 @@
 
 import re
 import sys
+import threading
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
@@ -12,6 +13,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import HistoryPolicy, ReliabilityPolicy
+from rclpy.task import Future
 
 from ..convert import select_topics
 from ..mapping import Contract
@@ -162,6 +164,28 @@ class ContractPublishers:
                 pass
 
 
+class Finished:
+    """
+    The end of a node's work, set once by its worker thread.
+
+    The main loop waits on ``future`` (``spin_until_future_complete`` wakes up
+    when it is set) instead of polling a flag; ``bool()`` tells whether it is set.
+    """
+
+    def __init__(self):
+        self.future = Future()
+        self._lock = threading.Lock()
+
+    def set(self):
+        """Mark the work finished (again: no effect)."""
+        with self._lock:
+            if not self.future.done():
+                self.future.set_result(True)
+
+    def __bool__(self):
+        return self.future.done()
+
+
 def run(node_class, args=None):
     """Run a bridge node until it finishes or a signal; return the exit code."""
     rclpy.init(args=args)
@@ -169,8 +193,7 @@ def run(node_class, args=None):
     code = 0
     try:
         node = node_class()
-        while rclpy.ok() and not node.finished:
-            rclpy.spin_once(node, timeout_sec=0.05)
+        rclpy.spin_until_future_complete(node, node.finished.future)
         code = node.exit_code
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 0

@@ -27,11 +27,12 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
+from ..gc_pacing import streaming_gc
 from ..keyboard import HELP, Keyboard, on_a_terminal
 from ..playback import LogClock, Player, Window
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
-    diagnostic_array, run, steady_clock, warning_logger,
+    diagnostic_array, Finished, run, steady_clock, warning_logger,
 )
 
 NAME = 'roby_log_bridge: replay'
@@ -99,7 +100,7 @@ class ReplayNode(Node):
         p = declare_parameters(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.exit_code = 0
-        self.finished = False
+        self.finished = Finished()
         if not p['log_file']:
             raise ValueError('parameter log_file is required')
         rate = valid_rate(p['rate'])
@@ -156,9 +157,10 @@ class ReplayNode(Node):
         self._thread.start()
 
     def _play(self):
-        self.player.run()
+        with streaming_gc():   # the node's policy: the Player leaves the collector alone
+            self.player.run()
         if self._stopping or not self.context.ok():
-            self.finished = True   # a signal shut the context down: nothing to report
+            self.finished.set()   # a signal shut the context down: nothing to report
             return
         if self.player.state.error is not None:
             self.get_logger().error(str(self.player.state.error))
@@ -170,7 +172,7 @@ class ReplayNode(Node):
                 lambda: not self._stopping and self.context.ok())
         except Exception:  # noqa: BLE001 - the context went away meanwhile (a signal)
             pass
-        self.finished = True
+        self.finished.set()
 
     def _cycle_failed(self, err):
         if self._stopping or not self.context.ok():

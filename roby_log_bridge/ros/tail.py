@@ -25,7 +25,7 @@ from ..mapping import Mapper
 from ..playback import unpublished
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
-    diagnostic_array, run, steady_clock, warning_logger,
+    diagnostic_array, Finished, run, steady_clock, warning_logger,
 )
 
 NAME = 'roby_log_bridge: tail'
@@ -73,7 +73,7 @@ class TailNode(Node):
         self.contract = contract_of(p)
         self.out = ContractPublishers(self, self.contract, p['qos_profile_overrides_path'])
         self.exit_code = 0
-        self.finished = False
+        self.finished = Finished()
         self.state = 'starting'
         self.detail = ''
         self.log = ''
@@ -112,7 +112,7 @@ class TailNode(Node):
             if not self._stop and self.context.ok():
                 self.get_logger().error(str(exc))
                 self.exit_code = 1
-                self.finished = True
+                self.finished.set()
 
     def _publish_cycle(self, mapper, cycle):
         """Publish one cycle; what fails in it is reported, the next cycle comes anyway."""
