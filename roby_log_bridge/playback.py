@@ -13,13 +13,18 @@ over both.
 from dataclasses import dataclass
 import threading
 import time
+from typing import Callable, cast, Generic, Optional, Sequence, TypeVar
 
-from .errors import RobyLogError
-from .logfile import LogReader
-from .mapping import Mapper
+from .errors import ContentWarning, Location, RobyLogError, StrPath
+from .logfile import Cycle, LogReader
+from .mapping import Contract, Mapper, OutMessage
+
+# what ``prepare`` makes of an OutMessage for ``publish`` (the OutMessage itself without it)
+P = TypeVar('P')
 
 
-def unpublished(source, cycle, exc, what='cycle'):
+def unpublished(source: Location, cycle: Cycle, exc: BaseException,
+                what: str = 'cycle') -> RobyLogError:
     """
     Return the one-line error for a cycle (or some of its messages) left unpublished.
 
@@ -42,51 +47,52 @@ class LogClock:
     Rate 0 means as fast as possible: the clock jumps to each message's time.
     """
 
-    def __init__(self, rate=1.0, paused=False, monotonic=time.monotonic):
+    def __init__(self, rate: float = 1.0, paused: bool = False,
+                 monotonic: Callable[[], float] = time.monotonic) -> None:
         self._cond = threading.Condition()
         self._mono = monotonic
         self._rate = rate
         self._paused = paused
-        self._base_log = None
-        self._base_mono = None
+        self._base_log: Optional[int] = None   # the log time at _base_mono; None: not started
+        self._base_mono = 0.0
         self._steps = 0
         self._stopped = False
         self._interrupts = 0
 
     @property
-    def rate(self):
+    def rate(self) -> float:
         """Return the playback rate."""
         return self._rate
 
     @property
-    def paused(self):
+    def paused(self) -> bool:
         """Return whether the clock is paused."""
         return self._paused
 
-    def _now(self):
+    def _now(self) -> Optional[int]:
         if self._base_log is None:
             return None
         if self._paused or self._rate == 0:
             return self._base_log
         return self._base_log + int((self._mono() - self._base_mono) * 1e9 * self._rate)
 
-    def _rebase(self):
+    def _rebase(self) -> None:
         self._base_log = self._now()
         self._base_mono = self._mono()
 
-    def start(self, log_ns):
+    def start(self, log_ns: int) -> None:
         """Set the clock to log time ``log_ns`` (playback start, loop restart)."""
         with self._cond:
             self._base_log = log_ns
             self._base_mono = self._mono()
             self._cond.notify_all()
 
-    def now(self):
+    def now(self) -> Optional[int]:
         """Return the current log time in ns (None before ``start``)."""
         with self._cond:
             return self._now()
 
-    def set_rate(self, rate):
+    def set_rate(self, rate: float) -> None:
         """Change the rate; log time is continuous across the change."""
         with self._cond:
             if self._base_log is not None:
@@ -94,7 +100,7 @@ class LogClock:
             self._rate = rate
             self._cond.notify_all()
 
-    def pause(self):
+    def pause(self) -> None:
         """Freeze log time."""
         with self._cond:
             if not self._paused and self._base_log is not None:
@@ -102,14 +108,14 @@ class LogClock:
             self._paused = True
             self._cond.notify_all()
 
-    def resume(self):
+    def resume(self) -> None:
         """Let log time run again from where it was frozen."""
         with self._cond:
             self._paused = False
             self._base_mono = self._mono()
             self._cond.notify_all()
 
-    def step(self):
+    def step(self) -> bool:
         """Release exactly one message while paused; False if not paused."""
         with self._cond:
             if not self._paused:
@@ -118,46 +124,50 @@ class LogClock:
             self._cond.notify_all()
             return True
 
-    def stop(self):
+    def stop(self) -> None:
         """Wake every waiter for good (shutdown)."""
         with self._cond:
             self._stopped = True
             self._cond.notify_all()
 
-    def interrupt(self):
+    def interrupt(self) -> None:
         """Make the current ``wait_until`` return False (a seek)."""
         with self._cond:
             self._interrupts += 1
             self._cond.notify_all()
 
-    def wait_until(self, log_ns):
+    def wait_until(self, log_ns: int) -> bool:
         """Block until log time reaches log_ns; False if stopped or interrupted first."""
         with self._cond:
             interrupts = self._interrupts
             while not self._stopped and self._interrupts == interrupts:
+                now = self._now()
                 if self._paused:
                     if self._steps:
                         self._steps -= 1
-                        self._base_log = max(self._base_log, log_ns)
+                        self._base_log = log_ns if now is None else max(now, log_ns)
                         return True
                     self._cond.wait()
                     continue
                 if self._rate == 0:
-                    self._base_log = max(self._base_log, log_ns)
+                    self._base_log = log_ns if now is None else max(now, log_ns)
                     self._base_mono = self._mono()
                     return True
-                now = self._now()
+                if now is None:   # not started: nothing is due
+                    self._cond.wait()
+                    continue
                 if now >= log_ns:
                     return True
                 self._cond.wait(timeout=(log_ns - now) / 1e9 / self._rate)
             return False
 
-    def lateness(self, log_ns):
+    def lateness(self, log_ns: int) -> float:
         """Return how late (wall seconds) the clock is past log_ns, 0 at rate 0."""
         with self._cond:
-            if self._rate == 0 or self._paused:
+            now = self._now()
+            if self._rate == 0 or self._paused or now is None:
                 return 0.0
-            return (self._now() - log_ns) / 1e9 / self._rate
+            return (now - log_ns) / 1e9 / self._rate
 
 
 @dataclass
@@ -168,11 +178,11 @@ class PlayerState:
     published: int = 0
     loops: int = 0
     warnings: int = 0
-    origin_ns: int = None
-    position_ns: int = None
+    origin_ns: Optional[int] = None     # the log time of the first message
+    position_ns: Optional[int] = None   # the log time of the last one published
     last_lag: float = 0.0
     failed: int = 0
-    error: Exception = None
+    error: Optional[Exception] = None
     finished: bool = False
 
 
@@ -190,12 +200,12 @@ class Window:
     """
 
     start_offset: float = 0.0
-    duration: float = None
-    until_ns: int = None
+    duration: Optional[float] = None
+    until_ns: Optional[int] = None
     delay: float = 0.0
     min_spacing: float = 0.0
 
-    def end_ns(self, start_ns):
+    def end_ns(self, start_ns: int) -> Optional[int]:
         """Return the last log time to play from ``start_ns`` (None: no end)."""
         ends = [e for e in (self.until_ns, None if self.duration is None
                             else start_ns + int(self.duration * 1e9)) if e is not None]
@@ -206,7 +216,7 @@ class Window:
 END, STOP, SEEK = 'end', 'stop', 'seek'
 
 
-class Player:
+class Player(Generic[P]):
     """
     Plays one log through a contract into ``publish``.
 
@@ -223,9 +233,13 @@ class Player:
     that the plan is current from there.
     """
 
-    def __init__(self, path, contract, clock, publish, loop=False, window=Window(),
-                 on_loop=None, lag_samples=None, prepare=None, on_error=None,
-                 on_warning=None):
+    def __init__(self, path: StrPath, contract: Contract, clock: LogClock,
+                 publish: Callable[[P], None], loop: bool = False, window: Window = Window(),
+                 on_loop: Optional[Callable[[int], None]] = None,
+                 lag_samples: Optional[list[float]] = None,
+                 prepare: Optional[Callable[[OutMessage], P]] = None,
+                 on_error: Optional[Callable[[RobyLogError], None]] = None,
+                 on_warning: Optional[Callable[[ContentWarning], None]] = None) -> None:
         self.path = path
         self.contract = contract
         self.clock = clock
@@ -239,24 +253,24 @@ class Player:
         self.on_warning = on_warning
         self.state = PlayerState()
         self._stop = threading.Event()
-        self._seek_ns = None
+        self._seek_ns: Optional[int] = None
         self._last_publication = 0.0
         self._plan_topic = contract['plan'].name if 'plan' in contract else None
 
-    def stop(self):
+    def stop(self) -> None:
         """Ask the player to finish now (this also wakes it up)."""
         self._stop.set()
         self.clock.stop()
 
-    def seek(self, log_ns):
+    def seek(self, log_ns: int) -> None:
         """Go on playing from log time ``log_ns`` (the plan is rebuilt up to it)."""
         self._seek_ns = log_ns
         self.clock.interrupt()
 
-    def run(self):
+    def run(self) -> None:
         """Play until the end (or forever with loop); errors land in state.error."""
         try:
-            start = None   # the start offset
+            start: Optional[int] = None   # the start offset
             while not self._stop.is_set():
                 if start is None and self.window.delay > 0 \
                         and self._stop.wait(self.window.delay):
@@ -277,13 +291,14 @@ class Player:
             self.clock.pause()   # log time stays where playback ended
             self.state.finished = True
 
-    def _play_once(self, seek_ns):
+    def _play_once(self, seek_ns: Optional[int]) -> str:
         """Play one pass from the start offset or ``seek_ns``; return how it ended."""
         reader = LogReader(self.path)
         mapper = Mapper(self.contract, source=reader.path)
         state = self.state
-        start = end = None
-        plan = None   # the latest plan view before the start, not published yet
+        start: Optional[int] = None
+        end: Optional[int] = None
+        plan: Optional[OutMessage] = None   # the last plan view before the start, unpublished
         self._report(reader.warnings)
         for cycle in reader.cycles():
             try:
@@ -300,24 +315,25 @@ class Player:
                 start = first if seek_ns is None else seek_ns
                 end = self.window.end_ns(first)
                 self.clock.start(start)
-            kept = []
+            kept: list[OutMessage] = []
             for m in outs:
-                if m.stamp_ns >= start:
+                if start is not None and m.stamp_ns >= start:
                     kept.append(m)
                 elif m.topic == self._plan_topic:
                     plan = m
             if kept and plan is not None:
                 kept.insert(0, plan)
                 plan = None
-            past_end = end is not None and any(m.stamp_ns > end for m in kept)
-            if past_end:
+            past_end = False
+            if end is not None and any(m.stamp_ns > end for m in kept):
+                past_end = True
                 kept = [m for m in kept if m.stamp_ns <= end]
             outcome = self._publish_cycle(cycle, kept)
             if outcome != END or past_end:
                 return outcome
         return END
 
-    def _publish_cycle(self, cycle, outs):
+    def _publish_cycle(self, cycle: Cycle, outs: list[OutMessage]) -> str:
         """Publish a cycle's messages at their log times; return END unless stopped or seeking."""
         state = self.state
         ready, failure = self._prepared(outs)
@@ -343,7 +359,7 @@ class Player:
         state.cycles += 1
         return SEEK if self._seek_ns is not None else END
 
-    def _space_out(self):
+    def _space_out(self) -> None:
         """At a rate > 0, keep ``min_spacing`` wall seconds since the last publication."""
         spacing = self.window.min_spacing
         if spacing > 0 and self.clock.rate > 0 and not self.clock.paused:
@@ -352,24 +368,27 @@ class Player:
                 time.sleep(wait)
         self._last_publication = time.monotonic()
 
-    def _prepared(self, outs):
+    def _prepared(self, outs: list[OutMessage]
+                  ) -> tuple[list[tuple[OutMessage, P]], Optional[Exception]]:
         """Return ``[(OutMessage, prepared)]`` and the first exception of ``prepare``."""
-        if self.prepare is None:
-            return [(m, m) for m in outs], None
-        ready, failure = [], None
+        prepare = self.prepare
+        if prepare is None:   # P is OutMessage then
+            return [(m, cast(P, m)) for m in outs], None
+        ready: list[tuple[OutMessage, P]] = []
+        failure: Optional[Exception] = None
         for m in outs:
             try:
-                ready.append((m, self.prepare(m)))
+                ready.append((m, prepare(m)))
             except Exception as exc:  # noqa: BLE001 - reported by the caller
                 failure = failure or exc
         return ready, failure
 
-    def _failed(self, cycle, exc, what='cycle'):
+    def _failed(self, cycle: Cycle, exc: BaseException, what: str = 'cycle') -> None:
         self.state.failed += 1
         if self.on_error is not None:
             self.on_error(unpublished(self.path, cycle, exc, what))
 
-    def _report(self, warnings):
+    def _report(self, warnings: Sequence[ContentWarning]) -> None:
         self.state.warnings += len(warnings)
         if self.on_warning is not None:
             for warning in warnings:

@@ -6,12 +6,16 @@ import pathlib
 
 from ament_flake8.main import main_with_errors
 from ament_pep257.main import main as pep257_main
+import mypy.api
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PATHS = [str(ROOT / 'roby_log_bridge'), str(ROOT / 'test'), str(ROOT / 'setup.py'),
          str(ROOT / 'msg_defs'), str(ROOT / 'launch'),
          str(ROOT / 'bench')]
+# the core and the public surface, checked by mypy --strict (setup.cfg's [mypy])
+TYPED = ['errors', 'logfile', 'plan', 'mapping', 'convert', 'bag', 'playback', 'live',
+         'testing', 'sink', 'output_path', 'shapes']
 COPYRIGHT = '# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.'
 
 
@@ -24,6 +28,31 @@ def test_flake8():
 @pytest.mark.linter
 def test_pep257():
     assert pep257_main(argv=PATHS) == 0, 'pep257 errors (see output)'
+
+
+@pytest.mark.linter
+def test_mypy_strict_on_the_core():
+    args = ['--config-file', str(ROOT / 'setup.cfg'), '--no-incremental']
+    for module in TYPED:
+        args += ['-p' if (ROOT / 'roby_log_bridge' / module).is_dir() else '-m',
+                 f'roby_log_bridge.{module}']
+    out, err, status = mypy.api.run(args)
+    assert status == 0, f'mypy:\n{out}{err}'
+    assert 'Success' in out
+
+
+@pytest.mark.linter
+def test_every_type_ignore_says_why():
+    """A ``# type: ignore`` is a claim the checker is wrong: it names the code and a reason."""
+    bare = [f'{p}:{n}' for p in (ROOT / 'roby_log_bridge').rglob('*.py')
+            for n, line in enumerate(p.read_text().splitlines(), 1)
+            if '# type: ignore' in line and not _ignore_with_reason(line)]
+    assert not bare, f'type: ignore without [code] and a reason: {bare}'
+
+
+def _ignore_with_reason(line):
+    rest = line.split('# type: ignore', 1)[1]
+    return rest.startswith('[') and ' - ' in rest
 
 
 @pytest.mark.linter

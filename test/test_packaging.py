@@ -29,7 +29,8 @@ ROSDEP_KEYS = {
     'pytest': 'python3-pytest', 'yaml': 'python3-yaml', 'mcap': 'python3-mcap-pip',
     'mcap_ros2': 'python3-mcap-ros2-support-pip', 'ament_flake8': 'ament_flake8',
     'ament_pep257': 'ament_pep257', 'ament_index_python': 'ament_index_python',
-    'launch': 'launch', 'launch_ros': 'launch_ros',
+    'launch': 'launch', 'launch_ros': 'launch_ros', 'mypy': 'python3-mypy',
+    'jsonschema': 'python3-jsonschema',
 }
 # the tests' own modules, imported from test/ by name
 TEST_MODULES = {p.stem for p in (ROOT / 'test').glob('*.py')}
