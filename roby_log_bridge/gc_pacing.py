@@ -18,12 +18,13 @@ nodes) enter ``streaming_gc``, never library code a user may call from a thread.
 
 import contextlib
 import gc
+from typing import Iterator
 
 STREAMING_THRESHOLD = 50_000
 
 
 @contextlib.contextmanager
-def streaming_gc(threshold=STREAMING_THRESHOLD):
+def streaming_gc(threshold: int = STREAMING_THRESHOLD) -> Iterator[None]:
     """Raise the young-generation threshold within the block, then restore it."""
     old = gc.get_threshold()
     gc.set_threshold(max(threshold, old[0]), *old[1:])

@@ -110,11 +110,11 @@ class RosbagsBuilder:
 class RclpyBuilder:
     """Plain dict -> rclpy message instance."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self._classes = {}
         self._fields = {}
 
-    def message_class(self, msgtype):
+    def message_class(self, msgtype: str) -> type:
         """Return the rclpy class of ``pkg/msg/Name`` (or ``pkg/Name``)."""
         cls = self._classes.get(msgtype)
         if cls is None:
@@ -125,7 +125,7 @@ class RclpyBuilder:
             self._fields[msgtype] = tuple(cls.get_fields_and_field_types().items())
         return cls
 
-    def build(self, msgtype, plain):
+    def build(self, msgtype: str, plain: dict[str, Any]) -> Any:
         """Return an rclpy message of type msgtype holding plain."""
         msg = self.message_class(msgtype)()
         for name, ftype in self._fields[msgtype]:

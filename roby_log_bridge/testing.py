@@ -23,19 +23,27 @@ import sys
 import tempfile
 import threading
 import time
+from types import TracebackType
+from typing import Any, Callable, IO, Iterable, Optional, Sequence, TypeVar
 
+from .errors import StrPath
 from .mapping import Contract
 from .ros_types import RclpyBuilder
 
+T = TypeVar('T')
+# a received message as plain data, a DiagnosticStatus with its values as a dict
+Plain = Any
+StatusValues = dict[str, str]
 
-def plain(msg):
+
+def plain(msg: object) -> Plain:
     """Return an rclpy message as plain dicts (byte fields as int)."""
     if isinstance(msg, (list, tuple)):
         return [plain(m) for m in msg]
     fields = getattr(type(msg), 'get_fields_and_field_types', None)
     if fields is None:
         return msg
-    out = {}
+    out: dict[str, Plain] = {}
     for name, ftype in fields().items():
         value = getattr(msg, name)
         if ftype in ('octet', 'byte'):
@@ -47,7 +55,9 @@ def plain(msg):
 class Subscriptions:
     """Subscribes to contract topics and records (topic, plain msg, receive time)."""
 
-    def __init__(self, name, topics=None, prefix=None, extra=()) -> None:
+    def __init__(self, name: str, topics: Optional[Sequence[str]] = None,
+                 prefix: Optional[str] = None,
+                 extra: Iterable[tuple[type, str, Any]] = ()) -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -56,7 +66,7 @@ class Subscriptions:
         qos = QoSProfile(history=HistoryPolicy.KEEP_ALL,
                          reliability=ReliabilityPolicy.RELIABLE)
         self.node = rclpy.create_node(name)
-        self.received = []
+        self.received: list[tuple[str, Plain, float]] = []
         self._lock = threading.Lock()
         self._arrived = threading.Condition(self._lock)
         builder = RclpyBuilder()
@@ -64,16 +74,16 @@ class Subscriptions:
         # <prefix>/events last: bridges wait for a subscriber there
         for topic in sorted(self.contract, key=lambda t: t.key == 'events'):
             self._subscribe(builder.message_class(topic.type), topic.name, qos)
-        for cls, topic, profile in extra:
-            self._subscribe(cls, topic, profile)
+        for cls, name, profile in extra:
+            self._subscribe(cls, name, profile)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self._stop = False
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
-    def _subscribe(self, cls, topic, qos) -> None:
-        def callback(msg, topic=topic) -> None:
+    def _subscribe(self, cls: type, topic: str, qos: Any) -> None:
+        def callback(msg: object, topic: str = topic) -> None:
             with self._arrived:
                 self.received.append((topic, plain(msg), time.monotonic()))
                 self._arrived.notify_all()
@@ -83,17 +93,17 @@ class Subscriptions:
         while not self._stop:
             self.executor.spin_once(timeout_sec=0.05)
 
-    def messages(self, topic=None):
+    def messages(self, topic: Optional[str] = None) -> list[Plain]:
         """Return the plain messages received (on one topic)."""
         with self._lock:
             return [m for t, m, _ in self.received if topic is None or t == topic]
 
-    def times(self, topic=None):
+    def times(self, topic: Optional[str] = None) -> list[float]:
         """Return the monotonic receive times, of one topic or all."""
         with self._lock:
             return [r for t, _, r in self.received if topic is None or t == topic]
 
-    def wait_until(self, predicate, timeout):
+    def wait_until(self, predicate: Callable[[], Optional[T]], timeout: float) -> Optional[T]:
         """Wait until predicate() returns something true; return it (None at timeout)."""
         end = time.monotonic() + timeout
         with self._arrived:
@@ -110,13 +120,13 @@ class Subscriptions:
                     return None
                 self._arrived.wait(min(left, 0.1))
 
-    def wait_for(self, count, timeout=30.0, topic=None):
+    def wait_for(self, count: int, timeout: float = 30.0, topic: Optional[str] = None) -> bool:
         """Wait until ``count`` messages arrived; return whether they did."""
         return bool(self.wait_until(lambda: len(self.messages(topic)) >= count, timeout))
 
-    def wait_for_publishers(self, timeout=15.0):
+    def wait_for_publishers(self, timeout: float = 15.0) -> bool:
         """Wait until every subscribed contract topic has a matched publisher."""
-        def matched():
+        def matched() -> bool:
             return all(self.node.count_publishers(t.name) >= 1 for t in self.contract)
         return bool(self.wait_until(matched, timeout))
 
@@ -128,7 +138,7 @@ class Subscriptions:
         self.node.destroy_node()
 
 
-def _statuses(msgs):
+def _statuses(msgs: list[Plain]) -> list[dict[str, Any]]:
     return [dict(s, values={v['key']: v['value'] for v in s['values']})
             for m in msgs for s in m['status']]
 
@@ -136,18 +146,19 @@ def _statuses(msgs):
 class RobyRig:
     """A bridge process and subscriptions to its topics."""
 
-    def __init__(self, source, mode='tail', prefix='/roby', options=(), name=None) -> None:
+    def __init__(self, source: StrPath, mode: str = 'tail', prefix: str = '/roby',
+                 options: Iterable[object] = (), name: Optional[str] = None) -> None:
         self.source = str(source)
         self.mode = mode
         self.prefix = prefix.rstrip('/')
         self.options = [str(o) for o in options]
         self.name = name or f'roby_rig_{os.getpid()}_{id(self) % 10000}'
-        self.subs = None
-        self.process = None
-        self._output = None
+        self.subs: Optional[Subscriptions] = None
+        self.process: Optional[subprocess.Popen[str]] = None
+        self._output: Optional[IO[str]] = None
         self.printed = ''
 
-    def start(self):
+    def start(self) -> 'RobyRig':
         """
         Subscribe, then start the bridge; return self.
 
@@ -171,7 +182,7 @@ class RobyRig:
                                         stderr=subprocess.STDOUT, text=True)
         return self
 
-    def output(self):
+    def output(self) -> str:
         """Return what the bridge printed so far (stdout and stderr)."""
         if self._output is None:
             return self.printed
@@ -195,33 +206,42 @@ class RobyRig:
             self.subs.close()
             self.subs = None
 
-    def __enter__(self):
+    def __enter__(self) -> 'RobyRig':
         return self.start()
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, kind: Optional[type[BaseException]], exc: Optional[BaseException],
+                 traceback: Optional[TracebackType]) -> None:
         self.stop()
 
-    def events(self):
+    def _started(self) -> Subscriptions:
+        if self.subs is None:
+            raise RuntimeError('the rig is not started (use start() or a with block)')
+        return self.subs
+
+    def events(self) -> list[dict[str, Any]]:
         """Return every /events payload received so far."""
-        return [json.loads(m['data']) for m in self.subs.messages(f'{self.prefix}/events')]
+        return [json.loads(m['data']) for m in self._started().messages(f'{self.prefix}/events')]
 
-    def task_statuses(self):
+    def task_statuses(self) -> list[dict[str, Any]]:
         """Return every task status received so far (values as a dict)."""
-        return _statuses(self.subs.messages(f'{self.prefix}/tasks'))
+        return _statuses(self._started().messages(f'{self.prefix}/tasks'))
 
-    def exceptions(self):
+    def exceptions(self) -> list[dict[str, Any]]:
         """Return every exception status received so far (values as a dict)."""
-        return _statuses(self.subs.messages(f'{self.prefix}/exceptions'))
+        return _statuses(self._started().messages(f'{self.prefix}/exceptions'))
 
-    def _wait(self, find, timeout, what):
-        found = self.subs.wait_until(find, timeout)
+    def _wait(self, find: Callable[[], Optional[T]], timeout: float, what: str) -> T:
+        found = self._started().wait_until(find, timeout)
         if found is None:
             raise AssertionError(f'timed out after {timeout} s waiting for {what}')
         return found
 
-    def wait_for_event(self, task=None, event=None, timeout=5.0, where=None):
+    def wait_for_event(self, task: Optional[str] = None, event: Optional[str] = None,
+                       timeout: float = 5.0,
+                       where: Optional[Callable[[dict[str, Any]], bool]] = None
+                       ) -> dict[str, Any]:
         """Return the first /events payload matching task model, event, predicate."""
-        def find():
+        def find() -> Optional[dict[str, Any]]:
             for e in self.events():
                 if (task is None or e['task'] == task) and \
                         (event is None or e['event'] == event) and (where is None or where(e)):
@@ -229,30 +249,34 @@ class RobyRig:
             return None
         return self._wait(find, timeout, f'event {task or "*"}/{event or "*"}')
 
-    def wait_for_task_state(self, model=None, state=None, task_id=None, timeout=5.0):
+    def wait_for_task_state(self, model: Optional[str] = None, state: Optional[str] = None,
+                            task_id: Optional[int] = None,
+                            timeout: float = 5.0) -> StatusValues:
         """Return the values of the first task status with that model, state and id."""
-        def find():
+        def find() -> Optional[StatusValues]:
             for s in self.task_statuses():
                 v = s['values']
                 if (model is None or v['model'] == model) and \
                         (state is None or v['state'] == state) and \
                         (task_id is None or v['id'] == str(task_id)):
-                    return v
+                    return dict(v)
             return None
         return self._wait(find, timeout, f'task {model or "*"} in state {state or "*"}')
 
-    def wait_for_exception(self, exception_class=None, mode=None, timeout=5.0):
+    def wait_for_exception(self, exception_class: Optional[str] = None,
+                           mode: Optional[str] = None, timeout: float = 5.0) -> StatusValues:
         """Return the values of the first exception of that class and mode."""
-        def find():
+        def find() -> Optional[StatusValues]:
             for s in self.exceptions():
                 v = s['values']
                 if (exception_class is None or v['exception_class'] == exception_class) \
                         and (mode is None or v['mode'] == mode):
-                    return v
+                    return dict(v)
             return None
         return self._wait(find, timeout, f'exception {exception_class or "*"}')
 
-    def expect_no_exception(self, mode=None, exception_class=None, within=0.0):
+    def expect_no_exception(self, mode: Optional[str] = None,
+                            exception_class: Optional[str] = None, within: float = 0.0) -> None:
         """Assert no exception (of that mode / class) arrived, watching ``within`` s more."""
         if within:
             time.sleep(within)
