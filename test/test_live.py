@@ -6,6 +6,7 @@ import gc
 import json
 import os
 import pathlib
+import struct
 import subprocess
 import sys
 import threading
@@ -14,6 +15,7 @@ import time
 import pytest
 
 from conftest import DATA
+from content import mutate
 from mapped import echo, per_topic
 from nodetools import node_main
 from logtools import write_live
@@ -159,6 +161,25 @@ def test_rig_waits_for_success_on_a_live_log(ros, tmp_path):
         rig.expect_no_exception(within=0.2)
         with pytest.raises(AssertionError, match='timed out'):
             rig.wait_for_event(task='Demo::Worker', event='failed', timeout=0.5)
+
+
+def test_a_chatty_bridge_does_not_block_its_rig(ros, ruby, tmp_path):
+    """A bridge that prints far more than a pipe holds (64 KiB) still delivers everything."""
+    # the first cycle of a real log with one message at a time out of range (a
+    # warning line each time it is read), 300 times over
+    one = mutate(ruby, 'basic', tmp_path / 'one.log', 'time', 5, 2**31, 0)
+    reader = LogReader(one)
+    with open(one, 'rb') as f:
+        head = f.read(reader.data_pos)
+    _, _, first = next(reader.chunks())
+    log = tmp_path / 'chatty.log'
+    log.write_bytes(head + (struct.pack('<I', len(first)) + first) * 300)
+    events = sum(1 for m in echo(log) if m['topic'] == '/roby/events')
+    with RobyRig(log, options=['--ros-args', '--log-level', 'debug']) as rig:
+        rig.subs.wait_until(lambda: len(rig.events()) >= events, 60)
+        assert len(rig.events()) == events
+        printed = rig.output()
+    assert printed.count('is out of range') >= 300 and len(printed) > 64 << 10
 
 
 def test_rig_asserts_on_an_exception(roby_rig, tmp_path):
