@@ -16,7 +16,7 @@ from strict import first_difference
 from test_marshal_oracle import ruby_canonical
 
 
-def test_rebuilt_index_has_the_entries_of_robys(any_scenario, tmp_path):
+def test_rebuilt_index_has_the_entries_of_robys(any_scenario):
     ours = build_index(LogReader(any_scenario['log']))
     theirs = read_index(any_scenario['idx'])
     assert len(ours.entries) == len(theirs.entries) == any_scenario['expected']['index'][

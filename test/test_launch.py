@@ -177,7 +177,7 @@ def test_the_config_file_runs_the_replay_as_is(ros):
         c.close()
 
 
-def test_launch_files_run_the_nodes(tmp_path):
+def test_launch_files_run_the_nodes():
     """Where launch_ros is importable: ``replay.launch.py`` publishes the log under its name."""
     pytest.importorskip('launch_ros', reason='launch_ros is not installed here (not on PyPI): '
                         'the launch files are checked without it above')

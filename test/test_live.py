@@ -239,7 +239,7 @@ def test_pytest_plugin_is_registered():
     assert 'roby_rig' in out.stdout
 
 
-def test_tail_node_paces_the_collector_while_following_and_restores_it(ros, tmp_path):
+def test_tail_node_paces_the_collector_while_following_and_restores_it(ros):
     from rclpy.parameter import Parameter
     from roby_log_bridge.ros.tail import TailNode
     before = gc.get_threshold()
@@ -305,7 +305,7 @@ def test_tail_reports_a_damaged_log_and_follows_the_next_one(watcher, tmp_path):
     assert err.count(line) == 1 and 'Traceback' not in err
 
 
-def test_tail_diagnostics_run_under_use_sim_time(watcher, tmp_path):
+def test_tail_diagnostics_run_under_use_sim_time(watcher):
     """use_sim_time:=true and no /clock anywhere: /diagnostics still comes every second."""
     proc = node_main('tail', '-p', f"path:={DATA / 'basic' / 'basic.log'}",
                      '-p', 'use_sim_time:=true', '-p', 'wait_for_subscribers:=1')

@@ -107,7 +107,7 @@ def test_seek_while_playing_rebuilds_the_plan(collector):
         per_topic((m['topic'], m['msg']) for m in [plan, *after])
 
 
-def _played(collector, log, *options):
+def _played(log, *options):
     proc = replay(log, '--rate', 0, '--wait-for-subscribers', 1, *options)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 0, err
@@ -129,7 +129,7 @@ def test_playback_duration_and_until(collector, option):
         ['--playback-until', f'{end / 1e9:.9f}']
     want = _window(expected, start, end)
     assert 0 < len(want) < len(expected) - 100
-    _played(collector, SCHEDULER, '--start-offset', 0.3, *window)
+    _played(SCHEDULER, '--start-offset', 0.3, *window)
     assert collector.wait_for(len(want), timeout=10)
     time.sleep(0.3)
     assert per_topic((t, m) for t, m, _ in collector.received) == \
@@ -138,7 +138,7 @@ def test_playback_duration_and_until(collector, option):
 
 def test_delay_waits_before_playing(collector):
     start = time.monotonic()
-    _played(collector, DATA / 'basic' / 'basic.log', '--delay', 2.0)
+    _played(DATA / 'basic' / 'basic.log', '--delay', 2.0)
     took = time.monotonic() - start
     first = min(collector.times())
     assert first - start >= 2.0, (first - start, took)
@@ -151,7 +151,7 @@ def test_delay_waits_before_playing(collector):
 ])
 def test_exclude_topics_and_regex(collector, options, topics):
     expected = [m for m in echo(SCHEDULER) if m['topic'] in topics]
-    _played(collector, SCHEDULER, *options)
+    _played(SCHEDULER, *options)
     assert collector.wait_for(len(expected), timeout=10)
     time.sleep(0.3)
     assert per_topic((t, m) for t, m, _ in collector.received) == \

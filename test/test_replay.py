@@ -26,14 +26,14 @@ from rostools import Collector, counting_subscriber, final_count
 pytestmark = pytest.mark.ros
 
 
-def replay(log, *options, node_name=None):
+def replay(log, *options):
     cmd = [sys.executable, '-m', 'roby_log_bridge', 'replay', str(log), *map(str, options)]
     return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
 
 
 @pytest.fixture
-def collector(ros, request):
+def collector(ros):
     c = Collector(f'test_collector_{os.getpid()}')
     yield c
     c.close()

@@ -59,7 +59,7 @@ def test_stats_is_roby_byte_for_byte(name, tmp_path):
     assert saved.read_text() == csv
 
 
-def test_stats_prints_local_time(tmp_path):
+def test_stats_prints_local_time():
     """The CSV times are local (Roby's strftime on a local Time); to_hms is not."""
     text, csv = roby_output('basic')
     out = stats(corpus_log('basic'), tz='Asia/Kolkata')

@@ -73,7 +73,7 @@ def test_groups_match_the_messages():
             stacks[thread].append((name, t))
         elif kind == 'end':
             if stacks[thread] and stacks[thread][-1][0] == name:
-                start_name, start = stacks[thread].pop()
+                _, start = stacks[thread].pop()
                 pairs.append((thread, name, start, t))
             else:
                 assert not stacks[thread]   # this log only has ends at the top
