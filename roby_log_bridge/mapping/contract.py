@@ -20,6 +20,9 @@ class QosSpec(TypedDict):
     durability: str
 
 
+# the version of topics.json this mapper implements: a contract of another is refused
+CONTRACT_VERSION = 1
+
 H = TypeVar('H', bound=Enum)
 R = TypeVar('R', bound=Enum)
 D = TypeVar('D', bound=Enum)
@@ -48,12 +51,20 @@ def qos_policies(spec: QosSpec, history: type[H], reliability: type[R],
             durability[spec['durability'].upper()])
 
 
+def check_version(spec: Any) -> None:
+    """Refuse a contract of a version other than the one the mapping implements."""
+    if spec.get('version') != CONTRACT_VERSION:
+        raise ValueError(f"msg_defs/topics.json is version {spec.get('version')!r}; this "
+                         f'mapping implements version {CONTRACT_VERSION}')
+
+
 class Contract:
     """The topics under a prefix (default ``/roby``), optionally only some of them."""
 
     def __init__(self, prefix: Optional[str] = None,
                  only: Optional[Collection[str]] = None) -> None:
         spec = self.spec()
+        check_version(spec)
         prefix = (prefix if prefix is not None else spec['default_prefix']).rstrip('/')
         self.prefix = prefix
         self.clock_qos: QosSpec = spec['qos_profiles']['clock']
