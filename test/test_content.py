@@ -66,6 +66,9 @@ WARNED = {
     'sec_10_5000': ('basic', ('time', 5, hex(HUGE), 0), 'the log time [a 16610-bit Integer, 0]'),
     'sec_negative': ('basic', ('time', 5, -1, 0), 'the log time [-1, 0] is out of range'),
     'usec_10_18': ('basic', ('time', 5, 0, 10**18), 'is out of range (0 <= sec <= 2147483647'),
+    # the first values outside the bounds, and the last inside (no warning)
+    'usec_10_6': ('basic', ('time', 5, 0, 10**6), 'the log time [0, 1000000] is out of range'),
+    'sec_max_usec_max': ('basic', ('time', 5, 2**31 - 1, 10**6 - 1), None),
     'task_extra_ivar': ('basic', ('extra_ivar', 'V5::TaskDumper::DRoby'), None),
     'generator_extra_ivar': ('basic', ('extra_ivar', 'TaskEventGeneratorDumper::DRoby'), None),
     'time_offset_object': ('basic', ('time_offset_object',), None),
@@ -284,3 +287,10 @@ def test_a_warning_quoting_the_log_stays_one_line():
                              'x')
     assert str(warning) == ("f.log at byte 30: cycle 2, message 5: unexpected 'a\\nb\\x1b' "
                             'while serving x(a\\nb)')
+
+
+def test_the_last_log_time_in_range_is_kept_as_logged(logs):
+    code, out, err = run('echo', logs('sec_max_usec_max'))
+    assert code == 0 and split_stderr(err) == ([], [])
+    stamps = {m['stamp_ns'] for m in echo_lines(out)}
+    assert (2**31 - 1) * 10**9 + (10**6 - 1) * 1000 in stamps

@@ -317,3 +317,16 @@ def test_zoom_pan_and_legend_in_chromium(tmp_path, chromium):
                 if model in ('Demo::Motor', 'Demo::Watchdog') and state != 'failed'}
         assert {r[0] for r in browser.evaluate(ROWS_JS)} == want
         assert browser.errors() == []
+
+
+def test_a_window_keeps_the_tasks_in_the_plan_at_its_edges():
+    timeline = read_timeline(DATA / 'basic' / 'basic.log')
+    done = [row for row in timeline.tasks if row.finalized is not None]
+    assert done
+    for row in done:   # finalized exactly when the window starts: still in the plan then
+        kept = select(timeline, start=row.finalized)
+        assert row.id in {r.id for r in kept.tasks}
+        later = select(timeline, start=row.finalized + 1e-6)
+        assert row.id not in {r.id for r in later.tasks}
+    for row in timeline.tasks:   # added exactly when it ends
+        assert row.id in {r.id for r in select(timeline, end=row.added).tasks}

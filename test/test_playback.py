@@ -1,0 +1,44 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""LogClock and Window without ROS: log time under rate changes, the end of a window."""
+
+from roby_log_bridge.playback import LogClock, Window
+
+
+class Monotonic:
+    """A monotonic clock the test advances by hand."""
+
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self):
+        return self.now
+
+
+def test_log_time_is_continuous_across_rate_changes_and_pauses():
+    wall = Monotonic()
+    clock = LogClock(rate=1.0, monotonic=wall)
+    assert clock.now() is None
+    clock.start(5 * 10**9)
+    wall.now += 1.0
+    assert clock.now() == 6 * 10**9
+    clock.set_rate(2.0)          # from here, two log seconds per wall second
+    assert clock.now() == 6 * 10**9
+    wall.now += 1.0
+    assert clock.now() == 8 * 10**9
+    clock.pause()
+    wall.now += 5.0
+    assert clock.now() == 8 * 10**9 and clock.lateness(7 * 10**9) == 0.0
+    clock.resume()
+    wall.now += 0.5
+    assert clock.now() == 9 * 10**9
+    assert clock.lateness(8 * 10**9) == 0.5   # one log second late at rate 2
+
+
+def test_a_window_ends_at_the_first_of_its_duration_and_until():
+    start = 7 * 10**9
+    assert Window().end_ns(start) is None
+    assert Window(duration=2.0).end_ns(start) == start + 2 * 10**9
+    assert Window(until_ns=start + 10**9).end_ns(start) == start + 10**9
+    assert Window(duration=2.0, until_ns=start + 10**9).end_ns(start) == start + 10**9
+    assert Window(duration=1.0, until_ns=start + 3 * 10**9).end_ns(start) == start + 10**9
