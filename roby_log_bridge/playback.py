@@ -285,6 +285,7 @@ class Player:
         mapper = Mapper(self.contract, source=reader.path)
         state = self.state
         start = end = None
+        playing = False
         plan = None   # the latest plan view before the start, not published yet
         self._report(reader.warnings)
         for cycle in reader.cycles():
@@ -304,7 +305,11 @@ class Player:
                 self.clock.start(start)
             kept = []
             for m in outs:
-                if m.stamp_ns >= start:
+                # the pass starts at the first message due at or after the start;
+                # from there on every message plays, in log order, even one whose
+                # time goes backwards (a clock set back in Roby): published at once
+                if playing or m.stamp_ns >= start:
+                    playing = True
                     kept.append(m)
                 elif m.topic == self._plan_topic:
                     plan = m

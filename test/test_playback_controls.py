@@ -2,6 +2,7 @@
 
 """The habits of ``ros2 bag play``: services, topics, keys, window and topic selection."""
 
+import json
 import fcntl
 import os
 import pty
@@ -258,3 +259,27 @@ def test_keyboard_controls_can_be_disabled(collector):
         proc.kill()
         proc.communicate(timeout=30)
         os.close(master)
+
+
+def test_a_start_offset_plays_everything_after_it_even_when_the_clock_went_back():
+    """A log of Roby's own test suite whose clock is set back: nothing after the start is lost."""
+    from conftest import corpus_log, OTHER_SCENARIOS
+    from roby_log_bridge.mapping import Contract
+    from roby_log_bridge.playback import LogClock, Player, Window
+    [name] = [n for n in OTHER_SCENARIOS if 'test_deadline_updates_on_emission' in n]
+    log = corpus_log(name)
+    every = echo(log)
+    stamps = [m['stamp_ns'] for m in every]
+    # the message after the step back, and a start between its time and the one before
+    back = next(i for i in range(1, len(stamps)) if stamps[i] < stamps[i - 1])
+    start_ns = (stamps[back] + stamps[back - 1]) // 2 + 1
+    first = next(i for i, s in enumerate(stamps) if s >= start_ns)
+    assert first < back   # the step back comes after the start: it must be played
+    seen = []
+    player = Player(log, Contract(), LogClock(rate=0.0), publish=seen.append,
+                    window=Window(start_offset=(start_ns - stamps[0]) / 1e9))
+    player.run()
+    assert player.state.error is None
+    got = [json.loads(json.dumps(m.to_json())) for m in seen]
+    plan = [m for m in every[:first] if m['topic'] == '/roby/plan'][-1:]
+    assert got == plan + every[first:]
