@@ -7,7 +7,7 @@ import subprocess
 
 import pytest
 
-from conftest import corpus_log, DATA, ORACLE, SCENARIOS
+from conftest import corpus_log, DATA, ORACLE, OTHER_SCENARIOS, SCENARIOS
 from mapped import cli
 from roby_log_bridge.logfile import LogReader, read_index
 
@@ -36,7 +36,7 @@ def damaged_copy(tmp_path, name, cut=0, corrupt=()):
     return log
 
 
-@pytest.mark.parametrize('name', SCENARIOS)
+@pytest.mark.parametrize('name', SCENARIOS + OTHER_SCENARIOS)
 def test_a_partly_written_log_is_truncated_and_kept_as_broken(ruby, tmp_path, name):
     original = chunks(corpus_log(name))
     log = damaged_copy(tmp_path, name, cut=len(original[-1]) // 2)
