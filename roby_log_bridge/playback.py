@@ -298,6 +298,7 @@ class Player(Generic[P]):
         state = self.state
         start: Optional[int] = None
         end: Optional[int] = None
+        playing = False
         plan: Optional[OutMessage] = None   # the last plan view before the start, unpublished
         self._report(reader.warnings)
         for cycle in reader.cycles():
@@ -317,7 +318,11 @@ class Player(Generic[P]):
                 self.clock.start(start)
             kept: list[OutMessage] = []
             for m in outs:
-                if start is not None and m.stamp_ns >= start:
+                # the pass starts at the first message due at or after the start;
+                # from there on every message plays, in log order, even one whose
+                # time goes backwards (a clock set back in Roby): published at once
+                if playing or (start is not None and m.stamp_ns >= start):
+                    playing = True
                     kept.append(m)
                 elif m.topic == self._plan_topic:
                     plan = m
