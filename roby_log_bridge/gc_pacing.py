@@ -18,17 +18,32 @@ nodes) enter ``streaming_gc``, never library code a user may call from a thread.
 
 import contextlib
 import gc
+import threading
 from typing import Iterator
 
 STREAMING_THRESHOLD = 50_000
+
+# Blocks may overlap (two nodes of one process, each in its thread, end in any
+# order): the first to enter saves the thresholds, the last to leave restores them.
+_lock = threading.Lock()
+_saved: list[tuple[int, int, int]] = []
+_depth = 0
 
 
 @contextlib.contextmanager
 def streaming_gc(threshold: int = STREAMING_THRESHOLD) -> Iterator[None]:
     """Raise the young-generation threshold within the block, then restore it."""
-    old = gc.get_threshold()
-    gc.set_threshold(max(threshold, old[0]), *old[1:])
+    global _depth
+    with _lock:
+        if _depth == 0:
+            old = gc.get_threshold()
+            _saved[:] = [old]
+            gc.set_threshold(max(threshold, old[0]), *old[1:])
+        _depth += 1
     try:
         yield
     finally:
-        gc.set_threshold(*old)
+        with _lock:
+            _depth -= 1
+            if _depth == 0:
+                gc.set_threshold(*_saved.pop())

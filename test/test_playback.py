@@ -1,7 +1,11 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""LogClock and Window without ROS: log time under rate changes, the end of a window."""
+"""LogClock, Window and the collector's pacing, without ROS."""
 
+import gc
+import threading
+
+from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD, streaming_gc
 from roby_log_bridge.playback import LogClock, Window
 
 
@@ -42,3 +46,23 @@ def test_a_window_ends_at_the_first_of_its_duration_and_until():
     assert Window(until_ns=start + 10**9).end_ns(start) == start + 10**9
     assert Window(duration=2.0, until_ns=start + 10**9).end_ns(start) == start + 10**9
     assert Window(duration=1.0, until_ns=start + 3 * 10**9).end_ns(start) == start + 10**9
+
+
+def test_overlapping_paced_blocks_restore_the_collector_whatever_order_they_end_in():
+    # two nodes of one process, each pacing in its own thread, the first one stops first
+    before = gc.get_threshold()
+    paced = (max(STREAMING_THRESHOLD, before[0]), *before[1:])
+    inside, leave = threading.Event(), threading.Event()
+
+    def second():
+        with streaming_gc():
+            inside.set()
+            leave.wait(10)
+    with streaming_gc():
+        worker = threading.Thread(target=second)
+        worker.start()
+        assert inside.wait(10)
+    assert gc.get_threshold() == paced   # the second block still runs
+    leave.set()
+    worker.join(10)
+    assert gc.get_threshold() == before
