@@ -3,10 +3,11 @@
 """The linters ROS 2 Python packages carry (flake8, pep257) and our file header."""
 
 import pathlib
+import subprocess
+import sys
 
 from ament_flake8.main import main_with_errors
 from ament_pep257.main import main as pep257_main
-import mypy.api
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -32,13 +33,15 @@ def test_pep257():
 
 @pytest.mark.linter
 def test_mypy_strict_on_the_core():
-    args = ['--config-file', str(ROOT / 'setup.cfg'), '--no-incremental']
+    # a process of its own: mypy sets the collector's thresholds of the process it runs in
+    args = [sys.executable, '-m', 'mypy', '--config-file', str(ROOT / 'setup.cfg'),
+            '--no-incremental']
     for module in TYPED:
         args += ['-p' if (ROOT / 'roby_log_bridge' / module).is_dir() else '-m',
                  f'roby_log_bridge.{module}']
-    out, err, status = mypy.api.run(args)
-    assert status == 0, f'mypy:\n{out}{err}'
-    assert 'Success' in out
+    out = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert out.returncode == 0, f'mypy:\n{out.stdout}{out.stderr}'
+    assert 'Success' in out.stdout
 
 
 @pytest.mark.linter
