@@ -83,7 +83,10 @@ setup(
         (f'share/{PACKAGE}/msg_defs', [
             'msg_defs/topics.json', 'msg_defs/events.schema.json', 'msg_defs/log.schema.json']),
     ],
-    install_requires=['setuptools', 'rosbags>=0.10', 'ruamel.yaml', 'tqdm'],
+    # foxglove-sdk writes MCAP (compiled) where it has wheels; rosbags elsewhere
+    install_requires=['setuptools', 'rosbags>=0.10', 'ruamel.yaml', 'tqdm',
+                      'foxglove-sdk>=0.30,<0.31; platform_system == "Linux" and '
+                      '(platform_machine == "x86_64" or platform_machine == "aarch64")'],
     extras_require={
         'ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
         'test': ['pytest', 'mcap', 'mcap-ros2-support', 'colcon-common-extensions',

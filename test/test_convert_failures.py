@@ -93,9 +93,11 @@ def one_line_error(out, *words):
 @pytest.mark.parametrize('options', [[], ['--compress'], ['--storage', 'sqlite3'],
                                      ['--storage', 'sqlite3', '--compress']],
                          ids=['mcap', 'mcap-zstd', 'sqlite3', 'sqlite3-zstd'])
-def test_a_full_disk_leaves_nothing(tmp_path, small_disk, options):
+@pytest.mark.parametrize('writer', ['foxglove', 'rosbags'])
+def test_a_full_disk_leaves_nothing(tmp_path, small_disk, options, writer):
     log = repeat_log(ACTIONS, tmp_path / 'big.log', 20)   # bags of 0.3 to 4 MiB
-    out = cli('convert', log, '-o', small_disk / 'bag', *options)
+    out = cli('convert', log, '-o', small_disk / 'bag', *options,
+              env={**os.environ, 'ROBY_LOG_BRIDGE_MCAP_WRITER': writer})
     one_line_error(out, str(small_disk / 'bag'), 'No space left on device'
                    if 'sqlite3' not in options else 'disk is full')
     assert os.listdir(small_disk) == []

@@ -29,6 +29,7 @@ ROSDEP_KEYS = {
     'pytest': 'python3-pytest', 'yaml': 'python3-yaml', 'mcap': 'python3-mcap-pip',
     'mcap_ros2': 'python3-mcap-ros2-support-pip', 'ament_flake8': 'ament_flake8',
     'ament_pep257': 'ament_pep257', 'ament_index_python': 'ament_index_python',
+    'foxglove': 'python3-foxglove-sdk-pip',
 }
 # the tests' own modules, imported from test/ by name
 TEST_MODULES = {p.stem for p in (ROOT / 'test').glob('*.py')}

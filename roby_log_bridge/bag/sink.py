@@ -15,13 +15,14 @@ import sqlite3
 from rosbags.interfaces import (
     Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime,
 )
-from rosbags.rosbag2 import Writer, WriterError
+from rosbags.rosbag2 import WriterError
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
 
 from ..errors import OutputError
 from ..output_path import plan_output
 from ..ros_types import RosbagsBuilder
 from .earlier import bag_output
+from .writers import open_writer
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 # what the writer raises when the output fails (a full disk, a vanished directory)
@@ -63,8 +64,7 @@ class BagSink:
             self._open(compress)
 
     def _open(self, compress):
-        self.writer = Writer(self._staging.path, version=9,
-                             storage_plugin=STORAGES[self.storage])
+        self.writer = open_writer(self._staging.path, STORAGES[self.storage])
         if compress:
             mode = CompressionMode.STORAGE if self.storage == 'mcap' \
                 else CompressionMode.MESSAGE
@@ -93,12 +93,13 @@ class BagSink:
     def write(self, messages):
         """Write OutMessages, each at its log time."""
         serialize = self.builder.serialize
-        write = self.writer.write
         connections = self._connections
         counts = self.counts
         with self._or_abort('cannot write the bag'):
+            batch = [(connections[out.topic], out.stamp_ns, serialize(out.type, out.msg))
+                     for out in messages]
+            self.writer.write_many(batch)
             for out in messages:
-                write(connections[out.topic], out.stamp_ns, serialize(out.type, out.msg))
                 counts[out.topic] += 1
 
     def close(self):

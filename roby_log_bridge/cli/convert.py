@@ -10,6 +10,7 @@ import signal
 import sys
 
 from ..bag import STORAGES
+from ..bag.writers import mcap_writer
 from ..convert import convert, select_topics
 from . import usage_error
 from .report import add_strict, warner
@@ -118,6 +119,7 @@ def run(args):
         return usage_error(f'--end {args.end} is before --start {args.start}')
     try:
         contract = select_topics(args.prefix, args.topics, args.exclude_topics)
+        mcap_writer()
     except ValueError as exc:
         return usage_error(exc)
     stop = _StopRequest()

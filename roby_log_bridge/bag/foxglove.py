@@ -1,0 +1,141 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+rosbags' rosbag2 ``Writer`` with the Foxglove SDK's compiled MCAP writer as its storage.
+
+rosbags still makes the connections, type hashes, QoS and ``metadata.yaml``;
+the SDK writes the MCAP file: profile ``ros2``, ``ros2msg`` schemas of the
+full definitions, channel metadata ``offered_qos_profiles`` and
+``topic_type_hash`` (as rosbag2 writes them), the ``rosbag2`` metadata record,
+zstd chunks when compressed. Each bag has a ``foxglove.Context`` of its own
+with the file as its only sink: no server is started, no socket opened.
+"""
+
+import pathlib
+
+from rosbags.rosbag2 import Writer, WriterError
+from rosbags.rosbag2.enums import CompressionMode, StoragePlugin
+
+try:
+    import foxglove
+    from foxglove.mcap import MCAPCompression, MCAPWriteOptions
+except ImportError:  # not installed (no wheel for this platform): rosbags writes MCAP
+    foxglove = None
+
+AVAILABLE = foxglove is not None
+
+
+class _Output:
+    """
+    The MCAP file as the SDK writes to it: the first failure is kept, not raised.
+
+    The SDK logs a failed write to stderr, once per message after it, and goes
+    on; so the first OSError is kept, later writes dropped (the bag is going to
+    be discarded) and the error raised by the writer between batches. A
+    dropped write still moves the file position, as the SDK's checks expect.
+    """
+
+    def __init__(self, path):
+        self.file = open(path, 'xb', buffering=0)   # the SDK buffers: chunks
+        self.error = None
+
+    def write(self, data):
+        if self.error is None:
+            try:
+                return self.file.write(data)
+            except OSError as exc:
+                self.error = exc
+        self.file.seek(len(data), 1)   # past the end: no space taken
+        return len(data)
+
+    def seek(self, offset, whence=0):
+        return self.file.seek(offset, whence)
+
+    def flush(self):
+        """Do nothing: the file is unbuffered."""
+
+    def check(self):
+        """Raise the first failure of a write."""
+        if self.error is not None:
+            raise self.error
+
+
+class FoxgloveMcapStorage:
+    """The MCAP storage of rosbags' ``Writer`` (its StorageWriter protocol), through the SDK."""
+
+    def __init__(self, path: pathlib.Path, compression: CompressionMode):
+        self.path = path / f'{path.name}.mcap'   # the name rosbags and rosbag2 give it
+        self.output = _Output(self.path)
+        options = MCAPWriteOptions(
+            compression=MCAPCompression.Zstd if compression == CompressionMode.STORAGE
+            else None, profile='ros2')
+        self.context = foxglove.Context()
+        self.writer = foxglove.open_mcap(self.output, context=self.context,
+                                         writer_options=options)
+        self.schemas = {}
+        self.channels = {}
+
+    def add_msgtype(self, connection):
+        """Keep the schema of a message type (written with its first channel)."""
+        self.schemas[connection.msgtype] = foxglove.Schema(
+            name=connection.msgtype, encoding='ros2msg',
+            data=connection.msgdef.data.encode())
+
+    def add_connection(self, connection, offered_qos_profiles):
+        """Add the channel of a connection."""
+        self.channels[connection.id] = self.context._create_channel(
+            connection.topic, message_encoding=connection.ext.serialization_format,
+            schema=self.schemas[connection.msgtype],
+            metadata={'offered_qos_profiles': offered_qos_profiles,
+                      'topic_type_hash': connection.digest})
+
+    def write(self, connection, timestamp, data):
+        """Write one message."""
+        self.channels[connection.id].log(data, log_time=timestamp)
+
+    def write_many(self, batch):
+        """Write ``(connection, stamp_ns, data)`` triples; raise the output's first failure."""
+        channels = self.channels
+        for connection, stamp, data in batch:
+            channels[connection.id].log(data, log_time=stamp)
+        self.output.check()
+
+    def close(self, _version, metadata):
+        """Write the ``rosbag2`` metadata record and the summary, then close the file."""
+        try:
+            self.writer.write_metadata('rosbag2', {'serialized_metadata': metadata})
+            self.writer.close()
+        except RuntimeError as exc:   # the SDK's FoxgloveError
+            self.output.check()
+            raise WriterError(str(exc)) from None
+        finally:
+            self.output.file.close()
+        self.output.check()
+
+    def abort(self):
+        """Drop what is left to write and close the file (the staging directory goes)."""
+        self.output.error = self.output.error or OSError('aborted')
+        try:
+            self.writer.close()
+        except RuntimeError:
+            pass
+        finally:
+            self.output.file.close()
+
+
+class FoxgloveWriter(Writer):
+    """rosbags' rosbag2 ``Writer`` whose MCAP storage is the SDK's."""
+
+    STORAGE_PLUGINS = {StoragePlugin.MCAP: FoxgloveMcapStorage}
+
+    def write_many(self, batch):
+        """Write ``(connection, stamp_ns, data)`` triples in order, counted as ``write`` does."""
+        if not batch:
+            return
+        self.storage.write_many(batch)
+        counts = self.counts
+        for connection, _, _ in batch:
+            counts[connection.id] += 1
+        stamps = [stamp for _, stamp, _ in batch]
+        self.min_timestamp = min(self.min_timestamp, min(stamps))
+        self.max_timestamp = max(self.max_timestamp, max(stamps))
