@@ -21,6 +21,11 @@ _CDR_LE = b'\x00\x01\x00\x00'
 _PAD = (b'', b'\0\0\0', b'\0\0', b'\0')
 
 
+def string_cdr(text):
+    """Return the CDR bytes of a std_msgs/String holding text."""
+    return _CDR_LE + _cdr_string(text)
+
+
 def _cdr_string(text):
     """Return a CDR string, unaligned: uint32 size with the NUL, UTF-8 bytes, NUL."""
     data = text.encode()
@@ -65,6 +70,12 @@ def diagnostic_array_cdr(plain):
     return bytes(out)
 
 
+try:   # the compiled versions (``_cdr.c``), byte for byte the same (tested)
+    from ._cdr import diagnostic_array_cdr as DIAGNOSTIC_ARRAY_CDR, string_cdr as STRING_CDR
+except ImportError:   # not built: no compiler when the package was installed
+    DIAGNOSTIC_ARRAY_CDR, STRING_CDR = diagnostic_array_cdr, string_cdr
+
+
 def jazzy_typestore():
     """Return the rosbags typestore of ROS 2 Jazzy (never LATEST, which is Kilted)."""
     return get_typestore(TYPESTORE)
@@ -100,9 +111,9 @@ class RosbagsBuilder:
             # most messages: the header and one CDR string (aligned: the header
             # is 4 bytes); this and the DiagnosticArrays are byte for byte the
             # typestore's (tested)
-            return _CDR_LE + _cdr_string(plain['data'])
+            return STRING_CDR(plain['data'])
         if msgtype == DIAGNOSTIC_ARRAY:
-            return diagnostic_array_cdr(plain)
+            return DIAGNOSTIC_ARRAY_CDR(plain)
         return self.typestore.serialize_cdr(self.build(msgtype, plain), msgtype)
 
 

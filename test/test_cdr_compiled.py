@@ -1,0 +1,70 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""The compiled CDR (``_cdr.c``) is byte for byte the pure-Python one, on every corpus message."""
+
+import pytest
+
+from roby_log_bridge import ros_types
+from roby_log_bridge.logfile import LogReader
+from roby_log_bridge.mapping import Mapper
+from roby_log_bridge.ros_types import DIAGNOSTIC_ARRAY, STRING
+
+PURE = {STRING: lambda plain: ros_types.string_cdr(plain['data']),
+        DIAGNOSTIC_ARRAY: ros_types.diagnostic_array_cdr}
+COMPILED = {STRING: lambda plain: ros_types.STRING_CDR(plain['data']),
+            DIAGNOSTIC_ARRAY: ros_types.DIAGNOSTIC_ARRAY_CDR}
+
+
+def test_the_compiled_cdr_is_built():
+    assert ros_types.STRING_CDR is not ros_types.string_cdr
+    assert ros_types.DIAGNOSTIC_ARRAY_CDR is not ros_types.diagnostic_array_cdr
+
+
+def test_compiled_cdr_is_the_pure_one_on_every_message(any_scenario):
+    mapper = Mapper()
+    seen = {STRING: 0, DIAGNOSTIC_ARRAY: 0}
+    for cycle in LogReader(any_scenario['log']).cycles():
+        for out in mapper.map_cycle(cycle):
+            if out.type in seen:
+                assert COMPILED[out.type](out.msg) == PURE[out.type](out.msg), out
+                seen[out.type] += 1
+    assert all(seen.values()), seen
+
+
+def status(**change):
+    return {'level': 2, 'name': 'n', 'message': 'm', 'hardware_id': 'h',
+            'values': [{'key': 'k', 'value': 'v'}], **change}
+
+
+def array(sec=1, nanosec=2, **change):
+    return {'header': {'stamp': {'sec': sec, 'nanosec': nanosec}, 'frame_id': 'é'},
+            'status': [status(**change), status(values=[])]}
+
+
+@pytest.mark.parametrize('plain', [
+    array(), array(sec=-2**31), array(sec=2**31 - 1, nanosec=2**32 - 1), array(level=255),
+    array(name=''), array(message='\U0001F600' * 3), {'header': array()['header'], 'status': []},
+], ids=str)
+def test_edge_values_give_the_same_bytes(plain):
+    assert ros_types.DIAGNOSTIC_ARRAY_CDR(plain) == ros_types.diagnostic_array_cdr(plain)
+
+
+@pytest.mark.parametrize('plain, error', [
+    (array(sec=2**31), OverflowError), (array(sec=-2**31 - 1), OverflowError),
+    (array(nanosec=-1), OverflowError), (array(nanosec=2**32), OverflowError),
+    (array(level=256), ValueError), (array(level=-1), ValueError),
+    (array(name='\udc80'), UnicodeEncodeError), ({'status': []}, KeyError),
+    (array(values=[{'key': 'k'}]), KeyError),
+], ids=str)
+def test_bad_values_fail_as_the_pure_version_does(plain, error):
+    with pytest.raises(error):
+        ros_types.diagnostic_array_cdr(plain)
+    with pytest.raises(error):
+        ros_types.DIAGNOSTIC_ARRAY_CDR(plain)
+
+
+@pytest.mark.parametrize('text', ['', 'a', 'abc', 'abcd', 'é' * 1000, '\0'])
+def test_strings_give_the_same_bytes(text):
+    assert ros_types.STRING_CDR(text) == ros_types.string_cdr(text)
+    with pytest.raises(UnicodeEncodeError):
+        ros_types.STRING_CDR('\udc80')
