@@ -22,6 +22,9 @@ typedef struct {
     PyObject *typed;        /* frozenset of the typed Roby classes */
     PyObject *to_canonical; /* the Python walk, for every other type */
     PyObject *str_value, *str_default;
+    /* set_refs: DRobyIDs of the plan's objects written here (NULL: all by the hook) */
+    PyObject *droby_id_type, *remote_id_type, *objects, *models, *ref_kinds;
+    PyObject *str_droby_id, *str_id, *str_model_name, *str_task, *str_symbol, *str_name, *str_kind;
 } Encoder;
 
 typedef struct {
@@ -260,6 +263,95 @@ canonical_hash(Encoder *enc, Out *out, PyObject *v, PyObject *hook, int with_def
     return rc;
 }
 
+/* PREFIX then plain(getattr(obj, name)) */
+static int
+put_attr(Encoder *enc, Out *out, const char *prefix, PyObject *obj, PyObject *name)
+{
+    if (put(out, prefix, (Py_ssize_t)strlen(prefix)) < 0)
+        return -1;
+    PyObject *v = PyObject_GetAttr(obj, name);
+    if (v == NULL)
+        return -1;
+    int rc = plain(enc, out, v);
+    Py_DECREF(v);
+    return rc;
+}
+
+/*
+ * A DRobyID (or a RemoteDRobyID of a DRobyID) of an object of the plan, as
+ * values.ref(plan.resolve(v)) then json.dumps: 0 when written, 1 when it is
+ * for the hook (an unknown id, an object of another kind), -1 on error. The
+ * kinds are values.REF_KINDS.
+ */
+static int
+direct_ref(Encoder *enc, Out *out, PyObject *v)
+{
+    PyObject *ident;
+    if (Py_IS_TYPE(v, (PyTypeObject *)enc->remote_id_type)) {
+        PyObject *inner = PyObject_GetAttr(v, enc->str_droby_id);
+        if (inner == NULL)
+            return -1;
+        if (!Py_IS_TYPE(inner, (PyTypeObject *)enc->droby_id_type)) {
+            Py_DECREF(inner);
+            return 1;
+        }
+        ident = PyObject_GetAttr(inner, enc->str_id);
+        Py_DECREF(inner);
+    } else {
+        ident = PyObject_GetAttr(v, enc->str_id);
+    }
+    if (ident == NULL)
+        return -1;
+    PyObject *found = PyDict_GetItemWithError(enc->objects, ident);
+    if (found == NULL && !PyErr_Occurred())
+        found = PyDict_GetItemWithError(enc->models, ident);
+    Py_DECREF(ident);
+    if (found == NULL)
+        return PyErr_Occurred() ? -1 : 1;
+    PyObject *kind = PyDict_GetItemWithError(enc->ref_kinds, (PyObject *)Py_TYPE(found));
+    if (kind == NULL)
+        return PyErr_Occurred() ? -1 : 1;
+    Py_INCREF(found);
+    int rc;
+    switch (PyLong_AsLong(kind)) {
+    case 0:   /* Task */
+        rc = put_attr(enc, out, "{\"_task\":", found, enc->str_id);
+        if (rc == 0)
+            rc = put_attr(enc, out, ",\"model\":", found, enc->str_model_name);
+        break;
+    case 1: { /* TaskEvent */
+        PyObject *task = PyObject_GetAttr(found, enc->str_task);
+        rc = task ? put_attr(enc, out, "{\"_task_event\":", found, enc->str_id) : -1;
+        if (rc == 0)
+            rc = put_attr(enc, out, ",\"task\":", task, enc->str_id);
+        if (rc == 0)
+            rc = put_attr(enc, out, ",\"model\":", task, enc->str_model_name);
+        if (rc == 0)
+            rc = put_attr(enc, out, ",\"symbol\":", found, enc->str_symbol);
+        Py_XDECREF(task);
+        break;
+    }
+    case 2:   /* FreeEvent */
+        rc = put_attr(enc, out, "{\"_free_event\":", found, enc->str_id);
+        if (rc == 0)
+            rc = put_attr(enc, out, ",\"model\":", found, enc->str_model_name);
+        break;
+    case 3:   /* Model */
+        rc = put_attr(enc, out, "{\"_model\":", found, enc->str_name);
+        break;
+    case 4:   /* Plan */
+        rc = put_attr(enc, out, "{\"_plan\":", found, enc->str_id);
+        if (rc == 0)
+            rc = put_attr(enc, out, ",\"kind\":", found, enc->str_kind);
+        break;
+    default:
+        PyErr_SetString(PyExc_ValueError, "unknown reference kind");
+        rc = -1;
+    }
+    Py_DECREF(found);
+    return rc == 0 ? put(out, "}", 1) : -1;
+}
+
 /* A decoded value, as to_canonical(value, hook) then json.dumps. */
 static int
 canonical(Encoder *enc, Out *out, PyObject *v, PyObject *hook)
@@ -310,8 +402,15 @@ canonical(Encoder *enc, Out *out, PyObject *v, PyObject *hook)
     } else if (t == (PyTypeObject *)enc->hash_with_default_type) {
         rc = canonical_hash(enc, out, v, hook, 1);
     } else {
-        int typed = PySet_Contains(enc->typed, (PyObject *)t);
-        if (typed < 0) {
+        rc = 1;   /* a reference to an object of the plan: written here */
+        if (enc->objects != NULL && hook != Py_None
+                && (t == (PyTypeObject *)enc->droby_id_type
+                    || t == (PyTypeObject *)enc->remote_id_type))
+            rc = direct_ref(enc, out, v);
+        int typed = rc == 1 ? PySet_Contains(enc->typed, (PyObject *)t) : 0;
+        if (rc != 1) {
+            /* written, or failed */
+        } else if (typed < 0) {
             rc = -1;
         } else if (typed && hook != Py_None) {
             PyObject *done = PyObject_CallOneArg(hook, v);
@@ -401,9 +500,39 @@ Encoder_init(Encoder *self, PyObject *args, PyObject *kwds)
     return self->str_value && self->str_default ? 0 : -1;
 }
 
+static PyObject *
+Encoder_set_refs(Encoder *self, PyObject *args)
+{
+    PyObject *droby_id, *remote_id, *objects, *models, *kinds;
+    if (!PyArg_ParseTuple(args, "O!O!O!O!O!:set_refs", &PyType_Type, &droby_id,
+                          &PyType_Type, &remote_id, &PyDict_Type, &objects, &PyDict_Type,
+                          &models, &PyDict_Type, &kinds))
+        return NULL;
+    Py_XSETREF(self->droby_id_type, Py_NewRef(droby_id));
+    Py_XSETREF(self->remote_id_type, Py_NewRef(remote_id));
+    Py_XSETREF(self->objects, Py_NewRef(objects));
+    Py_XSETREF(self->models, Py_NewRef(models));
+    Py_XSETREF(self->ref_kinds, Py_NewRef(kinds));
+    PyObject **names[] = {&self->str_droby_id, &self->str_id, &self->str_model_name,
+                          &self->str_task, &self->str_symbol, &self->str_name,
+                          &self->str_kind};
+    const char *texts[] = {"droby_id", "id", "model_name", "task", "symbol", "name", "kind"};
+    for (size_t i = 0; i < 7; i++) {
+        Py_XSETREF(*names[i], PyUnicode_InternFromString(texts[i]));
+        if (*names[i] == NULL)
+            return NULL;
+    }
+    Py_RETURN_NONE;
+}
+
 static int
 Encoder_traverse(Encoder *self, visitproc visit, void *arg)
 {
+    Py_VISIT(self->droby_id_type);
+    Py_VISIT(self->remote_id_type);
+    Py_VISIT(self->objects);
+    Py_VISIT(self->models);
+    Py_VISIT(self->ref_kinds);
     Py_VISIT(self->symbol_type);
     Py_VISIT(self->distinct_key_type);
     Py_VISIT(self->hash_with_default_type);
@@ -422,6 +551,18 @@ Encoder_clear(Encoder *self)
     Py_CLEAR(self->to_canonical);
     Py_CLEAR(self->str_value);
     Py_CLEAR(self->str_default);
+    Py_CLEAR(self->droby_id_type);
+    Py_CLEAR(self->remote_id_type);
+    Py_CLEAR(self->str_droby_id);
+    Py_CLEAR(self->objects);
+    Py_CLEAR(self->models);
+    Py_CLEAR(self->ref_kinds);
+    Py_CLEAR(self->str_id);
+    Py_CLEAR(self->str_model_name);
+    Py_CLEAR(self->str_task);
+    Py_CLEAR(self->str_symbol);
+    Py_CLEAR(self->str_name);
+    Py_CLEAR(self->str_kind);
     return 0;
 }
 
@@ -438,6 +579,8 @@ static PyMethodDef Encoder_methods[] = {
      "encode(value, hook): json.dumps(to_canonical(value, hook)), compact."},
     {"encode_in", (PyCFunction)(void (*)(void))Encoder_encode_in, METH_FASTCALL,
      "encode_in(head, key, value, hook): json.dumps(dict(head, key=to_canonical(...)))."},
+    {"set_refs", (PyCFunction)Encoder_set_refs, METH_VARARGS,
+     "set_refs(droby_id, remote_droby_id, objects, models, kinds): refs written here."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -37,18 +37,22 @@ def python_json_in(head, key, value, hook=None):
     return dumps(dict(head, **{key: to_canonical(value, hook)}))
 
 
-def json_encoder():
+def json_encoder(refs=None):
     """
     Return ``(encode, encode_in)``, equal to ``python_json`` and ``python_json_in``.
 
     They are compiled when built. A value the compiled encoder refuses (a
     string with a lone surrogate, say) is left to the Python walk, whose
-    result or error is then the answer.
+    result or error is then the answer. ``refs``: ``(DRobyID, RemoteDRobyID,
+    objects, models, kinds)``, so that the compiled encoder writes the references to
+    the objects of a plan itself, as the hook would (see ``values.REF_KINDS``).
     """
     if not AVAILABLE:
         return python_json, python_json_in
     encoder = _CEncoder(Symbol, DistinctKey, HashWithDefault, frozenset(OBJECT_CLASSES),
                         to_canonical)
+    if refs is not None:
+        encoder.set_refs(*refs)
 
     def encode(value, hook=None):
         try:

@@ -29,6 +29,12 @@ def ref(obj):
     return None
 
 
+# the classes ref() knows, in its order: the compiled encoder writes a
+# (Remote)DRobyID of the plan's objects of these classes itself, as
+# ref(plan.resolve(id)) (an unknown id goes to the hook, which counts it)
+REF_KINDS = {Task: 0, TaskEvent: 1, FreeEvent: 2, Model: 3, Plan: 4}
+
+
 def time_of(value):
     """Return float seconds of a Ruby Time, None for anything else."""
     return value.to_float() if isinstance(value, RubyTime) else None
@@ -57,7 +63,8 @@ class Resolver:
 
     def __init__(self, plan):
         self.plan = plan
-        self._encode, self._encode_in = json_encoder()
+        self._encode, self._encode_in = json_encoder(
+            (v5.DRobyID, v5.RemoteDRobyID, plan.objects, plan.models, REF_KINDS))
 
     def json(self, value):
         """Return the JSON form of value (canonical, references resolved)."""
