@@ -7,9 +7,14 @@ The output path follows the rule of ``output_path`` (only an earlier bag is
 replaced, and only with ``overwrite``). The bag is written in a staging
 directory beside it and moved to its name only once closed cleanly; a write
 or close that fails (a full disk, ...) or an ``abort()`` leaves nothing.
+Its metadata names the ROS distribution as rosbag2 does (``ros_distro``) and
+the source logs in ``custom_data``.
 """
 
 import contextlib
+import hashlib
+import os
+import re
 import sqlite3
 
 from rosbags.interfaces import (
@@ -32,6 +37,24 @@ _RELIABILITY = {'reliable': QosReliability.RELIABLE, 'best_effort': QosReliabili
 _DURABILITY = {'volatile': QosDurability.VOLATILE,
                'transient_local': QosDurability.TRANSIENT_LOCAL}
 _HISTORY = {'keep_last': QosHistory.KEEP_LAST, 'keep_all': QosHistory.KEEP_ALL}
+# the distribution of the typestore; rosbags writes its own name there
+ROS_DISTRO = 'jazzy'
+_ROSBAGS_DISTRO = re.compile(r'^(\s*ros_distro:) rosbags$', re.MULTILINE)
+
+
+def source_data(logs):
+    """Return the ``custom_data`` of source logs: ``roby_log.N.name``, ``.size``, ``.sha256``."""
+    data = {}
+    for i, log in enumerate(logs):
+        digest = hashlib.sha256()
+        size = 0
+        with open(log, 'rb') as f:
+            while block := f.read(1 << 20):
+                digest.update(block)
+                size += len(block)
+        data.update({f'roby_log.{i}.name': os.path.basename(log),
+                     f'roby_log.{i}.size': str(size), f'roby_log.{i}.sha256': digest.hexdigest()})
+    return data
 
 
 def rosbags_qos(spec):
@@ -45,8 +68,9 @@ class BagSink:
     """
     Writes OutMessages of the contract's topics into one bag.
 
-    ``inputs``: the files being converted, which the output may never be.
-    Every failure of the output raises OutputError with nothing left behind.
+    ``inputs``: the files being converted, which the output may never be
+    (and which ``custom_data`` names). Every failure of the output raises
+    OutputError with nothing left behind.
     """
 
     def __init__(self, path, contract, storage='mcap', compress=False, overwrite=False,
@@ -54,6 +78,7 @@ class BagSink:
         self.target = plan_output(path, inputs, bag_output(storage), overwrite)
         self.path = self.target.given
         self.contract = contract
+        self.inputs = list(inputs)
         self.storage = storage
         self.counts = {}
         self.builder = RosbagsBuilder()
@@ -105,7 +130,11 @@ class BagSink:
     def close(self):
         """Close the bag and move it to its name (replacing an earlier bag if allowed)."""
         with self._or_abort('cannot close the bag'):
+            for key, value in source_data(self.inputs).items():
+                self.writer.set_custom_data(key, value)
             self.writer.close()
+            metadata = self._staging.path / 'metadata.yaml'
+            metadata.write_text(_ROSBAGS_DISTRO.sub(rf'\1 {ROS_DISTRO}', metadata.read_text()))
         self.writer = None
         self._staging.commit()
 

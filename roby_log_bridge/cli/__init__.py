@@ -16,6 +16,7 @@ import signal
 import sys
 
 from ..errors import OutputError, RobyLogError
+from .rosargs import split_ros_args
 
 INTERRUPTED = 130
 
@@ -46,12 +47,16 @@ def main(argv=None):
     try:
         try:
             parser = build_parser()
-            args = parser.parse_args(argv)
+            ours, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
+            args = parser.parse_args(ours)
         finally:
             signal.signal(signal.SIGINT, signal.default_int_handler)
             signal.signal(signal.SIGTERM, _interrupt)
         if pending:
             raise KeyboardInterrupt
+        if ros_args and not getattr(args, 'takes_ros_args', False):
+            return usage_error('--ros-args: only replay and tail are ROS nodes')
+        args.ros_args = ros_args
         problem = decoder_problem()
         if problem is not None:
             return usage_error(problem)
