@@ -1,21 +1,24 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
 """
-Benchmark: convert long.log to MCAP, against Ruby's decode-only time of the same file.
+Benchmark: convert long.log to MCAP and sqlite3, against Ruby's decode-only time of the same file.
 
-Prints the conversion time divided by Ruby's decode-only time (measured in
-the same run), and the peak memory of converting long.log and a synthetic log
-three times longer made from its real cycles: the peak must not grow. Also
-the floor that rosbags sets: the time its Writer takes to write the same
-messages, already serialized (read back from the bag, reading not timed).
-Each round times Ruby, the conversion and that floor back to back; ratios
-are of the best time of each (this machine's speed drifts between runs).
+Prints the conversion times divided by Ruby's decode-only time (measured in
+the same run): MCAP through the Foxglove SDK (the default), MCAP through
+rosbags' writer (``ROBY_LOG_BRIDGE_MCAP_WRITER=rosbags``) and sqlite3; and
+the peak memory of converting long.log and a synthetic log three times
+longer made from its real cycles: the peak must not grow. Also the floor
+that rosbags' writer sets: the time it takes to write the same messages,
+already serialized (read back from the bag, reading not timed). Each round
+times Ruby and each conversion back to back; ratios are of the best time of
+each (this machine's speed drifts between runs).
 Usage: python bench/convert.py [LOG or LOG.xz] [--times N] [--rounds N]
 """
 
 import argparse
 import itertools
 import json
+import os
 import pathlib
 import resource
 import shutil
@@ -37,7 +40,7 @@ def rss_mb():
         return int(f.read().split()[1]) * resource.getpagesize() / 2**20
 
 
-def child(log, out):
+def child(log, out, storage='mcap'):
     """
     Convert in this process; print seconds and peak RSS as JSON.
 
@@ -53,7 +56,7 @@ def child(log, out):
             peak[0] = max(peak[0], rss_mb())
     threading.Thread(target=sample, daemon=True).start()
     start = time.perf_counter()
-    summary = convert([log], out)
+    summary = convert([log], out, storage=storage)
     seconds = time.perf_counter() - start
     done.set()
     peak[0] = max(peak[0], rss_mb())
@@ -84,13 +87,14 @@ def writer_floor(bag, out, batch=20000):
     print(json.dumps({'seconds': seconds}))
 
 
-def measure(log, workdir, floor=False):
+def measure(log, workdir, floor=False, storage='mcap', writer='foxglove'):
     """Convert ``log`` in a child process; with ``floor``, time rosbags' floor too."""
     out = pathlib.Path(workdir) / f'{log.stem}.bag'
     shutil.rmtree(out, ignore_errors=True)
     result = json.loads(subprocess.run(
-        [sys.executable, __file__, '--child', str(log), str(out)],
-        capture_output=True, text=True, check=True).stdout)
+        [sys.executable, __file__, '--child', str(log), str(out), storage],
+        capture_output=True, text=True, check=True,
+        env={**os.environ, 'ROBY_LOG_BRIDGE_MCAP_WRITER': writer}).stdout)
     if floor:
         again = pathlib.Path(workdir) / 'again.bag'
         shutil.rmtree(again, ignore_errors=True)
@@ -107,7 +111,7 @@ def main():
     parser.add_argument('log', nargs='?')
     parser.add_argument('--times', type=int, default=3)
     parser.add_argument('--rounds', type=int, default=2)
-    parser.add_argument('--child', nargs=2, help=argparse.SUPPRESS)
+    parser.add_argument('--child', nargs=3, help=argparse.SUPPRESS)
     parser.add_argument('--writer-floor', nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -115,24 +119,29 @@ def main():
     if args.writer_floor:
         return writer_floor(*args.writer_floor)
     log = long_log(args.log)
-    rubies, ones = [], []
+    rubies, ones, via_rosbags, sqlites = [], [], [], []
     with tempfile.TemporaryDirectory(dir=log.parent) as workdir:
         for _ in range(args.rounds):
             rubies.append(ruby_decode_seconds(log)['seconds'])
-            ones.append(measure(log, workdir, floor=True))
+            ones.append(measure(log, workdir))
+            via_rosbags.append(measure(log, workdir, floor=True, writer='rosbags'))
+            sqlites.append(measure(log, workdir, storage='sqlite3'))
         longer = repeat_log(log, pathlib.Path(workdir) / f'long-x{args.times}.log', args.times)
         many = measure(longer, workdir)
     ruby = min(rubies)
-    one = min(ones, key=lambda r: r['seconds'])
-    floor = min(r['floor_seconds'] for r in ones)
-    print(f'log: {log}: {one["messages"]} ROS messages; best of {args.rounds} rounds')
+    print(f'log: {log}: {ones[0]["messages"]} ROS messages; best of {args.rounds} rounds')
     print(f'ruby decode only: {ruby:.2f} s (rounds: {", ".join(f"{r:.2f}" for r in rubies)})')
-    rounds = ', '.join(f'{r["seconds"]:.2f}' for r in ones)
-    print(f'convert to MCAP: {one["seconds"]:.2f} s = {one["seconds"] / ruby:.2f}x '
-          f'Ruby decode-only (rounds: {rounds}; target 1.0x)')
+    for what, results in [('convert to MCAP (Foxglove SDK)', ones),
+                          ('convert to MCAP (rosbags writer)', via_rosbags),
+                          ('convert to sqlite3 (rosbags)', sqlites)]:
+        best = min(r['seconds'] for r in results)
+        rounds = ', '.join(f'{r["seconds"]:.2f}' for r in results)
+        print(f'{what}: {best:.2f} s = {best / ruby:.2f}x Ruby decode-only (rounds: {rounds})')
+    floor = min(r['floor_seconds'] for r in via_rosbags)
     print(f'rosbags Writer alone, same messages pre-serialized: {floor:.2f} s = '
           f'{floor / ruby:.2f}x Ruby decode-only')
-    print(f'peak RSS: {one["peak_rss_mb"]:.0f} MB for long.log, {many["peak_rss_mb"]:.0f} MB '
+    peak = min(ones, key=lambda r: r['seconds'])['peak_rss_mb']
+    print(f'peak RSS: {peak:.0f} MB for long.log, {many["peak_rss_mb"]:.0f} MB '
           f'for a log {args.times}x longer ({many["seconds"]:.1f} s)')
 
 
