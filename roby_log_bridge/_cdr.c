@@ -129,8 +129,9 @@ int_in(PyObject *v, long long lo, long long hi, PyObject *error, long long *out)
     return 0;
 }
 
+/* the bytes of a message: the encapsulation header, then put(plain) */
 static PyObject *
-string_cdr(PyObject *self, PyObject *text)
+message_cdr(int (*put)(Buf *, PyObject *), PyObject *plain)
 {
     Buf b = {NULL, 0, 0};
     if (grow(&b, 4) < 0)
@@ -138,10 +139,16 @@ string_cdr(PyObject *self, PyObject *text)
     memcpy(b.buf, "\x00\x01\x00\x00", 4);
     b.len = 4;
     PyObject *out = NULL;
-    if (put_string(&b, text) == 0)
+    if (put(&b, plain) == 0)
         out = PyBytes_FromStringAndSize(b.buf, b.len);
     PyMem_Free(b.buf);
     return out;
+}
+
+static PyObject *
+string_cdr(PyObject *self, PyObject *text)
+{
+    return message_cdr(put_string, text);
 }
 
 /* the values of a status: a sequence of {key, value} */
@@ -238,16 +245,7 @@ put_array(Buf *b, PyObject *plain)
 static PyObject *
 diagnostic_array_cdr(PyObject *self, PyObject *plain)
 {
-    Buf b = {NULL, 0, 0};
-    if (grow(&b, 4) < 0)
-        return NULL;
-    memcpy(b.buf, "\x00\x01\x00\x00", 4);
-    b.len = 4;
-    PyObject *out = NULL;
-    if (put_array(&b, plain) == 0)
-        out = PyBytes_FromStringAndSize(b.buf, b.len);
-    PyMem_Free(b.buf);
-    return out;
+    return message_cdr(put_array, plain);
 }
 
 static PyMethodDef methods[] = {
