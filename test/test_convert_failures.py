@@ -177,7 +177,7 @@ def check_bag_or_nothing(bag, tmp_path):
         assert len(read_rosbags(bag)) == len(msgs)
 
 
-@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_a_signal_at_any_moment(tmp_path, signum):
     assert compiled.AVAILABLE, 'the compiled decoder marks the loading moment: build it'
     log = repeat_log(ACTIONS, tmp_path / 'big.log', 200)

@@ -4,8 +4,9 @@
 The ``roby-log-bridge`` command line: one sub-command per module.
 
 Exit status: 0 on success, 1 on bad input or output (one line on stderr
-naming the file and byte offset), 2 on usage errors, 130 on SIGINT/SIGTERM.
-The sub-commands are imported inside ``main`` while SIGINT/SIGTERM are only
+naming the file and byte offset), 2 on usage errors, 130 on SIGINT/SIGTERM/SIGHUP
+(a closed terminal must not leave a half-written output behind either).
+The sub-commands are imported inside ``main`` while these signals are only
 remembered: a signal that comes while they load ends with status 130 and no
 traceback (an exception raised inside the ``exec`` of a dataclass being made
 would make CPython exit by SIGINT even once caught).
@@ -39,7 +40,7 @@ def build_parser():
 
 def main(argv=None):
     """Run the command line; return the exit status."""
-    signals = (signal.SIGINT, signal.SIGTERM)
+    signals = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
     pending = []
     previous = {sig: signal.signal(sig, lambda signum, frame: pending.append(signum))
                 for sig in signals}
@@ -50,6 +51,7 @@ def main(argv=None):
         finally:
             signal.signal(signal.SIGINT, signal.default_int_handler)
             signal.signal(signal.SIGTERM, _interrupt)
+            signal.signal(signal.SIGHUP, _interrupt)
         if pending:
             raise KeyboardInterrupt
         problem = decoder_problem()
@@ -65,7 +67,7 @@ def main(argv=None):
 
 
 def _interrupt(signum, frame):
-    """SIGTERM while a command runs: stop as SIGINT does."""
+    """SIGTERM or SIGHUP while a command runs: stop as SIGINT does."""
     raise KeyboardInterrupt
 
 

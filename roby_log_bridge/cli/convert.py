@@ -58,7 +58,7 @@ def seconds(text):
 
 
 class _StopRequest:
-    """SIGINT/SIGTERM -> finish the current cycle, close the bag, exit 130."""
+    """SIGINT/SIGTERM/SIGHUP -> finish the current cycle, close the bag, exit 130."""
 
     def __init__(self):
         self.signum = None
@@ -121,7 +121,8 @@ def run(args):
     except ValueError as exc:
         return usage_error(exc)
     stop = _StopRequest()
-    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, stop)
+                for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
     bar, progress = _progress_bar(args.logs, sys.stderr.isatty() and not args.no_progress)
     try:
         summary = convert(args.logs, args.output, storage=args.storage,
