@@ -4,8 +4,14 @@
 The one error hierarchy of roby_log_bridge.
 
 Every error names the file and the byte offset where it was detected, so a
-CLI can print it as a single line and exit non-zero.
+CLI can print it as a single line and exit non-zero: what is not printable (a
+newline in a file name, in what a log holds) is escaped.
 """
+
+
+def one_line(text):
+    """Return ``text`` with what is not printable escaped as Python does (``\\n``)."""
+    return ''.join(c if c.isprintable() else ascii(c)[1:-1] for c in text)
 
 
 class RobyLogError(Exception):
@@ -21,7 +27,7 @@ class RobyLogError(Exception):
         where = str(self.path) if self.path is not None else '<data>'
         if self.offset is not None:
             where += f' at byte {self.offset}'
-        return f'{where}: {self.message}'
+        return one_line(f'{where}: {self.message}')
 
     def located(self, path, base=0):
         """Return this error relocated into a file: path set, offset shifted by base."""
@@ -78,8 +84,7 @@ class ContentWarning(RobyLogError):
     """
 
     def __init__(self, message, path=None, offset=None):
-        message = ''.join(c if c.isprintable() else ascii(c)[1:-1] for c in message)
-        super().__init__(message, path, offset)
+        super().__init__(one_line(message), path, offset)
 
 
 class MessageWarning(ContentWarning):
@@ -94,7 +99,7 @@ class MessageWarning(ContentWarning):
     def __str__(self):
         where = RobyLogError(f'cycle {self.cycle}, message {self.index}', self.path,
                              self.offset)
-        return f'{where}: {self.message}'
+        return one_line(f'{where}: {self.message}')
 
     def located(self, path, base=0):
         """Keep the cycle, message index and name when relocating."""

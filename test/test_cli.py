@@ -78,6 +78,18 @@ def test_bad_input_is_one_line_and_exit_1(tmp_path, scenario):
     assert cycles == set(range(scenario['expected']['cycle_count'] - 1))
 
 
+@pytest.mark.parametrize('command', ['info', 'decode', 'echo', 'stats', 'convert'])
+def test_an_error_on_a_file_whose_name_holds_a_newline_is_one_line(tmp_path, command):
+    cut = tmp_path / 'cut\nrun.log'
+    data = (DATA / 'basic' / 'basic.log').read_bytes()
+    cut.write_bytes(data[:1000])
+    extra = ['-o', tmp_path / 'bag'] if command == 'convert' else []
+    out = cli(command, cut, *extra)
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 1 and len(lines) == 1, lines
+    assert 'cut\\nrun.log at byte 30: file ends inside cycle 0' in lines[0], lines
+
+
 def test_usage_errors_exit_2():
     assert cli().returncode == 2
     assert cli('info').returncode == 2
