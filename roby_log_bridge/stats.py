@@ -19,7 +19,9 @@ from fractions import Fraction
 from .errors import IndexFileError, RobyLogError
 from .logfile import LogReader, index_path_for, read_index
 from .logfile.index import index_entry
+from .logfile.reader import is_log_time, MAX_SEC
 from .rubyfmt import format_fixed, format_int
+from .shapes import describe
 
 CSV_HEADER = ','.join((
     '0_actual_start', '1_cycle_index', '2_log_queue_size', '3_plan_task_count',
@@ -62,12 +64,19 @@ def cycle_infos(path):
     return CycleInfos(entries)
 
 
-def _field(info, name, entry):
-    """``info[name]``; a missing field ends the report, naming the cycle's offset."""
+def _field(info, name, entry, types=(int, float)):
+    """
+    ``info[name]``, a finite number (or of ``types``).
+
+    A missing field or one of another type ends the report, naming the cycle's offset.
+    """
     value = info.get(name) if isinstance(info, dict) else None
     if value is None:
         raise RobyLogError(f'cycle {entry.get("cycle_index")} has no {name} in its '
                            'cycle_end timing information', None, entry.get('pos'))
+    if type(value) not in types or type(value) is float and not math.isfinite(value):
+        raise RobyLogError(f'cycle {entry.get("cycle_index")} has {describe(value)} as {name} '
+                           'in its cycle_end timing information', None, entry.get('pos'))
     return value
 
 
@@ -77,7 +86,12 @@ def _given(value, default):
 
 
 def _start(entry):
-    sec, usec = _field(entry, 'start', entry)
+    start = _field(entry, 'start', entry, (list,))
+    if not is_log_time(start):
+        raise RobyLogError(f'cycle {entry.get("cycle_index")} has {describe(start)} as start in its '
+                           'cycle_end timing information, not [sec, usec] in range', None,
+                           entry.get('pos'))
+    sec, usec = start
     return Fraction(sec) + Fraction(usec, 1_000_000)
 
 
@@ -156,19 +170,25 @@ def cycle_values(entry):
     freed; out-of-band GC removed what ``pre_oob_gc`` had not freed yet (0
     without it); a missing ``gc_total_time`` is 0.
     """
-    def field(name, info=entry):
-        return _field(info, name, entry)
-    gc = field('gc')
+    def field(name, info=entry, types=(int, float)):
+        return _field(info, name, entry, types)
+    gc = field('gc', types=(dict,))
     oob = _given(entry.get('pre_oob_gc'), gc)
     allocated, freed = field('total_allocated_objects', gc), field('total_freed_objects', gc)
-    values = {'actual_start': _start(entry) + Fraction(field('actual_start'))}
+    actual_start = _start(entry) + Fraction(field('actual_start'))
+    if not 0 <= actual_start <= MAX_SEC:
+        raise RobyLogError(f'cycle {entry.get("cycle_index")} has an out-of-range '
+                           'actual_start in its cycle_end timing information', None,
+                           entry.get('pos'))
+    values = {'actual_start': actual_start}
     values.update((k, field(k)) for k in COLUMNS[:7])
     values.update(
         duration=field('end'), total_allocated_objects=allocated,
         minor_gc_count=field('minor_gc_count', gc), major_gc_count=field('major_gc_count', gc),
         live_object_count=allocated - freed,
         oob_removed=freed - field('total_freed_objects', oob),
-        gc_total_time=_given(entry.get('gc_total_time'), 0))
+        gc_total_time=field('gc_total_time', {'gc_total_time': _given(
+            entry.get('gc_total_time'), 0)}))
     return values
 
 

@@ -13,6 +13,7 @@ from conftest import corpus_log, DATA, OTHER_SCENARIOS
 from mapped import cli
 from roby_log_bridge.logfile import LogReader, read_index, write_index
 from roby_log_bridge.logfile.index import build_index
+from roby_log_bridge.ruby_marshal.types import Symbol
 
 # Logs for which Roby's own output is in the folder (roby-log-stats.txt: the
 # stdout of `roby-log stats LOG --save CSV`, merged with Roby's stderr, whose
@@ -90,6 +91,26 @@ def test_stats_reads_a_valid_index_and_writes_nothing(tmp_path):
     out = stats(log)
     assert out.stdout.startswith('3 cycles between ')
     assert out.stdout.splitlines()[4:] == csv.splitlines()[:3]
+
+
+@pytest.mark.parametrize('field, value', [
+    ('start', 5), ('start', [1, 2, 3]), ('start', 'x'), ('start', [2 ** 70, 10 ** 20]),
+    ('start', [float('nan'), 0]), ('end', 'abc'), ('gc', 'zz'), ('gc_total_time', 'x'),
+    ('actual_start', 1e300), ('utime', float('inf'))])
+def test_stats_on_an_index_whose_entries_lie(tmp_path, field, value):
+    """A figure of the wrong type or out of range is a one-line error, not a traceback."""
+    log = tmp_path / 'run.log'
+    shutil.copyfile(corpus_log('basic'), log)
+    index = build_index(LogReader(log))
+    index.entries[1][Symbol(field)] = value
+    write_index(index, tmp_path / 'run.idx')
+    assert read_index(tmp_path / 'run.idx').valid_for(log)
+    for args in [(), ('--json',)]:
+        out = stats(log, *args)
+        assert out.returncode == 1 and len(out.stderr.splitlines()) == 1, out.stderr
+        assert out.stderr.startswith(f'roby-log-bridge: error: {log} at byte '
+                                     f'{index.entries[1]["pos"]}: cycle 1 has '), out.stderr
+        assert f' {field} in its cycle_end timing information' in out.stderr, out.stderr
 
 
 def test_stats_json():
