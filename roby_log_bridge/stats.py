@@ -88,9 +88,9 @@ def _given(value, default):
 def _start(entry):
     start = _field(entry, 'start', entry, (list,))
     if not is_log_time(start):
-        raise RobyLogError(f'cycle {entry.get("cycle_index")} has {describe(start)} as start in its '
-                           'cycle_end timing information, not [sec, usec] in range', None,
-                           entry.get('pos'))
+        raise RobyLogError(f'cycle {entry.get("cycle_index")} has {describe(start)} as start '
+                           'in its cycle_end timing information, not [sec, usec] in range',
+                           None, entry.get('pos'))
     sec, usec = start
     return Fraction(sec) + Fraction(usec, 1_000_000)
 
