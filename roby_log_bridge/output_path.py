@@ -17,6 +17,7 @@ under its name only by ``commit()``, once the writer has closed it cleanly;
 import contextlib
 import os
 import pathlib
+import re
 import shutil
 import stat
 import tempfile
@@ -173,15 +174,23 @@ class Staging:
         return False
 
 
-def starting_with(name, *heads: bytes) -> OutputKind:
-    """Return the kind of an output file that begins with one of ``heads`` (or is empty)."""
+def beginning_as(name, pattern: bytes, size=4096) -> OutputKind:
+    """
+    Return the kind of an output file whose first ``size`` bytes match ``pattern``.
+
+    For outputs of a common format (an HTML page, an SVG picture) whose
+    first bytes alone would also be a user's file: ``pattern`` holds what
+    only our writer puts there (its title). An empty file is one too.
+    """
+    regex = re.compile(pattern)
+
     def not_ours(path):
         if not stat.S_ISREG(os.lstat(path).st_mode):
             return 'not a regular file'
         with open(path, 'rb') as io:
-            head = io.read(max(map(len, heads)))
-        if head and not any(head.startswith(h) for h in heads):
-            return 'a file that does not begin as one'
+            head = io.read(size)
+        if head and not regex.match(head):
+            return 'it does not begin as ours'
         return None
     return OutputKind(name, not_ours)
 

@@ -247,6 +247,18 @@ def test_outputs_are_never_destroyed(tmp_path):
     run = cli('timeline', log, '-o', out, '--overwrite')
     assert run.returncode == 1 and 'not an earlier timeline' in one_line_error(run, out)
     assert out.read_text() == 'mine'
+    # nor a page or picture that begins as any does
+    for name, mine in [('notes.html', '<!DOCTYPE html>\n<html lang="en">\n<head>\n'
+                                      '<meta charset="utf-8">\n<title>notes</title>\n'),
+                       ('logo.svg', '<svg xmlns="http://www.w3.org/2000/svg">\n<title>logo'
+                                    '</title>\n</svg>\n'),
+                       ('logo2.svg', '<?xml version="1.0"?>\n<svg/>\n')]:
+        (tmp_path / name).write_text(mine)
+        run = cli('timeline', log, '-o', tmp_path / name, '--overwrite')
+        assert run.returncode == 1
+        assert 'not an earlier timeline' in one_line_error(run, tmp_path / name)
+        assert (tmp_path / name).read_text() == mine
+        (tmp_path / name).unlink()
     out.unlink()
     assert cli('timeline', log, '-o', out).returncode == 0
     assert cli('timeline', log, '-o', out, '--overwrite', '--end', '1').returncode == 0

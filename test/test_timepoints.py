@@ -192,6 +192,23 @@ class _Page(html.parser.HTMLParser):
             self._in_json = False
 
 
+def test_flamegraph_replaces_an_earlier_one_only(tmp_path):
+    """An HTML page of the user's is never replaced: it begins as any page does."""
+    page = tmp_path / 'notes.html'
+    mine = '<!DOCTYPE html>\n<html><body>my notes</body></html>\n'
+    page.write_text(mine)
+    out = timepoints(LOG, '--flamegraph', page)
+    assert out.returncode == 1 and out.stderr.splitlines() == [
+        f'roby-log-bridge: error: {page}: not an earlier flame graph page (it does not '
+        'begin as ours): refusing to replace it']
+    assert page.read_text() == mine
+    page.unlink()
+    for _ in range(2):   # written, then an earlier one replaced
+        out = timepoints(LOG, '--flamegraph', page)
+        assert (out.returncode, out.stderr) == (0, '')
+    assert sorted(os.listdir(tmp_path)) == ['notes.html']
+
+
 def test_flamegraph_page_is_the_analysis(tmp_path):
     page = tmp_path / 'fg.html'
     out = timepoints(LOG, '--flamegraph', page)

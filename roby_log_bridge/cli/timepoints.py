@@ -7,7 +7,7 @@ import sys
 
 from ..errors import RobyLogError
 from ..logfile import LogReader
-from ..output_path import plan_output, starting_with
+from ..output_path import beginning_as, plan_output
 from ..timepoints import Analysis
 from ..timepoints.ctf import NAMES, TRACE, write_trace
 from ..timepoints.flamegraph import render
@@ -45,8 +45,10 @@ class _Collect:
             self.error = exc
 
 
-# an earlier flame graph page, the only file --flamegraph replaces
-FLAME_GRAPH = starting_with('flame graph page', b'<!DOCTYPE html')
+# an earlier flame graph page (its title too: any HTML page begins as the format
+# does), the only file --flamegraph replaces
+FLAME_GRAPH = beginning_as('flame graph page', rb'<!DOCTYPE html>\n<html><head><meta '
+                           rb'charset="utf-8"><title>Timepoints [^\n<]*</title><style>')
 
 
 def _targets(args):

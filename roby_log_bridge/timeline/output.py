@@ -2,10 +2,13 @@
 
 """Where a timeline may be written: the rule of ``output_path``, for pages and pictures."""
 
-from ..output_path import plan_output, starting_with, write_file
+from ..output_path import beginning_as, plan_output, write_file
 
-# what an earlier timeline begins with: our page, or an SVG picture
-TIMELINE = starting_with('timeline page or picture', b'<!DOCTYPE html', b'<svg', b'<?xml')
+# what an earlier timeline begins with: our page or our SVG picture, with its
+# title (any HTML page or SVG picture of the user's begins as the format does)
+TIMELINE = beginning_as('timeline page or picture', rb'(<!DOCTYPE html>\n<html lang="en">\n'
+                        rb'<head>\n<meta charset="utf-8">\n|<svg xmlns="http://www\.w3\.org/'
+                        rb'2000/svg" [^\n>]*>\n)<title>[^\n<]*: timeline</title>\n')
 
 
 def check_output(path, overwrite=False, inputs=()):
