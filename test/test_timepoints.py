@@ -234,6 +234,27 @@ def test_flamegraph_page_is_the_analysis(tmp_path):
         assert frames[(thread,)] == max(times) - min(times)
 
 
+@pytest.mark.parametrize('make', ['a directory named metadata', 'a file named metadata'])
+def test_ctf_replaces_an_earlier_trace_only(tmp_path, make):
+    """A directory of the user's whose entries only have a trace's names is kept."""
+    trace = tmp_path / 'trace'
+    trace.mkdir()
+    if make == 'a directory named metadata':
+        (trace / 'metadata').mkdir()
+        mine = trace / 'metadata' / 'notes.txt'
+    else:
+        mine = trace / 'metadata'
+    mine.write_text('mine')
+    out = timepoints(LOG, '--ctf', trace)
+    assert out.returncode == 1 and len(out.stderr.splitlines()) == 1, out.stderr
+    assert 'not an earlier CTF trace' in out.stderr and mine.read_text() == 'mine'
+    shutil.rmtree(trace)
+    for _ in range(2):   # written, then an earlier one replaced
+        out = timepoints(LOG, '--ctf', trace)
+        assert (out.returncode, out.stderr) == (0, '')
+    assert sorted(os.listdir(trace)) == ['channel0_0', 'metadata']
+
+
 def test_ctf_trace_read_by_babeltrace2(tmp_path):
     babeltrace = shutil.which('babeltrace2')
     if babeltrace is None:

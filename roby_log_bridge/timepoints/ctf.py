@@ -137,12 +137,24 @@ def _walk(group, vtid, thread, events):
 TRACE_FILES = ('channel0_0', 'metadata')
 
 
+# how each file of a trace begins: what a file of the user's of that name would not
+_TRACE_HEADS = {'channel0_0': struct.pack('<I', MAGIC), 'metadata': METADATA[:14].encode()}
+
+
 def _not_a_trace(path):
     if not stat.S_ISDIR(os.lstat(path).st_mode):
         return 'not a directory'
-    others = sorted(set(os.listdir(path)) - set(TRACE_FILES))
-    return f"it holds files that are not the trace's: {', '.join(others[:3])}" if others \
-        else None
+    entries = set(os.listdir(path))
+    others = sorted(entries - set(TRACE_FILES))
+    if others:
+        return f"it holds files that are not the trace's: {', '.join(others[:3])}"
+    for name in sorted(entries):
+        if not stat.S_ISREG(os.lstat(path / name).st_mode):
+            return f'{name} is not a regular file'
+        with open(path / name, 'rb') as io:
+            if io.read(len(_TRACE_HEADS[name])) != _TRACE_HEADS[name]:
+                return f"{name} is not a trace's"
+    return None
 
 
 def _not_a_names_file(path):
