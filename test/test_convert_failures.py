@@ -79,7 +79,8 @@ def test_every_writer_leaves_nothing_on_a_full_disk(tmp_path, tiny_disk, command
         else repeat_log(ACTIONS, tmp_path / 'big.log', 20)
     out = cli(command, log, option, tiny_disk / name)
     assert out.returncode == 1 and 'Traceback' not in out.stderr, out.stderr
-    assert out.stderr.strip().splitlines()[-1].startswith('roby-log-bridge: error: ')
+    assert out.stderr.strip().splitlines()[-1].startswith(
+        f'roby-log-bridge: error: {tiny_disk / name}: ')   # the output, not its staging
     assert 'No space left on device' in out.stderr
     assert os.listdir(tiny_disk) == []
 

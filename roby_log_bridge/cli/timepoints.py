@@ -5,7 +5,7 @@
 import os
 import sys
 
-from ..errors import RobyLogError
+from ..errors import OutputError, RobyLogError
 from ..logfile import LogReader
 from ..output_path import beginning_as, plan_output
 from ..timepoints import Analysis
@@ -79,8 +79,11 @@ def run(args):
         analysis.finish()
         if ctf is not None:
             with ctf.stage() as directory, names.stage() as names_path:
-                count = write_trace(analysis, str(directory), os.path.basename(args.log),
-                                    str(names_path))
+                try:
+                    count = write_trace(analysis, str(directory), os.path.basename(args.log),
+                                        str(names_path))
+                except OutputError as exc:   # it names the staging directory: name ours
+                    raise exc.located(args.ctf) from None
             print(f'{args.ctf}: {count} events')
         if flame is not None:
             page = render(analysis.flamegraph(), f'Timepoints of {os.path.basename(args.log)}')
