@@ -132,6 +132,21 @@ def test_a_full_standard_output_is_one_line(tmp_path, command):
                         'No space left on device')
 
 
+@pytest.mark.parametrize('command', [['info'], ['decode'], ['echo'], ['rebuild-index'],
+                                     ['convert', '-o', 'bag']])
+def test_a_closed_standard_output_is_one_line(tmp_path, command):
+    """Started with ``>&-``: Python has no sys.stdout at all."""
+    log = tmp_path / 'basic.log'
+    shutil.copyfile(DATA / 'basic' / 'basic.log', log)
+    out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', command[0], str(log),
+                          *command[1:]], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, cwd=tmp_path, timeout=60,
+                         preexec_fn=lambda: os.close(1))
+    assert out.stderr.strip().splitlines() == [
+        'roby-log-bridge: error: <stdout>: cannot write: it is closed']
+    assert out.returncode == 1
+
+
 def test_a_closed_pipe_ends_quietly():
     proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'decode',
                              DATA / 'actions' / 'actions.log'], stdout=subprocess.PIPE,

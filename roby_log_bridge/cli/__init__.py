@@ -74,8 +74,7 @@ def _interrupt(signum, frame):
 def _run(args):
     """Run the sub-command; bad input or output is one line and status 1."""
     stdout = sys.stdout
-    if stdout is not None:   # None: started with its standard output closed
-        sys.stdout = _Checked(stdout)
+    sys.stdout = _Checked(stdout)
     try:
         status = args.run(args) or 0
         sys.stdout.flush()
@@ -120,12 +119,19 @@ class StdoutError(OutputError):
 
 
 class _Checked:
-    """Standard output whose write errors are OutputErrors (one line, exit 1)."""
+    """
+    Standard output whose write errors are OutputErrors (one line, exit 1).
+
+    ``stream`` is None when the command was started with its standard output
+    closed (``>&-``): writing to it is then such an error too.
+    """
 
     def __init__(self, stream):
         self._stream = stream
 
     def write(self, text):
+        if self._stream is None:
+            raise StdoutError('cannot write: it is closed', '<stdout>')
         try:
             return self._stream.write(text)
         except BrokenPipeError:
@@ -134,6 +140,8 @@ class _Checked:
             raise StdoutError(f'cannot write: {exc.strerror}', '<stdout>') from None
 
     def flush(self):
+        if self._stream is None:
+            return   # nothing was written to it
         try:
             self._stream.flush()
         except BrokenPipeError:
