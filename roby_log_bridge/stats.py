@@ -50,7 +50,7 @@ def cycle_infos(path):
     reader = LogReader(path)
     if os.path.exists(idx):
         try:
-            index = read_index(idx)
+            index = read_index(idx, path)
             if index.valid_for(path):
                 return CycleInfos(index.entries)
         except IndexFileError:

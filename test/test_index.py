@@ -3,10 +3,14 @@
 """Index files: ours against Roby's, checked by Ruby's Marshal; validity; seeking."""
 
 import os
+import resource
 import shutil
+import subprocess
+import sys
 
 import pytest
 
+from conftest import corpus_log
 from roby_log_bridge.canonical import to_canonical
 from roby_log_bridge.errors import IndexFileError
 from roby_log_bridge.logfile import (
@@ -82,3 +86,20 @@ def test_bad_index_files(tmp_path, data, message):
         read_index(path)
     with pytest.raises(IndexFileError, match='cannot read index'):
         read_index(tmp_path / 'missing.idx')
+
+
+@pytest.mark.parametrize('command', ['info', 'stats'])
+def test_a_huge_stale_index_is_not_read(tmp_path, command):
+    """A stale index costs one header, whatever its size (here 8 GiB, sparse)."""
+    log = tmp_path / 'run.log'
+    shutil.copyfile(corpus_log('basic'), log)
+    with open(tmp_path / 'run.idx', 'wb') as io:
+        io.truncate(8 << 30)
+
+    def limit_memory():
+        resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))
+    out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', command, str(log)],
+                         capture_output=True, text=True, timeout=60, preexec_fn=limit_memory)
+    assert (out.returncode, out.stderr) == (0, ''), out.stderr
+    if command == 'info':
+        assert 'stale' in out.stdout

@@ -31,7 +31,7 @@ def index_status(path):
     if not os.path.exists(idx_path):
         return 'missing'
     try:
-        index = read_index(idx_path)
+        index = read_index(idx_path, path)
     except IndexFileError as exc:
         return f'invalid: {exc}'
     return 'valid' if index.valid_for(path) else 'stale'

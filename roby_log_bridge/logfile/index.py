@@ -64,18 +64,25 @@ class LogIndex:
         return next((i for i, start in enumerate(starts) if start >= time), len(self.entries))
 
 
-def read_index(path):
-    """Read an index file; raise IndexFileError naming the offset when malformed."""
+def read_index(path, log_path=None):
+    """
+    Read an index file; raise IndexFileError naming the offset when malformed.
+
+    With ``log_path``, an index whose header is not that log's is returned
+    without its entries (it is stale): its size costs nothing, whatever it is.
+    """
     path = os.fspath(path)
     try:
         with open_regular(path, 'index', IndexFileError) as io:
-            data = io.read()
+            data = io.read(_HEADER.size)
+            if len(data) < _HEADER.size:
+                raise IndexFileError('index file shorter than its 16-byte header', path, 0)
+            index = LogIndex(*_HEADER.unpack_from(data))
+            if log_path is not None and not index.valid_for(log_path):
+                return index
+            data += io.read()
     except OSError as exc:
         raise IndexFileError(f'cannot read index: {exc.strerror}', path) from None
-    if len(data) < _HEADER.size:
-        raise IndexFileError('index file shorter than its 16-byte header', path, 0)
-    size, sec, nsec = _HEADER.unpack_from(data)
-    index = LogIndex(size, sec, nsec)
     loads = make_loads(REGISTRY)   # one decoder for every entry
     pos = _HEADER.size
     while pos < len(data):
