@@ -293,3 +293,34 @@ def test_tail_diagnostics_run_under_use_sim_time(watcher, tmp_path):
     finally:
         err = stop(proc)
     assert err.count('use_sim_time is true') == 1
+
+
+@pytest.mark.parametrize('kind', ['FIFO', 'symbolic link loop'])
+def test_a_path_that_cannot_be_a_log_file_is_reported_once(tmp_path, kind):
+    """Never blocks in open() (a FIFO), never waits in silence; followed once it is a log."""
+    from roby_log_bridge.live import Status
+    path = tmp_path / 'x-events.log'
+    if kind == 'FIFO':
+        os.mkfifo(path)
+    else:
+        path.symlink_to(tmp_path / 'loop')
+        (tmp_path / 'loop').symlink_to(path)
+    follower = LogFollower(path, poll=0.01)
+    items = []
+    start = time.monotonic()
+
+    def follow():
+        for item in follower.items(lambda: time.monotonic() - start > 1.5):
+            items.append(item)
+            if len(items) == 1:   # reported: it becomes a log
+                path.unlink()
+                write_live(DATA / 'basic' / 'basic.log', path, pace=0)
+    thread = threading.Thread(target=follow, daemon=True)
+    thread.start()
+    thread.join(timeout=30)
+    assert not thread.is_alive(), 'the follower blocked'
+    problems = [i for i in items if isinstance(i, Status) and i.state == 'damaged']
+    what = 'not a regular file (a FIFO)' if kind == 'FIFO' else 'Too many levels'
+    assert len(problems) == 1 and what in problems[0].detail, problems
+    assert str(path) in problems[0].detail
+    assert sum(isinstance(i, Cycle) for i in items) == 14

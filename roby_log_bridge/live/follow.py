@@ -34,7 +34,9 @@ import os
 import pathlib
 
 from ..errors import CorruptChunk, DecodeError, RobyLogError, TruncatedLog
-from ..logfile.reader import Cycle, cycle_decoder, MAGIC, PROLOGUE_SIZE, read_header
+from ..logfile.reader import (
+    Cycle, cycle_decoder, MAGIC, open_regular, PROLOGUE_SIZE, read_header,
+)
 from .framing import check_frame
 from .items import NewLog, Status
 from .watch import DirectoryWatch
@@ -66,6 +68,7 @@ class LogFollower:
         self._decode = cycle_decoder()
         self._file = None
         self._ident = None
+        self._refused = None   # why the target could not be opened, once reported
         self._reset()
 
     def _reset(self):
@@ -92,7 +95,7 @@ class LogFollower:
     def _target(self):
         if self.directory_mode:
             return newest_log(self.path)
-        return self.path if self.path.exists() else None
+        return self.path if os.path.lexists(self.path) else None
 
     def _step(self):
         target = self._target()
@@ -101,10 +104,14 @@ class LogFollower:
                 yield Status('waiting', f'{self._file} is gone')
                 self._file = self._ident = None
             return
-        try:
-            io = open(target, 'rb')
-        except FileNotFoundError:
+        try:   # never blocks (a FIFO), refuses what is not a regular file
+            io = open_regular(target, 'Roby log')
+        except RobyLogError as exc:
+            if os.path.lexists(target) and str(exc) != self._refused:
+                self._refused = str(exc)   # reported once, until it changes
+                yield Status('damaged', f'{exc}; waiting until it is a log file')
             return
+        self._refused = None
         with io:
             yield from self._look(io, target, os.fstat(io.fileno()))
 
