@@ -10,7 +10,7 @@ newline in a file name, in what a log holds) is escaped.
 
 
 def one_line(text):
-    """Return ``text`` with what is not printable escaped as Python does (``\\n``)."""
+    """Return ``text`` with what is not printable escaped as ``ascii()`` escapes it."""
     return ''.join(c if c.isprintable() else ascii(c)[1:-1] for c in text)
 
 
