@@ -192,6 +192,23 @@ class _Page(html.parser.HTMLParser):
             self._in_json = False
 
 
+def test_flamegraph_replaces_an_earlier_one_only(tmp_path):
+    """An HTML page of the user's is never replaced: it begins as any page does."""
+    page = tmp_path / 'notes.html'
+    mine = '<!DOCTYPE html>\n<html><body>my notes</body></html>\n'
+    page.write_text(mine)
+    out = timepoints(LOG, '--flamegraph', page)
+    assert out.returncode == 1 and out.stderr.splitlines() == [
+        f'roby-log-bridge: error: {page}: not an earlier flame graph page (it does not '
+        'begin as ours): refusing to replace it']
+    assert page.read_text() == mine
+    page.unlink()
+    for _ in range(2):   # written, then an earlier one replaced
+        out = timepoints(LOG, '--flamegraph', page)
+        assert (out.returncode, out.stderr) == (0, '')
+    assert sorted(os.listdir(tmp_path)) == ['notes.html']
+
+
 def test_flamegraph_page_is_the_analysis(tmp_path):
     page = tmp_path / 'fg.html'
     out = timepoints(LOG, '--flamegraph', page)
@@ -215,6 +232,27 @@ def test_flamegraph_page_is_the_analysis(tmp_path):
         span[f'#<DRobyID:{thread}>'].append(t)
     for thread, times in span.items():
         assert frames[(thread,)] == max(times) - min(times)
+
+
+@pytest.mark.parametrize('make', ['a directory named metadata', 'a file named metadata'])
+def test_ctf_replaces_an_earlier_trace_only(tmp_path, make):
+    """A directory of the user's whose entries only have a trace's names is kept."""
+    trace = tmp_path / 'trace'
+    trace.mkdir()
+    if make == 'a directory named metadata':
+        (trace / 'metadata').mkdir()
+        mine = trace / 'metadata' / 'notes.txt'
+    else:
+        mine = trace / 'metadata'
+    mine.write_text('mine')
+    out = timepoints(LOG, '--ctf', trace)
+    assert out.returncode == 1 and len(out.stderr.splitlines()) == 1, out.stderr
+    assert 'not an earlier CTF trace' in out.stderr and mine.read_text() == 'mine'
+    shutil.rmtree(trace)
+    for _ in range(2):   # written, then an earlier one replaced
+        out = timepoints(LOG, '--ctf', trace)
+        assert (out.returncode, out.stderr) == (0, '')
+    assert sorted(os.listdir(trace)) == ['channel0_0', 'metadata']
 
 
 def test_ctf_trace_read_by_babeltrace2(tmp_path):

@@ -5,9 +5,9 @@
 import os
 import sys
 
-from ..errors import RobyLogError
+from ..errors import OutputError, RobyLogError
 from ..logfile import LogReader
-from ..output_path import plan_output, starting_with
+from ..output_path import beginning_as, plan_output
 from ..timepoints import Analysis
 from ..timepoints.ctf import NAMES, TRACE, write_trace
 from ..timepoints.flamegraph import render
@@ -45,8 +45,10 @@ class _Collect:
             self.error = exc
 
 
-# an earlier flame graph page, the only file --flamegraph replaces
-FLAME_GRAPH = starting_with('flame graph page', b'<!DOCTYPE html')
+# an earlier flame graph page (its title too: any HTML page begins as the format
+# does), the only file --flamegraph replaces
+FLAME_GRAPH = beginning_as('flame graph page', rb'<!DOCTYPE html>\n<html><head><meta '
+                           rb'charset="utf-8"><title>Timepoints [^\n<]*</title><style>')
 
 
 def _targets(args):
@@ -77,8 +79,11 @@ def run(args):
         analysis.finish()
         if ctf is not None:
             with ctf.stage() as directory, names.stage() as names_path:
-                count = write_trace(analysis, str(directory), os.path.basename(args.log),
-                                    str(names_path))
+                try:
+                    count = write_trace(analysis, str(directory), os.path.basename(args.log),
+                                        str(names_path))
+                except OutputError as exc:   # it names the staging directory: name ours
+                    raise exc.located(args.ctf) from None
             print(f'{args.ctf}: {count} events')
         if flame is not None:
             page = render(analysis.flamegraph(), f'Timepoints of {os.path.basename(args.log)}')
