@@ -13,6 +13,7 @@ index of the repaired log.
 
 import datetime
 import os
+import re
 import shutil
 from dataclasses import dataclass, field
 from typing import List, Optional
@@ -21,10 +22,11 @@ from .errors import CorruptChunk, OutputError, TruncatedLog
 from .logfile import build_index, index_path_for, LogReader, write_index
 from .logfile.index import plan_index_output
 from .logfile.reader import MAGIC
-from .output_path import plan_output, starting_with
+from .output_path import beginning_as, plan_output
 
-ROBY_LOG = starting_with('Roby log', MAGIC)
-BROKEN_COPY = starting_with('copy of the broken log', MAGIC)
+# an earlier output is a file that begins as a Roby log
+ROBY_LOG = beginning_as('Roby log', re.escape(MAGIC))
+BROKEN_COPY = beginning_as('copy of the broken log', re.escape(MAGIC))
 
 
 @dataclass
