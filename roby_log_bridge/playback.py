@@ -19,6 +19,9 @@ from .gc_pacing import streaming_gc
 from .logfile import LogReader
 from .mapping import Mapper
 
+# the most min_spacing may delay a message past its due time (wall seconds)
+SPACING_SLACK = 0.1
+
 
 def unpublished(source, cycle, exc, what='cycle'):
     """
@@ -332,7 +335,7 @@ class Player:
             if not self.clock.wait_until(m.stamp_ns) or self._stop.is_set() \
                     or self._seek_ns is not None:
                 return STOP if self._stop.is_set() else SEEK
-            self._space_out()
+            self._space_out(m.stamp_ns)
             try:
                 self.publish(item)
             except Exception as exc:  # noqa: BLE001 - reported, the next one is tried
@@ -350,12 +353,19 @@ class Player:
         state.cycles += 1
         return SEEK if self._seek_ns is not None else END
 
-    def _space_out(self):
-        """At a rate > 0, keep ``min_spacing`` wall seconds since the last publication."""
+    def _space_out(self, log_ns):
+        """
+        At a rate > 0, keep ``min_spacing`` wall seconds since the last publication.
+
+        Only while that keeps the message within ``SPACING_SLACK`` of its due
+        time: a burst is spread over the quiet time after it, but a log that is
+        dense throughout (more messages than spacings per second) plays at its
+        rate, as near as the slack allows, instead of falling further behind.
+        """
         spacing = self.window.min_spacing
         if spacing > 0 and self.clock.rate > 0 and not self.clock.paused:
             wait = self._last_publication + spacing - time.monotonic()
-            if wait > 0:
+            if wait > 0 and self.clock.lateness(log_ns) + wait <= SPACING_SLACK:
                 time.sleep(wait)
         self._last_publication = time.monotonic()
 

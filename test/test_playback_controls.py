@@ -283,3 +283,21 @@ def test_a_start_offset_plays_everything_after_it_even_when_the_clock_went_back(
     got = [json.loads(json.dumps(m.to_json())) for m in seen]
     plan = [m for m in every[:first] if m['topic'] == '/roby/plan'][-1:]
     assert got == plan + every[first:]
+
+
+def test_min_spacing_never_makes_a_dense_log_fall_behind():
+    """At rate 100, actions.log is far denser than one message per 0.5 ms: no drift."""
+    from roby_log_bridge.mapping import Contract
+    from roby_log_bridge.playback import LogClock, Player, SPACING_SLACK, Window
+    log = DATA / 'actions' / 'actions.log'
+    every = echo(log)
+    duration = (every[-1]['stamp_ns'] - every[0]['stamp_ns']) / 1e9 / 100
+    spacing = 0.0005
+    # spaced without a bound, the last message would be this late
+    assert len(every) * spacing - duration > 2 * SPACING_SLACK
+    lags = []
+    player = Player(log, Contract(), LogClock(rate=100.0), publish=lambda m: None,
+                    window=Window(min_spacing=spacing), lag_samples=lags)
+    player.run()
+    assert player.state.error is None and len(lags) == len(every)
+    assert max(lags) < 2 * SPACING_SLACK
