@@ -4,7 +4,8 @@
 The one error hierarchy of roby_log_bridge.
 
 Every error names the file and the byte offset where it was detected, so a
-CLI can print it as a single line and exit non-zero.
+CLI can print it as a single line and exit non-zero: what is not printable (a
+newline in a file name, in what a log holds) is escaped.
 """
 
 import os
@@ -17,6 +18,11 @@ Location = Optional[StrPath]
 E = TypeVar('E', bound='RobyLogError')
 C = TypeVar('C', bound='CorruptChunk')
 M = TypeVar('M', bound='MessageWarning')
+
+
+def one_line(text: str) -> str:
+    """Return ``text`` with what is not printable escaped as ``ascii()`` escapes it."""
+    return ''.join(c if c.isprintable() else ascii(c)[1:-1] for c in text)
 
 
 class RobyLogError(Exception):
@@ -33,7 +39,7 @@ class RobyLogError(Exception):
         where = str(self.path) if self.path is not None else '<data>'
         if self.offset is not None:
             where += f' at byte {self.offset}'
-        return f'{where}: {self.message}'
+        return one_line(f'{where}: {self.message}')
 
     def located(self: E, path: Location, base: int = 0) -> E:
         """Return this error relocated into a file: path set, offset shifted by base."""
@@ -99,8 +105,7 @@ class ContentWarning(RobyLogError):
 
     def __init__(self, message: str, path: Location = None,
                  offset: Optional[int] = None) -> None:
-        message = ''.join(c if c.isprintable() else ascii(c)[1:-1] for c in message)
-        super().__init__(message, path, offset)
+        super().__init__(one_line(message), path, offset)
 
 
 class MessageWarning(ContentWarning):
@@ -117,7 +122,7 @@ class MessageWarning(ContentWarning):
     def __str__(self) -> str:
         where = RobyLogError(f'cycle {self.cycle}, message {self.index}', self.path,
                              self.offset)
-        return f'{where}: {self.message}'
+        return one_line(f'{where}: {self.message}')
 
     def located(self: M, path: Location, base: int = 0) -> M:
         """Keep the cycle, message index and name when relocating."""

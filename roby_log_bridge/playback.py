@@ -22,6 +22,9 @@ from .mapping import Contract, Mapper, OutMessage
 # what ``prepare`` makes of an OutMessage for ``publish`` (the OutMessage itself without it)
 P = TypeVar('P')
 
+# the most min_spacing may delay a message past its due time (wall seconds)
+SPACING_SLACK = 0.1
+
 
 def unpublished(source: Location, cycle: Cycle, exc: BaseException,
                 what: str = 'cycle') -> RobyLogError:
@@ -346,7 +349,7 @@ class Player(Generic[P]):
             if not self.clock.wait_until(m.stamp_ns) or self._stop.is_set() \
                     or self._seek_ns is not None:
                 return STOP if self._stop.is_set() else SEEK
-            self._space_out()
+            self._space_out(m.stamp_ns)
             try:
                 self.publish(item)
             except Exception as exc:  # noqa: BLE001 - reported, the next one is tried
@@ -364,12 +367,19 @@ class Player(Generic[P]):
         state.cycles += 1
         return SEEK if self._seek_ns is not None else END
 
-    def _space_out(self) -> None:
-        """At a rate > 0, keep ``min_spacing`` wall seconds since the last publication."""
+    def _space_out(self, log_ns: int) -> None:
+        """
+        At a rate > 0, keep ``min_spacing`` wall seconds since the last publication.
+
+        Only while that keeps the message within ``SPACING_SLACK`` of its due
+        time: a burst is spread over the quiet time after it, but a log that is
+        dense throughout (more messages than spacings per second) plays at its
+        rate, as near as the slack allows, instead of falling further behind.
+        """
         spacing = self.window.min_spacing
         if spacing > 0 and self.clock.rate > 0 and not self.clock.paused:
             wait = self._last_publication + spacing - time.monotonic()
-            if wait > 0:
+            if wait > 0 and self.clock.lateness(log_ns) + wait <= SPACING_SLACK:
                 time.sleep(wait)
         self._last_publication = time.monotonic()
 

@@ -17,12 +17,12 @@ import os
 import re
 import sqlite3
 from types import TracebackType
-from typing import Iterable, Iterator, Literal, Optional
+from typing import Iterable, Iterator, Literal, Optional, Union
 
 from rosbags.interfaces import (
     Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime,
 )
-from rosbags.rosbag2 import Writer, WriterError
+from rosbags.rosbag2 import WriterError
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
 
 from ..errors import OutputError, StrPath
@@ -31,6 +31,8 @@ from ..mapping.contract import QosSpec, qos_policies
 from ..output_path import plan_output
 from ..ros_types import RosbagsBuilder
 from .earlier import bag_output
+from .foxglove import FoxgloveWriter
+from .writers import open_writer, RosbagsWriter
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 # what the writer raises when the output fails (a full disk, a vanished directory)
@@ -86,7 +88,7 @@ class BagSink:
         self.builder = RosbagsBuilder()
         self._connections: dict[str, Connection] = {}
         self._staging = self.target.stage()
-        self.writer: Optional[Writer] = None
+        self.writer: Optional[Union[RosbagsWriter, FoxgloveWriter]] = None
         with self._or_abort('cannot create the bag'):
             self._open(compress)
 
@@ -102,8 +104,7 @@ class BagSink:
         return False
 
     def _open(self, compress: bool) -> None:
-        writer = self.writer = Writer(self._staging.path, version=9,
-                                      storage_plugin=STORAGES[self.storage])
+        writer = self.writer = open_writer(self._staging.path, STORAGES[self.storage])
         if compress:
             mode = CompressionMode.STORAGE if self.storage == 'mcap' \
                 else CompressionMode.MESSAGE
@@ -132,12 +133,13 @@ class BagSink:
     def write(self, messages: Iterable[OutMessage]) -> None:
         """Write OutMessages, each at its log time."""
         serialize = self.builder.serialize
-        write = self._open_writer().write
         connections = self._connections
         counts = self.counts
         with self._or_abort('cannot write the bag'):
+            batch = [(connections[out.topic], out.stamp_ns, serialize(out.type, out.msg))
+                     for out in messages]
+            self._open_writer().write_many(batch)
             for out in messages:
-                write(connections[out.topic], out.stamp_ns, serialize(out.type, out.msg))
                 counts[out.topic] += 1
 
     def close(self) -> None:
@@ -152,7 +154,7 @@ class BagSink:
         self.writer = None
         self._staging.commit()
 
-    def _open_writer(self) -> Writer:
+    def _open_writer(self) -> Union[RosbagsWriter, FoxgloveWriter]:
         if self.writer is None:
             raise OutputError('the bag is already closed or aborted', self.path)
         return self.writer

@@ -4,8 +4,9 @@
 The ``roby-log-bridge`` command line: one sub-command per module.
 
 Exit status: 0 on success, 1 on bad input or output (one line on stderr
-naming the file and byte offset), 2 on usage errors, 130 on SIGINT/SIGTERM.
-The sub-commands are imported inside ``main`` while SIGINT/SIGTERM are only
+naming the file and byte offset), 2 on usage errors, 130 on SIGINT/SIGTERM/SIGHUP
+(a closed terminal must not leave a half-written output behind either).
+The sub-commands are imported inside ``main`` while these signals are only
 remembered: a signal that comes while they load ends with status 130 and no
 traceback (an exception raised inside the ``exec`` of a dataclass being made
 would make CPython exit by SIGINT even once caught).
@@ -42,7 +43,7 @@ def build_parser():
 
 def main(argv=None):
     """Run the command line; return the exit status."""
-    signals = (signal.SIGINT, signal.SIGTERM)
+    signals = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
     pending = []
     previous = {sig: signal.signal(sig, lambda signum, frame: pending.append(signum))
                 for sig in signals}
@@ -54,6 +55,7 @@ def main(argv=None):
         finally:
             signal.signal(signal.SIGINT, signal.default_int_handler)
             signal.signal(signal.SIGTERM, _interrupt)
+            signal.signal(signal.SIGHUP, _interrupt)
         if pending:
             raise KeyboardInterrupt
         if ros_args and not getattr(args, 'takes_ros_args', False):
@@ -72,15 +74,14 @@ def main(argv=None):
 
 
 def _interrupt(signum, frame):
-    """SIGTERM while a command runs: stop as SIGINT does."""
+    """SIGTERM or SIGHUP while a command runs: stop as SIGINT does."""
     raise KeyboardInterrupt
 
 
 def _run(args):
     """Run the sub-command; bad input or output is one line and status 1."""
     stdout = sys.stdout
-    if stdout is not None:   # None: started with its standard output closed
-        sys.stdout = _Checked(stdout)
+    sys.stdout = _Checked(stdout)
     try:
         with streaming_gc():   # every sub-command streams a log: pace the collector
             status = args.run(args) or 0
@@ -126,12 +127,19 @@ class StdoutError(OutputError):
 
 
 class _Checked:
-    """Standard output whose write errors are OutputErrors (one line, exit 1)."""
+    """
+    Standard output whose write errors are OutputErrors (one line, exit 1).
+
+    ``stream`` is None when the command was started with its standard output
+    closed (``>&-``): writing to it is then such an error too.
+    """
 
     def __init__(self, stream):
         self._stream = stream
 
     def write(self, text):
+        if self._stream is None:
+            raise StdoutError('cannot write: it is closed', '<stdout>')
         try:
             return self._stream.write(text)
         except BrokenPipeError:
@@ -140,6 +148,8 @@ class _Checked:
             raise StdoutError(f'cannot write: {exc.strerror}', '<stdout>') from None
 
     def flush(self):
+        if self._stream is None:
+            return   # nothing was written to it
         try:
             self._stream.flush()
         except BrokenPipeError:

@@ -9,6 +9,7 @@ import signal
 import sys
 
 from ..bag import STORAGES
+from ..bag.writers import mcap_writer
 from ..convert import convert, select_topics
 from . import usage_error
 from .report import add_strict, warner, when
@@ -57,7 +58,7 @@ def seconds(text):
 
 
 class _StopRequest:
-    """SIGINT/SIGTERM -> finish the current cycle, close the bag, exit 130."""
+    """SIGINT/SIGTERM/SIGHUP -> finish the current cycle, close the bag, exit 130."""
 
     def __init__(self):
         self.signum = None
@@ -114,10 +115,12 @@ def run(args):
         return usage_error(f'--end {args.end} is before --start {args.start}')
     try:
         contract = select_topics(args.prefix, args.topics, args.exclude_topics)
+        mcap_writer()
     except ValueError as exc:
         return usage_error(exc)
     stop = _StopRequest()
-    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, stop)
+                for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
     bar, progress = _progress_bar(args.logs, sys.stderr.isatty() and not args.no_progress)
     try:
         summary = convert(args.logs, args.output, storage=args.storage,

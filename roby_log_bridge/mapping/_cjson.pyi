@@ -15,3 +15,6 @@ class Encoder:
 
     def encode_in(self, head: dict[str, Any], key: str, value: object,
                   hook: Optional[Callable[[Any], Any]]) -> str: ...
+
+    def set_refs(self, droby_id: type, remote_droby_id: type, objects: dict[Any, Any],
+                 models: dict[Any, Any], kinds: dict[type, int]) -> None: ...

@@ -3,7 +3,7 @@
 """
 Compact JSON text of canonical values, the payloads of the String topics.
 
-``json_encoder()`` gives ``encode(value, hook)``, equal to
+``JsonEncoder().encode(value, hook)`` is equal to
 ``dumps(to_canonical(value, hook))``: the compiled ``_cjson`` extension when
 it was built (one pass, no intermediate dicts), else that Python expression.
 """
@@ -48,13 +48,18 @@ class JsonEncoder:
     They are compiled when built. A value the compiled encoder refuses (a
     string with a lone surrogate, say) is left to the Python walk, whose
     result or error is then the answer; ``fallbacks`` counts those values,
-    so a test can tell that real data never takes the slow path.
+    so a test can tell that real data never takes the slow path. ``refs``:
+    ``(DRobyID, RemoteDRobyID, objects, models, kinds)``, so that the
+    compiled encoder writes the references to the objects of a plan itself,
+    as the hook would (see ``values.REF_KINDS``).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, refs: Optional[tuple[Any, ...]] = None) -> None:
         self.fallbacks = 0
         self._compiled = None if _CEncoder is None else _CEncoder(
             Symbol, DistinctKey, HashWithDefault, frozenset(OBJECT_CLASSES), to_canonical)
+        if self._compiled is not None and refs is not None:
+            self._compiled.set_refs(*refs)
 
     def encode(self, value: object, hook: Optional[Hook] = None) -> str:
         """Return ``python_json(value, hook)``."""
