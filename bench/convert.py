@@ -20,12 +20,10 @@ import itertools
 import json
 import os
 import pathlib
-import resource
 import shutil
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 
 from common import BENCH, long_log, ruby_decode_seconds
@@ -34,34 +32,28 @@ sys.path.insert(0, str(BENCH.parent / 'test'))
 from logtools import repeat_log  # noqa: E402
 
 
-def rss_mb():
-    """Return this process's current resident set size in MB."""
-    with open('/proc/self/statm') as f:
-        return int(f.read().split()[1]) * resource.getpagesize() / 2**20
+def peak_rss_mb():
+    """Return this process's peak resident set size in MB (VmHWM)."""
+    with open('/proc/self/status') as f:
+        kib = next(int(line.split()[1]) for line in f if line.startswith('VmHWM:'))
+    return kib / 1024
 
 
 def child(log, out, storage='mcap'):
     """
     Convert in this process; print seconds and peak RSS as JSON.
 
-    The peak is sampled from /proc (every 50 ms) rather than taken from
-    ru_maxrss, which Linux carries over from the parent across exec.
+    The peak is the kernel's high-water mark of this program (VmHWM, which
+    exec resets), not ru_maxrss, which Linux carries over from the parent
+    across exec, nor a sampling of the RSS, which misses short peaks: the
+    final cycle of long.log (9,336 messages) lasts a fraction of a second.
     """
     from roby_log_bridge.convert import convert
-    peak = [rss_mb()]
-    done = threading.Event()
-
-    def sample():
-        while not done.wait(0.05):
-            peak[0] = max(peak[0], rss_mb())
-    threading.Thread(target=sample, daemon=True).start()
     start = time.perf_counter()
     summary = convert([log], out, storage=storage)
     seconds = time.perf_counter() - start
-    done.set()
-    peak[0] = max(peak[0], rss_mb())
     print(json.dumps({'seconds': seconds, 'messages': summary.messages,
-                      'peak_rss_mb': peak[0]}))
+                      'peak_rss_mb': peak_rss_mb()}))
 
 
 def writer_floor(bag, out, batch=20000):
