@@ -11,7 +11,7 @@ def rebuilt(log):
     plan = PlanModel()
     seen = {}
     for cycle in LogReader(log).cycles():
-        plan.begin_cycle(cycle.index)
+        plan.begin_cycle(cycle.index, cycle.models)
         for msg in cycle.messages:
             plan.apply(msg)
             seen.update((i, o) for i, o in plan.objects.items() if type(o) is Task)

@@ -58,7 +58,7 @@ def summarize(path, on_warning=None):
     first = last = None
     for cycle in reader.cycles():
         per_cycle.append(len(cycle.messages))
-        plan.begin_cycle(cycle.index)
+        plan.begin_cycle(cycle.index, cycle.models)
         for i, msg in enumerate(cycle.messages):
             counts[str(msg.name)] += 1
             rec = plan.apply(msg)

@@ -20,7 +20,7 @@ import time
 from typing import Callable, Generator, Iterator, TypedDict, Union
 
 from ..errors import DecodeError
-from ..logfile.reader import Cycle, cycle_decoder
+from ..logfile.reader import Cycle, cycle_decoder, holds_models
 from ..ruby_marshal import loads
 from .framing import complete_chunks
 from .items import Item, NewLog, Status
@@ -156,7 +156,8 @@ class ServerSource:
             return   # sent again after a reconnection
         self._seen = index + 1
         try:
-            cycle = Cycle(index, None, len(payload), self._decode(payload))
+            cycle = Cycle(index, None, len(payload), self._decode(payload),
+                          holds_models(payload))
         except DecodeError as exc:
             yield Status('error', f'{self.name} at byte {state["at"]} of the stream: '
                                   f'cycle {index} cannot be decoded: {exc.message}')

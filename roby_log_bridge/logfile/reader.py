@@ -15,7 +15,7 @@ import struct
 from dataclasses import dataclass
 from typing import Any, BinaryIO, Callable, Iterator, Optional
 
-from ..droby import REGISTRY
+from ..droby import REGISTRY, v5
 from ..errors import (
     Location, ContentWarning, CorruptChunk, DecodeError, NotARobyLog, RobyLogError, TruncatedLog,
     UnsupportedVersion,
@@ -82,6 +82,20 @@ class Cycle:
     pos: Optional[int]   # None: not read from a file (Roby's log server)
     size: int
     messages: list[Message]
+    models: bool = True   # False: the chunk holds no model dump (``holds_models``)
+
+
+# The Ruby classes of the dumps of models that are registered by droby id.
+# Marshal writes a class's name in full once in every dump that holds an
+# instance, so a chunk without any of these names holds no such model: most
+# chunks, which the plan model then need not search for models.
+_MODEL_CLASS_NAMES = tuple(c.RUBY_CLASS.encode() for c in (
+    v5.DRobyModel, v5.DRobyClass, v5.TaskModelDump))
+
+
+def holds_models(payload: bytes) -> bool:
+    """Return whether a chunk may hold a model dump (see ``Cycle.models``)."""
+    return any(name in payload for name in _MODEL_CLASS_NAMES)
 
 
 def open_regular(path: str, what: str = 'log',
@@ -239,7 +253,7 @@ class LogReader:
                     raise err from None
                 self.errors.append(err)
                 continue
-            yield Cycle(index, pos, len(payload), messages)
+            yield Cycle(index, pos, len(payload), messages, holds_models(payload))
 
 
 def read_header(io: BinaryIO, path: Location) -> tuple[int, dict[Any, Any], int]:

@@ -112,7 +112,7 @@ class Mapper:
     def map_cycle(self, cycle: Cycle) -> list[OutMessage]:
         """Return the OutMessages of one decoded cycle, in publication order."""
         plan = self.plan
-        plan.begin_cycle(cycle.index)
+        plan.begin_cycle(cycle.index, cycle.models)
         messages = cycle.messages
         info = _cycle_info(messages)
         cycle_index = info.get('cycle_index')

@@ -11,6 +11,7 @@ meant; the mapping turns records into ROS messages.
 """
 
 from dataclasses import dataclass, field
+import gc
 from typing import Any, Callable, Optional, Union
 
 from ..droby import v5
@@ -25,6 +26,8 @@ OLD_NAMES = {
     'generator_propagate_event': 'generator_propagate_events',
 }
 _MODEL_DUMPS = (v5.TaskModelDump, v5.DRobyModel, v5.DRobyClass, v5.DRobyConstant)
+# the model dumps that a chunk's class names announce (logfile.reader.holds_models)
+_ANNOUNCED_MODELS = (v5.TaskModelDump, v5.DRobyModel, v5.DRobyClass)
 _REFS = (v5.DRobyID, v5.RemoteDRobyID)
 # What a handler raises on content of an unexpected shape that its checks missed:
 # the message is then reported (Record.problem) and published unresolved.
@@ -127,6 +130,7 @@ class PlanModel:
         self.cycle = 0
         self._changed: dict[Any, Task] = {}
         self._finalized: list[Any] = []
+        self._models_here = True
         # message name -> its handler, the methods _on_<name>
         self._handlers: dict[str, Callable[[Args], Optional[Meaning]]] = {
             attr[4:]: getattr(self, attr) for attr in dir(self) if attr.startswith('_on_')}
@@ -181,9 +185,10 @@ class PlanModel:
 
     # -- messages -----------------------------------------------------------
 
-    def begin_cycle(self, index: int) -> None:
-        """Start a cycle (its chunk number)."""
+    def begin_cycle(self, index: int, models: bool = True) -> None:
+        """Start a cycle (its chunk number); ``models``: its messages may hold model dumps."""
         self.cycle = index
+        self._models_here = models
 
     def end_cycle(self) -> list[tuple[Task, list[Transition]]]:
         """
@@ -215,9 +220,32 @@ class PlanModel:
                     else 'garbage_event'
             handler = self._handlers.get(name)
             what = handler(args) if handler is not None and _valid(name, args) else None
+            if self._models_here:
+                self._register_models(args)
         except CONTENT_ERRORS as exc:
             return Record(name, None, serving(exc, name, args))
         return Record(name, what)
+
+    def _register_models(self, args: Args) -> None:
+        """
+        Register the models dumped anywhere in a message's arguments.
+
+        Roby's rebuilder registers them as it unmarshals each message; doing
+        the same keeps the names of later references by id independent of
+        which topics are mapped. A walk through what each value holds (the
+        values are a tree of bounded size, links expanded: see
+        logfile.expansion), once per shared value.
+        """
+        seen: set[int] = set()
+        level: list[Any] = [args]
+        while level:
+            found = [v for v in gc.get_referents(*level)
+                     if gc.is_tracked(v) and not callable(v) and id(v) not in seen]
+            seen.update(map(id, found))
+            for value in found:
+                if type(value) in _ANNOUNCED_MODELS:
+                    self.model(value)
+            level = found
 
     def _arg_object(self, args: Args, i: int) -> Any:
         return self.resolve(args[i]) if len(args) > i else None

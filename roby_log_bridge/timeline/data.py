@@ -88,7 +88,7 @@ class _Builder:
 
     def cycle(self, cycle):
         plan = self.plan
-        plan.begin_cycle(cycle.index)
+        plan.begin_cycle(cycle.index, cycle.models)
         for msg in cycle.messages:
             if self.origin_ns is None:
                 self.origin_ns = msg.stamp_ns
