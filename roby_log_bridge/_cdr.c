@@ -171,7 +171,7 @@ put_values(Buf *b, PyObject *values)
 }
 
 static int
-put_status(Buf *b, PyObject *status)
+put_level(Buf *b, PyObject *status)
 {
     long long level;
     PyObject *v = item(status, k_level);
@@ -182,14 +182,71 @@ put_status(Buf *b, PyObject *status)
     if (rc < 0 || grow(b, 1) < 0)
         return -1;
     b->buf[b->len++] = (char)level;
+    return 0;
+}
+
+/* what follows a status's level: it starts 4-aligned (its name's size), so its
+   bytes are the same wherever the status is in the array */
+static int
+put_status_rest(Buf *b, PyObject *status)
+{
     if (put_item_string(b, status, k_name) < 0 || put_item_string(b, status, k_message) < 0
             || put_item_string(b, status, k_hardware_id) < 0)
         return -1;
-    v = item(status, k_values);
+    PyObject *v = item(status, k_values);
     if (v == NULL)
         return -1;
-    rc = put_values(b, v);
+    int rc = put_values(b, v);
     Py_DECREF(v);
+    return rc;
+}
+
+static int
+put_status(Buf *b, PyObject *status)
+{
+    return put_level(b, status) < 0 ? -1 : put_status_rest(b, status);
+}
+
+/*
+ * A status through the cache {id(status): (status, its rest's bytes)}: the
+ * plan view repeats, message after message, the same status objects of the
+ * tasks that did not change (the mapping never changes a status once made),
+ * and most of a long log's bag is the plan view. The entry holds the status,
+ * so its id is not reused while cached; ``used`` gets the entries of this call.
+ */
+static int
+put_status_cached(Buf *b, PyObject *status, PyObject *cache, PyObject *used)
+{
+    PyObject *key = PyLong_FromVoidPtr(status);
+    if (key == NULL)
+        return -1;
+    PyObject *entry = PyDict_GetItemWithError(cache, key);   /* borrowed */
+    PyObject *rest = NULL;
+    int rc = -1;
+    if (entry != NULL && PyTuple_CheckExact(entry) && PyTuple_GET_SIZE(entry) == 2
+            && PyTuple_GET_ITEM(entry, 0) == status
+            && PyBytes_CheckExact(PyTuple_GET_ITEM(entry, 1))) {
+        rest = PyTuple_GET_ITEM(entry, 1);
+        Py_INCREF(rest);
+    } else if (!PyErr_Occurred()) {
+        Buf t = {NULL, 0, 0};
+        if (put_status_rest(&t, status) == 0)
+            rest = PyBytes_FromStringAndSize(t.buf, t.len);
+        PyMem_Free(t.buf);
+    }
+    if (rest != NULL && put_level(b, status) == 0) {
+        Py_ssize_t pad = (4 - b->len % 4) % 4, n = PyBytes_GET_SIZE(rest);
+        if (grow(b, pad + n) == 0) {
+            memset(b->buf + b->len, 0, pad);
+            memcpy(b->buf + b->len + pad, PyBytes_AS_STRING(rest), n);
+            b->len += pad + n;
+            PyObject *kept = PyTuple_Pack(2, status, rest);
+            rc = kept == NULL ? -1 : PyDict_SetItem(used, key, kept);
+            Py_XDECREF(kept);
+        }
+    }
+    Py_XDECREF(rest);
+    Py_DECREF(key);
     return rc;
 }
 
@@ -217,8 +274,9 @@ put_header(Buf *b, PyObject *header)
     return put_item_string(b, header, k_frame_id);
 }
 
+/* the array; ``cache`` (a dict, or NULL) as put_status_cached's, left with this array's */
 static int
-put_array(Buf *b, PyObject *plain)
+put_array_cached(Buf *b, PyObject *plain, PyObject *cache)
 {
     PyObject *header = item(plain, k_header);
     if (header == NULL)
@@ -236,23 +294,53 @@ put_array(Buf *b, PyObject *plain)
         return -1;
     Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
     rc = put_uint32(b, (uint32_t)n);
-    for (Py_ssize_t i = 0; rc == 0 && i < n; i++)
-        rc = put_status(b, PySequence_Fast_GET_ITEM(seq, i));
+    PyObject *used = cache == NULL ? NULL : PyDict_New();
+    if (cache != NULL && used == NULL)
+        rc = -1;
+    for (Py_ssize_t i = 0; rc == 0 && i < n; i++) {
+        PyObject *status = PySequence_Fast_GET_ITEM(seq, i);
+        rc = used == NULL ? put_status(b, status) : put_status_cached(b, status, cache, used);
+    }
     Py_DECREF(seq);
+    if (rc == 0 && used != NULL) {
+        PyDict_Clear(cache);
+        rc = PyDict_Update(cache, used);
+    }
+    Py_XDECREF(used);
     return rc;
 }
 
 static PyObject *
-diagnostic_array_cdr(PyObject *self, PyObject *plain)
+diagnostic_array_cdr(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return message_cdr(put_array, plain);
+    if (nargs < 1 || nargs > 2) {
+        PyErr_SetString(PyExc_TypeError, "diagnostic_array_cdr(plain, cache=None)");
+        return NULL;
+    }
+    PyObject *cache = nargs == 2 && args[1] != Py_None ? args[1] : NULL;
+    if (cache != NULL && !PyDict_CheckExact(cache)) {
+        PyErr_SetString(PyExc_TypeError, "the cache must be a dict");
+        return NULL;
+    }
+    Buf b = {NULL, 0, 0};
+    if (grow(&b, 4) < 0)
+        return NULL;
+    memcpy(b.buf, "\x00\x01\x00\x00", 4);
+    b.len = 4;
+    PyObject *out = NULL;
+    if (put_array_cached(&b, args[0], cache) == 0)
+        out = PyBytes_FromStringAndSize(b.buf, b.len);
+    PyMem_Free(b.buf);
+    return out;
 }
 
 static PyMethodDef methods[] = {
     {"string_cdr", string_cdr, METH_O,
      "string_cdr(text): the CDR bytes of a std_msgs/String holding text."},
-    {"diagnostic_array_cdr", diagnostic_array_cdr, METH_O,
-     "diagnostic_array_cdr(plain): the CDR bytes of a DiagnosticArray (plain dicts)."},
+    {"diagnostic_array_cdr", (PyCFunction)(void (*)(void))diagnostic_array_cdr, METH_FASTCALL,
+     "diagnostic_array_cdr(plain, cache=None): the CDR bytes of a DiagnosticArray (plain\n"
+     "dicts); cache: a dict kept from one call to the next, for arrays that repeat\n"
+     "status objects (the plan view), which it then holds."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -10,7 +10,7 @@ rclpy is imported only when the rclpy builder is used.
 """
 
 import importlib
-from typing import Any
+from typing import Any, Optional
 
 from rosbags.typesys import get_typestore, Stores
 from rosbags.typesys.store import Nodetype
@@ -44,12 +44,13 @@ def _put_uint32(out, value):
     out += value.to_bytes(4, 'little')
 
 
-def diagnostic_array_cdr(plain):
+def diagnostic_array_cdr(plain, cache=None):
     """
     Return the CDR bytes of a diagnostic_msgs/DiagnosticArray (plain dicts).
 
     Only 4-byte alignment occurs in it (int32, uint32, strings), and the
     encapsulation header is 4 bytes, so alignment is by the buffer's length.
+    ``cache`` serves the compiled version only (the same bytes, sooner).
     """
     out = bytearray(_CDR_LE)
     header = plain['header']
@@ -106,15 +107,21 @@ class RosbagsBuilder:
             kwargs[name] = value
         return self.typestore.types[msgtype](**kwargs)
 
-    def serialize(self, msgtype: str, plain: dict[str, Any]) -> bytes:
-        """Return the CDR serialization of plain as msgtype."""
+    def serialize(self, msgtype: str, plain: dict[str, Any],
+                  cache: Optional[dict[int, Any]] = None) -> bytes:
+        """
+        Return the CDR serialization of plain as msgtype.
+
+        ``cache``: a dict kept across the messages of one topic whose
+        DiagnosticArrays repeat status objects (the plan view).
+        """
         if msgtype == STRING:
             # most messages: the header and one CDR string (aligned: the header
             # is 4 bytes); this and the DiagnosticArrays are byte for byte the
             # typestore's (tested)
             return STRING_CDR(plain['data'])
         if msgtype == DIAGNOSTIC_ARRAY:
-            return DIAGNOSTIC_ARRAY_CDR(plain)
+            return DIAGNOSTIC_ARRAY_CDR(plain, cache)
         return self.typestore.serialize_cdr(self.build(msgtype, plain), msgtype)
 
 

@@ -23,12 +23,35 @@ def test_the_compiled_cdr_is_built():
 def test_compiled_cdr_is_the_pure_one_on_every_message(any_scenario):
     mapper = Mapper()
     seen = {STRING: 0, DIAGNOSTIC_ARRAY: 0}
+    caches: dict = {}   # per topic, as the bag sink keeps them
+    reused = 0
     for cycle in LogReader(any_scenario['log']).cycles():
         for out in mapper.map_cycle(cycle):
             if out.type in seen:
-                assert COMPILED[out.type](out.msg) == PURE[out.type](out.msg), out
+                pure = PURE[out.type](out.msg)
+                assert COMPILED[out.type](out.msg) == pure, out
                 seen[out.type] += 1
+            if out.type == DIAGNOSTIC_ARRAY:
+                cache = caches.setdefault(out.topic, {})
+                reused += sum(id(s) in cache for s in out.msg['status'])
+                assert ros_types.DIAGNOSTIC_ARRAY_CDR(out.msg, cache) == pure, out
+                # the cache holds this array's statuses, no more: memory follows the plan
+                assert sorted(cache) == sorted({id(s) for s in out.msg['status']})
     assert all(seen.values()), seen
+    assert reused or not caches.get('/roby/plan')   # the plan view repeats statuses
+
+
+def test_a_cached_status_is_the_same_object_or_serialized_again():
+    """An id reused by a new status (the old one freed) is not served the old bytes."""
+    cache: dict = {}
+    first = array()
+    ros_types.DIAGNOSTIC_ARRAY_CDR(first, cache)
+    fake = {key: (status(name='other'), bytes(entry[1])) for key, entry in cache.items()}
+    cache.clear()
+    cache.update(fake)   # entries of the same ids but other objects
+    assert ros_types.DIAGNOSTIC_ARRAY_CDR(first, cache) == ros_types.diagnostic_array_cdr(first)
+    with pytest.raises(TypeError):
+        ros_types.DIAGNOSTIC_ARRAY_CDR(first, [])
 
 
 def status(**change):

@@ -17,7 +17,7 @@ import os
 import re
 import sqlite3
 from types import TracebackType
-from typing import Iterable, Iterator, Literal, Optional, Union
+from typing import Any, Iterable, Iterator, Literal, Optional, Union
 
 from rosbags.interfaces import (
     Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime,
@@ -87,6 +87,9 @@ class BagSink:
         self.counts: dict[str, int] = {}
         self.builder = RosbagsBuilder()
         self._connections: dict[str, Connection] = {}
+        # the plan view repeats the statuses of unchanged tasks: their CDR is kept
+        self._caches: dict[str, dict[int, Any]] = \
+            {contract['plan'].name: {}} if 'plan' in contract.topics else {}
         self._staging = self.target.stage()
         self.writer: Optional[Union[RosbagsWriter, FoxgloveWriter]] = None
         with self._or_abort('cannot create the bag'):
@@ -135,8 +138,10 @@ class BagSink:
         serialize = self.builder.serialize
         connections = self._connections
         counts = self.counts
+        caches = self._caches
         with self._or_abort('cannot write the bag'):
-            batch = [(connections[out.topic], out.stamp_ns, serialize(out.type, out.msg))
+            batch = [(connections[out.topic], out.stamp_ns,
+                      serialize(out.type, out.msg, caches.get(out.topic)))
                      for out in messages]
             self._open_writer().write_many(batch)
             for out in messages:
