@@ -12,10 +12,13 @@ them (before, the log topic mapped alone named Roby::CommandFailed
 the exceptions topic).
 """
 
+import gc
+
 import pytest
 
 from conftest import corpus_log, OTHER_SCENARIOS, SCENARIOS
 from roby_log_bridge.convert import select_topics
+from roby_log_bridge.droby import v5
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import holds_models
 from roby_log_bridge.mapping import Contract, Mapper
@@ -45,8 +48,6 @@ def test_the_failure_log_names_its_exception_classes_on_the_log_topic_alone():
 @pytest.mark.parametrize('name', SCENARIOS + OTHER_SCENARIOS)
 def test_a_chunk_without_model_class_names_holds_no_model(name):
     """The byte test that spares most chunks the search is never wrong (real chunks)."""
-    from roby_log_bridge.droby import v5
-    import gc
     reader = LogReader(corpus_log(name))
     announced = (v5.DRobyModel, v5.DRobyClass, v5.TaskModelDump)
     for cycle, (_, _, payload) in zip(reader.cycles(), LogReader(corpus_log(name)).chunks()):
