@@ -23,9 +23,9 @@ from mapped import cli
 from roby_log_bridge.droby import REGISTRY
 from roby_log_bridge.errors import MessageWarning
 from roby_log_bridge.logfile import LogReader, read_index
-from roby_log_bridge.logfile.expansion import check_expansion, EXPANSION_BASE
 from roby_log_bridge.logfile.reader import MAX_SEC
-from roby_log_bridge.ruby_marshal import make_loads
+from roby_log_bridge.ruby_marshal import DEFAULT_MAX_DEPTH, make_loads
+from roby_log_bridge.ruby_marshal.expansion import walk
 from test_convert import read_mcap, read_rosbags
 
 BIG = 10**400
@@ -278,7 +278,7 @@ def test_real_chunks_are_far_within_the_expansion_bound(name):
     decode = make_loads(REGISTRY)
     for _, _, payload in reader.chunks():
         # at most 0.5 values per byte (+ 1000): an eighth of the bound's 4 per byte
-        check_expansion(decode(payload), (len(payload) // 2 + 1000 - EXPANSION_BASE) // 4)
+        walk(decode(payload), len(payload) // 2 + 1000, DEFAULT_MAX_DEPTH)
     assert len(list(reader.cycles())) == len(list(reader.chunks()))
 
 

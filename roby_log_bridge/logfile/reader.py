@@ -21,8 +21,8 @@ from ..errors import (
     UnsupportedVersion,
 )
 from ..ruby_marshal import ClassRegistry, loads, make_loads
+from ..ruby_marshal.expansion import EXPANSION
 from ..shapes import describe
-from .expansion import check_expansion
 
 MAGIC = b'ROBYLOG'
 FORMAT_VERSION = 5
@@ -124,14 +124,11 @@ def cycle_decoder(registry: ClassRegistry = REGISTRY) -> Callable[[bytes], list[
     A decoder belongs to one log: it remembers the last valid log time, which
     stamps a message whose own time is out of range.
     """
-    loads_chunk = make_loads(registry)
+    loads_chunk = make_loads(registry, expansion=EXPANSION)
     last = [0, 0]
 
     def decode(payload: bytes) -> list[Message]:
-        value = loads_chunk(payload)
-        if b'@' in payload:   # no '@' byte, no object link: nothing to expand
-            check_expansion(value, len(payload))
-        return messages_of(value, last)
+        return messages_of(loads_chunk(payload), last)
     return decode
 
 
@@ -272,8 +269,7 @@ def read_header(io: BinaryIO, path: Location) -> tuple[int, dict[Any, Any], int]
         raise TruncatedLog('file ends inside the options header', path,
                            PROLOGUE_SIZE)
     try:
-        options = loads(payload)
-        check_expansion(options, size)
+        options = loads(payload, expansion=EXPANSION)
     except DecodeError as exc:
         raise exc.located(path, PROLOGUE_SIZE + 4) from None
     if not isinstance(options, dict):

@@ -14,6 +14,7 @@ from typing import Any, Callable, Optional
 from . import compiled, decoder
 from .decoder import ClassRegistry, DEFAULT_MAX_DEPTH, EMPTY_REGISTRY
 from .encoder import dumps
+from .expansion import bounded
 
 IMPLEMENTATIONS = ('c', 'python')
 
@@ -29,19 +30,30 @@ def default_implementation() -> str:
 
 
 def make_loads(registry: Optional[ClassRegistry] = None, max_depth: int = DEFAULT_MAX_DEPTH,
-               implementation: Optional[str] = None) -> Callable[[bytes], Any]:
-    """Return ``loads(data)`` for many dumps decoded with one registry."""
+               implementation: Optional[str] = None,
+               expansion: Optional[tuple[int, int]] = None) -> Callable[[bytes], Any]:
+    """
+    Return ``loads(data)`` for many dumps decoded with one registry.
+
+    ``expansion``: ``(base, per_byte)``: a dump whose value, links expanded, is
+    larger than base + per_byte x its size, or deeper than max_depth, raises
+    DecodeError (expansion.py; both decoders count alike).
+    """
     registry = registry or EMPTY_REGISTRY
     if (implementation or default_implementation()) == 'c':
-        return compiled.make_loads(registry, max_depth)
+        return compiled.make_loads(registry, max_depth, expansion)
     symbol_cache: dict[bytes, Any] = {}
-    return lambda data: decoder.loads(data, registry, max_depth, symbol_cache)
+
+    def loads(data: bytes) -> Any:
+        return decoder.loads(data, registry, max_depth, symbol_cache)
+    return loads if expansion is None else bounded(loads, expansion, max_depth)
 
 
 def loads(data: bytes, registry: Optional[ClassRegistry] = None,
-          max_depth: int = DEFAULT_MAX_DEPTH) -> Any:
+          max_depth: int = DEFAULT_MAX_DEPTH,
+          expansion: Optional[tuple[int, int]] = None) -> Any:
     """Decode one Marshal dump (bytes) and return its value."""
-    return make_loads(registry, max_depth)(data)
+    return make_loads(registry, max_depth, expansion=expansion)(data)
 
 
 __all__ = ['ClassRegistry', 'DEFAULT_MAX_DEPTH', 'IMPLEMENTATIONS', 'default_implementation',

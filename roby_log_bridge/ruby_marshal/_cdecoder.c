@@ -8,6 +8,12 @@
  * decoder uses, so the two cannot drift apart. Every length is checked
  * against what remains of the data before anything is allocated, nesting is
  * bounded, and every failure is a Python DecodeError: never a crash.
+ *
+ * A Decoder given an expansion bound also bounds what its value asks of
+ * whoever walks it as a tree (expansion.py): each container, once built, knows
+ * its size and height with links expanded, counted as expansion.walk counts
+ * them (its referents, through tp_traverse), so a link bomb or a value that
+ * contains itself is refused while decoding, never expanded.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -17,6 +23,19 @@
 #define Py_READONLY READONLY
 #endif
 #include <string.h>
+
+/* The size and height of a finished container, links expanded (see measure). */
+typedef struct {
+    PyObject *key;                /* a strong reference: no address is reused meanwhile */
+    Py_ssize_t size;
+    int height;
+} Entry;
+
+typedef struct {
+    Entry *slots;                 /* open addressing; a power of two of them */
+    size_t cap, used;
+    size_t *filled;               /* the slots in use (at most cap / 2): reset in O(used) */
+} Table;
 
 /*
  * Python helpers, fetched by name from the namespace given to Decoder(): each
@@ -79,6 +98,10 @@ typedef struct {
     int max_depth;
     int frames;                   /* C frames in use, nested loads included */
     int max_frames;
+    int bounded;                  /* an expansion bound was given */
+    Py_ssize_t exp_base, exp_per_byte;  /* its limit: base + per_byte x size of the dump */
+    Table table;                  /* kept across dumps, empty between them */
+    int table_busy;               /* a dump uses it (another, meanwhile, uses its own) */
 } Decoder;
 
 typedef struct {
@@ -87,20 +110,19 @@ typedef struct {
     Py_ssize_t n, pos;
     PyObject *symbols;            /* list */
     PyObject *objs;               /* list */
+    Py_ssize_t limit;             /* the expansion bound of this dump; -1: none */
+    Table *table;                 /* the finished containers, when bounded */
+    Table own;                    /* the table of a dump decoded while another uses dec's */
 } State;
 
 /* ---------------------------------------------------------------- errors */
 
 static PyObject *
-fail(State *st, const char *fmt, ...)
+fail_at(State *st, Py_ssize_t at, const char *fmt, va_list va)
 {
-    va_list va;
-    va_start(va, fmt);
     PyObject *msg = PyUnicode_FromFormatV(fmt, va);
-    va_end(va);
     if (msg == NULL)
         return NULL;
-    Py_ssize_t at = st->pos < st->n ? st->pos : st->n;
     PyObject *offset = PyLong_FromSsize_t(at);
     PyObject *kw = offset ? Py_BuildValue("{s:O}", "offset", offset) : NULL;
     PyObject *args = kw ? PyTuple_Pack(1, msg) : NULL;
@@ -113,6 +135,27 @@ fail(State *st, const char *fmt, ...)
     Py_XDECREF(offset);
     Py_DECREF(msg);
     return NULL;
+}
+
+static PyObject *
+fail(State *st, const char *fmt, ...)
+{
+    va_list va;
+    va_start(va, fmt);
+    fail_at(st, st->pos < st->n ? st->pos : st->n, fmt, va);
+    va_end(va);
+    return NULL;
+}
+
+/* A refusal of the whole dump (offset 0), as expansion.walk's. */
+static int
+refuse(State *st, const char *fmt, ...)
+{
+    va_list va;
+    va_start(va, fmt);
+    fail_at(st, 0, fmt, va);
+    va_end(va);
+    return -1;
 }
 
 /*
@@ -294,6 +337,185 @@ check_depth(State *st, int depth)
         return -1;
     }
     return 0;
+}
+
+/* ------------------------------------------------------------- expansion */
+
+/*
+ * The bound on a value's size and depth with its links expanded, kept while
+ * decoding: every container, once built, gets its size and height in the
+ * state's table, computed from what it holds (tp_traverse, as
+ * gc.get_referents sees it) as expansion.walk counts: each referent is one
+ * value, and a container among them (tracked by the collector, not callable)
+ * adds its own size. A container decoded earlier is found in the table (a link
+ * costs a lookup, however large its target); one the reader built around
+ * decoded values (an object's ivars dict, a nested load's values) is measured
+ * in place. A link to a container still being built makes a value that
+ * contains itself: refused at once, as too deep.
+ */
+
+static int
+refuse_depth(State *st)
+{
+    return refuse(st, "the chunk nests deeper than %d levels once its links are expanded "
+                  "(a value that contains itself?)", st->dec->max_depth);
+}
+
+static int
+refuse_size(State *st)
+{
+    return refuse(st, "the chunk expands to more than %zd values (shared links): refused",
+                  st->limit);
+}
+
+static size_t
+slot_of(const Table *t, PyObject *key)
+{
+    size_t h = (size_t)(uintptr_t)key >> 4;
+    h ^= h >> 17;
+    h *= (size_t)0x9E3779B97F4A7C15ULL;
+    return (h ^ (h >> 29)) & (t->cap - 1);
+}
+
+static Entry *
+table_find(const Table *t, PyObject *key)
+{
+    if (t->cap == 0)
+        return NULL;
+    for (size_t i = slot_of(t, key);; i = (i + 1) & (t->cap - 1)) {
+        if (t->slots[i].key == key)
+            return &t->slots[i];
+        if (t->slots[i].key == NULL)
+            return NULL;
+    }
+}
+
+static void
+table_put(Table *t, Entry entry)
+{
+    size_t i = slot_of(t, entry.key);
+    while (t->slots[i].key != NULL)
+        i = (i + 1) & (t->cap - 1);
+    t->slots[i] = entry;
+    t->filled[t->used++] = i;
+}
+
+static int
+table_add(Table *t, PyObject *key, Py_ssize_t size, int height)
+{
+    if (2 * (t->used + 1) > t->cap) {
+        Table grown = {NULL, t->cap ? 2 * t->cap : 1024, 0, NULL};
+        grown.slots = PyMem_Calloc(grown.cap, sizeof(Entry));
+        grown.filled = PyMem_Malloc(grown.cap / 2 * sizeof(size_t));
+        if (grown.slots == NULL || grown.filled == NULL) {
+            PyMem_Free(grown.slots);
+            PyMem_Free(grown.filled);
+            PyErr_NoMemory();
+            return -1;
+        }
+        for (size_t k = 0; k < t->used; k++)
+            table_put(&grown, t->slots[t->filled[k]]);
+        PyMem_Free(t->slots);
+        PyMem_Free(t->filled);
+        *t = grown;
+    }
+    Py_INCREF(key);
+    table_put(t, (Entry){key, size, height});
+    return 0;
+}
+
+/* Empty the table, its memory kept for the next dump. */
+static void
+table_reset(Table *t)
+{
+    for (size_t k = 0; k < t->used; k++) {
+        Entry *e = &t->slots[t->filled[k]];
+        PyObject *key = e->key;
+        e->key = NULL;
+        Py_DECREF(key);
+    }
+    t->used = 0;
+}
+
+static void
+table_release(Table *t)
+{
+    table_reset(t);
+    PyMem_Free(t->slots);
+    PyMem_Free(t->filled);
+    *t = (Table){NULL, 0, 0, NULL};
+}
+
+/* What the walk recurses into: a container the collector tracks, not a class. */
+static inline int
+is_container(PyObject *obj)
+{
+    return PyType_IS_GC(Py_TYPE(obj)) && PyObject_GC_IsTracked(obj) && !PyCallable_Check(obj);
+}
+
+typedef struct {
+    State *st;
+    Py_ssize_t size;              /* the value and its referents so far */
+    int height;                   /* of its tallest container referent */
+    int level;                    /* of the value, from the container being finished */
+} Measure;
+
+static int measure(State *st, PyObject *obj, int level, Py_ssize_t *size, int *height);
+
+static int
+measure_referent(PyObject *obj, void *arg)
+{
+    Measure *m = (Measure *)arg;
+    Py_ssize_t size = 1;
+    int height = 0;
+    if (Py_IS_TYPE(obj, (PyTypeObject *)m->st->dec->h[H_SYMBOL])) {
+        size = 2;   /* a Symbol holds its class only (a Symbol is a container: tracked) */
+        height = 1;
+    } else if (is_container(obj)) {
+        Entry *e = table_find(m->st->table, obj);
+        if (e != NULL) {
+            size = e->size;
+            height = e->height;
+        } else if (measure(m->st, obj, m->level + 1, &size, &height) < 0) {
+            return -1;
+        }
+    }
+    m->size += size;   /* both at most the limit: no overflow (Decoder_init) */
+    if (height > m->height)
+        m->height = height;
+    return m->size > m->st->limit ? refuse_size(m->st) : 0;
+}
+
+/* The size and height of a container, links expanded; -1 with an error if past a bound. */
+static int
+measure(State *st, PyObject *obj, int level, Py_ssize_t *size, int *height)
+{
+    if (level > st->dec->max_depth)
+        return refuse_depth(st);
+    Measure m = {st, 1, 0, level};
+    traverseproc traverse = Py_TYPE(obj)->tp_traverse;
+    if (traverse != NULL && traverse(obj, measure_referent, &m) != 0)
+        return -1;
+    *size = m.size;
+    *height = m.height + 1;
+    return *height > st->dec->max_depth ? refuse_depth(st) : 0;
+}
+
+/*
+ * A value just built (not a link, nor a Symbol: measure_referent knows its
+ * size): a container is measured and recorded for the links to it. One a
+ * factory returned again is recorded again, with the same size.
+ */
+static int
+finish(State *st, PyObject *obj)
+{
+    Py_ssize_t size;
+    int height;
+    if (!is_container(obj) || Py_IS_TYPE(obj, (PyTypeObject *)st->dec->h[H_SYMBOL]))
+        return 0;
+    if (measure(st, obj, 1, &size, &height) < 0)
+        return -1;
+    return table_add(st->table, obj, size, height);
 }
 
 /* --------------------------------------------------------------- symbols */
@@ -1014,6 +1236,10 @@ r_link(State *st)
     PyObject *obj = PyList_GET_ITEM(st->objs, i);
     if (obj == st->dec->h[H_PENDING])
         return fail(st, "object link %lld into an object still being decoded", i);
+    if (st->limit >= 0 && is_container(obj) && table_find(st->table, obj) == NULL) {
+        refuse_depth(st);   /* a container still being built: it would contain itself */
+        return NULL;
+    }
     Py_INCREF(obj);
     return obj;
 }
@@ -1318,17 +1544,39 @@ r_object(State *st, int depth)
 {
     if (enter(st) < 0)
         return NULL;
+    unsigned char type = st->pos < st->n ? st->data[st->pos] : 0;
     PyObject *obj = r_object_inner(st, depth);
     LEAVE(st);
+    /* a link was checked by r_link, a Symbol needs no record */
+    if (obj != NULL && st->limit >= 0 && type != '@' && type != ';' && type != ':'
+            && finish(st, obj) < 0)
+        Py_CLEAR(obj);
     return obj;
 }
 
 /* --------------------------------------------------------- Decoder type */
 
-static PyObject *
-decode(Decoder *dec, const unsigned char *data, Py_ssize_t n, int base_depth)
+/* The expansion bound of a dump of n bytes (at most a quarter of the range: no overflow). */
+static Py_ssize_t
+expansion_limit(const Decoder *dec, Py_ssize_t n)
 {
-    State st = {dec, data, n, 0, NULL, NULL};
+    const Py_ssize_t most = PY_SSIZE_T_MAX / 4;
+    if (dec->exp_per_byte > 0 && n > (most - dec->exp_base) / dec->exp_per_byte)
+        return most;
+    Py_ssize_t limit = dec->exp_base + dec->exp_per_byte * n;
+    return limit < 0 ? 0 : limit;
+}
+
+/* One dump; bounded: under the Decoder's expansion bound (a nested load is not). */
+static PyObject *
+decode(Decoder *dec, const unsigned char *data, Py_ssize_t n, int base_depth, int bounded)
+{
+    State st = {dec, data, n, 0, NULL, NULL, -1, NULL, {NULL, 0, 0, NULL}};
+    if (bounded && dec->bounded) {
+        st.limit = expansion_limit(dec, n);
+        st.table = dec->table_busy ? &st.own : &dec->table;
+        dec->table_busy = 1;
+    }
     PyObject *value = NULL;
     if ((st.symbols = PyList_New(0)) == NULL || (st.objs = PyList_New(0)) == NULL)
         goto done;
@@ -1364,19 +1612,38 @@ done:
         }
         Py_XDECREF(exc);
     }
+    if (st.table == &dec->table) {
+        table_reset(st.table);
+        dec->table_busy = 0;
+    }
+    table_release(&st.own);
     Py_XDECREF(st.symbols);
     Py_XDECREF(st.objs);
     return value;
 }
 
 static PyObject *
-Decoder_loads(Decoder *self, PyObject *args)
+Decoder_loads(Decoder *self, PyObject *data)
+{
+    if (PyBytes_CheckExact(data))   /* a chunk as read: no buffer to take */
+        return decode(self, (const unsigned char *)PyBytes_AS_STRING(data),
+                      PyBytes_GET_SIZE(data), 0, 1);
+    Py_buffer buf;
+    if (PyObject_GetBuffer(data, &buf, PyBUF_SIMPLE) < 0)
+        return NULL;
+    PyObject *value = decode(self, buf.buf, buf.len, 0, 1);
+    PyBuffer_Release(&buf);
+    return value;
+}
+
+static PyObject *
+Decoder_loads_nested(Decoder *self, PyObject *args)
 {
     Py_buffer buf;
-    int base_depth = 0;
-    if (!PyArg_ParseTuple(args, "y*|i:loads", &buf, &base_depth))
+    int base_depth;
+    if (!PyArg_ParseTuple(args, "y*i:loads_nested", &buf, &base_depth))
         return NULL;
-    PyObject *value = decode(self, buf.buf, buf.len, base_depth);
+    PyObject *value = decode(self, buf.buf, buf.len, base_depth, 0);
     PyBuffer_Release(&buf);
     return value;
 }
@@ -1400,6 +1667,7 @@ Decoder_traverse(Decoder *self, visitproc visit, void *arg)
 static int
 Decoder_clear(Decoder *self)
 {
+    table_release(&self->table);
     Py_CLEAR(self->registry);
     Py_CLEAR(self->positional);
     Py_CLEAR(self->objects);
@@ -1559,13 +1827,23 @@ static int
 Decoder_init(Decoder *self, PyObject *args, PyObject *kwds)
 {
     static char *kwlist[] = {"registry", "helpers", "max_depth", "slot_fields",
-                             "slot_defaults", NULL};
-    PyObject *registry, *helpers, *slot_fields, *slot_defaults;
+                             "slot_defaults", "expansion", NULL};
+    PyObject *registry, *helpers, *slot_fields, *slot_defaults, *expansion = Py_None;
     int max_depth;
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OOiO!O!:Decoder", kwlist, &registry,
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OOiO!O!|O:Decoder", kwlist, &registry,
                                      &helpers, &max_depth, &PyDict_Type, &slot_fields,
-                                     &PyDict_Type, &slot_defaults))
+                                     &PyDict_Type, &slot_defaults, &expansion))
         return -1;
+    self->bounded = expansion != Py_None;
+    self->exp_base = self->exp_per_byte = 0;
+    if (self->bounded && !PyArg_ParseTuple(expansion, "nn:expansion (base, per_byte)",
+                                          &self->exp_base, &self->exp_per_byte))
+        return -1;
+    if (self->exp_per_byte < 0 || self->exp_base > PY_SSIZE_T_MAX / 4
+            || self->exp_base < -(PY_SSIZE_T_MAX / 4)) {
+        PyErr_SetString(PyExc_ValueError, "expansion: per_byte >= 0, |base| < 2**61");
+        return -1;
+    }
     Decoder_clear(self);
     Py_INCREF(registry);
     self->registry = registry;
@@ -1626,16 +1904,21 @@ Decoder_init(Decoder *self, PyObject *args, PyObject *kwds)
 }
 
 static PyMethodDef Decoder_methods[] = {
-    {"loads", (PyCFunction)Decoder_loads, METH_VARARGS,
-     "loads(data, base_depth=0): decode one Marshal dump."},
+    {"loads", (PyCFunction)Decoder_loads, METH_O,
+     "loads(data): decode one Marshal dump (under the expansion bound, if given)."},
+    {"loads_nested", (PyCFunction)Decoder_loads_nested, METH_VARARGS,
+     "loads_nested(data, base_depth): a dump within a dump, at base_depth; its value is "
+     "bounded with the value that holds it."},
     {NULL, NULL, 0, NULL},
 };
 
 static PyTypeObject DecoderType = {
     PyVarObject_HEAD_INIT(NULL, 0)
     .tp_name = "roby_log_bridge.ruby_marshal._cdecoder.Decoder",
-    .tp_doc = "Decoder(registry, helpers, max_depth, slot_fields, slot_defaults): the "
-              "compiled Marshal decoder (compiled.make_loads gives its arguments).",
+    .tp_doc = "Decoder(registry, helpers, max_depth, slot_fields, slot_defaults, "
+              "expansion=None): the compiled Marshal decoder (compiled.make_loads gives its "
+              "arguments); expansion: (base, per_byte), the bound on a value's size with its "
+              "links expanded, base + per_byte x the size of its dump (expansion.py).",
     .tp_basicsize = sizeof(Decoder),
     .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
     .tp_new = PyType_GenericNew,

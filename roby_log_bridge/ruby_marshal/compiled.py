@@ -24,7 +24,7 @@ AVAILABLE = _CDecoder is not None
 
 
 def _nested_loader(compiled, depth):
-    return lambda payload: compiled.loads(payload, depth)
+    return lambda payload: compiled.loads_nested(payload, depth)
 
 
 _HELPERS = SimpleNamespace(
@@ -73,8 +73,12 @@ def slot_defaults(make):
     return tuple(f.default for f in _init_fields(make) if f.kw_only)
 
 
-def make_loads(registry, max_depth):
-    """Return ``loads(data)`` of one compiled decoder (it caches Symbols across calls)."""
+def make_loads(registry, max_depth, expansion=None):
+    """
+    Return ``loads(data)`` of one compiled decoder (it caches Symbols across calls).
+
+    ``expansion``: ``(base, per_byte)``, the bound kept while decoding (expansion.py).
+    """
     if not AVAILABLE:
         raise RuntimeError('the compiled Marshal decoder was not built')
     makes = [make for _, make in registry.positional.values()]
@@ -83,4 +87,4 @@ def make_loads(registry, max_depth):
     slots = {make: fields for make, fields in slots.items() if fields is not None}
     slots[types.HashWithDefault] = ('default',)
     defaults = {make: slot_defaults(make) for make in slots if make is not types.HashWithDefault}
-    return _CDecoder(registry, _HELPERS, max_depth, slots, defaults).loads
+    return _CDecoder(registry, _HELPERS, max_depth, slots, defaults, expansion).loads
