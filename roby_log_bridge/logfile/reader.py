@@ -20,7 +20,7 @@ from ..errors import (
     Location, ContentWarning, CorruptChunk, DecodeError, NotARobyLog, RobyLogError, TruncatedLog,
     UnsupportedVersion,
 )
-from ..ruby_marshal import ClassRegistry, loads, make_loads
+from ..ruby_marshal import ClassRegistry, compiled, default_implementation, loads, make_loads
 from ..ruby_marshal.expansion import EXPANSION
 from ..shapes import describe
 
@@ -122,13 +122,17 @@ def cycle_decoder(registry: ClassRegistry = REGISTRY) -> Callable[[bytes], list[
     Return ``decode(payload)``: one cycle chunk into its list of Messages.
 
     A decoder belongs to one log: it remembers the last valid log time, which
-    stamps a message whose own time is out of range.
+    stamps a message whose own time is out of range. With the compiled
+    decoder, the Messages are built by its compiled ``messages_of``.
     """
-    loads_chunk = make_loads(registry, expansion=EXPANSION)
+    implementation = default_implementation()
+    loads_chunk = make_loads(registry, implementation=implementation, expansion=EXPANSION)
+    build = compiled.message_builder(Message, MAX_SEC) if implementation == 'c' \
+        else messages_of
     last = [0, 0]
 
     def decode(payload: bytes) -> list[Message]:
-        return messages_of(loads_chunk(payload), last)
+        return build(loads_chunk(payload), last)
     return decode
 
 

@@ -1929,22 +1929,204 @@ static PyTypeObject DecoderType = {
     .tp_methods = Decoder_methods,
 };
 
+/* ------------------------------------------------------ MessageBuilder type */
+
+/*
+ * The Messages of a decoded cycle chunk, as logfile.reader.messages_of builds
+ * them (same checks, same errors, same time rule), in C: instances of its
+ * Message class (a slots dataclass) with their slots filled, as its __init__
+ * would fill them.
+ */
+typedef struct {
+    PyObject_HEAD
+    PyObject *message_type;
+    PyObject *members;            /* name, sec, usec, args, raw_time: slot members */
+    PyObject *decode_error;
+    long long max_sec;
+} MessageBuilder;
+
+static int
+MessageBuilder_init(MessageBuilder *self, PyObject *args, PyObject *kwds)
+{
+    static char *kwlist[] = {"message_type", "decode_error", "max_sec", NULL};
+    PyObject *type, *error;
+    long long max_sec;
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OOL:MessageBuilder", kwlist, &type, &error,
+                                     &max_sec))
+        return -1;
+    PyObject *names = Py_BuildValue("(sssss)", "name", "sec", "usec", "args", "raw_time");
+    PyObject *members = names ? slot_members(type, names) : NULL;
+    Py_XDECREF(names);
+    if (members == NULL) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_TypeError, "message_type: a slots dataclass of name, sec, "
+                            "usec, args, raw_time");
+        return -1;
+    }
+    Py_INCREF(type);
+    Py_INCREF(error);
+    Py_XSETREF(self->message_type, type);
+    Py_XSETREF(self->decode_error, error);
+    Py_XSETREF(self->members, members);
+    self->max_sec = max_sec;
+    return 0;
+}
+
+static PyObject *
+builder_fail(MessageBuilder *self, PyObject *msg)
+{
+    if (msg != NULL) {
+        PyObject *exc = PyObject_CallOneArg(self->decode_error, msg);
+        if (exc != NULL)
+            PyErr_SetObject((PyObject *)Py_TYPE(exc), exc);
+        Py_XDECREF(exc);
+        Py_DECREF(msg);
+    }
+    return NULL;
+}
+
+/* Whether an int is within [0, most]; -1 with an error set. */
+static int
+in_range(PyObject *v, long long most)
+{
+    int overflow;
+    long long x = PyLong_AsLongLongAndOverflow(v, &overflow);
+    if (x == -1 && PyErr_Occurred())
+        return -1;
+    return !overflow && x >= 0 && x <= most;
+}
+
+static PyObject *
+MessageBuilder_call(MessageBuilder *self, PyObject *args, PyObject *kwds)
+{
+    PyObject *value, *last;
+    if (!PyArg_ParseTuple(args, "OO!:build", &value, &PyList_Type, &last))
+        return NULL;
+    if (PyList_GET_SIZE(last) != 2) {
+        PyErr_SetString(PyExc_TypeError, "last: a list [sec, usec]");
+        return NULL;
+    }
+    if (!PyList_Check(value) || PyList_GET_SIZE(value) % 4)
+        return builder_fail(self, PyUnicode_FromString(
+            "chunk is not a flat array of name, sec, usec, args"));
+    Py_ssize_t count = PyList_GET_SIZE(value) / 4;
+    PyObject *messages = PyList_New(count);
+    if (messages == NULL)
+        return NULL;
+    PyTypeObject *tp = (PyTypeObject *)self->message_type;
+    PyMemberDef *const *at = (PyMemberDef *const *)PyBytes_AS_STRING(self->members);
+    for (Py_ssize_t k = 0; k < count; k++) {
+        /* the list may change under a slot's setter: read it again each time */
+        if (PyList_GET_SIZE(value) < 4 * (k + 1)) {
+            PyErr_SetString(PyExc_RuntimeError, "the chunk changed while read");
+            goto error;
+        }
+        PyObject *quad[4];
+        for (int j = 0; j < 4; j++)
+            quad[j] = PyList_GET_ITEM(value, 4 * k + j);
+        if (!PyUnicode_Check(quad[0]) || !PyLong_CheckExact(quad[1])
+                || !PyLong_CheckExact(quad[2]) || !PyList_Check(quad[3])) {
+            builder_fail(self, PyUnicode_FromFormat(
+                "message %zd is not name, sec, usec, args", k));
+            goto error;
+        }
+        int sec_ok = in_range(quad[1], self->max_sec);
+        int usec_ok = sec_ok > 0 ? in_range(quad[2], 999999) : 0;
+        if (sec_ok < 0 || usec_ok < 0)
+            goto error;
+        PyObject *slots[5] = {quad[0], NULL, NULL, quad[3], Py_None};
+        PyObject *raw = NULL;
+        if (usec_ok) {
+            slots[1] = quad[1];
+            slots[2] = quad[2];
+            Py_INCREF(quad[1]);
+            Py_INCREF(quad[2]);
+            PyList_SetItem(last, 0, quad[1]);   /* steals; cannot fail: index 0 of 2 */
+            PyList_SetItem(last, 1, quad[2]);
+        } else {
+            slots[1] = PyList_GET_ITEM(last, 0);
+            slots[2] = PyList_GET_ITEM(last, 1);
+            raw = slots[4] = PyTuple_Pack(2, quad[1], quad[2]);
+            if (raw == NULL)
+                goto error;
+        }
+        for (int j = 0; j < 5; j++)
+            Py_INCREF(slots[j]);   /* kept across the setters, which may run code */
+        PyObject *msg = tp->tp_alloc(tp, 0);
+        int j = 0;
+        while (msg != NULL && j < 5 && PyMember_SetOne((char *)msg, at[j], slots[j]) == 0)
+            j++;
+        for (int i = 0; i < 5; i++)
+            Py_DECREF(slots[i]);
+        Py_XDECREF(raw);
+        if (msg == NULL || j < 5) {
+            Py_XDECREF(msg);
+            goto error;
+        }
+        PyList_SET_ITEM(messages, k, msg);
+    }
+    return messages;
+error:
+    Py_DECREF(messages);
+    return NULL;
+}
+
+static int
+MessageBuilder_traverse(MessageBuilder *self, visitproc visit, void *arg)
+{
+    Py_VISIT(self->message_type);
+    Py_VISIT(self->decode_error);
+    return 0;
+}
+
+static int
+MessageBuilder_clear(MessageBuilder *self)
+{
+    Py_CLEAR(self->message_type);
+    Py_CLEAR(self->decode_error);
+    Py_CLEAR(self->members);
+    return 0;
+}
+
+static void
+MessageBuilder_dealloc(MessageBuilder *self)
+{
+    PyObject_GC_UnTrack(self);
+    MessageBuilder_clear(self);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+static PyTypeObject MessageBuilderType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "roby_log_bridge.ruby_marshal._cdecoder.MessageBuilder",
+    .tp_doc = "MessageBuilder(message_type, decode_error, max_sec): build(value, last), "
+              "the Messages of a decoded cycle chunk (logfile.reader.messages_of, compiled).",
+    .tp_basicsize = sizeof(MessageBuilder),
+    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)MessageBuilder_init,
+    .tp_call = (ternaryfunc)MessageBuilder_call,
+    .tp_dealloc = (destructor)MessageBuilder_dealloc,
+    .tp_traverse = (traverseproc)MessageBuilder_traverse,
+    .tp_clear = (inquiry)MessageBuilder_clear,
+};
+
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "_cdecoder",
-    "The compiled Ruby Marshal decoder (see compiled.py).", -1, NULL,
+    "The compiled Ruby Marshal decoder, and the Messages of a cycle chunk (see compiled.py).",
+    -1, NULL,
 };
 
 PyMODINIT_FUNC
 PyInit__cdecoder(void)
 {
-    if (PyType_Ready(&DecoderType) < 0)
+    if (PyType_Ready(&DecoderType) < 0 || PyType_Ready(&MessageBuilderType) < 0)
         return NULL;
     PyObject *m = PyModule_Create(&module);
     if (m == NULL)
         return NULL;
-    Py_INCREF(&DecoderType);
-    if (PyModule_AddObject(m, "Decoder", (PyObject *)&DecoderType) < 0) {
-        Py_DECREF(&DecoderType);
+    if (PyModule_AddObjectRef(m, "Decoder", (PyObject *)&DecoderType) < 0
+            || PyModule_AddObjectRef(m, "MessageBuilder", (PyObject *)&MessageBuilderType) < 0) {
         Py_DECREF(m);
         return NULL;
     }

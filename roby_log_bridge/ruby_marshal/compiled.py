@@ -16,9 +16,9 @@ from ..errors import DecodeError
 from . import decoder, types
 
 try:
-    from ._cdecoder import Decoder as _CDecoder
+    from ._cdecoder import Decoder as _CDecoder, MessageBuilder as _CMessageBuilder
 except ImportError:  # not built: no compiler when the package was installed
-    _CDecoder = None
+    _CDecoder = _CMessageBuilder = None
 
 AVAILABLE = _CDecoder is not None
 
@@ -88,3 +88,15 @@ def make_loads(registry, max_depth, expansion=None):
     slots[types.HashWithDefault] = ('default',)
     defaults = {make: slot_defaults(make) for make in slots if make is not types.HashWithDefault}
     return _CDecoder(registry, _HELPERS, max_depth, slots, defaults, expansion).loads
+
+
+def message_builder(message_type, max_sec):
+    """
+    Return ``build(value, last)``: logfile.reader.messages_of, compiled.
+
+    ``message_type``: its Message class (a slots dataclass of name, sec,
+    usec, args, raw_time), built by filling its slots.
+    """
+    if not AVAILABLE:
+        raise RuntimeError('the compiled Marshal decoder was not built')
+    return _CMessageBuilder(message_type, DecodeError, max_sec)
