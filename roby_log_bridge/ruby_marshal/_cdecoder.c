@@ -468,7 +468,9 @@ measure_referent(PyObject *obj, void *arg)
     Measure *m = (Measure *)arg;
     Py_ssize_t size = 1;
     int height = 0;
-    if (Py_IS_TYPE(obj, (PyTypeObject *)m->st->dec->h[H_SYMBOL])) {
+    if (!PyType_IS_GC(Py_TYPE(obj))) {
+        /* the most common: an int, a str, None, bytes (within the limit: see measure) */
+    } else if (Py_IS_TYPE(obj, (PyTypeObject *)m->st->dec->h[H_SYMBOL])) {
         size = 2;   /* a Symbol holds its class only (a Symbol is a container: tracked) */
         height = 1;
     } else if (is_container(obj)) {
@@ -493,9 +495,18 @@ measure(State *st, PyObject *obj, int level, Py_ssize_t *size, int *height)
     if (level > st->dec->max_depth)
         return refuse_depth(st);
     Measure m = {st, 1, 0, level};
-    traverseproc traverse = Py_TYPE(obj)->tp_traverse;
-    if (traverse != NULL && traverse(obj, measure_referent, &m) != 0)
-        return -1;
+    if (PyList_CheckExact(obj)) {
+        /* the most common container, read as list_traverse visits it, without its calls */
+        for (Py_ssize_t k = 0; k < PyList_GET_SIZE(obj); k++) {
+            PyObject *item = PyList_GET_ITEM(obj, k);
+            if (item != NULL && measure_referent(item, &m) != 0)
+                return -1;
+        }
+    } else {
+        traverseproc traverse = Py_TYPE(obj)->tp_traverse;
+        if (traverse != NULL && traverse(obj, measure_referent, &m) != 0)
+            return -1;
+    }
     *size = m.size;
     *height = m.height + 1;
     return *height > st->dec->max_depth ? refuse_depth(st) : 0;
