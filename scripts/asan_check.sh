@@ -26,4 +26,5 @@ import roby_log_bridge.mapping._cjson as j, sys
 assert j.__file__.startswith(sys.argv[1]), j.__file__" "$work/lib"
 "$repo/.venv/bin/python" -m pytest -q -p no:cacheprovider "$repo/test/test_marshal_compiled.py" \
   "$repo/test/test_marshal_bounds.py" "$repo/test/test_marshal_oracle.py" "$repo/test/test_reader.py" \
+  "$repo/test/test_expansion.py" "$repo/test/test_messages_compiled.py" \
   "$repo/test/test_canonical_json.py" "$repo/test/test_mapping.py"

@@ -351,7 +351,8 @@ check_depth(State *st, int depth)
  * costs a lookup, however large its target); one the reader built around
  * decoded values (an object's ivars dict, a nested load's values) is measured
  * in place. A link to a container still being built makes a value that
- * contains itself: refused at once, as too deep.
+ * contains itself: refused at once, as too deep. (A container is measured once
+ * built: a factory must not grow the values it is given, and none does.)
  */
 
 static int
@@ -494,6 +495,10 @@ measure(State *st, PyObject *obj, int level, Py_ssize_t *size, int *height)
 {
     if (level > st->dec->max_depth)
         return refuse_depth(st);
+    if (level > MAX_FRAMES) {   /* whatever max_depth the caller asks for */
+        fail(st, "nesting exceeds the recursion limit");
+        return -1;
+    }
     Measure m = {st, 1, 0, level};
     if (PyList_CheckExact(obj)) {
         /* the most common container, read as list_traverse visits it, without its calls */

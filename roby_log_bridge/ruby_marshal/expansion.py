@@ -15,7 +15,10 @@ size and height once built, _cdecoder.c); the pure decoder walks the value
 after decoding (``walk``), as counting in its hot loop would cost it more than
 the walk (its every value, against the walk's every container). Both count the
 same: a value and its referents as ``gc.get_referents`` gives them, a
-container among them (tracked by the collector, not a class) with its own.
+container among them (tracked by the collector, not a class) with its own
+(test_expansion.py checks it on every corpus chunk); only a top value the
+collector does not track (a Hash of leaves) is one value to the compiled
+decoder, at most one per byte to the walk: never near the bound.
 """
 
 import gc
