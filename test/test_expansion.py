@@ -52,7 +52,7 @@ def outcome(data, implementation, max_depth=DEFAULT_MAX_DEPTH, expansion=EXPANSI
 
 
 def assert_counted_as_the_walk(data):
-    """The compiled decoder takes a value of exactly the walk's size, and refuses one less."""
+    """Check that the compiled decoder takes a value of the walk's size and refuses one less."""
     count, depth = walk(make_loads(REGISTRY, implementation='python')(data), 10**12,
                         DEFAULT_MAX_DEPTH)
     for limit in count, count - 1:

@@ -127,8 +127,9 @@ def cycle_decoder(registry: ClassRegistry = REGISTRY) -> Callable[[bytes], list[
     """
     implementation = default_implementation()
     loads_chunk = make_loads(registry, implementation=implementation, expansion=EXPANSION)
-    build = compiled.message_builder(Message, MAX_SEC) if implementation == 'c' \
-        else messages_of
+    build: Callable[[object, list[int]], list[Message]] = messages_of
+    if implementation == 'c':
+        build = compiled.message_builder(Message, MAX_SEC)
     last = [0, 0]
 
     def decode(payload: bytes) -> list[Message]:

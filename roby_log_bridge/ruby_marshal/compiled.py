@@ -11,6 +11,7 @@ pure-Python decoder is used.
 
 import dataclasses
 from types import SimpleNamespace
+from typing import Any, Callable
 
 from ..errors import DecodeError
 from . import decoder, types
@@ -90,7 +91,7 @@ def make_loads(registry, max_depth, expansion=None):
     return _CDecoder(registry, _HELPERS, max_depth, slots, defaults, expansion).loads
 
 
-def message_builder(message_type, max_sec):
+def message_builder(message_type: type, max_sec: int) -> Callable[[object, list[int]], list[Any]]:
     """
     Return ``build(value, last)``: logfile.reader.messages_of, compiled.
 
