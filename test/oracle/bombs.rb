@@ -3,18 +3,7 @@
 #
 #   ruby bombs.rb
 
-# A StateSpace as Roby dumps one: its fields, each a Marshal dump, in its payload.
-module Roby
-  class StateSpace
-    def initialize(payload)
-      @payload = payload
-    end
-
-    def _dump(_level)
-      @payload
-    end
-  end
-end
+require_relative 'state_space'
 
 # Arrays of WIDTH links to the level below, LEVELS deep: WIDTH**LEVELS values.
 def wide(levels, width = 10)
@@ -38,6 +27,7 @@ def chain(length)
   links
 end
 
+# A StateSpace as Roby dumps one: its fields, each a Marshal dump, in its payload.
 def state(value)
   Roby::StateSpace.new(Marshal.dump([[['x', Marshal.dump(value)]], nil]))
 end

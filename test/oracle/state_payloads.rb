@@ -4,20 +4,7 @@
 # each, in the order of CASES.
 #
 #   ruby state_payloads.rb OUT
-module Roby
-  # A state object whose _dump payload is given.
-  class StateSpace
-    def initialize(payload)
-      @payload = payload
-    end
-
-    def _dump(_level)
-      @payload
-    end
-  end
-
-  class StateField < StateSpace; end
-end
+require_relative 'state_space'
 
 def fields(members, aliases = nil)
   Marshal.dump([members.map { |name, value| [name, Marshal.dump(value)] }, aliases])
