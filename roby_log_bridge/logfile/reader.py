@@ -20,9 +20,9 @@ from ..errors import (
     Location, ContentWarning, CorruptChunk, DecodeError, NotARobyLog, RobyLogError, TruncatedLog,
     UnsupportedVersion,
 )
-from ..ruby_marshal import ClassRegistry, loads, make_loads
+from ..ruby_marshal import ClassRegistry, compiled, default_implementation, loads, make_loads
+from ..ruby_marshal.expansion import EXPANSION
 from ..shapes import describe
-from .expansion import check_expansion
 
 MAGIC = b'ROBYLOG'
 FORMAT_VERSION = 5
@@ -136,16 +136,18 @@ def cycle_decoder(registry: ClassRegistry = REGISTRY) -> Callable[[bytes], list[
     Return ``decode(payload)``: one cycle chunk into its list of Messages.
 
     A decoder belongs to one log: it remembers the last valid log time, which
-    stamps a message whose own time is out of range.
+    stamps a message whose own time is out of range. With the compiled
+    decoder, the Messages are built by its compiled ``messages_of``.
     """
-    loads_chunk = make_loads(registry)
+    implementation = default_implementation()
+    loads_chunk = make_loads(registry, implementation=implementation, expansion=EXPANSION)
+    build: Callable[[object, list[int]], list[Message]] = messages_of
+    if implementation == 'c':
+        build = compiled.message_builder(Message, MAX_SEC)
     last = [0, 0]
 
     def decode(payload: bytes) -> list[Message]:
-        value = loads_chunk(payload)
-        if b'@' in payload:   # no '@' byte, no object link: nothing to expand
-            check_expansion(value, len(payload))
-        return messages_of(value, last)
+        return build(loads_chunk(payload), last)
     return decode
 
 
@@ -286,8 +288,7 @@ def read_header(io: BinaryIO, path: Location) -> tuple[int, dict[Any, Any], int]
         raise TruncatedLog('file ends inside the options header', path,
                            PROLOGUE_SIZE)
     try:
-        options = loads(payload)
-        check_expansion(options, size)
+        options = loads(payload, expansion=EXPANSION)
     except DecodeError as exc:
         raise exc.located(path, PROLOGUE_SIZE + 4) from None
     if not isinstance(options, dict):

@@ -11,20 +11,21 @@ pure-Python decoder is used.
 
 import dataclasses
 from types import SimpleNamespace
+from typing import Any, Callable
 
 from ..errors import DecodeError
 from . import decoder, types
 
 try:
-    from ._cdecoder import Decoder as _CDecoder
+    from ._cdecoder import Decoder as _CDecoder, MessageBuilder as _CMessageBuilder
 except ImportError:  # not built: no compiler when the package was installed
-    _CDecoder = None
+    _CDecoder = _CMessageBuilder = None
 
 AVAILABLE = _CDecoder is not None
 
 
 def _nested_loader(compiled, depth):
-    return lambda payload: compiled.loads(payload, depth)
+    return lambda payload: compiled.loads_nested(payload, depth)
 
 
 _HELPERS = SimpleNamespace(
@@ -73,8 +74,12 @@ def slot_defaults(make):
     return tuple(f.default for f in _init_fields(make) if f.kw_only)
 
 
-def make_loads(registry, max_depth):
-    """Return ``loads(data)`` of one compiled decoder (it caches Symbols across calls)."""
+def make_loads(registry, max_depth, expansion=None):
+    """
+    Return ``loads(data)`` of one compiled decoder (it caches Symbols across calls).
+
+    ``expansion``: ``(base, per_byte)``, the bound kept while decoding (expansion.py).
+    """
     if not AVAILABLE:
         raise RuntimeError('the compiled Marshal decoder was not built')
     makes = [make for _, make in registry.positional.values()]
@@ -83,4 +88,16 @@ def make_loads(registry, max_depth):
     slots = {make: fields for make, fields in slots.items() if fields is not None}
     slots[types.HashWithDefault] = ('default',)
     defaults = {make: slot_defaults(make) for make in slots if make is not types.HashWithDefault}
-    return _CDecoder(registry, _HELPERS, max_depth, slots, defaults).loads
+    return _CDecoder(registry, _HELPERS, max_depth, slots, defaults, expansion).loads
+
+
+def message_builder(message_type: type, max_sec: int) -> Callable[[object, list[int]], list[Any]]:
+    """
+    Return ``build(value, last)``: logfile.reader.messages_of, compiled.
+
+    ``message_type``: its Message class (a slots dataclass of name, sec,
+    usec, args, raw_time), built by filling its slots.
+    """
+    if not AVAILABLE:
+        raise RuntimeError('the compiled Marshal decoder was not built')
+    return _CMessageBuilder(message_type, DecodeError, max_sec)
