@@ -34,11 +34,11 @@ def send_log(client, path, upto=None, piece=700):
 class RobyLogServer:
     """A test server speaking Roby's log server protocol, driven by the test."""
 
-    def __init__(self, path, piece=700):
+    def __init__(self, path, piece=700, host='127.0.0.1'):
         self.path = path
         self.piece = piece
-        self.sock = socket.socket()
-        self.sock.bind(('127.0.0.1', 0))
+        self.sock = socket.socket(socket.AF_INET6 if ':' in host else socket.AF_INET)
+        self.sock.bind((host, 0))
         self.sock.listen()
         self.port = self.sock.getsockname()[1]
         self.clients = []
@@ -63,11 +63,11 @@ class LyingServer:
     ones), ``handler(client)``, then closed. ``connections`` counts them.
     """
 
-    def __init__(self, handlers, duration=10.0):
+    def __init__(self, handlers, duration=10.0, host='127.0.0.1'):
         self.handlers = handlers
         self.connections = 0
-        self.sock = socket.socket()
-        self.sock.bind(('127.0.0.1', 0))
+        self.sock = socket.socket(socket.AF_INET6 if ':' in host else socket.AF_INET)
+        self.sock.bind((host, 0))
         self.sock.listen(64)
         self.sock.settimeout(0.05)
         self.port = self.sock.getsockname()[1]

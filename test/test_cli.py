@@ -208,3 +208,17 @@ def test_a_time_window_that_selects_nothing_sensible_is_a_usage_error(tmp_path, 
     (['x.log', '--topics', '/nope'], 'unknown topics')])
 def test_tail_usage_errors_go_to_stderr(args, words):
     usage_error(cli('tail', *args, timeout=60), words)
+
+
+@pytest.mark.parametrize('server', ['h:99999', 'h:0', 'h:-1', '[::1', '::1]', '[::1]:',
+                                    '[::1]:70000', 'a:b:c', 'h\n:5'])
+def test_tail_refuses_a_bad_server_address_in_one_line(server):
+    out = cli('tail', '--server', server, timeout=60)
+    usage_error(out, '--server', repr(server), 'HOST[:PORT]')
+    assert len(out.stderr.strip().splitlines()) == 1, out.stderr
+
+
+def test_tail_refuses_a_path_and_a_server(tmp_path):
+    out = cli('tail', tmp_path / 'run.log', '--server', 'localhost', timeout=60)
+    usage_error(out, 'not both', repr(str(tmp_path / 'run.log')), "'localhost'")
+    assert len(out.stderr.strip().splitlines()) == 1, out.stderr

@@ -345,3 +345,96 @@ def test_a_path_that_cannot_be_a_log_file_is_reported_once(tmp_path, kind):
     assert len(problems) == 1 and what in problems[0].detail, problems
     assert str(path) in problems[0].detail
     assert sum(isinstance(i, Cycle) for i in items) == 14
+
+
+# every character that YAML reads specially, and a newline (rcl reads parameters as YAML)
+YAML_SPECIAL = "-[x] a: b #c 'q' \"d\" {e}\nz"
+
+
+@pytest.mark.parametrize('directory', [False, True])
+def test_tail_says_once_that_it_waits_for_a_missing_log(collector, tmp_path, directory):
+    """Started before Roby: one line naming what it waits for, then the log is followed."""
+    from roby_log_bridge.errors import one_line
+    folder = tmp_path / YAML_SPECIAL
+    folder.mkdir()
+    log = folder / (f'{YAML_SPECIAL}-events.log' if directory else YAML_SPECIAL)
+    said = (f'{one_line(str(folder))} holds no *-events.log yet: waiting for one to appear'
+            if directory else f'{one_line(str(log))} does not exist yet: waiting for it to appear')
+    expected = expected_of(DATA / 'basic' / 'basic.log')
+    proc = tail(folder if directory else log)
+    lines = []
+    reader = threading.Thread(target=lambda: lines.extend(proc.stderr), daemon=True)
+    reader.start()
+    try:
+        deadline = time.monotonic() + 30
+        while not any(said in line for line in lines) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.5)   # a while without the file
+        write_live(DATA / 'basic' / 'basic.log', log, pace=0.005)
+        assert collector.wait_for(total(expected), timeout=30)
+    finally:
+        proc.send_signal(2)
+        assert proc.wait(timeout=20) == 0
+        reader.join(timeout=5)
+    err = ''.join(lines)
+    assert received(collector) == expected
+    assert err.count(said) == 1, err
+    assert err.count('waiting for') == 1, err
+
+
+def test_tail_on_an_ipv6_server(collector):
+    log = DATA / 'basic' / 'basic.log'
+    server = RobyLogServer(log, host='::1')
+    proc = tail('--server', f'[::1]:{server.port}')
+    try:
+        server.accept_and_send_initial(None)
+        want = expected_of(log)
+        assert collector.wait_for(total(want), timeout=30)
+    finally:
+        err = stop(proc)
+        server.close()
+    assert received(collector) == want
+    assert f'following [::1]:{server.port} (connected to a new log)' in err
+
+
+@pytest.mark.parametrize('params, words', [
+    (['-p', 'server:=h:99999'], ["parameter 'server'", "'h:99999'", '1..65535']),
+    (['-p', "server:='[::1'"], ["parameter 'server'", "'[::1'"]),
+    (['-p', 'path:=x.log', '-p', 'server:=::1'], ['not both', "'x.log'", "'::1'"])])
+def test_the_tail_node_refuses_bad_source_parameters(params, words):
+    proc = node_main('tail', *params)
+    try:
+        out, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()   # an accepted source would follow forever
+    lines = err.strip().splitlines()
+    assert proc.returncode == 2 and out == '' and len(lines) == 1, err
+    assert all(w in lines[0] for w in words), lines
+
+
+def test_ros_arguments_that_rcl_cannot_parse_are_a_usage_error():
+    """``-p server:=[::1`` is no YAML: rcl says so on a line of its own, then ours."""
+    proc = node_main('tail', '-p', 'server:=[::1')
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2 and out == '' and 'Traceback' not in err, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 2 and lines[1].startswith('TailNode: error: failed to initialize '
+                                                   "rcl: Couldn't parse parameter override "
+                                                   "rule: '-p server:=[::1'"), lines
+
+
+def test_stopping_tail_on_a_server_logs_nothing_once_shut_down():
+    """SIGINT shuts the context down first: a line logged then fails on /rosout."""
+    log = DATA / 'basic' / 'basic.log'
+    for _ in range(4):
+        server = RobyLogServer(log)
+        proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', '--server',
+                                 f'127.0.0.1:{server.port}'], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+        server.accept_and_send_initial(None)
+        time.sleep(0.5)
+        proc.send_signal(2)
+        time.sleep(0.01)
+        server.close()
+        err = stop(proc)
+        assert 'rosout' not in err and 'closed the connection' not in err, err

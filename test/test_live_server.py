@@ -5,8 +5,11 @@
 import time
 import tracemalloc
 
+import pytest
+
 from conftest import DATA
 from roby_log_bridge.live import ServerSource, Status
+from roby_log_bridge.live.server import DEFAULT_PORT, parse_server_address
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import Cycle
 from servertools import framed, LyingServer, send_log
@@ -14,9 +17,9 @@ from servertools import framed, LyingServer, send_log
 BASIC = DATA / 'basic' / 'basic.log'
 
 
-def run_client(server, until, timeout, backoff=(0.05, 0.4)):
+def run_client(server, until, timeout, backoff=(0.05, 0.4), host='127.0.0.1'):
     """Collect what a client yields until ``until(items)`` or the timeout."""
-    source = ServerSource('127.0.0.1', server.port, backoff=backoff)
+    source = ServerSource(host, server.port, backoff=backoff)
     items = []
     deadline = time.monotonic() + timeout
     for item in source.items(lambda: until(items) or time.monotonic() > deadline):
@@ -79,3 +82,44 @@ def test_a_server_that_closes_at_once_gets_backoff():
     closed = [i.detail for i in items if isinstance(i, Status) and i.state == 'disconnected']
     assert closed[:3] == [f'127.0.0.1:{server.port}: the server closed the connection; '
                           f'reconnecting in {d} s' for d in ('0.2', '0.4', '0.8')]
+
+
+@pytest.mark.parametrize('text, address', [
+    ('roby-host', ('roby-host', DEFAULT_PORT)), ('roby-host:1', ('roby-host', 1)),
+    ('10.0.0.2:65535', ('10.0.0.2', 65535)), ('::1', ('::1', DEFAULT_PORT)),
+    ('[::1]', ('::1', DEFAULT_PORT)), ('[::1]:20201', ('::1', 20201)),
+    ('fe80::1%eth0', ('fe80::1%eth0', DEFAULT_PORT)), ('[2001:db8::7]:80', ('2001:db8::7', 80))])
+def test_server_addresses(text, address):
+    assert parse_server_address(text) == address
+
+
+@pytest.mark.parametrize('text, why', [
+    ('h:99999', 'the port must be a number in 1..65535'), ('h:0', 'in 1..65535'),
+    ('h:-1', 'in 1..65535'), ('h:', 'in 1..65535'), ('h:٣', 'in 1..65535'),
+    ('[::1]:99999', 'in 1..65535'), ('[::1]:', 'in 1..65535'), ('[::1', ''), ('::1]', ''),
+    ('[::1]]', ''), ('[roby-host]:5', "'roby-host' is no IPv6 address"), ('a:b:c', 'no IPv6'),
+    ('', ''), (':5', ''), ('h :5', ''), ('h\n', '')])
+def test_bad_server_addresses_name_the_value(text, why):
+    with pytest.raises(ValueError) as err:
+        parse_server_address(text)
+    assert str(err.value).startswith(f'{text!r} is not HOST[:PORT], [IPV6][:PORT] or IPV6')
+    assert why in str(err.value) and '\n' not in str(err.value)
+
+
+def test_an_ipv6_server():
+    server = LyingServer([lambda c: send_log(c, BASIC)], host='::1')
+    want = len(list(LogReader(BASIC).cycles()))
+    host, port = parse_server_address(f'[::1]:{server.port}')
+    assert port == server.port
+    items = run_client(server, lambda items: sum(isinstance(i, Cycle) for i in items) == want,
+                       timeout=20, host=host)
+    assert [i.index for i in items if isinstance(i, Cycle)] == list(range(want))
+    assert Status('connected', f'[::1]:{server.port}') in items
+
+
+def test_a_stopped_client_reports_no_disconnection():
+    """Stopping is no closed connection: nothing to log while a node shuts down."""
+    server = LyingServer([lambda c: (send_log(c, BASIC), time.sleep(2))])
+    items = run_client(server, lambda items: Status('live', 'initial data received') in items,
+                       timeout=20)
+    assert items[-1] == Status('live', 'initial data received'), items[-3:]

@@ -2,7 +2,7 @@
 
 """``roby-log-bridge tail``: the tail node with command-line options."""
 
-from ..live.server import DEFAULT_PORT
+from ..live.server import DEFAULT_PORT, parse_server_address, server_address
 from ..mapping import Contract
 from . import usage_error
 from .rosargs import add_contract_options, contract_parameters, ros_parameters, yaml_string
@@ -17,20 +17,16 @@ def add_parser(subparsers):
                     'as soon as it is complete. ROS arguments may follow: --ros-args '
                     '-r __node:=NAME --params-file FILE. Needs rclpy (the ros extra).')
     p.add_argument('path', nargs='?', default='', help='log file or log directory')
-    p.add_argument('--server', default='', metavar='HOST:PORT',
-                   help=f"connect to Roby's log server (default port {DEFAULT_PORT})")
+    p.add_argument('--server', default='', metavar='HOST[:PORT]',
+                   help=f"connect to Roby's log server (default port {DEFAULT_PORT}; "
+                        'IPv6: [ADDRESS]:PORT or ADDRESS)')
     add_contract_options(p, 'reading')
     p.set_defaults(run=run, takes_ros_args=True)
 
 
-def server_address(server):
-    """Return ``HOST:PORT`` (DEFAULT_PORT if none is given), '' for no server."""
-    return f'{server}:{DEFAULT_PORT}' if server and ':' not in server else server
-
-
 def ros_arguments(args):
     """Return the ``--ros-args`` list of the options given (the others keep the defaults)."""
-    server = server_address(args.server)
+    server = server_address(*parse_server_address(args.server)) if args.server else ''
     params = {'path': yaml_string(args.path) if args.path else None,
               'server': yaml_string(server) if server else None}
     params.update(contract_parameters(args))
@@ -40,13 +36,19 @@ def ros_arguments(args):
 def run(args):
     """Run the node (rclpy is imported only here)."""
     if not args.path and not args.server and not args.ros_args:
-        return usage_error('tail: give a PATH or --server HOST:PORT')
-    host, _, port = server_address(args.server).rpartition(':')
-    if args.server and (not host or not port.isdigit()):
-        return usage_error(f'tail: --server must be HOST[:PORT], got {args.server!r}')
+        return usage_error('tail: give a PATH or --server HOST[:PORT]')
+    if args.path and args.server:
+        return usage_error(f'tail: give a PATH or --server, not both (PATH {args.path!r}, '
+                           f'--server {args.server!r})')
+    if args.server:
+        try:
+            parse_server_address(args.server)
+        except ValueError as exc:
+            return usage_error(f'tail: --server: {exc}')
     try:
         Contract(args.prefix, args.topics)
+        params = ros_arguments(args)
     except ValueError as exc:
         return usage_error(f'tail: {exc}')
     from ..ros.tail import main
-    return main(['roby-log-bridge-tail', *ros_arguments(args), *args.ros_args])
+    return main(['roby-log-bridge-tail', *params, *args.ros_args])

@@ -34,7 +34,7 @@ import os
 import pathlib
 from typing import BinaryIO, Callable, Iterator, Optional, Union
 
-from ..errors import CorruptChunk, DecodeError, RobyLogError, StrPath, TruncatedLog
+from ..errors import CorruptChunk, DecodeError, one_line, RobyLogError, StrPath, TruncatedLog
 from ..logfile.reader import (
     Cycle, cycle_decoder, MAGIC, open_regular, PROLOGUE_SIZE, read_header,
 )
@@ -70,6 +70,7 @@ class LogFollower:
         self._file: Optional[pathlib.Path] = None
         self._ident: Optional[tuple[int, int]] = None
         self._refused: Optional[str] = None   # why the target could not be opened, once reported
+        self._first_look = True   # a missing target is reported at the first look only
         self._reset()
 
     def _reset(self) -> None:
@@ -104,10 +105,13 @@ class LogFollower:
 
     def _step(self) -> Iterator[Item]:
         target = self._target()
+        first, self._first_look = self._first_look, False
         if target is None:
             if self._file is not None:
-                yield Status('waiting', f'{self._file} is gone')
+                yield Status('waiting', one_line(f'{self._file} is gone'))
                 self._file = self._ident = None
+            elif first:
+                yield Status('waiting', self._missing())
             return
         try:   # never blocks (a FIFO), refuses what is not a regular file
             io = open_regular(str(target), 'Roby log')
@@ -119,6 +123,12 @@ class LogFollower:
         self._refused = None
         with io:
             yield from self._look(io, target, os.fstat(io.fileno()))
+
+    def _missing(self) -> str:
+        """Say what a first look did not find: tail is often started before Roby."""
+        if self.directory_mode:
+            return one_line(f'{self.path} holds no *-events.log yet: waiting for one to appear')
+        return one_line(f'{self.path} does not exist yet: waiting for it to appear')
 
     def _look(self, io: BinaryIO, target: pathlib.Path,
               st: os.stat_result) -> Iterator[Item]:

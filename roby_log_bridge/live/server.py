@@ -15,9 +15,11 @@ is a NewLog. A frame is checked as soon as its size prefix arrives (see
 """
 
 import hashlib
+import ipaddress
+import re
 import socket
 import time
-from typing import Callable, Generator, Iterator, TypedDict, Union
+from typing import Callable, Generator, Iterator, Optional, TypedDict, Union
 
 from ..errors import DecodeError
 from ..logfile.reader import Cycle, cycle_decoder
@@ -29,6 +31,48 @@ from .items import Item, NewLog, Status
 DEFAULT_PORT = 20200
 INIT = 'log_server_connection_init'
 INIT_DONE = 'log_server_connection_init_done'
+_ADDRESS = re.compile(r'\[(?P<v6>[^\[\]]*)\](?::(?P<v6port>[^:]*))?|(?P<host>[^:\[\]]+)'
+                      r'(?::(?P<port>[^:]*))?')
+_FORMS = 'HOST[:PORT], [IPV6][:PORT] or IPV6'
+
+
+def parse_server_address(text: str) -> tuple[str, int]:
+    """
+    Return (host, port) of ``HOST[:PORT]``, ``[IPV6][:PORT]`` or a bare IPv6 address.
+
+    The port defaults to DEFAULT_PORT; a bare IPv6 address has none (its
+    colons would make one ambiguous). ValueError names the value and why.
+    """
+    if text.count(':') > 1 and not text.startswith('['):
+        _ipv6(text, text)
+        return text, DEFAULT_PORT
+    match = _ADDRESS.fullmatch(text)
+    if match is None or any(c.isspace() for c in text):
+        raise ValueError(f'{text!r} is not {_FORMS}')
+    if match['v6'] is not None:
+        host, port = _ipv6(match['v6'], text), match['v6port']
+    else:
+        host, port = match['host'], match['port']
+    return host, DEFAULT_PORT if port is None else _port(port, text)
+
+
+def _ipv6(host: str, text: str) -> str:
+    try:
+        ipaddress.IPv6Address(host)
+    except ValueError:
+        raise ValueError(f'{text!r} is not {_FORMS}: {host!r} is no IPv6 address') from None
+    return host
+
+
+def _port(port: str, text: str) -> int:
+    if not re.fullmatch('[0-9]{1,5}', port) or not 0 < int(port) < 65536:
+        raise ValueError(f'{text!r} is not {_FORMS}: the port must be a number in 1..65535')
+    return int(port)
+
+
+def server_address(host: str, port: int) -> str:
+    """Return ``HOST:PORT``, ``[IPV6]:PORT`` for an IPv6 host: what parse_server_address reads."""
+    return f'[{host}]:{port}' if ':' in host else f'{host}:{port}'
 
 
 class _Session(TypedDict):
@@ -65,8 +109,8 @@ class ServerSource:
 
     @property
     def name(self) -> str:
-        """Return HOST:PORT."""
-        return f'{self.host}:{self.port}'
+        """Return HOST:PORT ([IPV6]:PORT)."""
+        return server_address(self.host, self.port)
 
     def items(self, stop: Callable[[], bool]) -> Iterator[Item]:
         """Yield items until ``stop()``; reconnect with exponential backoff."""
@@ -79,7 +123,10 @@ class ServerSource:
                 status = Status('disconnected', f'{self.name}: {exc.strerror or exc}')
             else:
                 yield Status('connected', self.name)
-                status = yield from self._connected(sock, stop, state)
+                ended = yield from self._connected(sock, stop, state)
+                if ended is None:
+                    return   # stopped: the connection did not fail
+                status = ended
             healthy = state['live'] and status.state != 'error'
             delay = self.backoff[0] if healthy else delay
             yield Status(status.state, f'{status.detail}; reconnecting in {delay:.1f} s')
@@ -89,10 +136,10 @@ class ServerSource:
             delay = min(delay * 2, self.backoff[1])
 
     def _connected(self, sock: socket.socket, stop: Callable[[], bool],
-                   state: '_Session') -> Generator[Item, None, Status]:
-        """Run one session; return the Status that ended it."""
+                   state: '_Session') -> Generator[Item, None, Optional[Status]]:
+        """Run one session; return the Status that ended it, None on ``stop()``."""
         try:
-            yield from self._session(sock, stop, state)
+            closed = yield from self._session(sock, stop, state)
         except DecodeError as exc:   # what Roby's log server never sends
             return Status('error', f'{self.name} at byte {state["at"]} of the '
                                    f'stream: {exc.message}')
@@ -100,10 +147,13 @@ class ServerSource:
             return Status('disconnected', f'{self.name}: {exc.strerror or exc}')
         finally:
             sock.close()
+        if not closed:
+            return None
         return Status('disconnected', f'{self.name}: the server closed the connection')
 
     def _session(self, sock: socket.socket, stop: Callable[[], bool],
-                 state: '_Session') -> Iterator[Item]:
+                 state: '_Session') -> Generator[Item, None, bool]:
+        """Yield what the server sends; return True if it closed, False on ``stop()``."""
         sock.settimeout(0.1)
         buf = bytearray()
         received = 0   # stream offset of buf[0]
@@ -113,7 +163,7 @@ class ServerSource:
             except socket.timeout:
                 continue
             if not data:
-                return
+                return True
             buf += data
             consumed = 0
             try:
@@ -126,6 +176,7 @@ class ServerSource:
                 raise
             del buf[:consumed]
             received += consumed
+        return False
 
     def _chunk(self, payload: bytes, state: '_Session') -> Iterator[Item]:
         if not state['init']:

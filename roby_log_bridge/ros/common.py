@@ -88,6 +88,30 @@ def warning_logger(node):
     return lambda warning: node.get_logger().warning(str(warning))
 
 
+class ThreadLog:
+    """
+    The node's log for a worker thread: ``log('info', text)``, silent once stopped.
+
+    A log line is published on /rosout too: once a signal has shut the context
+    down, rcl would print "Failed to publish log message to rosout" in its place.
+    """
+
+    def __init__(self, node):
+        self._node = node
+        self._lock = threading.Lock()
+        self._stopped = False
+
+    def stop(self):
+        """Log nothing more (the line being logged, if any, is finished first)."""
+        with self._lock:
+            self._stopped = True
+
+    def __call__(self, level, text):
+        with self._lock:
+            if not self._stopped and self._node.context.ok():
+                getattr(self._node.get_logger(), level)(text)
+
+
 def diagnostic_array(stamp, level, name, message, hardware_id, values):
     """Return a /diagnostics message with one status whose values are a dict of str."""
     msg = DiagnosticArray()
@@ -188,7 +212,12 @@ class Finished:
 
 def run(node_class, args=None):
     """Run a bridge node until it finishes or a signal; return the exit code."""
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except RuntimeError as exc:   # rcl refused the --ros-args (it said why above, too)
+        text = ' '.join(str(exc).split())
+        print(f'{node_class.__name__}: error: {text}', file=sys.stderr)
+        return 2
     node = None
     code = 0
     try:

@@ -18,14 +18,16 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterType
 from rclpy.node import Node
 
+from ..errors import one_line
 from ..gc_pacing import streaming_gc
 from ..live import LogFollower, NewLog, ServerSource, Status
+from ..live.server import parse_server_address
 from ..logfile.reader import Cycle
 from ..mapping import Mapper
 from ..playback import unpublished
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
-    diagnostic_array, Finished, run, steady_clock, warning_logger,
+    diagnostic_array, Finished, run, steady_clock, ThreadLog,
 )
 
 NAME = 'roby_log_bridge: tail'
@@ -35,7 +37,8 @@ ERROR_STATES = ('error', 'damaged', 'disconnected')
 PARAMETERS = (
     ('path', '', descriptor('log file or Roby log directory to follow',
                             ParameterType.PARAMETER_STRING)),
-    ('server', '', descriptor("Roby log server HOST:PORT (instead of 'path')",
+    ('server', '', descriptor("Roby log server HOST[:PORT], [IPV6][:PORT] or IPV6 "
+                              "(instead of 'path')",
                               ParameterType.PARAMETER_STRING)),
     ('poll_period', 0.05, descriptor(
         'longest wait between two looks at the file (inotify wakes up earlier)',
@@ -51,11 +54,14 @@ PARAMETERS = (
 
 def make_source(path, server, poll):
     """Return the live source for the parameters (a follower or a server client)."""
+    if server and path:
+        raise ValueError(f"give parameter 'path' or 'server', not both (path {path!r}, "
+                         f"server {server!r})")
     if server:
-        host, _, port = server.rpartition(':')
-        if not host or not port.isdigit():
-            raise ValueError(f"server must be HOST:PORT, got '{server}'")
-        return ServerSource(host, int(port))
+        try:
+            return ServerSource(*parse_server_address(server))
+        except ValueError as exc:
+            raise ValueError(f"parameter 'server': {exc}") from None
     if not path:
         raise ValueError("parameter 'path' or 'server' is required")
     return LogFollower(path, poll=poll)
@@ -86,7 +92,7 @@ class TailNode(Node):
         self._stop = False
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady_clock(self))
-        self._log_warning = warning_logger(self)
+        self._say = ThreadLog(self)   # what the follower thread logs
         self._thread = threading.Thread(target=self._follow, name='roby-tail', daemon=True)
         self._thread.start()
 
@@ -104,13 +110,13 @@ class TailNode(Node):
                     elif isinstance(item, NewLog):
                         mapper = Mapper(self.contract, source=item.name)
                         self.log, self.logs = item.name, self.logs + 1
-                        self.get_logger().info(f'following {item.name} ({item.reason})')
+                        self._say('info', one_line(f'following {item.name} ({item.reason})'))
                         self._on_status(Status('following', f'{item.reason}: {item.name}'))
                     elif isinstance(item, Status):
                         self._on_status(item)
         except Exception as exc:  # noqa: BLE001 - a stopped context ends the thread
             if not self._stop and self.context.ok():
-                self.get_logger().error(str(exc))
+                self._say('error', str(exc))
                 self.exit_code = 1
                 self.finished.set()
 
@@ -124,7 +130,7 @@ class TailNode(Node):
         warnings = mapper.take_warnings()
         self.warnings += len(warnings)
         for warning in warnings:
-            self._log_warning(warning)
+            self._say('warning', str(warning))
         for out in outs:
             try:
                 self.out.publish(self.out.prepare(out))
@@ -148,15 +154,18 @@ class TailNode(Node):
         """Take a source's state change: log what went wrong, count errors, publish."""
         if item.state in ('error', 'damaged'):
             self.errors += 1
-            self.get_logger().error(item.detail)
+            self._say('error', item.detail)
         elif item.state == 'disconnected' and self.state != 'disconnected':
-            self.get_logger().warning(item.detail)
+            self._say('warning', item.detail)
+        elif item.state == 'waiting':
+            self._say('info', item.detail)
         self.state, self.detail = item.state, item.detail
         self._publish_diagnostics()
 
     def stop(self):
         """Stop following and wait for the thread."""
         self._stop = True
+        self._say.stop()
         self._thread.join(timeout=5)
 
     def _publish_diagnostics(self):
