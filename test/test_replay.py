@@ -6,6 +6,7 @@ import contextlib
 import gc
 import json
 import os
+import shutil
 import subprocess
 import sys
 import threading
@@ -380,3 +381,27 @@ def test_replay_runs_under_use_sim_time(ros):
     assert got == per_topic((m['topic'], m['msg']) for m in expected)
     assert c.messages('/clock')
     assert err.count('use_sim_time is true') == 1 and 'steady clock' in err
+
+
+def test_a_log_whose_name_yaml_reads_specially_is_replayed(collector, tmp_path):
+    """The CLI hands the path to the node as a ROS parameter: rcl reads it as YAML."""
+    folder = tmp_path / "-[x] a: b #c 'q' \"d\" {e}\nz"
+    folder.mkdir()
+    log = folder / '- [\'"\n#: x.log'
+    shutil.copyfile(DATA / 'basic' / 'basic.log', log)
+    expected = echo(log)
+    proc = replay(log, '--rate', 0, '--wait-for-subscribers', 1)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    assert collector.wait_for(len(expected), timeout=10)
+    assert len(collector.messages()) == len(expected)
+
+
+def test_a_log_whose_name_is_not_utf8_is_a_usage_error(tmp_path):
+    log = tmp_path / os.fsdecode(b'x\xff.log')
+    shutil.copyfile(DATA / 'basic' / 'basic.log', log)
+    proc = replay(log, '--rate', 0)
+    out, err = proc.communicate(timeout=60)
+    lines = err.strip().splitlines()
+    assert proc.returncode == 2 and out == '' and len(lines) == 1, err
+    assert "is not valid UTF-8: a ROS string parameter cannot hold it" in lines[0]

@@ -58,8 +58,9 @@ def run(args):
     """Check the log and options, then run the node (rclpy is imported only here)."""
     try:
         Contract(args.prefix, args.topics)
+        params = ros_arguments(args)
     except ValueError as exc:
         return usage_error(f'replay: {exc}')
     LogReader(args.log)   # a bad header (or a FIFO) is refused before ROS starts
     from ..ros.replay import main
-    return main(['roby-log-bridge-replay', *ros_arguments(args), *args.ros_args])
+    return main(['roby-log-bridge-replay', *params, *args.ros_args])

@@ -26,8 +26,31 @@ def split_ros_args(argv):
 
 
 def yaml_string(text):
-    """Return text as a single-quoted YAML string (a ``-p name:=value`` value)."""
-    return "'" + str(text).replace("'", "''") + "'"
+    """
+    Return text as a double-quoted YAML string (a ``-p name:=value`` value).
+
+    Every character but printable ASCII is escaped: rcl reads the value as
+    YAML, where a single-quoted string folds a newline into a space.
+    ValueError if text is no Unicode string (a file name that is not UTF-8):
+    a ROS string parameter cannot hold it.
+    """
+    text = str(text)
+    try:
+        text.encode('utf-8')
+    except UnicodeEncodeError:
+        raise ValueError(f'{text!r} is not valid UTF-8: a ROS string parameter cannot '
+                         'hold it') from None
+    return '"' + ''.join(_yaml_char(c) for c in text) + '"'
+
+
+def _yaml_char(c):
+    if c in '"\\':
+        return '\\' + c
+    if ' ' <= c <= '~':
+        return c
+    code = ord(c)
+    return f'\\x{code:02x}' if code < 0x100 else \
+        f'\\u{code:04x}' if code < 0x10000 else f'\\U{code:08x}'
 
 
 def _yaml_value(value):
