@@ -5,7 +5,9 @@ Roby logs -> one ROS 2 bag, through the same mapping as ``echo`` and the nodes.
 
 Several logs go into one bag, in the order given, each through a plan model
 of its own (droby ids belong to one Roby run). Damaged input still gives a
-valid bag of every complete cycle before the damage; so does a stop request.
+valid bag of every complete cycle before the damage; so does a stop request,
+unless it would replace an earlier bag: that one is kept, as it was, and the
+partial bag dropped (an interrupted run never destroys a complete output).
 Anything else that ends the conversion (the output failing, an exception, a
 KeyboardInterrupt) leaves no bag at all: a bag under its name is complete.
 """
@@ -36,8 +38,10 @@ class Summary:
     last_ns: Optional[int] = None
     seconds: float = 0.0
     interrupted: bool = False
+    kept_earlier: bool = False   # interrupted: the earlier bag was kept, nothing written
     error: Optional[RobyLogError] = None   # the bad input that ended it early
     warnings: int = 0
+    windowed_out: int = 0   # messages mapped but outside the start/end window
 
     @property
     def messages(self) -> int:
@@ -100,22 +104,31 @@ def convert(logs: Sequence[StrPath], out: StrPath, *, storage: str = 'mcap',
     report = _Report(strict, on_warning)
     for reader in readers:
         report(reader.warnings)
-    with BagSink(out, contract, storage=storage, compress=compress, overwrite=overwrite,
-                 inputs=logs) as sink:   # closed at the end, aborted on any exception
-        summary = Summary(sink.path, storage, types={t.name: t.type for t in contract})
-        window = _Window(start, end)
-        began = time.perf_counter()
-        try:
-            for reader in readers:
-                _convert_log(reader, Mapper(contract, source=reader.path), sink, summary,
-                             window, progress, should_stop, report)
-                if summary.interrupted:
-                    break
-        except OutputError:
+    sink = BagSink(out, contract, storage=storage, compress=compress, overwrite=overwrite,
+                   inputs=logs)
+    summary = Summary(sink.path, storage, types={t.name: t.type for t in contract})
+    window = _Window(start, end)
+    began = time.perf_counter()
+    try:
+        for reader in readers:
+            _convert_log(reader, Mapper(contract, source=reader.path), sink, summary,
+                         window, progress, should_stop, report)
+            if summary.interrupted:
+                break
+    except RobyLogError as exc:
+        if isinstance(exc, OutputError):
+            sink.abort()
             raise
-        except RobyLogError as exc:   # bad input: the cycles before it make the bag
-            summary.error = exc
+        summary.error = exc   # bad input: the cycles before it make the bag
+    except BaseException:
+        sink.abort()
+        raise
     summary.counts = dict(sink.counts)
+    summary.kept_earlier = summary.interrupted and sink.target.replaces
+    if summary.kept_earlier:
+        sink.abort()
+    else:
+        sink.close()
     summary.warnings = report.count
     summary.seconds = time.perf_counter() - began
     return summary
@@ -150,6 +163,7 @@ def _convert_log(reader: LogReader, mapper: Mapper, sink: Sink, summary: Summary
         summary.cycles += 1
         summary.roby_messages += len(cycle.messages)
         kept = window.select(mapped)
+        summary.windowed_out += len(mapped) - len(kept)
         if kept:
             sink.write(kept)
             stamps = [m.stamp_ns for m in kept]

@@ -207,6 +207,56 @@ def test_a_signal_leaves_a_valid_bag(tmp_path, signum):
     assert len(read_rosbags(bag)) == len(msgs)
 
 
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_keeps_the_earlier_bag_that_overwrite_would_replace(tmp_path, signum):
+    """Interrupted, the new bag is incomplete: the complete earlier one stays as it was."""
+    bag = tmp_path / 'bag'
+    assert cli('convert', DATA / 'basic' / 'basic.log', '-o', bag).returncode == 0
+    before = read_mcap(bag)[0]
+    files = sorted((p.name, p.read_bytes()) for p in bag.iterdir())
+    log = repeat_log(DATA / 'actions' / 'actions.log', tmp_path / 'big.log', 600)
+    proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
+                             '-o', str(bag), '--overwrite'], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 30
+    while not list(tmp_path.glob('.bag.*.partial')) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)
+    proc.send_signal(signum)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert stderr.splitlines() == [f'roby-log-bridge: interrupted by signal {signum}: the '
+                                   f'earlier bag {bag} was kept as it was; nothing was written']
+    assert stdout == ''
+    assert sorted((p.name, p.read_bytes()) for p in bag.iterdir()) == files
+    assert read_mcap(bag)[0] == before
+    assert sorted(os.listdir(tmp_path)) == ['bag', 'big.log']
+
+
+@pytest.mark.parametrize('window', [['--start', '1e18'], ['--start', '1000'],
+                                    ['--start', '500', '--end', '600']])
+def test_a_window_past_the_end_gives_an_empty_bag_and_a_warning(tmp_path, window):
+    """As ``ros2 bag convert``: a bag with no message is valid (exit 0), but say so."""
+    bag = tmp_path / 'bag'
+    out = cli('convert', DATA / 'basic' / 'basic.log', '-o', bag, *window)
+    assert out.returncode == 0, out.stderr
+    given = ' '.join(f'{w} {float(v):g}' for w, v in zip(window[::2], window[1::2]))
+    total = len(echo(DATA / 'basic' / 'basic.log'))
+    assert out.stderr.splitlines() == [f'roby-log-bridge: warning: {given} selects none of '
+                                       f'the {total} messages: the bag holds no message']
+    msgs, summary = read_mcap(bag)
+    assert msgs == [] and summary.statistics.message_count == 0
+    assert read_rosbags(bag) == []
+    assert 'Messages:          0' in out.stdout
+
+
+def test_a_window_that_selects_messages_gives_no_warning(tmp_path):
+    out = cli('convert', DATA / 'basic' / 'basic.log', '-o', tmp_path / 'bag',
+              '--start', '1', '--end', '2')
+    assert out.returncode == 0 and out.stderr == '', out.stderr
+    assert 0 < len(read_mcap(tmp_path / 'bag')[0]) < len(echo(DATA / 'basic' / 'basic.log'))
+
+
 # the CLI in a process where tqdm cannot be imported (None in sys.modules)
 WITHOUT_TQDM = ('import sys; sys.modules["tqdm"] = None; '
                 'from roby_log_bridge.cli import main; sys.exit(main(sys.argv[1:]))')

@@ -11,6 +11,7 @@ import sys
 from ..bag import STORAGES
 from ..bag.writers import mcap_writer
 from ..convert import convert, select_topics
+from ..errors import one_line
 from . import usage_error
 from .report import add_strict, warner, when
 
@@ -23,7 +24,8 @@ def add_parser(subparsers):
                     'holding exactly the messages `echo` prints. Several LOGs are '
                     'merged into ONE bag, in the order given (each rebuilt with a plan '
                     'of its own). Damaged input: a valid bag of every complete cycle, '
-                    'exit 1. SIGINT/SIGTERM: a valid bag of what was converted, exit 130. '
+                    'exit 1. SIGINT/SIGTERM: a valid bag of what was converted, exit 130 '
+                    '(with --overwrite: the earlier bag kept, nothing written). '
                     'An output that fails (a full disk, ...): no bag at all, exit 1.')
     p.add_argument('logs', nargs='+', metavar='LOG', help='Roby event log file(s)')
     p.add_argument('-o', '--output', required=True, metavar='OUT', help='bag directory')
@@ -133,6 +135,11 @@ def run(args):
             bar.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+    if summary.kept_earlier:
+        print(f'roby-log-bridge: interrupted by signal {stop.signum}: the earlier bag '
+              f'{one_line(args.output)} was kept as it was; nothing was written',
+              file=sys.stderr)
+        return 130
     print_summary(summary, sys.stdout)
     if summary.interrupted:
         print(f'roby-log-bridge: interrupted by signal {stop.signum}: the bag holds the '
@@ -142,4 +149,13 @@ def run(args):
         print(f'roby-log-bridge: error: {summary.error}; the bag holds the '
               f'{summary.cycles} complete cycles before it', file=sys.stderr)
         return 1
+    if summary.messages == 0 and summary.windowed_out:
+        print(f'roby-log-bridge: warning: {_window(args)} selects none of the '
+              f'{summary.windowed_out} messages: the bag holds no message', file=sys.stderr)
     return 0
+
+
+def _window(args):
+    given = [f'--{name} {value:g}' for name, value in (('start', args.start), ('end', args.end))
+             if value is not None]
+    return ' '.join(given)
