@@ -5,7 +5,7 @@
 /**:
   ros__parameters:
     path: ''                  # a log file, or a Roby log directory (its newest log)
-    server: ''                # or Roby's log server, HOST:PORT
+    server: ''                # or Roby's log server, HOST[:PORT], [IPV6][:PORT] or IPV6
     poll_period: 0.05
     wait_for_subscribers: 0
     topic_prefix: /roby

@@ -3,7 +3,7 @@
 """
 The tail node: ``ros2 launch roby_log_bridge tail.launch.py path:=LOG_OR_DIR``.
 
-Or ``server:=HOST:PORT``; also ``node_name:=``, ``namespace:=`` and
+Or ``server:=HOST[:PORT]`` (IPv6: ``[ADDR]:PORT``); also ``node_name:=``, ``namespace:=`` and
 ``params_file:=`` (e.g. the installed config/tail.yaml, edited).
 """
 
@@ -13,7 +13,7 @@ from roby_log_bridge.ros.launch import node_launch
 # ones (test_launch.py checks that they are all the node's)
 PARAMETERS = {
     'path': ('string', 'log file or Roby log directory to follow'),
-    'server': ('string', "Roby log server HOST:PORT (instead of 'path')"),
+    'server': ('string', "Roby log server HOST[:PORT], [IPV6][:PORT] or IPV6 (instead of 'path')"),
     'poll_period': ('yaml', 'longest wait between two looks at the file (s)'),
 }
 

@@ -385,6 +385,7 @@ def test_tail_says_once_that_it_waits_for_a_missing_log(collector, tmp_path, dir
 def test_tail_on_an_ipv6_server(collector):
     log = DATA / 'basic' / 'basic.log'
     server = RobyLogServer(log, host='::1')
+    server.sock.settimeout(30)   # a client that never connects fails the test, no hang
     proc = tail('--server', f'[::1]:{server.port}')
     try:
         server.accept_and_send_initial(None)

@@ -5,7 +5,7 @@ The tail node: ``ros2 run roby_log_bridge tail --ros-args -p path:=LOG_OR_DIR``.
 
 Publishes every cycle of a log as soon as Roby has written it completely,
 following a file or the newest log of a directory (``path``), or Roby's log
-server (``server`` = HOST:PORT). Runs until stopped: bad input (a damaged
+server (``server`` = HOST[:PORT]). Runs until stopped: bad input (a damaged
 file, a lying server, a cycle that cannot be mapped or published) is
 reported on the node's log and /diagnostics (``errors``, level ERROR, the
 line naming the file and offset or HOST:PORT) and following goes on.
