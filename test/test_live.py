@@ -20,7 +20,7 @@ from mapped import echo, per_topic
 from nodetools import node_main
 from logtools import write_live
 from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
-from roby_log_bridge.live import LogFollower, NewLog
+from roby_log_bridge.live import LogFollower, NewLog, Status
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import Cycle
 from roby_log_bridge.testing import RobyRig
@@ -197,7 +197,6 @@ def test_rig_asserts_on_an_exception(roby_rig, tmp_path):
 
 
 def test_a_file_that_is_not_a_log_is_reported_and_waited_on(tmp_path):
-    from roby_log_bridge.live import Status
     path = tmp_path / 'x-events.log'
     path.write_bytes(b'this is not a Roby log at all')
     follower = LogFollower(path, poll=0.01)
@@ -223,7 +222,26 @@ def test_follower_polls_without_inotify(tmp_path):
     for item in follower.items(lambda: not writer.is_alive() and len(items) > 14):
         items.append(item)
     writer.join()
-    assert isinstance(items[0], NewLog)
+    waiting = [i for i in items if isinstance(i, Status) and i.state == 'waiting']
+    assert waiting in ([], [Status('waiting', f'{dst} does not exist yet: waiting for it to '
+                                              'appear')])   # the writer may come second
+    assert isinstance(items[len(waiting)], NewLog)
+    assert [i.index for i in items if isinstance(i, Cycle)] == list(range(14))
+
+
+def test_follower_says_once_that_it_waits_for_a_missing_file(tmp_path):
+    log = tmp_path / 'later.log'
+    follower = LogFollower(log, poll=0.01)
+    items = []
+    writer = threading.Timer(0.3, write_live, args=(DATA / 'basic' / 'basic.log', log, 0))
+    writer.start()
+    start = time.monotonic()
+    for item in follower.items(lambda: len(items) > 15 or time.monotonic() - start > 20):
+        items.append(item)
+    writer.join()
+    assert items[0] == Status('waiting', f'{log} does not exist yet: waiting for it to appear')
+    assert sum(isinstance(i, Status) for i in items) == 1
+    assert isinstance(items[1], NewLog)
     assert [i.index for i in items if isinstance(i, Cycle)] == list(range(14))
 
 
@@ -319,7 +337,6 @@ def test_tail_diagnostics_run_under_use_sim_time(watcher):
 @pytest.mark.parametrize('kind', ['FIFO', 'symbolic link loop'])
 def test_a_path_that_cannot_be_a_log_file_is_reported_once(tmp_path, kind):
     """Never blocks in open() (a FIFO), never waits in silence; followed once it is a log."""
-    from roby_log_bridge.live import Status
     path = tmp_path / 'x-events.log'
     if kind == 'FIFO':
         os.mkfifo(path)
@@ -437,5 +454,6 @@ def test_stopping_tail_on_a_server_logs_nothing_once_shut_down():
         proc.send_signal(2)
         time.sleep(0.01)
         server.close()
-        err = stop(proc)
+        _, err = proc.communicate(timeout=20)
+        assert proc.returncode == 0, err
         assert 'rosout' not in err and 'closed the connection' not in err, err

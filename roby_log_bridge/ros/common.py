@@ -90,10 +90,11 @@ def warning_logger(node):
 
 class ThreadLog:
     """
-    The node's log for a worker thread: ``log('info', text)``, silent once stopped.
+    The node's log for a worker thread (``info``, ``warning``, ``error``), silent once stopped.
 
     A log line is published on /rosout too: once a signal has shut the context
     down, rcl would print "Failed to publish log message to rosout" in its place.
+    (One call line per severity: rclpy refuses another severity at a call site.)
     """
 
     def __init__(self, node):
@@ -106,10 +107,28 @@ class ThreadLog:
         with self._lock:
             self._stopped = True
 
-    def __call__(self, level, text):
+    def _logger(self):
+        """Return the node's logger while it may log, else None (call with the lock)."""
+        return None if self._stopped or not self._node.context.ok() \
+            else self._node.get_logger()
+
+    def info(self, text):
+        """Log at INFO."""
         with self._lock:
-            if not self._stopped and self._node.context.ok():
-                getattr(self._node.get_logger(), level)(text)
+            if (logger := self._logger()) is not None:
+                logger.info(text)
+
+    def warning(self, text):
+        """Log at WARN."""
+        with self._lock:
+            if (logger := self._logger()) is not None:
+                logger.warning(text)
+
+    def error(self, text):
+        """Log at ERROR."""
+        with self._lock:
+            if (logger := self._logger()) is not None:
+                logger.error(text)
 
 
 def diagnostic_array(stamp, level, name, message, hardware_id, values):

@@ -110,13 +110,13 @@ class TailNode(Node):
                     elif isinstance(item, NewLog):
                         mapper = Mapper(self.contract, source=item.name)
                         self.log, self.logs = item.name, self.logs + 1
-                        self._say('info', one_line(f'following {item.name} ({item.reason})'))
+                        self._say.info(one_line(f'following {item.name} ({item.reason})'))
                         self._on_status(Status('following', f'{item.reason}: {item.name}'))
                     elif isinstance(item, Status):
                         self._on_status(item)
         except Exception as exc:  # noqa: BLE001 - a stopped context ends the thread
             if not self._stop and self.context.ok():
-                self._say('error', str(exc))
+                self._say.error(str(exc))
                 self.exit_code = 1
                 self.finished.set()
 
@@ -130,7 +130,7 @@ class TailNode(Node):
         warnings = mapper.take_warnings()
         self.warnings += len(warnings)
         for warning in warnings:
-            self._say('warning', str(warning))
+            self._say.warning(str(warning))
         for out in outs:
             try:
                 self.out.publish(self.out.prepare(out))
@@ -154,11 +154,11 @@ class TailNode(Node):
         """Take a source's state change: log what went wrong, count errors, publish."""
         if item.state in ('error', 'damaged'):
             self.errors += 1
-            self._say('error', item.detail)
+            self._say.error(item.detail)
         elif item.state == 'disconnected' and self.state != 'disconnected':
-            self._say('warning', item.detail)
+            self._say.warning(item.detail)
         elif item.state == 'waiting':
-            self._say('info', item.detail)
+            self._say.info(item.detail)
         self.state, self.detail = item.state, item.detail
         self._publish_diagnostics()
 
