@@ -184,20 +184,25 @@ def test_truncated_input_gives_a_bag_of_the_complete_cycles(tmp_path):
     assert by_topic(got) == by_topic(echo(whole))
 
 
-@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_leaves_a_valid_bag(tmp_path, signum):
-    # about 12 s of converting: the signal comes 1 s after the bag was opened
+def interrupted_convert(tmp_path, bag, signum, *options):
+    """Convert tmp_path/big.log (about 12 s), signalled 1 s after the bag was opened."""
     log = repeat_log(DATA / 'actions' / 'actions.log', tmp_path / 'big.log', 600)
-    bag = tmp_path / 'bag'
     proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
-                             '-o', str(bag)], stdout=subprocess.PIPE,
+                             '-o', str(bag), *options], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 30
-    while not list(tmp_path.glob('.bag.*.partial')) and time.monotonic() < deadline:
+    while not list(tmp_path.glob(f'.{bag.name}.*.partial')) and time.monotonic() < deadline:
         time.sleep(0.05)
     time.sleep(1.0)
     proc.send_signal(signum)
     stdout, stderr = proc.communicate(timeout=60)
+    return proc, stdout, stderr
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_leaves_a_valid_bag(tmp_path, signum):
+    bag = tmp_path / 'bag'
+    proc, stdout, stderr = interrupted_convert(tmp_path, bag, signum)
     assert proc.returncode == 130, stderr
     assert 'interrupted' in stderr
     msgs, summary = read_mcap(bag)
@@ -214,16 +219,7 @@ def test_a_signal_keeps_the_earlier_bag_that_overwrite_would_replace(tmp_path, s
     assert cli('convert', DATA / 'basic' / 'basic.log', '-o', bag).returncode == 0
     before = read_mcap(bag)[0]
     files = sorted((p.name, p.read_bytes()) for p in bag.iterdir())
-    log = repeat_log(DATA / 'actions' / 'actions.log', tmp_path / 'big.log', 600)
-    proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
-                             '-o', str(bag), '--overwrite'], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 30
-    while not list(tmp_path.glob('.bag.*.partial')) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    time.sleep(1.0)
-    proc.send_signal(signum)
-    stdout, stderr = proc.communicate(timeout=60)
+    proc, stdout, stderr = interrupted_convert(tmp_path, bag, signum, '--overwrite')
     assert proc.returncode == 130, stderr
     assert stderr.splitlines() == [f'roby-log-bridge: interrupted by signal {signum}: the '
                                    f'earlier bag {bag} was kept as it was; nothing was written']
