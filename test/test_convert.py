@@ -184,20 +184,25 @@ def test_truncated_input_gives_a_bag_of_the_complete_cycles(tmp_path):
     assert by_topic(got) == by_topic(echo(whole))
 
 
-@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_leaves_a_valid_bag(tmp_path, signum):
-    # about 12 s of converting: the signal comes 1 s after the bag was opened
+def interrupted_convert(tmp_path, bag, signum, *options):
+    """Convert tmp_path/big.log (about 12 s), signalled 1 s after the bag was opened."""
     log = repeat_log(DATA / 'actions' / 'actions.log', tmp_path / 'big.log', 600)
-    bag = tmp_path / 'bag'
     proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
-                             '-o', str(bag)], stdout=subprocess.PIPE,
+                             '-o', str(bag), *options], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 30
-    while not list(tmp_path.glob('.bag.*.partial')) and time.monotonic() < deadline:
+    while not list(tmp_path.glob(f'.{bag.name}.*.partial')) and time.monotonic() < deadline:
         time.sleep(0.05)
     time.sleep(1.0)
     proc.send_signal(signum)
     stdout, stderr = proc.communicate(timeout=60)
+    return proc, stdout, stderr
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_leaves_a_valid_bag(tmp_path, signum):
+    bag = tmp_path / 'bag'
+    proc, stdout, stderr = interrupted_convert(tmp_path, bag, signum)
     assert proc.returncode == 130, stderr
     assert 'interrupted' in stderr
     msgs, summary = read_mcap(bag)
@@ -205,6 +210,47 @@ def test_a_signal_leaves_a_valid_bag(tmp_path, signum):
     assert 0 < cycles < 600 * 18
     assert summary.statistics.message_count == len(msgs)
     assert len(read_rosbags(bag)) == len(msgs)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_keeps_the_earlier_bag_that_overwrite_would_replace(tmp_path, signum):
+    """Interrupted, the new bag is incomplete: the complete earlier one stays as it was."""
+    bag = tmp_path / 'bag'
+    assert cli('convert', DATA / 'basic' / 'basic.log', '-o', bag).returncode == 0
+    before = read_mcap(bag)[0]
+    files = sorted((p.name, p.read_bytes()) for p in bag.iterdir())
+    proc, stdout, stderr = interrupted_convert(tmp_path, bag, signum, '--overwrite')
+    assert proc.returncode == 130, stderr
+    assert stderr.splitlines() == [f'roby-log-bridge: interrupted by signal {signum}: the '
+                                   f'earlier bag {bag} was kept as it was; nothing was written']
+    assert stdout == ''
+    assert sorted((p.name, p.read_bytes()) for p in bag.iterdir()) == files
+    assert read_mcap(bag)[0] == before
+    assert sorted(os.listdir(tmp_path)) == ['bag', 'big.log']
+
+
+@pytest.mark.parametrize('window', [['--start', '1e18'], ['--start', '1000'],
+                                    ['--start', '500', '--end', '600']])
+def test_a_window_past_the_end_gives_an_empty_bag_and_a_warning(tmp_path, window):
+    """As ``ros2 bag convert``: a bag with no message is valid (exit 0), but say so."""
+    bag = tmp_path / 'bag'
+    out = cli('convert', DATA / 'basic' / 'basic.log', '-o', bag, *window)
+    assert out.returncode == 0, out.stderr
+    given = ' '.join(f'{w} {float(v):g}' for w, v in zip(window[::2], window[1::2]))
+    total = len(echo(DATA / 'basic' / 'basic.log'))
+    assert out.stderr.splitlines() == [f'roby-log-bridge: warning: {given} selects none of '
+                                       f'the {total} messages: the bag holds no message']
+    msgs, summary = read_mcap(bag)
+    assert msgs == [] and summary.statistics.message_count == 0
+    assert read_rosbags(bag) == []
+    assert 'Messages:          0' in out.stdout
+
+
+def test_a_window_that_selects_messages_gives_no_warning(tmp_path):
+    out = cli('convert', DATA / 'basic' / 'basic.log', '-o', tmp_path / 'bag',
+              '--start', '1', '--end', '2')
+    assert out.returncode == 0 and out.stderr == '', out.stderr
+    assert 0 < len(read_mcap(tmp_path / 'bag')[0]) < len(echo(DATA / 'basic' / 'basic.log'))
 
 
 # the CLI in a process where tqdm cannot be imported (None in sys.modules)

@@ -20,7 +20,7 @@ from mapped import echo, per_topic
 from nodetools import node_main
 from logtools import write_live
 from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
-from roby_log_bridge.live import LogFollower, NewLog
+from roby_log_bridge.live import LogFollower, NewLog, Status
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import Cycle
 from roby_log_bridge.testing import RobyRig
@@ -197,7 +197,6 @@ def test_rig_asserts_on_an_exception(roby_rig, tmp_path):
 
 
 def test_a_file_that_is_not_a_log_is_reported_and_waited_on(tmp_path):
-    from roby_log_bridge.live import Status
     path = tmp_path / 'x-events.log'
     path.write_bytes(b'this is not a Roby log at all')
     follower = LogFollower(path, poll=0.01)
@@ -223,7 +222,26 @@ def test_follower_polls_without_inotify(tmp_path):
     for item in follower.items(lambda: not writer.is_alive() and len(items) > 14):
         items.append(item)
     writer.join()
-    assert isinstance(items[0], NewLog)
+    waiting = [i for i in items if isinstance(i, Status) and i.state == 'waiting']
+    assert waiting in ([], [Status('waiting', f'{dst} does not exist yet: waiting for it to '
+                                              'appear')])   # the writer may come second
+    assert isinstance(items[len(waiting)], NewLog)
+    assert [i.index for i in items if isinstance(i, Cycle)] == list(range(14))
+
+
+def test_follower_says_once_that_it_waits_for_a_missing_file(tmp_path):
+    log = tmp_path / 'later.log'
+    follower = LogFollower(log, poll=0.01)
+    items = []
+    writer = threading.Timer(0.3, write_live, args=(DATA / 'basic' / 'basic.log', log, 0))
+    writer.start()
+    start = time.monotonic()
+    for item in follower.items(lambda: len(items) > 15 or time.monotonic() - start > 20):
+        items.append(item)
+    writer.join()
+    assert items[0] == Status('waiting', f'{log} does not exist yet: waiting for it to appear')
+    assert sum(isinstance(i, Status) for i in items) == 1
+    assert isinstance(items[1], NewLog)
     assert [i.index for i in items if isinstance(i, Cycle)] == list(range(14))
 
 
@@ -319,7 +337,6 @@ def test_tail_diagnostics_run_under_use_sim_time(watcher):
 @pytest.mark.parametrize('kind', ['FIFO', 'symbolic link loop'])
 def test_a_path_that_cannot_be_a_log_file_is_reported_once(tmp_path, kind):
     """Never blocks in open() (a FIFO), never waits in silence; followed once it is a log."""
-    from roby_log_bridge.live import Status
     path = tmp_path / 'x-events.log'
     if kind == 'FIFO':
         os.mkfifo(path)
@@ -345,3 +362,98 @@ def test_a_path_that_cannot_be_a_log_file_is_reported_once(tmp_path, kind):
     assert len(problems) == 1 and what in problems[0].detail, problems
     assert str(path) in problems[0].detail
     assert sum(isinstance(i, Cycle) for i in items) == 14
+
+
+# every character that YAML reads specially, and a newline (rcl reads parameters as YAML)
+YAML_SPECIAL = "-[x] a: b #c 'q' \"d\" {e}\nz"
+
+
+@pytest.mark.parametrize('directory', [False, True])
+def test_tail_says_once_that_it_waits_for_a_missing_log(collector, tmp_path, directory):
+    """Started before Roby: one line naming what it waits for, then the log is followed."""
+    from roby_log_bridge.errors import one_line
+    folder = tmp_path / YAML_SPECIAL
+    folder.mkdir()
+    log = folder / (f'{YAML_SPECIAL}-events.log' if directory else YAML_SPECIAL)
+    said = (f'{one_line(str(folder))} holds no *-events.log yet: waiting for one to appear'
+            if directory else f'{one_line(str(log))} does not exist yet: waiting for it to appear')
+    expected = expected_of(DATA / 'basic' / 'basic.log')
+    proc = tail(folder if directory else log)
+    lines = []
+    reader = threading.Thread(target=lambda: lines.extend(proc.stderr), daemon=True)
+    reader.start()
+    try:
+        deadline = time.monotonic() + 30
+        while not any(said in line for line in lines) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.5)   # a while without the file
+        write_live(DATA / 'basic' / 'basic.log', log, pace=0.005)
+        assert collector.wait_for(total(expected), timeout=30)
+    finally:
+        proc.send_signal(2)
+        assert proc.wait(timeout=20) == 0
+        reader.join(timeout=5)
+    err = ''.join(lines)
+    assert received(collector) == expected
+    assert err.count(said) == 1, err
+    assert err.count('waiting for') == 1, err
+
+
+def test_tail_on_an_ipv6_server(collector):
+    log = DATA / 'basic' / 'basic.log'
+    server = RobyLogServer(log, host='::1')
+    server.sock.settimeout(30)   # a client that never connects fails the test, no hang
+    proc = tail('--server', f'[::1]:{server.port}')
+    try:
+        server.accept_and_send_initial(None)
+        want = expected_of(log)
+        assert collector.wait_for(total(want), timeout=30)
+    finally:
+        err = stop(proc)
+        server.close()
+    assert received(collector) == want
+    assert f'following [::1]:{server.port} (connected to a new log)' in err
+
+
+@pytest.mark.parametrize('params, words', [
+    (['-p', 'server:=h:99999'], ["parameter 'server'", "'h:99999'", '1..65535']),
+    (['-p', "server:='[::1'"], ["parameter 'server'", "'[::1'"]),
+    (['-p', 'path:=x.log', '-p', 'server:=::1'], ['not both', "'x.log'", "'::1'"])])
+def test_the_tail_node_refuses_bad_source_parameters(params, words):
+    proc = node_main('tail', *params)
+    try:
+        out, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()   # an accepted source would follow forever
+    lines = err.strip().splitlines()
+    assert proc.returncode == 2 and out == '' and len(lines) == 1, err
+    assert all(w in lines[0] for w in words), lines
+
+
+def test_ros_arguments_that_rcl_cannot_parse_are_a_usage_error():
+    """``-p server:=[::1`` is no YAML: rcl says so on a line of its own, then ours."""
+    proc = node_main('tail', '-p', 'server:=[::1')
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2 and out == '' and 'Traceback' not in err, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 2 and lines[1].startswith('TailNode: error: failed to initialize '
+                                                   "rcl: Couldn't parse parameter override "
+                                                   "rule: '-p server:=[::1'"), lines
+
+
+def test_stopping_tail_on_a_server_logs_nothing_once_shut_down():
+    """SIGINT shuts the context down first: a line logged then fails on /rosout."""
+    log = DATA / 'basic' / 'basic.log'
+    for _ in range(4):
+        server = RobyLogServer(log)
+        proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', '--server',
+                                 f'127.0.0.1:{server.port}'], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+        server.accept_and_send_initial(None)
+        time.sleep(0.5)
+        proc.send_signal(2)
+        time.sleep(0.01)
+        server.close()
+        _, err = proc.communicate(timeout=20)
+        assert proc.returncode == 0, err
+        assert 'rosout' not in err and 'closed the connection' not in err, err

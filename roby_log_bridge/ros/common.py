@@ -88,6 +88,49 @@ def warning_logger(node):
     return lambda warning: node.get_logger().warning(str(warning))
 
 
+class ThreadLog:
+    """
+    The node's log for a worker thread (``info``, ``warning``, ``error``), silent once stopped.
+
+    A log line is published on /rosout too: once a signal has shut the context
+    down, rcl would print "Failed to publish log message to rosout" in its place.
+    (One call line per severity: rclpy refuses another severity at a call site.)
+    """
+
+    def __init__(self, node):
+        self._node = node
+        self._lock = threading.Lock()
+        self._stopped = False
+
+    def stop(self):
+        """Log nothing more (the line being logged, if any, is finished first)."""
+        with self._lock:
+            self._stopped = True
+
+    def _logger(self):
+        """Return the node's logger while it may log, else None (call with the lock)."""
+        return None if self._stopped or not self._node.context.ok() \
+            else self._node.get_logger()
+
+    def info(self, text):
+        """Log at INFO."""
+        with self._lock:
+            if (logger := self._logger()) is not None:
+                logger.info(text)
+
+    def warning(self, text):
+        """Log at WARN."""
+        with self._lock:
+            if (logger := self._logger()) is not None:
+                logger.warning(text)
+
+    def error(self, text):
+        """Log at ERROR."""
+        with self._lock:
+            if (logger := self._logger()) is not None:
+                logger.error(text)
+
+
 def diagnostic_array(stamp, level, name, message, hardware_id, values):
     """Return a /diagnostics message with one status whose values are a dict of str."""
     msg = DiagnosticArray()
@@ -188,7 +231,12 @@ class Finished:
 
 def run(node_class, args=None):
     """Run a bridge node until it finishes or a signal; return the exit code."""
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except RuntimeError as exc:   # rcl refused the --ros-args (it said why above, too)
+        text = ' '.join(str(exc).split())
+        print(f'{node_class.__name__}: error: {text}', file=sys.stderr)
+        return 2
     node = None
     code = 0
     try:
