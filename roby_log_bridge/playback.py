@@ -5,22 +5,20 @@ Timed playback of a log's mapped messages, without ROS.
 
 ``LogClock`` is the bridge's time source: Roby log time advancing with a
 monotonic clock at a rate, pausable and steppable (the controls of
-``ros2 bag play``). ``Player`` walks a log, maps it and hands each message to
-a sink when the clock reaches its log time. The rclpy node is a thin layer
-over both.
+``ros2 bag play``). ``Player`` walks a log, maps it and writes each message to
+a ``Sink`` when the clock reaches its log time. The rclpy node is a thin layer
+over both (its sink: the contract's publishers).
 """
 
 from dataclasses import dataclass
 import threading
 import time
-from typing import Callable, cast, Generic, Optional, Sequence, TypeVar
+from typing import Callable, Optional, Sequence
 
 from .errors import ContentWarning, Location, RobyLogError, StrPath
 from .logfile import Cycle, LogReader
 from .mapping import Contract, Mapper, OutMessage
-
-# what ``prepare`` makes of an OutMessage for ``publish`` (the OutMessage itself without it)
-P = TypeVar('P')
+from .sink import Sink
 
 # the most min_spacing may delay a message past its due time (wall seconds)
 SPACING_SLACK = 0.1
@@ -219,14 +217,13 @@ class Window:
 END, STOP, SEEK = 'end', 'stop', 'seek'
 
 
-class Player(Generic[P]):
+class Player:
     """
-    Plays one log through a contract into ``publish``.
+    Plays one log through a contract into a ``Sink``.
 
-    ``prepare(OutMessage)``, if given, is applied to a whole cycle's messages
-    before waiting for the first one is due (the node builds its ROS messages
-    there), and ``publish`` then gets what it returned. A cycle that cannot be
-    mapped, or messages that cannot be prepared or published, are counted in
+    Each message is written alone (``sink.write((message,))``) once the clock
+    reaches its log time; the sink is not closed (the caller owns it). A
+    cycle that cannot be mapped, or messages that the sink refuses, are counted in
     ``state.failed`` and handed to ``on_error`` (an ``unpublished`` error);
     playback goes on. An error of the log itself (truncation, a corrupt
     chunk) ends it in ``state.error``. ``on_warning`` gets each
@@ -237,17 +234,15 @@ class Player(Generic[P]):
     """
 
     def __init__(self, path: StrPath, contract: Contract, clock: LogClock,
-                 publish: Callable[[P], None], loop: bool = False, window: Window = Window(),
+                 sink: Sink, loop: bool = False, window: Window = Window(),
                  on_loop: Optional[Callable[[int], None]] = None,
                  lag_samples: Optional[list[float]] = None,
-                 prepare: Optional[Callable[[OutMessage], P]] = None,
                  on_error: Optional[Callable[[RobyLogError], None]] = None,
                  on_warning: Optional[Callable[[ContentWarning], None]] = None) -> None:
         self.path = path
         self.contract = contract
         self.clock = clock
-        self.publish = publish
-        self.prepare = prepare
+        self.sink = sink
         self.loop = loop
         self.window = window
         self.on_loop = on_loop
@@ -344,14 +339,14 @@ class Player(Generic[P]):
     def _publish_cycle(self, cycle: Cycle, outs: list[OutMessage]) -> str:
         """Publish a cycle's messages at their log times; return END unless stopped or seeking."""
         state = self.state
-        ready, failure = self._prepared(outs)
-        for m, item in ready:
+        failure: Optional[Exception] = None
+        for m in outs:
             if not self.clock.wait_until(m.stamp_ns) or self._stop.is_set() \
                     or self._seek_ns is not None:
                 return STOP if self._stop.is_set() else SEEK
             self._space_out(m.stamp_ns)
             try:
-                self.publish(item)
+                self.sink.write((m,))
             except Exception as exc:  # noqa: BLE001 - reported, the next one is tried
                 if self._stop.is_set():
                     return STOP
@@ -382,21 +377,6 @@ class Player(Generic[P]):
             if wait > 0 and self.clock.lateness(log_ns) + wait <= SPACING_SLACK:
                 time.sleep(wait)
         self._last_publication = time.monotonic()
-
-    def _prepared(self, outs: list[OutMessage]
-                  ) -> tuple[list[tuple[OutMessage, P]], Optional[Exception]]:
-        """Return ``[(OutMessage, prepared)]`` and the first exception of ``prepare``."""
-        prepare = self.prepare
-        if prepare is None:   # P is OutMessage then
-            return [(m, cast(P, m)) for m in outs], None
-        ready: list[tuple[OutMessage, P]] = []
-        failure: Optional[Exception] = None
-        for m in outs:
-            try:
-                ready.append((m, prepare(m)))
-            except Exception as exc:  # noqa: BLE001 - reported by the caller
-                failure = failure or exc
-        return ready, failure
 
     def _failed(self, cycle: Cycle, exc: BaseException, what: str = 'cycle') -> None:
         self.state.failed += 1

@@ -11,6 +11,14 @@ contract topics and answers questions about what arrived::
         rig.wait_for_event(task='Demo::Worker', event='success', timeout=5.0)
         rig.expect_no_exception(mode='fatal')
 
+``RigSink`` answers the same questions in-process, without ROS: it is a
+``Sink`` that records the OutMessages written to it (``record_log`` plays a
+finished log into one), so a test of a Roby application's log needs no
+bridge process nor DDS::
+
+    rig = record_log('logs/current/app.log')
+    rig.wait_for_task_state(model='Demo::Worker', state='success')
+
 The pytest plugin (``pytest_plugin.py``) gives the ``roby_rig`` fixture,
 which makes rigs and stops them after the test. rclpy is imported when a
 rig starts, not before.
@@ -26,8 +34,9 @@ import time
 from types import TracebackType
 from typing import Any, Callable, IO, Iterable, Optional, Sequence, TypeVar
 
-from .errors import StrPath
-from .mapping import Contract
+from .errors import RobyLogError, StrPath
+from .mapping import Contract, OutMessage
+from .playback import LogClock, Player
 from .ros_types import RclpyBuilder
 
 T = TypeVar('T')
@@ -52,8 +61,66 @@ def plain(msg: object) -> Plain:
     return out
 
 
-class Subscriptions:
-    """Subscribes to contract topics and records (topic, plain msg, receive time)."""
+class Record:
+    """
+    What arrived so far, ``(topic, plain message, monotonic time)``, and waiting for more.
+
+    ``end()`` says nothing more will come: a wait then returns at once.
+    """
+
+    def __init__(self) -> None:
+        self.received: list[tuple[str, Plain, float]] = []
+        self.ended = False
+        self._lock = threading.Lock()
+        self._arrived = threading.Condition(self._lock)
+
+    def add(self, pairs: Iterable[tuple[str, Plain]]) -> None:
+        """Record ``(topic, plain message)`` pairs, received now."""
+        now = time.monotonic()
+        with self._arrived:
+            self.received.extend((topic, msg, now) for topic, msg in pairs)
+            self._arrived.notify_all()
+
+    def end(self) -> None:
+        """Say that nothing more will arrive (waiters wake up)."""
+        with self._arrived:
+            self.ended = True
+            self._arrived.notify_all()
+
+    def messages(self, topic: Optional[str] = None) -> list[Plain]:
+        """Return the plain messages received (on one topic)."""
+        with self._lock:
+            return [m for t, m, _ in self.received if topic is None or t == topic]
+
+    def times(self, topic: Optional[str] = None) -> list[float]:
+        """Return the monotonic receive times, of one topic or all."""
+        with self._lock:
+            return [r for t, _, r in self.received if topic is None or t == topic]
+
+    def wait_until(self, predicate: Callable[[], Optional[T]], timeout: float) -> Optional[T]:
+        """Wait until predicate() returns something true; return it (None at timeout or end)."""
+        end = time.monotonic() + timeout
+        with self._arrived:
+            while True:
+                self._lock.release()
+                try:
+                    found = predicate()
+                finally:
+                    self._lock.acquire()
+                if found:
+                    return found
+                left = end - time.monotonic()
+                if left <= 0 or self.ended:
+                    return None
+                self._arrived.wait(min(left, 0.1))
+
+    def wait_for(self, count: int, timeout: float = 30.0, topic: Optional[str] = None) -> bool:
+        """Wait until ``count`` messages arrived; return whether they did."""
+        return bool(self.wait_until(lambda: len(self.messages(topic)) >= count, timeout))
+
+
+class Subscriptions(Record):
+    """Subscribes to contract topics and records what arrives (with the receive time)."""
 
     def __init__(self, name: str, topics: Optional[Sequence[str]] = None,
                  prefix: Optional[str] = None,
@@ -65,10 +132,8 @@ class Subscriptions:
             rclpy.init()
         qos = QoSProfile(history=HistoryPolicy.KEEP_ALL,
                          reliability=ReliabilityPolicy.RELIABLE)
+        super().__init__()
         self.node = rclpy.create_node(name)
-        self.received: list[tuple[str, Plain, float]] = []
-        self._lock = threading.Lock()
-        self._arrived = threading.Condition(self._lock)
         builder = RclpyBuilder()
         self.contract = Contract(prefix, topics)
         # <prefix>/events last: bridges wait for a subscriber there
@@ -84,45 +149,12 @@ class Subscriptions:
 
     def _subscribe(self, cls: type, topic: str, qos: Any) -> None:
         def callback(msg: object, topic: str = topic) -> None:
-            with self._arrived:
-                self.received.append((topic, plain(msg), time.monotonic()))
-                self._arrived.notify_all()
+            self.add(((topic, plain(msg)),))
         self.node.create_subscription(cls, topic, callback, qos)
 
     def _spin(self) -> None:
         while not self._stop:
             self.executor.spin_once(timeout_sec=0.05)
-
-    def messages(self, topic: Optional[str] = None) -> list[Plain]:
-        """Return the plain messages received (on one topic)."""
-        with self._lock:
-            return [m for t, m, _ in self.received if topic is None or t == topic]
-
-    def times(self, topic: Optional[str] = None) -> list[float]:
-        """Return the monotonic receive times, of one topic or all."""
-        with self._lock:
-            return [r for t, _, r in self.received if topic is None or t == topic]
-
-    def wait_until(self, predicate: Callable[[], Optional[T]], timeout: float) -> Optional[T]:
-        """Wait until predicate() returns something true; return it (None at timeout)."""
-        end = time.monotonic() + timeout
-        with self._arrived:
-            while True:
-                self._lock.release()
-                try:
-                    found = predicate()
-                finally:
-                    self._lock.acquire()
-                if found:
-                    return found
-                left = end - time.monotonic()
-                if left <= 0:
-                    return None
-                self._arrived.wait(min(left, 0.1))
-
-    def wait_for(self, count: int, timeout: float = 30.0, topic: Optional[str] = None) -> bool:
-        """Wait until ``count`` messages arrived; return whether they did."""
-        return bool(self.wait_until(lambda: len(self.messages(topic)) >= count, timeout))
 
     def wait_for_publishers(self, timeout: float = 15.0) -> bool:
         """Wait until every subscribed contract topic has a matched publisher."""
@@ -136,6 +168,7 @@ class Subscriptions:
         self._thread.join(timeout=5)
         self.executor.shutdown()
         self.node.destroy_node()
+        self.end()
 
 
 def _statuses(msgs: list[Plain]) -> list[dict[str, Any]]:
@@ -143,7 +176,94 @@ def _statuses(msgs: list[Plain]) -> list[dict[str, Any]]:
             for m in msgs for s in m['status']]
 
 
-class RobyRig:
+class Questions:
+    """
+    What a test asks about the contract topics under ``prefix``: events, task states, exceptions.
+
+    Shared by the rigs; each answers from the ``Record`` its ``_record()`` returns.
+    """
+
+    prefix: str
+
+    def _record(self) -> Record:
+        raise NotImplementedError
+
+    def events(self) -> list[dict[str, Any]]:
+        """Return every /events payload received so far."""
+        return [json.loads(m['data']) for m in self._record().messages(f'{self.prefix}/events')]
+
+    def task_statuses(self) -> list[dict[str, Any]]:
+        """Return every task status received so far (values as a dict)."""
+        return _statuses(self._record().messages(f'{self.prefix}/tasks'))
+
+    def exceptions(self) -> list[dict[str, Any]]:
+        """Return every exception status received so far (values as a dict)."""
+        return _statuses(self._record().messages(f'{self.prefix}/exceptions'))
+
+    def _wait(self, find: Callable[[], Optional[T]], timeout: float, what: str) -> T:
+        record = self._record()
+        found = record.wait_until(find, timeout)
+        if found is None:
+            if record.ended:
+                raise AssertionError(f'no {what} in what was recorded')
+            raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+        return found
+
+    def wait_for_event(self, task: Optional[str] = None, event: Optional[str] = None,
+                       timeout: float = 5.0,
+                       where: Optional[Callable[[dict[str, Any]], bool]] = None
+                       ) -> dict[str, Any]:
+        """Return the first /events payload matching task model, event, predicate."""
+        def find() -> Optional[dict[str, Any]]:
+            for e in self.events():
+                if (task is None or e['task'] == task) and \
+                        (event is None or e['event'] == event) and (where is None or where(e)):
+                    return e
+            return None
+        return self._wait(find, timeout, f'event {task or "*"}/{event or "*"}')
+
+    def wait_for_task_state(self, model: Optional[str] = None, state: Optional[str] = None,
+                            task_id: Optional[int] = None,
+                            timeout: float = 5.0) -> StatusValues:
+        """Return the values of the first task status with that model, state and id."""
+        def find() -> Optional[StatusValues]:
+            for s in self.task_statuses():
+                v = s['values']
+                if (model is None or v['model'] == model) and \
+                        (state is None or v['state'] == state) and \
+                        (task_id is None or v['id'] == str(task_id)):
+                    return dict(v)
+            return None
+        return self._wait(find, timeout, f'task {model or "*"} in state {state or "*"}')
+
+    def wait_for_exception(self, exception_class: Optional[str] = None,
+                           mode: Optional[str] = None, timeout: float = 5.0) -> StatusValues:
+        """Return the values of the first exception of that class and mode."""
+        def find() -> Optional[StatusValues]:
+            for s in self.exceptions():
+                v = s['values']
+                if (exception_class is None or v['exception_class'] == exception_class) \
+                        and (mode is None or v['mode'] == mode):
+                    return dict(v)
+            return None
+        return self._wait(find, timeout, f'exception {exception_class or "*"}')
+
+    def expect_no_exception(self, mode: Optional[str] = None,
+                            exception_class: Optional[str] = None, within: float = 0.0) -> None:
+        """Assert no exception (of that mode / class) arrived, watching ``within`` s more."""
+        if within:
+            time.sleep(within)
+        bad = [s['values'] for s in self.exceptions()
+               if (mode is None or s['values']['mode'] == mode)
+               and (exception_class is None or s['values']['exception_class'] == exception_class)]
+        if bad:
+            first = bad[0]
+            raise AssertionError(f"{len(bad)} Roby exception(s), first: "
+                                 f"{first['exception_class']} ({first['mode']}): "
+                                 f"{first['message']}")
+
+
+class RobyRig(Questions):
     """A bridge process and subscriptions to its topics."""
 
     def __init__(self, source: StrPath, mode: str = 'tail', prefix: str = '/roby',
@@ -213,78 +333,60 @@ class RobyRig:
                  traceback: Optional[TracebackType]) -> None:
         self.stop()
 
-    def _started(self) -> Subscriptions:
+    def _record(self) -> Subscriptions:
         if self.subs is None:
             raise RuntimeError('the rig is not started (use start() or a with block)')
         return self.subs
 
-    def events(self) -> list[dict[str, Any]]:
-        """Return every /events payload received so far."""
-        return [json.loads(m['data']) for m in self._started().messages(f'{self.prefix}/events')]
 
-    def task_statuses(self) -> list[dict[str, Any]]:
-        """Return every task status received so far (values as a dict)."""
-        return _statuses(self._started().messages(f'{self.prefix}/tasks'))
+class RigSink(Record, Questions):
+    """
+    A Sink that records the OutMessages written to it and answers a rig's questions.
 
-    def exceptions(self) -> list[dict[str, Any]]:
-        """Return every exception status received so far (values as a dict)."""
-        return _statuses(self._started().messages(f'{self.prefix}/exceptions'))
+    The same questions as ``RobyRig``, in-process and without ROS: what is
+    recorded is each message's plain data, as a subscriber of the bridge
+    receives it. Waits wake up as messages are written (from another thread,
+    e.g. a ``Player``); once closed, a question that finds nothing fails at
+    once. As a context manager, the sink is closed when the block ends.
+    """
 
-    def _wait(self, find: Callable[[], Optional[T]], timeout: float, what: str) -> T:
-        found = self._started().wait_until(find, timeout)
-        if found is None:
-            raise AssertionError(f'timed out after {timeout} s waiting for {what}')
-        return found
+    def __init__(self, prefix: str = '/roby') -> None:
+        super().__init__()
+        self.prefix = prefix.rstrip('/')
 
-    def wait_for_event(self, task: Optional[str] = None, event: Optional[str] = None,
-                       timeout: float = 5.0,
-                       where: Optional[Callable[[dict[str, Any]], bool]] = None
-                       ) -> dict[str, Any]:
-        """Return the first /events payload matching task model, event, predicate."""
-        def find() -> Optional[dict[str, Any]]:
-            for e in self.events():
-                if (task is None or e['task'] == task) and \
-                        (event is None or e['event'] == event) and (where is None or where(e)):
-                    return e
-            return None
-        return self._wait(find, timeout, f'event {task or "*"}/{event or "*"}')
+    def __enter__(self) -> 'RigSink':
+        return self
 
-    def wait_for_task_state(self, model: Optional[str] = None, state: Optional[str] = None,
-                            task_id: Optional[int] = None,
-                            timeout: float = 5.0) -> StatusValues:
-        """Return the values of the first task status with that model, state and id."""
-        def find() -> Optional[StatusValues]:
-            for s in self.task_statuses():
-                v = s['values']
-                if (model is None or v['model'] == model) and \
-                        (state is None or v['state'] == state) and \
-                        (task_id is None or v['id'] == str(task_id)):
-                    return dict(v)
-            return None
-        return self._wait(find, timeout, f'task {model or "*"} in state {state or "*"}')
+    def __exit__(self, kind: Optional[type[BaseException]], exc: Optional[BaseException],
+                 traceback: Optional[TracebackType]) -> None:
+        self.close()
 
-    def wait_for_exception(self, exception_class: Optional[str] = None,
-                           mode: Optional[str] = None, timeout: float = 5.0) -> StatusValues:
-        """Return the values of the first exception of that class and mode."""
-        def find() -> Optional[StatusValues]:
-            for s in self.exceptions():
-                v = s['values']
-                if (exception_class is None or v['exception_class'] == exception_class) \
-                        and (mode is None or v['mode'] == mode):
-                    return dict(v)
-            return None
-        return self._wait(find, timeout, f'exception {exception_class or "*"}')
+    def write(self, messages: Iterable[OutMessage]) -> None:
+        """Record one cycle's messages, received now."""
+        self.add((out.topic, out.msg) for out in messages)
 
-    def expect_no_exception(self, mode: Optional[str] = None,
-                            exception_class: Optional[str] = None, within: float = 0.0) -> None:
-        """Assert no exception (of that mode / class) arrived, watching ``within`` s more."""
-        if within:
-            time.sleep(within)
-        bad = [s['values'] for s in self.exceptions()
-               if (mode is None or s['values']['mode'] == mode)
-               and (exception_class is None or s['values']['exception_class'] == exception_class)]
-        if bad:
-            first = bad[0]
-            raise AssertionError(f"{len(bad)} Roby exception(s), first: "
-                                 f"{first['exception_class']} ({first['mode']}): "
-                                 f"{first['message']}")
+    def close(self) -> None:
+        """Record nothing more: questions are answered from what is there."""
+        self.end()
+
+    def _record(self) -> 'RigSink':
+        return self
+
+
+def record_log(log: StrPath, prefix: str = '/roby') -> RigSink:
+    """
+    Return a closed RigSink holding every message of a finished log (no ROS).
+
+    The log is played at rate 0 through the same Player as the replay node.
+    A log the bridge cannot play raises its one-line RobyLogError (after the
+    good cycles were recorded, the first cycle that could not be mapped).
+    """
+    errors: list[RobyLogError] = []
+    with RigSink(prefix) as sink:
+        player = Player(log, Contract(prefix), LogClock(rate=0.0), sink, on_error=errors.append)
+        player.run()
+    if player.state.error is not None:
+        raise player.state.error
+    if errors:
+        raise errors[0]
+    return sink

@@ -266,6 +266,7 @@ def test_a_start_offset_plays_everything_after_it_even_when_the_clock_went_back(
     from conftest import corpus_log, OTHER_SCENARIOS
     from roby_log_bridge.mapping import Contract
     from roby_log_bridge.playback import LogClock, Player, Window
+    from roby_log_bridge.testing import RigSink
     [name] = [n for n in OTHER_SCENARIOS if 'test_deadline_updates_on_emission' in n]
     log = corpus_log(name)
     every = echo(log)
@@ -275,20 +276,21 @@ def test_a_start_offset_plays_everything_after_it_even_when_the_clock_went_back(
     start_ns = (stamps[back] + stamps[back - 1]) // 2 + 1
     first = next(i for i, s in enumerate(stamps) if s >= start_ns)
     assert first < back   # the step back comes after the start: it must be played
-    seen = []
-    player = Player(log, Contract(), LogClock(rate=0.0), publish=seen.append,
+    seen = RigSink()
+    player = Player(log, Contract(), LogClock(rate=0.0), seen,
                     window=Window(start_offset=(start_ns - stamps[0]) / 1e9))
     player.run()
     assert player.state.error is None
-    got = [json.loads(json.dumps(m.to_json())) for m in seen]
+    got = [{'topic': t, 'msg': json.loads(json.dumps(m))} for t, m, _ in seen.received]
     plan = [m for m in every[:first] if m['topic'] == '/roby/plan'][-1:]
-    assert got == plan + every[first:]
+    assert got == [{'topic': m['topic'], 'msg': m['msg']} for m in plan + every[first:]]
 
 
 def test_min_spacing_never_makes_a_dense_log_fall_behind():
     """At rate 100, actions.log is far denser than one message per 0.5 ms: no drift."""
     from roby_log_bridge.mapping import Contract
     from roby_log_bridge.playback import LogClock, Player, SPACING_SLACK, Window
+    from roby_log_bridge.testing import RigSink
     log = DATA / 'actions' / 'actions.log'
     every = echo(log)
     duration = (every[-1]['stamp_ns'] - every[0]['stamp_ns']) / 1e9 / 100
@@ -296,7 +298,7 @@ def test_min_spacing_never_makes_a_dense_log_fall_behind():
     # spaced without a bound, the last message would be this late
     assert len(every) * spacing - duration > 2 * SPACING_SLACK
     lags = []
-    player = Player(log, Contract(), LogClock(rate=100.0), publish=lambda m: None,
+    player = Player(log, Contract(), LogClock(rate=100.0), RigSink(),
                     window=Window(min_spacing=spacing), lag_samples=lags)
     player.run()
     assert player.state.error is None and len(lags) == len(every)

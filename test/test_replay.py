@@ -310,17 +310,26 @@ def test_the_player_leaves_the_collector_of_a_library_user_alone():
     # the Player run from a thread of an application, as the replay node runs it
     from roby_log_bridge.mapping import Contract
     from roby_log_bridge.playback import LogClock, Player
+
+    class Thresholds:   # a Sink that notes the collector's thresholds at each message
+        def __init__(self):
+            self.seen = []
+
+        def write(self, messages):
+            self.seen += [(m, gc.get_threshold()) for m in messages]
+
+        def close(self):
+            pass
     before = gc.get_threshold()
-    seen = []
-    player = Player(DATA / 'basic' / 'basic.log', Contract(), LogClock(rate=0.0),
-                    publish=lambda m: seen.append((m, gc.get_threshold())))
+    sink = Thresholds()
+    player = Player(DATA / 'basic' / 'basic.log', Contract(), LogClock(rate=0.0), sink)
     worker = threading.Thread(target=player.run)
     worker.start()
     worker.join(60)
     assert player.state.error is None and player.state.finished
-    assert [json.loads(json.dumps(m.to_json())) for m, _ in seen] == \
+    assert [json.loads(json.dumps(m.to_json())) for m, _ in sink.seen] == \
         echo(DATA / 'basic' / 'basic.log')
-    assert {t for _, t in seen} == {before} and gc.get_threshold() == before
+    assert {t for _, t in sink.seen} == {before} and gc.get_threshold() == before
 
 
 def test_the_replay_node_paces_the_collector_while_playing_and_restores_it(ros):

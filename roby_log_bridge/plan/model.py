@@ -172,7 +172,8 @@ class PlanModel:
             # Roby's DRobyModel#create_new_proxy_model names an anonymous model
             # after its supermodel; an anonymous class (DRobyClass) stays unnamed
             m.name = f"{getattr(m.supermodel, 'name', None) or ''}#"
-        m.provided = [self.model(p) for p in getattr(dump, 'provided_models', None) or []]
+        for provided in getattr(dump, 'provided_models', None) or []:
+            self.model(provided)   # known by id from here on: later messages refer to it
         m.arguments = [str(a[0]) for a in getattr(dump, 'arguments', None) or []
                        if isinstance(a, list) and a]
         m.events = [str(e[0]) for e in getattr(dump, 'events', None) or []
@@ -224,7 +225,6 @@ class PlanModel:
 
     def _touch(self, task: object) -> None:
         if isinstance(task, Task):
-            task.last_cycle = self.cycle
             self._changed[task.id] = task
 
     def _on_register_executable_plan(self, args: Args) -> Optional[Meaning]:
@@ -255,8 +255,7 @@ class PlanModel:
         free = dump.free_events or []
         for rid, fdump in zip(free[::2], free[1::2]):
             ident = droby_id(rid)
-            self.objects[ident] = FreeEvent(ident, self.model(fdump.model),
-                                            fdump.controlable)
+            self.objects[ident] = FreeEvent(ident, self.model(fdump.model))
         for graphs in (dump.task_relation_graphs, dump.event_relation_graphs):
             for graph in graphs or []:
                 if isinstance(graph, list) and graph:

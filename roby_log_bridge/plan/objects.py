@@ -13,7 +13,6 @@ class Model:
     id: Any
     name: Optional[str]
     supermodel: Any = None
-    provided: list[Any] = field(default_factory=list)
     arguments: list[Any] = field(default_factory=list)
     events: list[Any] = field(default_factory=list)
 
@@ -35,7 +34,6 @@ class Task:
     garbage: bool = False
     quarantined: bool = False
     finalized: bool = False
-    last_cycle: int = 0
     transitions: list[Any] = field(default_factory=list)
 
     @property
@@ -51,7 +49,6 @@ class TaskEvent:
     id: int
     task: Task
     symbol: Optional[str]   # None: a dumped symbol that is no Ruby String or Symbol
-    controllable: Any = None
 
 
 @dataclass(eq=False, slots=True)
@@ -60,7 +57,6 @@ class FreeEvent:
 
     id: int
     model: Model
-    controllable: Any = None
     permanent: bool = False
     garbage: bool = False
 

@@ -1,14 +1,22 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""Publishing with backpressure on reliable keep-all topics."""
+"""Publishing with backpressure on reliable keep-all topics; the publishers as a Sink."""
 
 import time
+from types import TracebackType
+from typing import Any, Callable, Iterable, Literal, Optional, TYPE_CHECKING
 
 from rclpy.duration import Duration
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
+from ..mapping import OutMessage
 
-def publish_reliably(publisher, msg, timeout=30.0, acked_first=False):
+if TYPE_CHECKING:   # common imports this module
+    from .common import ContractPublishers
+
+
+def publish_reliably(publisher: Any, msg: Any, timeout: float = 30.0,
+                     acked_first: bool = False) -> None:
     """
     Publish msg, waiting while the publisher's history is full.
 
@@ -24,7 +32,7 @@ def publish_reliably(publisher, msg, timeout=30.0, acked_first=False):
     """
     if acked_first:
         publisher.wait_for_all_acked(Duration(seconds=timeout))
-    deadline = None
+    deadline: Optional[float] = None
     delay = 0.0005
     while True:
         try:
@@ -38,3 +46,51 @@ def publish_reliably(publisher, msg, timeout=30.0, acked_first=False):
                 raise
             time.sleep(delay)
             delay = min(delay * 2, 0.002)
+
+
+class PublisherSink:
+    """
+    The contract's publishers as a Sink: each OutMessage built and published reliably.
+
+    ``keep_going()`` tells that the node is not shutting down. While it
+    holds, ``write`` tries every message of a batch even when one fails (it
+    cannot be built or published) and then raises the first failure, so one
+    bad message costs no other; ``close`` waits until subscribers
+    acknowledged everything (the end of a replay). ``published`` counts what
+    went out. The publishers stay the node's.
+    """
+
+    def __init__(self, publishers: 'ContractPublishers',
+                 keep_going: Callable[[], bool] = lambda: True) -> None:
+        self.publishers = publishers
+        self.keep_going = keep_going
+        self.published = 0
+
+    def __enter__(self) -> 'PublisherSink':
+        return self
+
+    def __exit__(self, kind: Optional[type[BaseException]], exc: Optional[BaseException],
+                 traceback: Optional[TracebackType]) -> Literal[False]:
+        if kind is None:
+            self.close()
+        return False
+
+    def write(self, messages: Iterable[OutMessage]) -> None:
+        """Publish each OutMessage in turn (with backpressure); raise the first failure."""
+        publishers = self.publishers
+        failure: Optional[Exception] = None
+        for out in messages:
+            try:
+                publishers.publish(publishers.prepare(out))
+            except Exception as exc:  # noqa: BLE001 - raised once the others went out
+                if not self.keep_going():
+                    raise
+                failure = failure or exc
+                continue
+            self.published += 1
+        if failure is not None:
+            raise failure
+
+    def close(self) -> None:
+        """Wait until subscribers acknowledged what was published (while ``keep_going()``)."""
+        self.publishers.wait_for_all_acked(self.keep_going)

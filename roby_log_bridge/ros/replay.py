@@ -34,6 +34,7 @@ from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
     diagnostic_array, Finished, run, steady_clock, warning_logger,
 )
+from .publish import PublisherSink
 
 NAME = 'roby_log_bridge: replay'
 MAX_RATE = 1000.0
@@ -114,10 +115,10 @@ class ReplayNode(Node):
             start_offset=p['start_offset'], delay=p['delay'], min_spacing=p['min_spacing'],
             duration=p['playback_duration'] if p['playback_duration'] >= 0 else None,
             until_ns=int(p['playback_until'] * 1e9) if p['playback_until'] >= 0 else None)
-        self.player = Player(p['log_file'], self.contract, self.clock, self.out.publish,
+        self.sink = PublisherSink(self.out, lambda: not self._stopping and self.context.ok())
+        self.player = Player(p['log_file'], self.contract, self.clock, self.sink,
                              loop=p['loop'], window=window, on_loop=self._announce_loop,
-                             prepare=self.out.prepare, on_error=self._cycle_failed,
-                             on_warning=warning_logger(self))
+                             on_error=self._cycle_failed, on_warning=warning_logger(self))
         self.log_file = p['log_file']
         self.wait_for = p['wait_for_subscribers']
         self.last_failure = None
@@ -168,8 +169,7 @@ class ReplayNode(Node):
         elif self.player.state.failed:
             self.exit_code = 1   # played to the end, but cycles were left out: reported
         try:
-            self.out.wait_for_all_acked(
-                lambda: not self._stopping and self.context.ok())
+            self.sink.close()   # until subscribers acknowledged everything
         except Exception:  # noqa: BLE001 - the context went away meanwhile (a signal)
             pass
         self.finished.set()
@@ -297,7 +297,7 @@ class ReplayNode(Node):
             message = 'paused' if self.clock.paused else (
                 'playing' if self._thread is not None else 'waiting for subscribers')
         position = (state.position_ns - state.origin_ns) / 1e9 \
-            if state.position_ns is not None else 0.0
+            if state.position_ns is not None and state.origin_ns is not None else 0.0
         values = {'log_file': self.log_file, 'position': f'{position:.6f}',
                   'log_time': f'{(state.position_ns or 0) / 1e9:.6f}',
                   'cycle': str(state.cycles), 'cycles_per_s': f'{rate:.1f}',

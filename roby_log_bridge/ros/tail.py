@@ -27,6 +27,7 @@ from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
     diagnostic_array, Finished, run, steady_clock, warning_logger,
 )
+from .publish import PublisherSink
 
 NAME = 'roby_log_bridge: tail'
 ERROR_STATES = ('error', 'damaged', 'disconnected')
@@ -72,6 +73,7 @@ class TailNode(Node):
         self.wait_for = p['wait_for_subscribers']
         self.contract = contract_of(p)
         self.out = ContractPublishers(self, self.contract, p['qos_profile_overrides_path'])
+        self.sink = PublisherSink(self.out, lambda: not self._stop and self.context.ok())
         self.exit_code = 0
         self.finished = Finished()
         self.state = 'starting'
@@ -125,15 +127,14 @@ class TailNode(Node):
         self.warnings += len(warnings)
         for warning in warnings:
             self._log_warning(warning)
-        for out in outs:
-            try:
-                self.out.publish(self.out.prepare(out))
-            except Exception as exc:  # noqa: BLE001 - reported below, once per cycle
-                if self._stop or not self.context.ok():
-                    raise
-                failure, what = failure or exc, 'some messages'
-                continue
-            self.published += 1
+        try:
+            self.sink.write(outs)
+        except Exception as exc:  # noqa: BLE001 - reported below, once per cycle
+            if self._stop or not self.context.ok():
+                raise
+            failure, what = failure or exc, 'some messages'
+        finally:
+            self.published = self.sink.published
         if failure is not None:
             err = unpublished(self.log or self.source_name, cycle, failure, what)
             self._on_status(Status('error', str(err)))

@@ -95,6 +95,26 @@ end
 
 def args_of(chunks, ci, mi) = chunks[ci][mi * 4 + 3]
 
+# The droby id of an emitted event's generator.
+def generator_id(event)
+  event.instance_variable_get(:@generator).instance_variable_get(:@droby_id)
+       .instance_variable_get(:@id)
+end
+
+# {task event id => [task id, symbol]} of every merged plan.
+def task_events(chunks)
+  messages(chunks).each_with_object({}) do |(ci, mi), out|
+    next unless chunks[ci][mi * 4] == :merged_plan
+
+    pairs = args_of(chunks, ci, mi)[1].instance_variable_get(:@task_events) || []
+    pairs.each_slice(2) do |rid, dump|
+      out[rid.instance_variable_get(:@id)] =
+        [dump.instance_variable_get(:@task).instance_variable_get(:@id),
+         dump.instance_variable_get(:@symbol)]
+    end
+  end
+end
+
 def bomb(levels, width = 10)
   v = [1]
   levels.times { v = [v] * width }
@@ -200,6 +220,26 @@ MUTATIONS = {
   'bomb' => lambda do |_p, o, c, name, levels|
     ci, mi = first_message(c, name.to_sym)
     args_of(c, ci, mi) << bomb(Integer(levels))
+    [o, c]
+  end,
+  # the first emission of a task's FIRED event preceded by one of its ADDED event
+  # (same time and propagation): a task that emitted both before it stopped
+  'also_fire' => lambda do |_p, o, c, fired, added|
+    events = task_events(c)
+    ci, mi = messages(c).find do |ci, mi|
+      c[ci][mi * 4] == :generator_fired &&
+        events.dig(generator_id(args_of(c, ci, mi)[0]), 1) == fired.to_sym
+    end
+    raise "no #{fired} emission in the log" unless ci
+
+    copy = Marshal.load(Marshal.dump(c[ci][mi * 4, 4]))
+    task = events[generator_id(copy[3][0])][0]
+    target, = events.find { |_, (t, symbol)| t == task && symbol == added.to_sym }
+    raise "no #{added} event on that task" unless target
+
+    remote = copy[3][0].instance_variable_get(:@generator)
+    remote.instance_variable_get(:@droby_id).instance_variable_set(:@id, target)
+    c[ci][mi * 4, 0] = copy
     [o, c]
   end,
   'none' => ->(_p, o, c) { [o, c] },

@@ -1,0 +1,151 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+The three ends of the data flow (bag, publisher, in-process rig) as one Sink.
+
+The same cycles of a real log go into each; what comes out is read by tools
+we did not write (rosbags for the bag, a real rclpy subscriber for the
+publisher) and compared with what the rig sink recorded.
+"""
+
+import collections
+import json
+import threading
+import time
+
+import pytest
+
+from conftest import DATA, load_scenario
+from mapped import mapped, per_topic
+from test_convert import read_rosbags
+from roby_log_bridge.bag import BagSink
+from roby_log_bridge.logfile import LogReader
+from roby_log_bridge.mapping import Contract, Mapper, OutMessage
+from roby_log_bridge.playback import LogClock, Player
+from roby_log_bridge.testing import record_log, RigSink, Subscriptions
+
+LOG = DATA / 'failure' / 'failure.log'
+
+
+def cycles_of(log):
+    """Return each cycle's OutMessages of a log."""
+    mapper = Mapper()
+    return [mapper.map_cycle(cycle) for cycle in LogReader(log).cycles()]
+
+
+@pytest.fixture
+def publisher(ros):
+    """Give (node's ContractPublishers, a subscriber of every contract topic), matched."""
+    from roby_log_bridge.ros.common import ContractPublishers
+    node = ros.create_node('sink_test_publisher')
+    subs = Subscriptions('sink_test_subscriber')
+    publishers = ContractPublishers(node, Contract())
+    deadline = time.monotonic() + 15
+    while not publishers.ready(node, 'events', 1) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert publishers.ready(node, 'events', 1)
+    yield publishers, subs
+    subs.close()
+    node.destroy_node()
+
+
+def test_the_same_cycles_give_the_same_messages_in_every_sink(tmp_path, publisher):
+    from roby_log_bridge.ros.publish import PublisherSink
+    cycles = cycles_of(LOG)
+    count = sum(map(len, cycles))
+    assert count > 100 and len({m.topic for c in cycles for m in c}) >= 5
+    publishers, subs = publisher
+    with BagSink(tmp_path / 'bag', Contract()) as bag, RigSink() as rig, \
+            PublisherSink(publishers) as pub:   # closed: every message acknowledged
+        for cycle in cycles:
+            for sink in (bag, rig, pub):
+                sink.write(cycle)
+    assert pub.published == count
+    assert subs.wait_for(count, timeout=30)
+    in_bag = per_topic((m['topic'], m['msg']) for m in read_rosbags(tmp_path / 'bag'))
+    received = per_topic((t, m) for t, m, _ in subs.received)
+    recorded = per_topic((t, m) for t, m, _ in rig.received)
+    assert recorded == per_topic((m.topic, m.msg) for m in mapped(LOG))
+    assert in_bag == recorded
+    assert received == recorded
+
+
+def test_a_message_the_publisher_cannot_build_costs_no_other(publisher):
+    from roby_log_bridge.ros.publish import PublisherSink
+    publishers, subs = publisher
+    cycle = cycles_of(LOG)[1]
+    assert len(cycle) >= 3
+    broken = OutMessage(cycle[0].topic, cycle[0].type, cycle[0].stamp_ns, {'no': 'field'})
+    sink = PublisherSink(publishers)
+    with pytest.raises(KeyError):
+        sink.write([cycle[0], broken, *cycle[1:]])
+    assert sink.published == len(cycle)
+    assert subs.wait_for(len(cycle), timeout=15)
+    assert per_topic((t, m) for t, m, _ in subs.received) == \
+        per_topic((m.topic, m.msg) for m in cycle)
+
+
+def test_a_publisher_sink_stops_at_a_failure_when_the_node_is_going_away(publisher):
+    from roby_log_bridge.ros.publish import PublisherSink
+    publishers, _ = publisher
+    cycle = cycles_of(LOG)[1]
+    broken = OutMessage(cycle[0].topic, cycle[0].type, cycle[0].stamp_ns, {'no': 'field'})
+    sink = PublisherSink(publishers, keep_going=lambda: False)
+    with pytest.raises(KeyError):
+        sink.write([broken, *cycle])
+    assert sink.published == 0
+
+
+def test_the_rig_sink_answers_what_the_log_holds():
+    """The questions of RobyRig, in-process, held to Roby's own reading of the log."""
+    expected = load_scenario('failure')['expected']
+    rig = record_log(LOG)
+    first = expected['exceptions'][0]
+    got = rig.wait_for_exception(first['exception_class'], mode=first['mode'])
+    assert got['exception_class'] == first['exception_class'] and got['mode'] == first['mode']
+    final = expected['final_tasks'][0]
+    state = rig.wait_for_task_state(final['model'], state=final['state'],
+                                    task_id=final['id'])
+    assert (state['model'], state['state'], state['id']) == \
+        (final['model'], final['state'], str(final['id']))
+    model, name = next(iter(expected['fired_by_event'])).split('/')
+    event = rig.wait_for_event(task=model, event=name)
+    assert (event['task'], event['event']) == (model, name)
+    fired = collections.Counter(f"{e['task']}/{e['event']}" for e in rig.events())
+    assert fired == collections.Counter(expected['fired_by_event'])
+    handled = [e for e in expected['exceptions'] if e['mode'] == first['mode']]
+    with pytest.raises(AssertionError, match=f'^{len(handled)} Roby exception'):
+        rig.expect_no_exception(mode=first['mode'])
+
+
+def test_a_closed_rig_sink_fails_a_question_at_once_and_says_why():
+    rig = record_log(DATA / 'basic' / 'basic.log')
+    began = time.monotonic()
+    with pytest.raises(AssertionError, match='^no event Nope::Task/success in what was recorded'):
+        rig.wait_for_event(task='Nope::Task', event='success', timeout=30)
+    assert time.monotonic() - began < 1
+
+
+def test_a_rig_sink_fed_by_a_player_waits_as_the_log_plays():
+    """At rate 1 from another thread, as the replay node plays it: a wait ends on arrival."""
+    log = DATA / 'scheduler' / 'scheduler.log'
+    every = mapped(log)
+    last = [m for m in every if m.topic == '/roby/events'][-1]
+    due = (last.stamp_ns - every[0].stamp_ns) / 1e9
+    assert due > 1.0
+    payload = json.loads(last.msg['data'])
+    rig = RigSink()
+    player = Player(log, Contract(), LogClock(rate=1.0), rig)
+    worker = threading.Thread(target=player.run)
+    began = time.monotonic()
+    worker.start()
+    try:
+        got = rig.wait_for_event(task=payload['task'], event=payload['event'], timeout=30,
+                                 where=lambda e: e == payload)
+        waited = time.monotonic() - began
+    finally:
+        player.stop()
+        worker.join(10)
+        rig.close()
+    assert got == payload
+    assert due - 0.2 < waited < due + 2
