@@ -2,6 +2,10 @@
 
 """The plan model itself against Roby's PlanRebuilder (expected.json), every corpus log."""
 
+import pytest
+
+from conftest import corpus_log, load_scenario
+from content import mutate
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.plan import PlanModel, Task
 
@@ -38,3 +42,54 @@ def test_finalized_tasks_leave_the_plan(any_scenario):
     live = {i for i, o in plan.objects.items() if type(o) is Task}
     assert live == set(seen) - finalized
     assert all(seen[i].finalized for i in finalized)
+
+
+def _tasks_of(log):
+    """Return every Task the plan model ever held, by id (after the whole log)."""
+    return rebuilt(log)[1]
+
+
+@pytest.mark.parametrize('fired, added', [('failed', 'success'), ('success', 'failed')])
+def test_a_task_that_emitted_success_and_failed_ends_in_success(ruby, tmp_path, fired, added):
+    """
+    Roby's Task#current_roby_task_state asks success? before failed?: success wins.
+
+    Each terminal event sets its own flag (Task#update_task_status), so a
+    task that emitted both, in either order, before it stopped is a success.
+    The log: a real one where the first task to emit ``fired`` emits ``added``
+    just before it.
+    """
+    scenario = 'failure' if fired == 'failed' else 'basic'
+    log = mutate(ruby, scenario, tmp_path / 'both.log', 'also_fire', fired, added)
+    seen = _tasks_of(log)
+    [both] = [t for t in seen.values() if {'success', 'failed', 'stop'} <= t.emitted]
+    assert both.state == 'success'
+    # every other task ends as in Roby's reading of the original log
+    exp = {t['id']: t['state'] for t in load_scenario(scenario)['expected']['final_tasks']}
+    assert {i: t.state for i, t in seen.items() if t is not both} == \
+        {i: s for i, s in exp.items() if i != both.id}
+    assert exp[both.id] == fired
+
+
+def _mission_of(log, ident):
+    """Return (mission in the first cycle that has the task, mission_ever at the end)."""
+    plan = PlanModel()
+    task = None
+    for cycle in LogReader(log).cycles():
+        plan.begin_cycle(cycle.index)
+        for msg in cycle.messages:
+            plan.apply(msg)
+        if task is None and isinstance(plan.objects.get(ident), Task):
+            task = plan.objects[ident]
+            first = task.mission
+        plan.end_cycle()
+    return first, task.mission_ever
+
+
+def test_a_merged_plans_mission_tasks_make_a_mission_without_the_tasks_flag(ruby, tmp_path):
+    """actions.log's task 64 is a mission by its merged plan only (no task_status_change)."""
+    log = mutate(ruby, 'actions', tmp_path / 'list.log', 'mission_by', 'list')
+    expected = {t['id']: t for t in load_scenario('actions')['expected']['final_tasks']}
+    assert expected[64]['mission_ever'] and not expected[64]['mission']
+    assert _mission_of(corpus_log('actions'), 64) == (True, True)
+    assert _mission_of(log, 64) == (True, True)

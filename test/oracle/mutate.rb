@@ -101,6 +101,24 @@ def generator_id(event)
        .instance_variable_get(:@id)
 end
 
+# The Hash that holds a loaded Set's members as keys (Set is a stand-in here).
+def members(set) = set.nil? ? {} : set.instance_variable_get(:@hash)
+
+# The first merged plan that has a mission task, and the dump of its first one.
+def mission_dump(chunks)
+  messages(chunks).each do |ci, mi|
+    next unless chunks[ci][mi * 4] == :merged_plan
+
+    plan = args_of(chunks, ci, mi)[1]
+    first = members(plan.instance_variable_get(:@mission_tasks)).keys.first or next
+    id = first.instance_variable_get(:@id)
+    plan.instance_variable_get(:@tasks).each_slice(2) do |rid, dump|
+      return [plan, dump] if rid.instance_variable_get(:@id) == id
+    end
+  end
+  raise 'no mission task in a merged plan'
+end
+
 # {task event id => [task id, symbol]} of every merged plan.
 def task_events(chunks)
   messages(chunks).each_with_object({}) do |(ci, mi), out|
@@ -240,6 +258,18 @@ MUTATIONS = {
     remote = copy[3][0].instance_variable_get(:@generator)
     remote.instance_variable_get(:@droby_id).instance_variable_set(:@id, target)
     c[ci][mi * 4, 0] = copy
+    [o, c]
+  end,
+  # a mission task of a merged plan told by one of the two ways only: its dump's
+  # flags (not in @mission_tasks) or @mission_tasks (its :mission flag false)
+  'mission_by' => lambda do |_p, o, c, way|
+    plan, task = mission_dump(c)
+    if way == 'flags'
+      missions = members(plan.instance_variable_get(:@mission_tasks))
+      missions.delete(missions.keys.first)
+    else
+      task.instance_variable_get(:@flags)[:mission] = false
+    end
     [o, c]
   end,
   'none' => ->(_p, o, c) { [o, c] },
