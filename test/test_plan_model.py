@@ -93,3 +93,16 @@ def test_a_merged_plans_mission_tasks_make_a_mission_without_the_tasks_flag(ruby
     assert expected[64]['mission_ever'] and not expected[64]['mission']
     assert _mission_of(corpus_log('actions'), 64) == (True, True)
     assert _mission_of(log, 64) == (True, True)
+
+
+def test_a_tasks_mission_flag_without_the_merged_plans_mission_tasks_is_no_mission(
+        ruby, tmp_path):
+    """
+    Roby's PlanRebuilder: a merged plan's mission_tasks decide, not its tasks' flags.
+
+    PlanDumper::DRoby#proxy loads the tasks (TaskDumper::DRoby#update adds a
+    task whose ``flags[:mission]`` is set to the plan's missions), then
+    replaces ``plan.mission_tasks`` by the dumped ``@mission_tasks``.
+    """
+    log = mutate(ruby, 'actions', tmp_path / 'flags.log', 'mission_by', 'flags')
+    assert _mission_of(log, 64) == (False, False)

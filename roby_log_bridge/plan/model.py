@@ -280,8 +280,6 @@ class PlanModel:
             success = flags.get('success')
             task.state = 'success' if success else 'failed' if success is False \
                 else 'finished'
-        if flags.get('mission'):
-            task.mission = task.mission_ever = True
         if ident not in self.objects:
             self.tasks_seen += 1
         self.objects[ident] = task
