@@ -10,6 +10,7 @@ import json
 import os
 import pty
 import signal
+import sqlite3
 import struct
 import subprocess
 import sys
@@ -27,6 +28,7 @@ import yaml
 from conftest import DATA
 from mapped import cli, echo
 from logtools import repeat_log
+from roby_log_bridge.convert import convert
 
 
 def plain(msg):
@@ -325,3 +327,27 @@ def test_bag_sink_as_a_context_manager_keeps_a_whole_bag_or_nothing(tmp_path):
             sink.write(messages)
             raise ValueError('the application failed')
     assert sorted(p.name for p in tmp_path.iterdir()) == ['kept']
+
+
+@pytest.mark.parametrize('storage, writer', [('mcap', 'foxglove'), ('mcap', 'rosbags'),
+                                             ('sqlite3', 'rosbags')])
+def test_the_copy_of_the_metadata_in_the_bag_file_names_jazzy(
+        tmp_path, monkeypatch, storage, writer):
+    """The in-file copy says jazzy as metadata.yaml does (rosbags writes its own name)."""
+    from roby_log_bridge.bag import foxglove
+    if writer == 'foxglove' and not foxglove.AVAILABLE:
+        pytest.skip('foxglove-sdk not installed')
+    monkeypatch.setenv('ROBY_LOG_BRIDGE_MCAP_WRITER', writer)
+    bag = tmp_path / 'bag'
+    assert convert([DATA / 'basic' / 'basic.log'], bag, storage=storage).error is None
+    if storage == 'mcap':
+        with open(next(bag.glob('*.mcap')), 'rb') as f:
+            [record] = [m.metadata for m in make_reader(f).iter_metadata()
+                        if m.name == 'rosbag2']
+        in_file = record['serialized_metadata']
+    else:
+        with sqlite3.connect(next(bag.glob('*.db3'))) as db:
+            [(in_file,)] = db.execute('SELECT metadata FROM metadata').fetchall()
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['ros_distro'] == 'jazzy'
+    assert yaml.safe_load(in_file) == info

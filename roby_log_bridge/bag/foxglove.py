@@ -16,8 +16,10 @@ from types import ModuleType
 from typing import Any, cast, Optional, Sequence
 
 from rosbags.interfaces import Connection, ConnectionExtRosbag2
-from rosbags.rosbag2 import Writer, WriterError
+from rosbags.rosbag2 import WriterError
 from rosbags.rosbag2.enums import CompressionMode, StoragePlugin
+
+from .rosbag2 import naming_the_distro, RosbagsWriter
 
 foxglove: Optional[ModuleType]
 try:
@@ -110,7 +112,8 @@ class FoxgloveMcapStorage:
     def close(self, _version: int, metadata: str) -> None:
         """Write the ``rosbag2`` metadata record and the summary, then close the file."""
         try:
-            self.writer.write_metadata('rosbag2', {'serialized_metadata': metadata})
+            self.writer.write_metadata('rosbag2',
+                                       {'serialized_metadata': naming_the_distro(metadata)})
             self.writer.close()
         except RuntimeError as exc:   # the SDK's FoxgloveError
             self.output.check()
@@ -130,15 +133,21 @@ class FoxgloveMcapStorage:
             self.output.file.close()
 
 
-class FoxgloveWriter(Writer):
-    """rosbags' rosbag2 ``Writer`` whose MCAP storage is the SDK's."""
+class FoxgloveWriter(RosbagsWriter):
+    """rosbags' rosbag2 ``Writer`` whose MCAP storage is the SDK's, written a batch at a time."""
 
     STORAGE_PLUGINS = {
         StoragePlugin.MCAP: FoxgloveMcapStorage,  # type: ignore[dict-item]  # - a StorageWriter
     }
 
     def write_many(self, batch: Sequence[tuple[Connection, int, bytes]]) -> None:
-        """Write ``(connection, stamp_ns, data)`` triples in order, counted as ``write`` does."""
+        """
+        Write ``(connection, stamp_ns, data)`` triples in order, counted as ``write`` does.
+
+        One call into the SDK storage for the batch instead of ``write`` for
+        each message (what ``write`` adds is rosbags' MESSAGE compression, which
+        the sink never asks of an MCAP bag).
+        """
         if not batch:
             return
         self.storage.write_many(batch)  # type: ignore[union-attr]  # - ours, open by now

@@ -7,19 +7,21 @@ An MCAP bag is written by the Foxglove SDK's compiled MCAP writer when
 ``foxglove-sdk`` is installed (``foxglove.py``): rosbags' MCAP storage does a
 dozen Python calls per message. rosbags' ``Writer`` still does the rest
 (connections, type hashes, QoS, ``metadata.yaml``), so both give the same
-rosbag2 bag. sqlite3 is always rosbags'. ``ROBY_LOG_BRIDGE_MCAP_WRITER=rosbags``
-(or ``foxglove``) forces one MCAP writer.
+rosbag2 bag (``rosbag2.py``: what both writers share). sqlite3 is always
+rosbags'. ``ROBY_LOG_BRIDGE_MCAP_WRITER=rosbags`` (or ``foxglove``) forces
+one MCAP writer.
 """
 
 import os
 import pathlib
-from typing import Sequence, Union
+from typing import Union
 
-from rosbags.interfaces import Connection
-from rosbags.rosbag2 import Writer
 from rosbags.rosbag2.enums import StoragePlugin
 
 from . import foxglove
+from .rosbag2 import RosbagsWriter
+
+__all__ = ['MCAP_WRITERS', 'mcap_writer', 'open_writer', 'RosbagsWriter']
 
 MCAP_WRITERS = ('foxglove', 'rosbags')
 _VARIABLE = 'ROBY_LOG_BRIDGE_MCAP_WRITER'
@@ -35,16 +37,6 @@ def mcap_writer() -> str:
             raise ValueError(f'{_VARIABLE}=foxglove: foxglove-sdk is not installed')
         return chosen
     return 'foxglove' if foxglove.AVAILABLE else 'rosbags'
-
-
-class RosbagsWriter(Writer):
-    """rosbags' writer, with the batch write of the sink."""
-
-    def write_many(self, batch: Sequence[tuple[Connection, int, bytes]]) -> None:
-        """Write ``(connection, stamp_ns, data)`` triples in order."""
-        write = self.write
-        for connection, stamp, data in batch:
-            write(connection, stamp, data)
 
 
 def open_writer(path: pathlib.Path,
