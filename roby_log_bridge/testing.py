@@ -378,8 +378,8 @@ def record_log(log: StrPath, prefix: str = '/roby') -> RigSink:
     Return a closed RigSink holding every message of a finished log (no ROS).
 
     The log is played at rate 0 through the same Player as the replay node.
-    A log the bridge cannot play raises its one-line RobyLogError (after the
-    good cycles were recorded, the first cycle that could not be mapped).
+    A log the bridge cannot play whole raises its one-line RobyLogError: the
+    damage (file and offset), or the first cycle that could not be mapped.
     """
     errors: list[RobyLogError] = []
     with RigSink(prefix) as sink:

@@ -351,3 +351,36 @@ def test_the_copy_of_the_metadata_in_the_bag_file_names_jazzy(
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert info['ros_distro'] == 'jazzy'
     assert yaml.safe_load(in_file) == info
+
+
+def test_a_start_at_a_message_keeps_that_message(tmp_path):
+    """``start`` selects from that second on: a message exactly at it is kept."""
+    every = echo(DATA / 'actions' / 'actions.log')
+    stamps = sorted({m['stamp_ns'] for m in every})
+    start = (stamps[len(stamps) // 2] - every[0]['stamp_ns']) / 1e9
+    summary = convert([DATA / 'actions' / 'actions.log'], tmp_path / 'bag', start=start)
+    got = read_rosbags(tmp_path / 'bag')
+    assert summary.first_ns == min(m['stamp_ns'] for m in got) == stamps[len(stamps) // 2]
+
+
+def test_the_summary_spans_the_earliest_and_latest_stamp_when_the_clock_went_back(
+        ruby, tmp_path):
+    """actions.log with its last message (a cycle_end) logged 10 s before the first one."""
+    from content import mutate
+    from roby_log_bridge.logfile import LogReader
+    cycles = list(LogReader(DATA / 'actions' / 'actions.log').cycles())
+    last = sum(len(c.messages) for c in cycles) - 1
+    log = mutate(ruby, 'actions', tmp_path / 'back.log', 'time', last,
+                 cycles[0].messages[0].sec - 10, 0)
+    stamps = [m['stamp_ns'] for m in echo(log)]
+    assert min(stamps) == (cycles[0].messages[0].sec - 10) * 10**9 < stamps[0]
+    summary = convert([log], tmp_path / 'bag')
+    assert (summary.first_ns, summary.last_ns) == (min(stamps), max(stamps))
+
+
+def test_progress_counts_every_byte_of_the_cycles(tmp_path):
+    from roby_log_bridge.logfile import LogReader
+    log = DATA / 'actions' / 'actions.log'
+    seen = []
+    convert([log], tmp_path / 'bag', progress=seen.append)
+    assert sum(seen) == log.stat().st_size - LogReader(log).data_pos

@@ -8,6 +8,7 @@ import struct
 
 import pytest
 
+from conftest import corpus_log
 from mapped import mapped, ON_TOPICS, payloads, statuses
 from resolved import readers_own_default, same
 from roby_log_bridge.droby.v5 import DRobyID
@@ -224,3 +225,16 @@ def test_prefix_and_topic_selection():
     assert [t.name for t in contract] == ['/robot1/roby/events']
     with pytest.raises(ValueError, match='unknown topics'):
         Contract(None, ['/nope'])
+
+
+def test_a_cycle_without_cycle_end_still_shows_its_task_changes(ruby, tmp_path):
+    """The tasks message of a cycle whose cycle_end is missing: at its last message."""
+    from content import mutate
+    original = corpus_log('basic')
+    first = next(LogReader(original).cycles())
+    assert first.messages[-1].name == 'cycle_end'
+    log = mutate(ruby, 'basic', tmp_path / 'noend.log', 'rename', len(first.messages) - 1,
+                 'no_such_message')
+    tasks = [(m.stamp_ns, m.msg) for m in mapped(original) if m.topic == '/roby/tasks']
+    got = [(m.stamp_ns, m.msg) for m in mapped(log) if m.topic == '/roby/tasks']
+    assert len(tasks) > 1 and got == tasks

@@ -7,7 +7,7 @@ import pytest
 from conftest import corpus_log, load_scenario
 from content import mutate
 from roby_log_bridge.logfile import LogReader
-from roby_log_bridge.plan import PlanModel, Task
+from roby_log_bridge.plan import PlanModel, Task, TaskEvent
 
 
 def rebuilt(log):
@@ -106,3 +106,38 @@ def test_a_tasks_mission_flag_without_the_merged_plans_mission_tasks_is_no_missi
     """
     log = mutate(ruby, 'actions', tmp_path / 'flags.log', 'mission_by', 'flags')
     assert _mission_of(log, 64) == (False, False)
+
+
+def _first_start(log):
+    """Return (index among the log's messages, task id) of the first task's start emission."""
+    plan = PlanModel()
+    index = 0
+    for cycle in LogReader(log).cycles():
+        plan.begin_cycle(cycle.index)
+        for msg in cycle.messages:
+            plan.apply(msg)
+            if msg.name == 'generator_fired':
+                generator = plan.resolve(msg.args[0].generator)
+                if isinstance(generator, TaskEvent) and generator.symbol == 'start':
+                    return index, generator.task.id
+            index += 1
+        plan.end_cycle()
+    raise AssertionError('no task started')
+
+
+def test_a_task_that_stops_without_a_logged_start_ends_as_its_terminal_event(ruby, tmp_path):
+    """Roby's Task#update_task_status finishes a task on stop whatever came before."""
+    index, ident = _first_start(corpus_log('basic'))
+    log = mutate(ruby, 'basic', tmp_path / 'nostart.log', 'rename', index, 'no_such_message')
+    expected = {t['id']: t['state'] for t in load_scenario('basic')['expected']['final_tasks']}
+    assert expected[ident] in ('success', 'failed')
+    seen = _tasks_of(log)
+    assert 'start' not in seen[ident].emitted
+    assert {i: t.state for i, t in seen.items()} == expected
+
+
+def test_a_task_dumped_again_is_seen_once(ruby, tmp_path):
+    """basic.log with its first cycle (its merged plans) twice: the same tasks, not new ones."""
+    log = mutate(ruby, 'basic', tmp_path / 'twice.log', 'duplicate_cycle', 0)
+    plan, seen = rebuilt(log)
+    assert plan.tasks_seen == len(seen) == len(load_scenario('basic')['expected']['final_tasks'])

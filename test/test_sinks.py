@@ -19,6 +19,7 @@ from conftest import DATA, load_scenario
 from mapped import mapped, per_topic
 from test_convert import read_rosbags
 from roby_log_bridge.bag import BagSink
+from roby_log_bridge.errors import RobyLogError
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.mapping import Contract, Mapper, OutMessage
 from roby_log_bridge.playback import LogClock, Player
@@ -149,3 +150,11 @@ def test_a_rig_sink_fed_by_a_player_waits_as_the_log_plays():
         rig.close()
     assert got == payload
     assert due - 0.2 < waited < due + 2
+
+
+def test_record_log_raises_the_damage_of_a_log(tmp_path):
+    data = (DATA / 'basic' / 'basic.log').read_bytes()
+    cut = tmp_path / 'cut.log'
+    cut.write_bytes(data[:-10])
+    with pytest.raises(RobyLogError, match=r'cut\.log.*file ends inside cycle'):
+        record_log(cut)
