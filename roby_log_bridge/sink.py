@@ -8,10 +8,16 @@ from .mapping import OutMessage
 
 
 class Sink(Protocol):
-    """Takes the OutMessages of each cycle, in publication order, and is closed once."""
+    """
+    Takes OutMessages in publication order, a batch at a time, and is closed once.
+
+    A batch is one cycle's messages (convert, tail), or one message when it
+    is due (the Player). Implemented by ``bag.BagSink``,
+    ``ros.publish.PublisherSink`` and ``testing.RigSink``.
+    """
 
     def write(self, messages: Iterable[OutMessage]) -> None:
-        """Take one cycle's messages."""
+        """Take a batch of messages."""
 
     def close(self) -> None:
         """Finish: everything written is kept (a bag is moved to its name)."""
