@@ -64,9 +64,12 @@ class Develop(develop):
 CDECODER = Extension(f'{PACKAGE}.ruby_marshal._cdecoder',
                      [f'{PACKAGE}/ruby_marshal/_cdecoder.c'], optional=True)
 # The compiled canonical JSON encoder of the mapping, optional too.
-CJSON = Extension(f'{PACKAGE}.mapping._cjson', [f'{PACKAGE}/mapping/_cjson.c'], optional=True)
+# It and the CDR share one output buffer, _buffer.h.
+BUFFER = [f'{PACKAGE}/_buffer.h']
+CJSON = Extension(f'{PACKAGE}.mapping._cjson', [f'{PACKAGE}/mapping/_cjson.c'], depends=BUFFER,
+                  optional=True)
 # The compiled CDR of std_msgs/String and DiagnosticArray, optional too.
-CDR = Extension(f'{PACKAGE}._cdr', [f'{PACKAGE}/_cdr.c'], optional=True)
+CDR = Extension(f'{PACKAGE}._cdr', [f'{PACKAGE}/_cdr.c'], depends=BUFFER, optional=True)
 
 setup(
     name=PACKAGE,

@@ -7,41 +7,11 @@
  * return (tested on every corpus message). Little-endian, 4-byte header;
  * only 4-byte alignment occurs in either, so it is by the buffer's length.
  */
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
+#include "_buffer.h"
 #include <stdint.h>
-#include <string.h>
-
-typedef struct {
-    char *buf;
-    Py_ssize_t len, cap;
-} Buf;
 
 static PyObject *k_header, *k_stamp, *k_sec, *k_nanosec, *k_frame_id, *k_status, *k_level,
     *k_name, *k_message, *k_hardware_id, *k_values, *k_key, *k_value;
-
-static int
-grow(Buf *b, Py_ssize_t extra)
-{
-    if (b->len + extra <= b->cap)
-        return 0;
-    Py_ssize_t cap = b->cap ? b->cap : 512;
-    while (cap < b->len + extra) {
-        if (cap > PY_SSIZE_T_MAX / 2) {
-            PyErr_NoMemory();
-            return -1;
-        }
-        cap *= 2;
-    }
-    char *buf = PyMem_Realloc(b->buf, cap);
-    if (buf == NULL) {
-        PyErr_NoMemory();
-        return -1;
-    }
-    b->buf = buf;
-    b->cap = cap;
-    return 0;
-}
 
 static void
 put_u32(char *at, uint32_t v)
@@ -54,7 +24,7 @@ put_u32(char *at, uint32_t v)
 
 /* pad to 4, then a uint32 */
 static int
-put_uint32(Buf *b, uint32_t v)
+put_uint32(Buffer *b, uint32_t v)
 {
     Py_ssize_t pad = (4 - b->len % 4) % 4;
     if (grow(b, pad + 4) < 0)
@@ -67,7 +37,7 @@ put_uint32(Buf *b, uint32_t v)
 
 /* pad to 4, then uint32 size with the NUL, UTF-8 bytes, NUL */
 static int
-put_string(Buf *b, PyObject *text)
+put_string(Buffer *b, PyObject *text)
 {
     Py_ssize_t n;
     if (!PyUnicode_Check(text)) {
@@ -98,7 +68,7 @@ item(PyObject *plain, PyObject *key)
 }
 
 static int
-put_item_string(Buf *b, PyObject *plain, PyObject *key)
+put_item_string(Buffer *b, PyObject *plain, PyObject *key)
 {
     PyObject *v = item(plain, key);
     if (v == NULL)
@@ -129,17 +99,17 @@ int_in(PyObject *v, long long lo, long long hi, PyObject *error, long long *out)
     return 0;
 }
 
-/* the bytes of a message: the encapsulation header, then put(plain) */
+/* the bytes of a message: the encapsulation header, then write(plain) */
 static PyObject *
-message_cdr(int (*put)(Buf *, PyObject *), PyObject *plain)
+message_cdr(int (*write)(Buffer *, PyObject *), PyObject *plain)
 {
-    Buf b = {NULL, 0, 0};
+    Buffer b = {NULL, 0, 0, 0};
     if (grow(&b, 4) < 0)
         return NULL;
     memcpy(b.buf, "\x00\x01\x00\x00", 4);
     b.len = 4;
     PyObject *out = NULL;
-    if (put(&b, plain) == 0)
+    if (write(&b, plain) == 0)
         out = PyBytes_FromStringAndSize(b.buf, b.len);
     PyMem_Free(b.buf);
     return out;
@@ -153,7 +123,7 @@ string_cdr(PyObject *self, PyObject *text)
 
 /* the values of a status: a sequence of {key, value} */
 static int
-put_values(Buf *b, PyObject *values)
+put_values(Buffer *b, PyObject *values)
 {
     PyObject *seq = PySequence_Fast(values, "values must be a sequence");
     if (seq == NULL)
@@ -171,7 +141,7 @@ put_values(Buf *b, PyObject *values)
 }
 
 static int
-put_status(Buf *b, PyObject *status)
+put_status(Buffer *b, PyObject *status)
 {
     long long level;
     PyObject *v = item(status, k_level);
@@ -194,7 +164,7 @@ put_status(Buf *b, PyObject *status)
 }
 
 static int
-put_header(Buf *b, PyObject *header)
+put_header(Buffer *b, PyObject *header)
 {
     long long sec, nanosec;
     PyObject *stamp = item(header, k_stamp);
@@ -218,7 +188,7 @@ put_header(Buf *b, PyObject *header)
 }
 
 static int
-put_array(Buf *b, PyObject *plain)
+put_array(Buffer *b, PyObject *plain)
 {
     PyObject *header = item(plain, k_header);
     if (header == NULL)

@@ -9,10 +9,8 @@
  * the hook) are encoded here; any other value goes through the Python
  * to_canonical and its result is encoded as plain JSON, as json.dumps would.
  */
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
+#include "../_buffer.h"
 #include <math.h>
-#include <string.h>
 
 #define MAX_DEPTH 1000
 
@@ -27,50 +25,11 @@ typedef struct {
     PyObject *str_droby_id, *str_id, *str_model_name, *str_task, *str_symbol, *str_name, *str_kind;
 } Encoder;
 
-typedef struct {
-    char *buf;
-    Py_ssize_t len, cap;
-    int depth;
-} Out;
-
-static int
-grow(Out *out, Py_ssize_t extra)
-{
-    if (out->len + extra <= out->cap)
-        return 0;
-    Py_ssize_t cap = out->cap ? out->cap : 256;
-    while (cap < out->len + extra) {
-        if (cap > PY_SSIZE_T_MAX / 2) {
-            PyErr_NoMemory();
-            return -1;
-        }
-        cap *= 2;
-    }
-    char *buf = PyMem_Realloc(out->buf, cap);
-    if (buf == NULL) {
-        PyErr_NoMemory();
-        return -1;
-    }
-    out->buf = buf;
-    out->cap = cap;
-    return 0;
-}
-
-static int
-put(Out *out, const char *text, Py_ssize_t n)
-{
-    if (grow(out, n) < 0)
-        return -1;
-    memcpy(out->buf + out->len, text, n);
-    out->len += n;
-    return 0;
-}
-
 #define PUT_LITERAL(out, s) put((out), (s), (Py_ssize_t)sizeof(s) - 1)
 
 /* A JSON string as json.dumps(ensure_ascii=False) writes it. */
 static int
-put_string(Out *out, PyObject *s)
+put_string(Buffer *out, PyObject *s)
 {
     Py_ssize_t n;
     const char *p = PyUnicode_AsUTF8AndSize(s, &n);
@@ -108,7 +67,7 @@ put_string(Out *out, PyObject *s)
 }
 
 static int
-put_repr(Out *out, PyObject *repr)
+put_repr(Buffer *out, PyObject *repr)
 {
     if (repr == NULL)
         return -1;
@@ -121,7 +80,7 @@ put_repr(Out *out, PyObject *repr)
 
 /* A finite float as float.__repr__; json's NaN / Infinity otherwise. */
 static int
-put_float(Out *out, double d)
+put_float(Buffer *out, double d)
 {
     if (isnan(d))
         return PUT_LITERAL(out, "NaN");
@@ -136,7 +95,7 @@ put_float(Out *out, double d)
 }
 
 static int
-enter(Out *out)
+enter(Buffer *out)
 {
     if (++out->depth > MAX_DEPTH) {
         PyErr_SetString(PyExc_RecursionError, "value nested too deeply for JSON");
@@ -147,7 +106,7 @@ enter(Out *out)
 
 /* Already canonical data (hook results, Python fallbacks): json.dumps' rules. */
 static int
-plain(Encoder *enc, Out *out, PyObject *v)
+plain(Encoder *enc, Buffer *out, PyObject *v)
 {
     if (v == Py_None)
         return PUT_LITERAL(out, "null");
@@ -209,11 +168,11 @@ plain(Encoder *enc, Out *out, PyObject *v)
     return rc;
 }
 
-static int canonical(Encoder *enc, Out *out, PyObject *v, PyObject *hook);
+static int canonical(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook);
 
 /* Any type without a path here: the Python walk, then its result as plain JSON. */
 static int
-fallback(Encoder *enc, Out *out, PyObject *v, PyObject *hook)
+fallback(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook)
 {
     PyObject *done = PyObject_CallFunctionObjArgs(enc->to_canonical, v, hook, NULL);
     if (done == NULL)
@@ -225,7 +184,7 @@ fallback(Encoder *enc, Out *out, PyObject *v, PyObject *hook)
 
 /* {"_hash":[[k,v],...]} (plus "default" for a Hash with a default value). */
 static int
-canonical_hash(Encoder *enc, Out *out, PyObject *v, PyObject *hook, int with_default)
+canonical_hash(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook, int with_default)
 {
     PyObject *key, *item;
     Py_ssize_t pos = 0, i = 0;
@@ -265,7 +224,7 @@ canonical_hash(Encoder *enc, Out *out, PyObject *v, PyObject *hook, int with_def
 
 /* PREFIX then plain(getattr(obj, name)) */
 static int
-put_attr(Encoder *enc, Out *out, const char *prefix, PyObject *obj, PyObject *name)
+put_attr(Encoder *enc, Buffer *out, const char *prefix, PyObject *obj, PyObject *name)
 {
     if (put(out, prefix, (Py_ssize_t)strlen(prefix)) < 0)
         return -1;
@@ -284,7 +243,7 @@ put_attr(Encoder *enc, Out *out, const char *prefix, PyObject *obj, PyObject *na
  * kinds are values.REF_KINDS.
  */
 static int
-direct_ref(Encoder *enc, Out *out, PyObject *v)
+direct_ref(Encoder *enc, Buffer *out, PyObject *v)
 {
     PyObject *ident;
     if (Py_IS_TYPE(v, (PyTypeObject *)enc->remote_id_type)) {
@@ -354,7 +313,7 @@ direct_ref(Encoder *enc, Out *out, PyObject *v)
 
 /* A decoded value, as to_canonical(value, hook) then json.dumps. */
 static int
-canonical(Encoder *enc, Out *out, PyObject *v, PyObject *hook)
+canonical(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook)
 {
     PyTypeObject *t = Py_TYPE(v);
     if (v == Py_None || v == Py_True || v == Py_False)
@@ -443,7 +402,7 @@ Encoder_encode_in(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
             PyErr_SetString(PyExc_ValueError, "key already in head");
         return NULL;
     }
-    Out out = {NULL, 0, 0, 0};
+    Buffer out = {NULL, 0, 0, 0};
     PyObject *text = NULL;
     int rc = plain(self, &out, args[0]);
     if (rc == 0) {
@@ -471,7 +430,7 @@ Encoder_encode(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
         PyErr_SetString(PyExc_TypeError, "encode(value, hook)");
         return NULL;
     }
-    Out out = {NULL, 0, 0, 0};
+    Buffer out = {NULL, 0, 0, 0};
     PyObject *text = NULL;
     if (canonical(self, &out, args[0], args[1]) == 0)
         text = PyUnicode_DecodeUTF8(out.buf ? out.buf : "", out.len, NULL);
