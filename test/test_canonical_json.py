@@ -12,7 +12,9 @@ from memtools import growth_over_rounds
 from roby_log_bridge.droby import REGISTRY
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.mapping import encoding, Mapper
-from roby_log_bridge.mapping.encoding import JsonEncoder, python_json, python_json_in
+from roby_log_bridge.mapping.encoding import (
+    JsonEncoder, python_json, python_json_in, python_json_with, python_log_json,
+)
 from roby_log_bridge.ruby_marshal import make_loads
 from roby_log_bridge.ruby_marshal.types import DistinctKey, HashWithDefault, Symbol
 from test_marshal_oracle import chunks
@@ -46,8 +48,14 @@ def test_every_message_of_the_corpus(name):
                 assert encode(msg.args, hook) == python_json(msg.args, hook)
                 count += 1
             head = {'name': msg.name, 'time': msg.time, 'cycle': cycle.index}
-            assert encode_in(head, 'args', msg.args, mapper.resolver._hook) \
-                == python_json_in(head, 'args', msg.args, mapper.resolver._hook)
+            hook = mapper.resolver._hook
+            assert encode_in(head, 'args', msg.args, hook) \
+                == python_json_in(head, 'args', msg.args, hook)
+            assert encoders.encode_with(dict(head, args=None, after=1), 'args', msg.args, hook) \
+                == python_json_with(dict(head, args=None, after=1), 'args', msg.args, hook)
+            log_head = (msg.name, msg.sec, msg.usec, cycle.index, 3)
+            assert encoders.encode_log(*log_head, msg.args, hook) \
+                == python_log_json(*log_head, msg.args, hook)
         mapper.map_cycle(cycle)
     assert count > 20
     assert encoders.fallbacks == 0, f'{encoders.fallbacks} values refused by _cjson'
@@ -115,6 +123,35 @@ def test_no_memory_is_leaked(encode):
         encode(['\ud800'])   # refused by C, done by Python
     growth = growth_over_rounds(work)
     assert growth < 32 * 1024, f'{growth} bytes more after 8 rounds'
+
+
+@pytest.mark.parametrize('sec, usec', [
+    (0, 0), (0, 50), (1, 0), (1, 999999), (9, 100000), (1797214311, 572356), (2**31, 10),
+    (2**32 - 1, 999999), (2**32, 1), (2**40, 123456), (10**10, 5), (10**16, 7), (10**17, 0),
+])
+def test_log_times_are_written_as_repr_writes_them(sec, usec):
+    """Where "sec.usec" is that float's repr, and where it is not (another double, exponent)."""
+    encoders = JsonEncoder()
+    for u in (usec, *range(max(usec - 500, 0), min(usec + 500, 10**6))):
+        assert encoders.encode_log('n', sec, u, 1, None, [], None) \
+            == python_log_json('n', sec, u, 1, None, [], None)
+    assert encoders.fallbacks == 0
+
+
+@pytest.mark.parametrize('value', [0, 1, -1, 9, 10, -10, 2**63 - 1, -2**63, 2**63, -2**63 - 1,
+                                   10**30, -(10**30)])
+def test_integers_at_the_limits_of_the_compiled_path(encode, value):
+    assert encode([value, {value: value}]) == python_json([value, {value: value}])
+
+
+def test_encode_with_writes_the_value_in_its_place(encoders):
+    head = {'a': 1, 'context': 'placeholder', 'z': [2.5]}
+    value = [Symbol('s'), {1: 2}]
+    assert encoders.encode_with(head, 'context', value) \
+        == python_json_with(head, 'context', value) \
+        == '{"a":1,"context":[{"_sym":"s"},{"_hash":[[1,2]]}],"z":[2.5]}'
+    with pytest.raises(ValueError):
+        encoders.encode_with({'a': 1}, 'context', value)
 
 
 @pytest.mark.parametrize('head', [{}, {'a': 1}, {'name': Symbol('n'), 'x': [1.5, None]}])

@@ -22,7 +22,10 @@ typedef struct {
     PyObject *str_value, *str_default;
     /* set_refs: DRobyIDs of the plan's objects written here (NULL: all by the hook) */
     PyObject *droby_id_type, *remote_id_type, *objects, *models, *ref_kinds;
-    PyObject *str_droby_id, *str_id, *str_model_name, *str_task, *str_symbol, *str_name, *str_kind;
+    PyObject *str_droby_id, *str_id, *str_model, *str_task, *str_symbol, *str_name, *str_kind;
+    /* and the emitted events (EventDump) whose generator is one of them */
+    PyObject *event_dump_type, *ruby_time_type;
+    PyObject *str_generator, *str_propagation_id, *str_time, *str_sec, *str_usec;
 } Encoder;
 
 #define PUT_LITERAL(out, s) put((out), (s), (Py_ssize_t)sizeof(s) - 1)
@@ -78,6 +81,28 @@ put_repr(Buffer *out, PyObject *repr)
     return rc;
 }
 
+/* An int as int.__repr__ (json.dumps writes int subclasses so too). */
+static int
+put_int(Buffer *out, PyObject *v)
+{
+    int overflow;
+    long long x = PyLong_AsLongLongAndOverflow(v, &overflow);
+    if (overflow)
+        return put_repr(out, PyLong_Type.tp_repr(v));
+    if (x == -1 && PyErr_Occurred())
+        return -1;
+    char digits[24];
+    int n = 0;
+    unsigned long long u = x < 0 ? 0ULL - (unsigned long long)x : (unsigned long long)x;
+    do {
+        digits[sizeof digits - 1 - n++] = (char)('0' + u % 10);
+        u /= 10;
+    } while (u);
+    if (x < 0)
+        digits[sizeof digits - 1 - n++] = '-';
+    return put(out, digits + sizeof digits - n, n);
+}
+
 /* A finite float as float.__repr__; json's NaN / Infinity otherwise. */
 static int
 put_float(Buffer *out, double d)
@@ -92,6 +117,39 @@ put_float(Buffer *out, double d)
     int rc = put(out, text, (Py_ssize_t)strlen(text));
     PyMem_Free(text);
     return rc;
+}
+
+/*
+ * The float sec + usec / 1e6 (a log time) as float.__repr__ writes it.
+ *
+ * The shortest text that reads back as that double is "sec.usec" (trailing
+ * zeros dropped) whenever that decimal rounds to it and the double's
+ * spacing is below 1e-6 (1 <= sec < 2**32, so that no other decimal of six
+ * places or fewer is as near, and repr uses no exponent): checked exactly,
+ * in integers. Otherwise (the division's rounding made another double), the
+ * general repr.
+ */
+static int
+put_log_time(Buffer *out, long long sec, long long usec)
+{
+    double d = (double)sec + (double)usec / 1e6;
+    if (sec < 1 || sec >= (1LL << 32) || usec < 0 || usec >= 1000000)
+        return put_float(out, d);
+    int e;
+    double f = frexp(d, &e);                         /* d = f * 2**e, 0.5 <= f < 1 */
+    long long m = (long long)ldexp(f, 53);           /* d = m / 2**k, exactly */
+    int k = 53 - e;                                  /* 20 <= k <= 52 here */
+    __int128 exact = (__int128)(sec * 1000000 + usec) << k;
+    __int128 diff = (__int128)m * 1000000 - exact;   /* 10**6 * 2**k * (d - decimal) */
+    if (diff < 0)
+        diff = -diff;
+    if (2 * diff >= 1000000)                         /* not within half a spacing */
+        return put_float(out, d);
+    char text[40];
+    int n = snprintf(text, sizeof text, "%lld.%06lld", sec, usec);
+    while (text[n - 1] == '0' && text[n - 2] != '.')
+        n--;
+    return put(out, text, n);
 }
 
 static int
@@ -117,7 +175,7 @@ plain(Encoder *enc, Buffer *out, PyObject *v)
     if (PyUnicode_Check(v))
         return put_string(out, v);
     if (PyLong_Check(v))
-        return put_repr(out, PyLong_Type.tp_repr(v));
+        return put_int(out, v);
     if (PyFloat_Check(v))
         return put_float(out, PyFloat_AS_DOUBLE(v));
     if (enter(out) < 0)
@@ -236,6 +294,18 @@ put_attr(Encoder *enc, Buffer *out, const char *prefix, PyObject *obj, PyObject 
     return rc;
 }
 
+/* ,"model": then the name of obj's model (objects.py's model_name: model.name) */
+static int
+put_model_name(Encoder *enc, Buffer *out, PyObject *obj)
+{
+    PyObject *model = PyObject_GetAttr(obj, enc->str_model);
+    if (model == NULL)
+        return -1;
+    int rc = put_attr(enc, out, ",\"model\":", model, enc->str_name);
+    Py_DECREF(model);
+    return rc;
+}
+
 /*
  * A DRobyID (or a RemoteDRobyID of a DRobyID) of an object of the plan, as
  * values.ref(plan.resolve(v)) then json.dumps: 0 when written, 1 when it is
@@ -276,7 +346,7 @@ direct_ref(Encoder *enc, Buffer *out, PyObject *v)
     case 0:   /* Task */
         rc = put_attr(enc, out, "{\"_task\":", found, enc->str_id);
         if (rc == 0)
-            rc = put_attr(enc, out, ",\"model\":", found, enc->str_model_name);
+            rc = put_model_name(enc, out, found);
         break;
     case 1: { /* TaskEvent */
         PyObject *task = PyObject_GetAttr(found, enc->str_task);
@@ -284,7 +354,7 @@ direct_ref(Encoder *enc, Buffer *out, PyObject *v)
         if (rc == 0)
             rc = put_attr(enc, out, ",\"task\":", task, enc->str_id);
         if (rc == 0)
-            rc = put_attr(enc, out, ",\"model\":", task, enc->str_model_name);
+            rc = put_model_name(enc, out, task);
         if (rc == 0)
             rc = put_attr(enc, out, ",\"symbol\":", found, enc->str_symbol);
         Py_XDECREF(task);
@@ -293,7 +363,7 @@ direct_ref(Encoder *enc, Buffer *out, PyObject *v)
     case 2:   /* FreeEvent */
         rc = put_attr(enc, out, "{\"_free_event\":", found, enc->str_id);
         if (rc == 0)
-            rc = put_attr(enc, out, ",\"model\":", found, enc->str_model_name);
+            rc = put_model_name(enc, out, found);
         break;
     case 3:   /* Model */
         rc = put_attr(enc, out, "{\"_model\":", found, enc->str_name);
@@ -311,6 +381,47 @@ direct_ref(Encoder *enc, Buffer *out, PyObject *v)
     return rc == 0 ? put(out, "}", 1) : -1;
 }
 
+/*
+ * An EventDump whose generator is an object of the plan and whose time is a
+ * Ruby Time, as the hook writes it ({"_emitted": ref, "propagation_id",
+ * "time": [sec, usec]}): 0 when written, 1 when it is for the hook (nothing
+ * written then), -1 on error.
+ */
+static int
+direct_event(Encoder *enc, Buffer *out, PyObject *v)
+{
+    Py_ssize_t start = out->len;
+    PyObject *gen = PyObject_GetAttr(v, enc->str_generator);
+    if (gen == NULL)
+        return -1;
+    int rc = 1;
+    if (Py_IS_TYPE(gen, (PyTypeObject *)enc->droby_id_type)
+            || Py_IS_TYPE(gen, (PyTypeObject *)enc->remote_id_type)) {
+        rc = PUT_LITERAL(out, "{\"_emitted\":");
+        if (rc == 0)
+            rc = direct_ref(enc, out, gen);
+    }
+    Py_DECREF(gen);
+    PyObject *when = NULL;
+    if (rc == 0) {
+        when = PyObject_GetAttr(v, enc->str_time);
+        if (when == NULL)
+            rc = -1;
+        else if (!Py_IS_TYPE(when, (PyTypeObject *)enc->ruby_time_type))
+            rc = 1;
+    }
+    if (rc == 0)
+        rc = put_attr(enc, out, ",\"propagation_id\":", v, enc->str_propagation_id);
+    if (rc == 0)
+        rc = put_attr(enc, out, ",\"time\":[", when, enc->str_sec);
+    if (rc == 0)
+        rc = put_attr(enc, out, ",", when, enc->str_usec);
+    Py_XDECREF(when);
+    if (rc == 1)
+        out->len = start;   /* for the hook: as if nothing was written */
+    return rc == 0 ? PUT_LITERAL(out, "]}") : rc;
+}
+
 /* A decoded value, as to_canonical(value, hook) then json.dumps. */
 static int
 canonical(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook)
@@ -319,7 +430,7 @@ canonical(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook)
     if (v == Py_None || v == Py_True || v == Py_False)
         return plain(enc, out, v);
     if (t == &PyLong_Type)
-        return put_repr(out, PyLong_Type.tp_repr(v));
+        return put_int(out, v);
     if (t == &PyUnicode_Type)
         return put_string(out, v);
     if (t == &PyFloat_Type) {
@@ -362,10 +473,13 @@ canonical(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook)
         rc = canonical_hash(enc, out, v, hook, 1);
     } else {
         rc = 1;   /* a reference to an object of the plan: written here */
-        if (enc->objects != NULL && hook != Py_None
-                && (t == (PyTypeObject *)enc->droby_id_type
-                    || t == (PyTypeObject *)enc->remote_id_type))
-            rc = direct_ref(enc, out, v);
+        if (enc->objects != NULL && hook != Py_None) {
+            if (t == (PyTypeObject *)enc->droby_id_type
+                    || t == (PyTypeObject *)enc->remote_id_type)
+                rc = direct_ref(enc, out, v);
+            else if (t == (PyTypeObject *)enc->event_dump_type)
+                rc = direct_event(enc, out, v);
+        }
         int typed = rc == 1 ? PySet_Contains(enc->typed, (PyObject *)t) : 0;
         if (rc != 1) {
             /* written, or failed */
@@ -388,6 +502,16 @@ canonical(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook)
     return rc;
 }
 
+/* The text of the buffer, which is then freed; NULL (and freed) if rc failed. */
+static PyObject *
+text_of(Buffer *out, int rc)
+{
+    PyObject *text = rc == 0 ? PyUnicode_DecodeUTF8(out->buf ? out->buf : "", out->len, NULL)
+                             : NULL;
+    PyMem_Free(out->buf);
+    return text;
+}
+
 /* json.dumps(dict(head, key=to_canonical(value, hook))), key not in head. */
 static PyObject *
 Encoder_encode_in(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
@@ -403,7 +527,6 @@ Encoder_encode_in(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
         return NULL;
     }
     Buffer out = {NULL, 0, 0, 0};
-    PyObject *text = NULL;
     int rc = plain(self, &out, args[0]);
     if (rc == 0) {
         out.len--;   /* the head's closing brace */
@@ -417,10 +540,100 @@ Encoder_encode_in(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
         rc = canonical(self, &out, args[2], args[3]);
     if (rc == 0)
         rc = put(&out, "}", 1);
+    return text_of(&out, rc);
+}
+
+/*
+ * json.dumps(dict(head, key=to_canonical(value, hook))) where key is in head
+ * already: its value is written in its place.
+ */
+static PyObject *
+Encoder_encode_with(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 4 || !PyDict_CheckExact(args[0]) || !PyUnicode_Check(args[1])) {
+        PyErr_SetString(PyExc_TypeError, "encode_with(head: dict, key: str, value, hook)");
+        return NULL;
+    }
+    int has = PyDict_Contains(args[0], args[1]);
+    if (has != 1) {
+        if (has == 0)
+            PyErr_SetString(PyExc_ValueError, "key not in head");
+        return NULL;
+    }
+    Buffer out = {NULL, 0, 0, 0};
+    PyObject *key, *item;
+    Py_ssize_t pos = 0, i = 0;
+    int rc = put(&out, "{", 1);
+    while (rc == 0 && PyDict_Next(args[0], &pos, &key, &item)) {
+        if (!PyUnicode_Check(key)) {
+            PyErr_SetString(PyExc_TypeError, "non-string key");
+            rc = -1;
+            break;
+        }
+        if (i++)
+            rc = put(&out, ",", 1);
+        if (rc == 0)
+            rc = put_string(&out, key);
+        if (rc == 0)
+            rc = put(&out, ":", 1);
+        if (rc != 0)
+            break;
+        int at = PyUnicode_Compare(key, args[1]);
+        if (at == -1 && PyErr_Occurred())
+            rc = -1;
+        else
+            rc = at == 0 ? canonical(self, &out, args[2], args[3]) : plain(self, &out, item);
+    }
     if (rc == 0)
-        text = PyUnicode_DecodeUTF8(out.buf, out.len, NULL);
-    PyMem_Free(out.buf);
-    return text;
+        rc = put(&out, "}", 1);
+    return text_of(&out, rc);
+}
+
+/*
+ * The log topic's text of a message: json.dumps({"name": name, "time": sec
+ * + usec / 1e6, "cycle": cycle, "cycle_index": cycle_index, "args":
+ * to_canonical(args, hook)}), without the head dict.
+ */
+static PyObject *
+Encoder_encode_log(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 7 || !PyUnicode_Check(args[0]) || !PyLong_Check(args[1])
+            || !PyLong_Check(args[2])) {
+        PyErr_SetString(PyExc_TypeError,
+                        "encode_log(name: str, sec: int, usec: int, cycle, cycle_index, "
+                        "args, hook)");
+        return NULL;
+    }
+    /* the reader's log times: 0 <= sec <= MAX_SEC, 0 <= usec < 10**6 */
+    long long sec = PyLong_AsLongLong(args[1]), usec;
+    if (sec == -1 && PyErr_Occurred())
+        return NULL;
+    usec = PyLong_AsLongLong(args[2]);
+    if (usec == -1 && PyErr_Occurred())
+        return NULL;
+    Buffer out = {NULL, 0, 0, 0};
+    int rc = PUT_LITERAL(&out, "{\"name\":");
+    if (rc == 0)
+        rc = put_string(&out, args[0]);
+    if (rc == 0)
+        rc = PUT_LITERAL(&out, ",\"time\":");
+    if (rc == 0)
+        rc = put_log_time(&out, sec, usec);
+    if (rc == 0)
+        rc = PUT_LITERAL(&out, ",\"cycle\":");
+    if (rc == 0)
+        rc = plain(self, &out, args[3]);
+    if (rc == 0)
+        rc = PUT_LITERAL(&out, ",\"cycle_index\":");
+    if (rc == 0)
+        rc = plain(self, &out, args[4]);
+    if (rc == 0)
+        rc = PUT_LITERAL(&out, ",\"args\":");
+    if (rc == 0)
+        rc = canonical(self, &out, args[5], args[6]);
+    if (rc == 0)
+        rc = put(&out, "}", 1);
+    return text_of(&out, rc);
 }
 
 static PyObject *
@@ -431,11 +644,7 @@ Encoder_encode(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
         return NULL;
     }
     Buffer out = {NULL, 0, 0, 0};
-    PyObject *text = NULL;
-    if (canonical(self, &out, args[0], args[1]) == 0)
-        text = PyUnicode_DecodeUTF8(out.buf ? out.buf : "", out.len, NULL);
-    PyMem_Free(out.buf);
-    return text;
+    return text_of(&out, canonical(self, &out, args[0], args[1]));
 }
 
 static int
@@ -462,21 +671,26 @@ Encoder_init(Encoder *self, PyObject *args, PyObject *kwds)
 static PyObject *
 Encoder_set_refs(Encoder *self, PyObject *args)
 {
-    PyObject *droby_id, *remote_id, *objects, *models, *kinds;
-    if (!PyArg_ParseTuple(args, "O!O!O!O!O!:set_refs", &PyType_Type, &droby_id,
+    PyObject *droby_id, *remote_id, *objects, *models, *kinds, *event_dump, *ruby_time;
+    if (!PyArg_ParseTuple(args, "O!O!O!O!O!O!O!:set_refs", &PyType_Type, &droby_id,
                           &PyType_Type, &remote_id, &PyDict_Type, &objects, &PyDict_Type,
-                          &models, &PyDict_Type, &kinds))
+                          &models, &PyDict_Type, &kinds, &PyType_Type, &event_dump,
+                          &PyType_Type, &ruby_time))
         return NULL;
+    Py_XSETREF(self->event_dump_type, Py_NewRef(event_dump));
+    Py_XSETREF(self->ruby_time_type, Py_NewRef(ruby_time));
     Py_XSETREF(self->droby_id_type, Py_NewRef(droby_id));
     Py_XSETREF(self->remote_id_type, Py_NewRef(remote_id));
     Py_XSETREF(self->objects, Py_NewRef(objects));
     Py_XSETREF(self->models, Py_NewRef(models));
     Py_XSETREF(self->ref_kinds, Py_NewRef(kinds));
-    PyObject **names[] = {&self->str_droby_id, &self->str_id, &self->str_model_name,
+    PyObject **names[] = {&self->str_droby_id, &self->str_id, &self->str_model,
                           &self->str_task, &self->str_symbol, &self->str_name,
-                          &self->str_kind};
-    const char *texts[] = {"droby_id", "id", "model_name", "task", "symbol", "name", "kind"};
-    for (size_t i = 0; i < 7; i++) {
+                          &self->str_kind, &self->str_generator, &self->str_propagation_id,
+                          &self->str_time, &self->str_sec, &self->str_usec};
+    const char *texts[] = {"droby_id", "id", "model", "task", "symbol", "name", "kind",
+                           "generator", "propagation_id", "time", "sec", "usec"};
+    for (size_t i = 0; i < sizeof(texts) / sizeof(texts[0]); i++) {
         Py_XSETREF(*names[i], PyUnicode_InternFromString(texts[i]));
         if (*names[i] == NULL)
             return NULL;
@@ -492,6 +706,8 @@ Encoder_traverse(Encoder *self, visitproc visit, void *arg)
     Py_VISIT(self->objects);
     Py_VISIT(self->models);
     Py_VISIT(self->ref_kinds);
+    Py_VISIT(self->event_dump_type);
+    Py_VISIT(self->ruby_time_type);
     Py_VISIT(self->symbol_type);
     Py_VISIT(self->distinct_key_type);
     Py_VISIT(self->hash_with_default_type);
@@ -517,11 +733,18 @@ Encoder_clear(Encoder *self)
     Py_CLEAR(self->models);
     Py_CLEAR(self->ref_kinds);
     Py_CLEAR(self->str_id);
-    Py_CLEAR(self->str_model_name);
+    Py_CLEAR(self->str_model);
     Py_CLEAR(self->str_task);
     Py_CLEAR(self->str_symbol);
     Py_CLEAR(self->str_name);
     Py_CLEAR(self->str_kind);
+    Py_CLEAR(self->event_dump_type);
+    Py_CLEAR(self->ruby_time_type);
+    Py_CLEAR(self->str_generator);
+    Py_CLEAR(self->str_propagation_id);
+    Py_CLEAR(self->str_time);
+    Py_CLEAR(self->str_sec);
+    Py_CLEAR(self->str_usec);
     return 0;
 }
 
@@ -538,8 +761,13 @@ static PyMethodDef Encoder_methods[] = {
      "encode(value, hook): json.dumps(to_canonical(value, hook)), compact."},
     {"encode_in", (PyCFunction)(void (*)(void))Encoder_encode_in, METH_FASTCALL,
      "encode_in(head, key, value, hook): json.dumps(dict(head, key=to_canonical(...)))."},
+    {"encode_with", (PyCFunction)(void (*)(void))Encoder_encode_with, METH_FASTCALL,
+     "encode_with(head, key, value, hook): head's JSON, to_canonical(value) as head[key]."},
+    {"encode_log", (PyCFunction)(void (*)(void))Encoder_encode_log, METH_FASTCALL,
+     "encode_log(name, sec, usec, cycle, cycle_index, args, hook): a log topic's text."},
     {"set_refs", (PyCFunction)Encoder_set_refs, METH_VARARGS,
-     "set_refs(droby_id, remote_droby_id, objects, models, kinds): refs written here."},
+     "set_refs(droby_id, remote_droby_id, objects, models, kinds, event_dump, ruby_time): "
+     "refs (and events emitted by them) written here."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -41,17 +41,35 @@ def python_json_in(head: dict[str, Any], key: str, value: object,
     return dumps(dict(head, **{key: to_canonical(value, hook)}))
 
 
+def python_json_with(head: dict[str, Any], key: str, value: object,
+                     hook: Optional[Hook] = None) -> str:
+    """Return the JSON of ``head`` with its ``key`` (a placeholder) the canonical form of value."""
+    if key not in head:
+        raise ValueError('key not in head')
+    return dumps(dict(head, **{key: to_canonical(value, hook)}))
+
+
+def python_log_json(name: str, sec: int, usec: int, cycle: Any, cycle_index: Any,
+                    args: object, hook: Optional[Hook] = None) -> str:
+    """Return the log topic's JSON of a message: its name, log time, cycle, then its args."""
+    return python_json_in({'name': name, 'time': sec + usec / 1e6, 'cycle': cycle,
+                           'cycle_index': cycle_index}, 'args', args, hook)
+
+
 class JsonEncoder:
     """
-    ``encode`` and ``encode_in``, equal to ``python_json`` and ``python_json_in``.
+    The compiled encoder, with the Python walk for what it refuses.
 
-    They are compiled when built. A value the compiled encoder refuses (a
+    ``encode``, ``encode_in``, ``encode_with`` and ``encode_log`` equal
+    ``python_json``, ``python_json_in``, ``python_json_with`` and
+    ``python_log_json``. They are compiled when built. A value the compiled encoder refuses (a
     string with a lone surrogate, say) is left to the Python walk, whose
     result or error is then the answer; ``fallbacks`` counts those values,
     so a test can tell that real data never takes the slow path. ``refs``:
-    ``(DRobyID, RemoteDRobyID, objects, models, kinds)``, so that the
-    compiled encoder writes the references to the objects of a plan itself,
-    as the hook would (see ``values.REF_KINDS``).
+    ``(DRobyID, RemoteDRobyID, objects, models, kinds, EventDump, RubyTime)``,
+    so that the compiled encoder writes the references to the objects of a
+    plan itself, and the events they emitted, as the hook would (see
+    ``values.REF_KINDS``).
     """
 
     def __init__(self, refs: Optional[tuple[Any, ...]] = None) -> None:
@@ -79,3 +97,24 @@ class JsonEncoder:
             except (TypeError, ValueError, RecursionError):
                 self.fallbacks += 1
         return python_json_in(head, key, value, hook)
+
+    def encode_with(self, head: dict[str, Any], key: str, value: object,
+                    hook: Optional[Hook] = None) -> str:
+        """Return ``python_json_with(head, key, value, hook)``."""
+        if self._compiled is not None:
+            try:
+                return self._compiled.encode_with(head, key, value, hook)
+            except (TypeError, ValueError, RecursionError):
+                self.fallbacks += 1
+        return python_json_with(head, key, value, hook)
+
+    def encode_log(self, name: str, sec: int, usec: int, cycle: Any, cycle_index: Any,
+                   args: object, hook: Optional[Hook] = None) -> str:
+        """Return ``python_log_json(name, sec, usec, cycle, cycle_index, args, hook)``."""
+        if self._compiled is not None:
+            try:
+                return self._compiled.encode_log(name, sec, usec, cycle, cycle_index, args,
+                                                 hook)
+            except (TypeError, ValueError, RecursionError):
+                self.fallbacks += 1
+        return python_log_json(name, sec, usec, cycle, cycle_index, args, hook)

@@ -30,6 +30,11 @@ from .encoding import dumps, python_json, python_json_in
 from .values import ref, Resolver, time_of
 
 OK, WARN, ERROR = 0, 1, 2
+# How map_cycle takes a message of a name: None, through the plan model's apply
+# and the general dispatch; (handler or None, arity): to the log topic as is,
+# after the handler (its only effect is on the plan), without a Record.
+Route = Optional[tuple[Optional[Callable[[list[Any]], Any]], int]]
+_AS_IS: Route = (None, 0)
 _MODE_LEVEL = {'fatal': ERROR, 'nonfatal': WARN, 'free_event': WARN, 'handled': OK}
 _FAILED_STATES = ('failed', 'failed_to_start')
 
@@ -98,6 +103,7 @@ class Mapper:
         self._last_status: dict[Any, Status] = {}   # task id -> its last status (plan view)
         self.source = source
         self.warnings: list[MessageWarning] = []
+        self._routes = routes(self.plan)
 
     def take_warnings(self) -> list[MessageWarning]:
         """Return the MessageWarnings of the cycles mapped since the last call."""
@@ -111,8 +117,7 @@ class Mapper:
 
     def map_cycle(self, cycle: Cycle) -> list[OutMessage]:
         """Return the OutMessages of one decoded cycle, in publication order."""
-        plan = self.plan
-        plan.begin_cycle(cycle.index)
+        self.plan.begin_cycle(cycle.index)
         messages = cycle.messages
         info = _cycle_info(messages)
         cycle_index = info.get('cycle_index')
@@ -123,42 +128,70 @@ class Mapper:
                 'as nil', 'cycle_end', messages[-1].args))
             cycle_index = None
         out: list[OutMessage] = []
-        wants = self.contract.topics
         ended = False
+        routes = self._routes
+        log = self.contract.topics.get('log')
+        log_text = self.resolver.log_text
         for index, msg in enumerate(messages):
-            rec = plan.apply(msg)
-            what = rec.what
-            problem = rec.problem
-            if msg.raw_time is not None:
-                self._warn(cycle, index, serving(out_of_range(msg.raw_time), rec.name,
-                                                 msg.args))
-            if problem is None:
-                try:
-                    if type(what) is Fired:
-                        if 'events' in wants:
-                            out.append(self._event(msg, what, cycle.index, cycle_index))
-                    elif type(what) is ErrorReport:
-                        if 'exceptions' in wants:
-                            out.append(self._exception(msg, rec.name, what, cycle_index))
-                    elif type(what) is TaskUpdate:
-                        pass  # shown on the tasks topic at the end of the cycle
-                    elif rec.name == 'cycle_end':
-                        ended = True
-                        self._flush_tasks(out, msg.sec, msg.usec, cycle, index)
-                        if 'cycle' in wants:
-                            out.append(self._cycle(msg, info))
-                    elif 'log' in wants:
-                        out.append(self._log(msg, rec, cycle.index, cycle_index))
-                    continue
-                except CONTENT_ERRORS as exc:
-                    problem = serving(exc, rec.name, msg.args)
-            self._warn(cycle, index, problem)
-            if 'log' in wants:
-                out.append(self._unresolved(msg, rec.name, cycle.index, cycle_index, problem))
+            name = msg.name
+            route = routes.get(name, _AS_IS)
+            if route is None or log is None or msg.raw_time is not None \
+                    or (route is _AS_IS and name.startswith('timepoint')):
+                ended |= self._map_message(out, cycle, index, cycle_index, info)
+                continue
+            # the common case, a message logged as is (its handler at most updates
+            # the plan): as apply then _log do, without a Record
+            handler, arity = route
+            args = msg.args
+            sec, usec = msg.sec, msg.usec
+            try:
+                if handler is not None and len(args) >= arity:
+                    handler(args)
+                out.append(OutMessage(log.name, log.type, sec * 1_000_000_000 + usec * 1000, {
+                    'data': log_text(name, sec, usec, cycle.index, cycle_index, args)}))
+            except CONTENT_ERRORS as exc:
+                problem = serving(exc, str(name), args)
+                self._warn(cycle, index, problem)
+                out.append(self._unresolved(msg, str(name), cycle.index, cycle_index, problem))
         if not ended and messages:
             last = messages[-1]
             self._flush_tasks(out, last.sec, last.usec, cycle, len(messages) - 1)
         return out
+
+    def _map_message(self, out: list[OutMessage], cycle: Cycle, index: int,
+                     cycle_index: Optional[int], info: dict[Any, Any]) -> bool:
+        """Append the OutMessages of one message through the plan model; True at cycle_end."""
+        msg = cycle.messages[index]
+        wants = self.contract.topics
+        rec = self.plan.apply(msg)
+        what = rec.what
+        problem = rec.problem
+        if msg.raw_time is not None:
+            self._warn(cycle, index, serving(out_of_range(msg.raw_time), rec.name, msg.args))
+        if problem is None:
+            try:
+                if type(what) is Fired:
+                    if 'events' in wants:
+                        out.append(self._event(msg, what, cycle.index, cycle_index))
+                elif type(what) is ErrorReport:
+                    if 'exceptions' in wants:
+                        out.append(self._exception(msg, rec.name, what, cycle_index))
+                elif type(what) is TaskUpdate:
+                    pass  # shown on the tasks topic at the end of the cycle
+                elif rec.name == 'cycle_end':
+                    self._flush_tasks(out, msg.sec, msg.usec, cycle, index)
+                    if 'cycle' in wants:
+                        out.append(self._cycle(msg, info))
+                    return True
+                elif 'log' in wants:
+                    out.append(self._log(msg, rec, cycle.index, cycle_index))
+                return False
+            except CONTENT_ERRORS as exc:
+                problem = serving(exc, rec.name, msg.args)
+        self._warn(cycle, index, problem)
+        if 'log' in wants:
+            out.append(self._unresolved(msg, rec.name, cycle.index, cycle_index, problem))
+        return False
 
     def _unresolved(self, msg: Message, name: str, cycle: int, cycle_index: Optional[int],
                     problem: str) -> OutMessage:
@@ -239,9 +272,9 @@ class Mapper:
             'task_id': task_id, 'task': task_model, 'event': event,
             'generator_id': gen.id, 'generator': model,
             'propagation_id': fired.propagation_id, 'emitted': time_of(fired.emitted),
-            'time': msg.time, 'context': self.resolver.json(fired.context),
-            'cycle_index': cycle_index, 'cycle': cycle}
-        return OutMessage(topic.name, topic.type, msg.stamp_ns, {'data': dumps(payload)})
+            'time': msg.time, 'context': None, 'cycle_index': cycle_index, 'cycle': cycle}
+        return OutMessage(topic.name, topic.type, msg.stamp_ns, {
+            'data': self.resolver.json_text_with(payload, 'context', fired.context)})
 
     def _exception(self, msg: Message, name: str, report: ErrorReport,
                    cycle_index: Optional[int]) -> OutMessage:
@@ -317,6 +350,19 @@ class Mapper:
         free = [ref(plan.resolve(rid)) for rid in free_ids]
         return {'_merged_plan': True, 'tasks': tasks, 'free_events': free,
                 'task_event_count': len(getattr(dump, 'task_events', None) or []) // 2}
+
+
+def routes(plan: PlanModel) -> dict[str, Route]:
+    """
+    Return the Route of each message name that has one other than as is.
+
+    Logged as is: any name the plan model does nothing with (but a timepoint
+    of a thread, see ``_log``), and those it only updates the plan with.
+    """
+    table: dict[str, Route] = {name: None for name in plan.special_names()}
+    table.update(plan.quiet_handlers())
+    table['cycle_end'] = table['merged_plan'] = None
+    return table
 
 
 def _cycle_info(messages: list[Message]) -> dict[Any, Any]:

@@ -64,8 +64,8 @@ class Resolver:
 
     def __init__(self, plan: PlanModel) -> None:
         self.plan = plan
-        self.encoder = JsonEncoder(
-            (v5.DRobyID, v5.RemoteDRobyID, plan.objects, plan.models, REF_KINDS))
+        self.encoder = JsonEncoder((v5.DRobyID, v5.RemoteDRobyID, plan.objects, plan.models,
+                                    REF_KINDS, v5.EventDump, RubyTime))
 
     def json(self, value: object) -> Canonical:
         """Return the JSON form of value (canonical, references resolved)."""
@@ -78,6 +78,15 @@ class Resolver:
     def json_text_in(self, head: dict[str, Any], key: str, value: object) -> str:
         """Return ``dumps(dict(head, key=self.json(value)))``, in one pass."""
         return self.encoder.encode_in(head, key, value, self._hook)
+
+    def json_text_with(self, head: dict[str, Any], key: str, value: object) -> str:
+        """Return ``dumps(dict(head, key=self.json(value)))``, key in head already, in one pass."""
+        return self.encoder.encode_with(head, key, value, self._hook)
+
+    def log_text(self, name: str, sec: int, usec: int, cycle: int,
+                 cycle_index: Optional[int], args: object) -> str:
+        """Return the log topic's text of a message (its head, its args resolved), in one pass."""
+        return self.encoder.encode_log(name, sec, usec, cycle, cycle_index, args, self._hook)
 
     def exception_class(self, dump: Any) -> Optional[str]:
         """

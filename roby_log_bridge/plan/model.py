@@ -219,6 +219,20 @@ class PlanModel:
             return Record(name, None, serving(exc, name, args))
         return Record(name, what)
 
+    def quiet_handlers(self) -> dict[str, tuple[Callable[[Args], Optional[Meaning]], int]]:
+        """
+        Return the handler and arity of each message that changes the plan but means nothing.
+
+        Such a message (a finalization, say) goes to the log topic as is;
+        ``handler(args)`` (if ``len(args) >= arity``) is what ``apply`` does
+        with it, without the Record.
+        """
+        return {name: (self._handlers[name], _ARITY[name]) for name in _QUIET}
+
+    def special_names(self) -> frozenset[str]:
+        """Return the message names ``apply`` does anything with (any other means nothing)."""
+        return frozenset(self._handlers).union(OLD_NAMES, ('garbage',))
+
     def _arg_object(self, args: Args, i: int) -> Any:
         return self.resolve(args[i]) if len(args) > i else None
 
@@ -418,6 +432,11 @@ _ARITY = {
     'garbage_task': 2, 'garbage_event': 2, 'quarantined_task': 2, 'finalized_task': 2,
     'finalized_event': 2,
 }
+
+
+# the handlers that only change the plan: they never return a Meaning
+_QUIET = ('register_executable_plan', 'event_status_change', 'garbage_task', 'garbage_event',
+          'quarantined_task', 'finalized_task', 'finalized_event')
 
 
 def serving(exc: Union[BaseException, str], name: str, args: Args) -> str:
