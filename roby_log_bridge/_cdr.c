@@ -99,26 +99,31 @@ int_in(PyObject *v, long long lo, long long hi, PyObject *error, long long *out)
     return 0;
 }
 
-/* the bytes of a message: the encapsulation header, then write(plain) */
-static PyObject *
-message_cdr(int (*write)(Buffer *, PyObject *), PyObject *plain)
+/* a message's buffer, begun with the encapsulation header */
+static int
+begin(Buffer *b)
 {
-    Buffer b = {NULL, 0, 0, 0};
-    if (grow(&b, 4) < 0)
-        return NULL;
-    memcpy(b.buf, "\x00\x01\x00\x00", 4);
-    b.len = 4;
-    PyObject *out = NULL;
-    if (write(&b, plain) == 0)
-        out = PyBytes_FromStringAndSize(b.buf, b.len);
-    PyMem_Free(b.buf);
+    if (grow(b, 4) < 0)
+        return -1;
+    memcpy(b->buf, "\x00\x01\x00\x00", 4);
+    b->len = 4;
+    return 0;
+}
+
+/* the bytes of a message (if rc is 0); the buffer is freed */
+static PyObject *
+finish(Buffer *b, int rc)
+{
+    PyObject *out = rc == 0 ? PyBytes_FromStringAndSize(b->buf, b->len) : NULL;
+    PyMem_Free(b->buf);
     return out;
 }
 
 static PyObject *
 string_cdr(PyObject *self, PyObject *text)
 {
-    return message_cdr(put_string, text);
+    Buffer b = {NULL, 0, 0, 0};
+    return finish(&b, begin(&b) < 0 ? -1 : put_string(&b, text));
 }
 
 /* the values of a status: a sequence of {key, value} */
@@ -140,8 +145,65 @@ put_values(Buffer *b, PyObject *values)
     return rc;
 }
 
+/* a status after its level byte: name, message, hardware_id, values (4-aligned) */
 static int
-put_status(Buffer *b, PyObject *status)
+put_status_body(Buffer *b, PyObject *status)
+{
+    if (put_item_string(b, status, k_name) < 0 || put_item_string(b, status, k_message) < 0
+            || put_item_string(b, status, k_hardware_id) < 0)
+        return -1;
+    PyObject *v = item(status, k_values);
+    if (v == NULL)
+        return -1;
+    int rc = put_values(b, v);
+    Py_DECREF(v);
+    return rc;
+}
+
+/*
+ * The statuses of a topic's previous message ({id: (status, body bytes)}),
+ * and those of this one: a status that is the same object as before is
+ * taken as unchanged (the mapping makes a new one for any change), its body
+ * copied. The body begins 4-aligned, so its bytes do not depend on where.
+ */
+typedef struct {
+    PyObject *before, *now;
+} Bodies;
+
+/* the body of a status from the previous message, or made now; NULL on error */
+static PyObject *
+body_of(PyObject *status, Bodies *bodies)
+{
+    PyObject *key = PyLong_FromVoidPtr(status);
+    if (key == NULL)
+        return NULL;
+    PyObject *entry = PyDict_GetItemWithError(bodies->before, key);
+    if (entry != NULL && PyTuple_GET_ITEM(entry, 0) == status) {
+        Py_INCREF(entry);
+    } else if (PyErr_Occurred()) {
+        Py_DECREF(key);
+        return NULL;
+    } else {
+        Buffer t = {NULL, 0, 0, 0};
+        int rc = put_status_body(&t, status);
+        PyObject *body = rc == 0 ? PyBytes_FromStringAndSize(t.buf, t.len) : NULL;
+        PyMem_Free(t.buf);
+        entry = body ? PyTuple_Pack(2, status, body) : NULL;
+        Py_XDECREF(body);
+    }
+    if (entry == NULL || PyDict_SetItem(bodies->now, key, entry) < 0) {
+        Py_DECREF(key);
+        Py_XDECREF(entry);
+        return NULL;
+    }
+    Py_DECREF(key);
+    PyObject *body = Py_NewRef(PyTuple_GET_ITEM(entry, 1));
+    Py_DECREF(entry);
+    return body;
+}
+
+static int
+put_status(Buffer *b, PyObject *status, Bodies *bodies)
 {
     long long level;
     PyObject *v = item(status, k_level);
@@ -152,14 +214,19 @@ put_status(Buffer *b, PyObject *status)
     if (rc < 0 || grow(b, 1) < 0)
         return -1;
     b->buf[b->len++] = (char)level;
-    if (put_item_string(b, status, k_name) < 0 || put_item_string(b, status, k_message) < 0
-            || put_item_string(b, status, k_hardware_id) < 0)
+    if (bodies == NULL)
+        return put_status_body(b, status);
+    PyObject *body = body_of(status, bodies);
+    if (body == NULL)
         return -1;
-    v = item(status, k_values);
-    if (v == NULL)
-        return -1;
-    rc = put_values(b, v);
-    Py_DECREF(v);
+    Py_ssize_t pad = (4 - b->len % 4) % 4, n = PyBytes_GET_SIZE(body);
+    rc = grow(b, pad + n);
+    if (rc == 0) {
+        memset(b->buf + b->len, 0, pad);
+        memcpy(b->buf + b->len + pad, PyBytes_AS_STRING(body), n);
+        b->len += pad + n;
+    }
+    Py_DECREF(body);
     return rc;
 }
 
@@ -188,7 +255,7 @@ put_header(Buffer *b, PyObject *header)
 }
 
 static int
-put_array(Buffer *b, PyObject *plain)
+put_array(Buffer *b, PyObject *plain, Bodies *bodies)
 {
     PyObject *header = item(plain, k_header);
     if (header == NULL)
@@ -207,22 +274,43 @@ put_array(Buffer *b, PyObject *plain)
     Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
     rc = put_uint32(b, (uint32_t)n);
     for (Py_ssize_t i = 0; rc == 0 && i < n; i++)
-        rc = put_status(b, PySequence_Fast_GET_ITEM(seq, i));
+        rc = put_status(b, PySequence_Fast_GET_ITEM(seq, i), bodies);
     Py_DECREF(seq);
     return rc;
 }
 
+/*
+ * diagnostic_array_cdr(plain, bodies=None): with bodies (a dict kept per
+ * topic, empty at first), the unchanged statuses of the topic's previous
+ * message are copied, not written again; bodies then holds this message's.
+ */
 static PyObject *
-diagnostic_array_cdr(PyObject *self, PyObject *plain)
+diagnostic_array_cdr(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return message_cdr(put_array, plain);
+    if (nargs < 1 || nargs > 2 || (nargs == 2 && args[1] != Py_None
+                                   && !PyDict_CheckExact(args[1]))) {
+        PyErr_SetString(PyExc_TypeError, "diagnostic_array_cdr(plain, bodies: dict = None)");
+        return NULL;
+    }
+    Bodies bodies = {nargs == 2 && args[1] != Py_None ? args[1] : NULL, NULL};
+    if (bodies.before != NULL && (bodies.now = PyDict_New()) == NULL)
+        return NULL;
+    Buffer b = {NULL, 0, 0, 0};
+    int rc = begin(&b) < 0 ? -1 : put_array(&b, args[0], bodies.before ? &bodies : NULL);
+    if (rc == 0 && bodies.before != NULL) {
+        PyDict_Clear(bodies.before);
+        rc = PyDict_Update(bodies.before, bodies.now);
+    }
+    Py_XDECREF(bodies.now);
+    return finish(&b, rc);
 }
 
 static PyMethodDef methods[] = {
     {"string_cdr", string_cdr, METH_O,
      "string_cdr(text): the CDR bytes of a std_msgs/String holding text."},
-    {"diagnostic_array_cdr", diagnostic_array_cdr, METH_O,
-     "diagnostic_array_cdr(plain): the CDR bytes of a DiagnosticArray (plain dicts)."},
+    {"diagnostic_array_cdr", (PyCFunction)(void (*)(void))diagnostic_array_cdr, METH_FASTCALL,
+     "diagnostic_array_cdr(plain, bodies=None): the CDR bytes of a DiagnosticArray (plain "
+     "dicts); bodies: a dict per topic, to copy the statuses its previous message had."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -10,7 +10,7 @@ rclpy is imported only when the rclpy builder is used.
 """
 
 import importlib
-from typing import Any
+from typing import Any, Optional
 
 from rosbags.typesys import get_typestore, Stores
 from rosbags.typesys.store import Nodetype
@@ -44,12 +44,16 @@ def _put_uint32(out, value):
     out += value.to_bytes(4, 'little')
 
 
-def diagnostic_array_cdr(plain):
+def diagnostic_array_cdr(plain, bodies=None):
     """
     Return the CDR bytes of a diagnostic_msgs/DiagnosticArray (plain dicts).
 
     Only 4-byte alignment occurs in it (int32, uint32, strings), and the
     encapsulation header is 4 bytes, so alignment is by the buffer's length.
+    ``bodies`` (a dict per topic) lets the compiled version copy the bytes of
+    the statuses that the topic's previous message had (the same objects:
+    the plan view sends most of them again each cycle); here every status is
+    written.
     """
     out = bytearray(_CDR_LE)
     header = plain['header']
@@ -106,15 +110,22 @@ class RosbagsBuilder:
             kwargs[name] = value
         return self.typestore.types[msgtype](**kwargs)
 
-    def serialize(self, msgtype: str, plain: dict[str, Any]) -> bytes:
-        """Return the CDR serialization of plain as msgtype."""
+    def serialize(self, msgtype: str, plain: dict[str, Any],
+                  bodies: Optional[dict[int, Any]] = None) -> bytes:
+        """
+        Return the CDR serialization of plain as msgtype.
+
+        ``bodies``: a dict kept per topic, for its DiagnosticArrays to reuse
+        the bytes of the statuses its previous message had (see
+        ``diagnostic_array_cdr``): a status is never changed once mapped.
+        """
         if msgtype == STRING:
             # most messages: the header and one CDR string (aligned: the header
             # is 4 bytes); this and the DiagnosticArrays are byte for byte the
             # typestore's (tested)
             return STRING_CDR(plain['data'])
         if msgtype == DIAGNOSTIC_ARRAY:
-            return DIAGNOSTIC_ARRAY_CDR(plain)
+            return DIAGNOSTIC_ARRAY_CDR(plain, bodies)
         return self.typestore.serialize_cdr(self.build(msgtype, plain), msgtype)
 
 

@@ -31,6 +31,35 @@ def test_compiled_cdr_is_the_pure_one_on_every_message(any_scenario):
     assert all(seen.values()), seen
 
 
+def test_unchanged_statuses_are_copied_and_the_same_bytes(any_scenario):
+    """Per topic, the statuses of the previous message (the plan view's) copied, not rewritten."""
+    mapper = Mapper()
+    bodies = {}
+    copied = 0
+    for cycle in LogReader(any_scenario['log']).cycles():
+        for out in mapper.map_cycle(cycle):
+            if out.type == DIAGNOSTIC_ARRAY:
+                known = bodies.setdefault(out.topic, {})
+                copied += sum(1 for s in out.msg['status']
+                              if known.get(id(s), (None,))[0] is s)
+                assert ros_types.DIAGNOSTIC_ARRAY_CDR(out.msg, known) \
+                    == PURE[DIAGNOSTIC_ARRAY](out.msg), out
+                assert [known[id(s)][0] for s in out.msg['status']] == out.msg['status']
+    if not any_scenario['name'].startswith('roby-testsuite/'):   # (tests: a few cycles each)
+        assert copied, 'no status of a plan view was copied'
+
+
+def test_a_status_made_again_is_written_again():
+    bodies = {}
+    first = array()
+    assert ros_types.DIAGNOSTIC_ARRAY_CDR(first, bodies) == ros_types.diagnostic_array_cdr(first)
+    again = dict(first, status=[first['status'][0], status(name='changed')])
+    assert ros_types.DIAGNOSTIC_ARRAY_CDR(again, bodies) == ros_types.diagnostic_array_cdr(again)
+    assert len(bodies) == 2 and all(e[0] in again['status'] for e in bodies.values())
+    with pytest.raises(TypeError):
+        ros_types.DIAGNOSTIC_ARRAY_CDR(first, [])
+
+
 def status(**change):
     return {'level': 2, 'name': 'n', 'message': 'm', 'hardware_id': 'h',
             'values': [{'key': 'k', 'value': 'v'}], **change}
