@@ -2,16 +2,17 @@
  * Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
  *
  * The CDR of the two message types that make nearly every message of a bag,
- * compiled: string_cdr(text) is std_msgs/String's, diagnostic_array_cdr(plain)
- * DiagnosticArray's, byte for byte what ros_types' pure-Python versions
- * return (tested on every corpus message). Little-endian, 4-byte header;
+ * compiled: string_message_cdr(plain) is std_msgs/String's,
+ * diagnostic_array_cdr(plain) DiagnosticArray's, byte for
+ * byte what ros_types' pure-Python versions return (tested on every corpus
+ * message). Little-endian, 4-byte header;
  * only 4-byte alignment occurs in either, so it is by the buffer's length.
  */
 #include "_buffer.h"
 #include <stdint.h>
 
-static PyObject *k_header, *k_stamp, *k_sec, *k_nanosec, *k_frame_id, *k_status, *k_level,
-    *k_name, *k_message, *k_hardware_id, *k_values, *k_key, *k_value;
+static PyObject *k_data, *k_header, *k_stamp, *k_sec, *k_nanosec, *k_frame_id, *k_status,
+    *k_level, *k_name, *k_message, *k_hardware_id, *k_values, *k_key, *k_value;
 
 static void
 put_u32(char *at, uint32_t v)
@@ -117,13 +118,6 @@ finish(Buffer *b, int rc)
     PyObject *out = rc == 0 ? PyBytes_FromStringAndSize(b->buf, b->len) : NULL;
     PyMem_Free(b->buf);
     return out;
-}
-
-static PyObject *
-string_cdr(PyObject *self, PyObject *text)
-{
-    Buffer b = {NULL, 0, 0, 0};
-    return finish(&b, begin(&b) < 0 ? -1 : put_string(&b, text));
 }
 
 /* the values of a status: a sequence of {key, value} */
@@ -285,18 +279,26 @@ put_array(Buffer *b, PyObject *plain, Bodies *bodies)
  * message are copied, not written again; bodies then holds this message's.
  */
 static PyObject *
-diagnostic_array_cdr(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+diagnostic_array_cdr(PyObject *self, PyObject *const *args, Py_ssize_t nargs,
+                     PyObject *kwnames)
 {
-    if (nargs < 1 || nargs > 2 || (nargs == 2 && args[1] != Py_None
-                                   && !PyDict_CheckExact(args[1]))) {
+    PyObject *plain = nargs >= 1 ? args[0] : NULL, *given = nargs >= 2 ? args[1] : Py_None;
+    Py_ssize_t nkw = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
+    int bad = nargs < 1 || nargs > 2 || nkw > 1 || (nkw == 1 && nargs == 2);
+    if (!bad && nkw == 1) {
+        bad = !PyUnicode_Check(PyTuple_GET_ITEM(kwnames, 0))
+            || PyUnicode_CompareWithASCIIString(PyTuple_GET_ITEM(kwnames, 0), "bodies") != 0;
+        given = args[nargs];
+    }
+    if (bad || (given != Py_None && !PyDict_CheckExact(given))) {
         PyErr_SetString(PyExc_TypeError, "diagnostic_array_cdr(plain, bodies: dict = None)");
         return NULL;
     }
-    Bodies bodies = {nargs == 2 && args[1] != Py_None ? args[1] : NULL, NULL};
+    Bodies bodies = {given != Py_None ? given : NULL, NULL};
     if (bodies.before != NULL && (bodies.now = PyDict_New()) == NULL)
         return NULL;
     Buffer b = {NULL, 0, 0, 0};
-    int rc = begin(&b) < 0 ? -1 : put_array(&b, args[0], bodies.before ? &bodies : NULL);
+    int rc = begin(&b) < 0 ? -1 : put_array(&b, plain, bodies.before ? &bodies : NULL);
     if (rc == 0 && bodies.before != NULL) {
         PyDict_Clear(bodies.before);
         rc = PyDict_Update(bodies.before, bodies.now);
@@ -305,10 +307,24 @@ diagnostic_array_cdr(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     return finish(&b, rc);
 }
 
+/* string_message_cdr(plain): a std_msgs/String of its plain dict, {"data": text} */
+static PyObject *
+string_message_cdr(PyObject *self, PyObject *plain)
+{
+    PyObject *text = item(plain, k_data);
+    if (text == NULL)
+        return NULL;
+    Buffer b = {NULL, 0, 0, 0};
+    PyObject *out = finish(&b, begin(&b) < 0 ? -1 : put_string(&b, text));
+    Py_DECREF(text);
+    return out;
+}
+
 static PyMethodDef methods[] = {
-    {"string_cdr", string_cdr, METH_O,
-     "string_cdr(text): the CDR bytes of a std_msgs/String holding text."},
-    {"diagnostic_array_cdr", (PyCFunction)(void (*)(void))diagnostic_array_cdr, METH_FASTCALL,
+    {"string_message_cdr", string_message_cdr, METH_O,
+     "string_message_cdr(plain): the CDR bytes of a std_msgs/String given as {'data': text}."},
+    {"diagnostic_array_cdr", (PyCFunction)(void (*)(void))diagnostic_array_cdr,
+     METH_FASTCALL | METH_KEYWORDS,
      "diagnostic_array_cdr(plain, bodies=None): the CDR bytes of a DiagnosticArray (plain "
      "dicts); bodies: a dict per topic, to copy the statuses its previous message had."},
     {NULL, NULL, 0, NULL},
@@ -323,10 +339,10 @@ static struct PyModuleDef module = {
 PyMODINIT_FUNC
 PyInit__cdr(void)
 {
-    PyObject **keys[] = {&k_header, &k_stamp, &k_sec, &k_nanosec, &k_frame_id, &k_status,
-                         &k_level, &k_name, &k_message, &k_hardware_id, &k_values, &k_key,
-                         &k_value};
-    const char *names[] = {"header", "stamp", "sec", "nanosec", "frame_id", "status",
+    PyObject **keys[] = {&k_data, &k_header, &k_stamp, &k_sec, &k_nanosec, &k_frame_id,
+                         &k_status, &k_level, &k_name, &k_message, &k_hardware_id, &k_values,
+                         &k_key, &k_value};
+    const char *names[] = {"data", "header", "stamp", "sec", "nanosec", "frame_id", "status",
                            "level", "name", "message", "hardware_id", "values", "key",
                            "value"};
     for (size_t i = 0; i < sizeof(keys) / sizeof(keys[0]); i++) {

@@ -9,8 +9,9 @@ plain data, so what a bag holds and what a node publishes cannot drift apart.
 rclpy is imported only when the rclpy builder is used.
 """
 
+import functools
 import importlib
-from typing import Any, Optional
+from typing import Any, Callable
 
 from rosbags.typesys import get_typestore, Stores
 from rosbags.typesys.store import Nodetype
@@ -22,9 +23,9 @@ _CDR_LE = b'\x00\x01\x00\x00'
 _PAD = (b'', b'\0\0\0', b'\0\0', b'\0')
 
 
-def string_cdr(text):
-    """Return the CDR bytes of a std_msgs/String holding text."""
-    return _CDR_LE + _cdr_string(text)
+def string_message_cdr(plain):
+    """Return the CDR bytes of a std_msgs/String given as its plain dict, ``{'data': text}``."""
+    return _CDR_LE + _cdr_string(plain['data'])
 
 
 def _cdr_string(text):
@@ -76,9 +77,11 @@ def diagnostic_array_cdr(plain, bodies=None):
 
 
 try:   # the compiled versions (``_cdr.c``), byte for byte the same (tested)
-    from ._cdr import diagnostic_array_cdr as DIAGNOSTIC_ARRAY_CDR, string_cdr as STRING_CDR
+    from ._cdr import (
+        diagnostic_array_cdr as DIAGNOSTIC_ARRAY_CDR, string_message_cdr as STRING_MESSAGE_CDR,
+    )
 except ImportError:   # not built: no compiler when the package was installed
-    DIAGNOSTIC_ARRAY_CDR, STRING_CDR = diagnostic_array_cdr, string_cdr
+    DIAGNOSTIC_ARRAY_CDR, STRING_MESSAGE_CDR = diagnostic_array_cdr, string_message_cdr
 
 
 def jazzy_typestore():
@@ -110,22 +113,27 @@ class RosbagsBuilder:
             kwargs[name] = value
         return self.typestore.types[msgtype](**kwargs)
 
-    def serialize(self, msgtype: str, plain: dict[str, Any],
-                  bodies: Optional[dict[int, Any]] = None) -> bytes:
-        """
-        Return the CDR serialization of plain as msgtype.
+    def serialize(self, msgtype: str, plain: dict[str, Any]) -> bytes:
+        """Return the CDR serialization of plain as msgtype."""
+        return self.serializer(msgtype)(plain)
 
-        ``bodies``: a dict kept per topic, for its DiagnosticArrays to reuse
+    def serializer(self, msgtype: str) -> Callable[[dict[str, Any]], bytes]:
+        """
+        Return the function that serializes the plain dicts of one topic of msgtype.
+
+        Most messages are Strings (the header and one CDR string) or
+        DiagnosticArrays: compiled, byte for byte the typestore's (tested),
+        and called without a Python frame. A topic's DiagnosticArrays reuse
         the bytes of the statuses its previous message had (see
         ``diagnostic_array_cdr``): a status is never changed once mapped.
         """
         if msgtype == STRING:
-            # most messages: the header and one CDR string (aligned: the header
-            # is 4 bytes); this and the DiagnosticArrays are byte for byte the
-            # typestore's (tested)
-            return STRING_CDR(plain['data'])
+            return STRING_MESSAGE_CDR
         if msgtype == DIAGNOSTIC_ARRAY:
-            return DIAGNOSTIC_ARRAY_CDR(plain, bodies)
+            return functools.partial(DIAGNOSTIC_ARRAY_CDR, bodies={})
+        return functools.partial(self._serialize_any, msgtype)
+
+    def _serialize_any(self, msgtype: str, plain: dict[str, Any]) -> bytes:
         return self.typestore.serialize_cdr(self.build(msgtype, plain), msgtype)
 
 

@@ -9,15 +9,13 @@ from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.mapping import Mapper
 from roby_log_bridge.ros_types import DIAGNOSTIC_ARRAY, STRING
 
-PURE = {STRING: lambda plain: ros_types.string_cdr(plain['data']),
-        DIAGNOSTIC_ARRAY: ros_types.diagnostic_array_cdr}
-COMPILED = {STRING: lambda plain: ros_types.STRING_CDR(plain['data']),
-            DIAGNOSTIC_ARRAY: ros_types.DIAGNOSTIC_ARRAY_CDR}
+PURE = {STRING: ros_types.string_message_cdr, DIAGNOSTIC_ARRAY: ros_types.diagnostic_array_cdr}
+COMPILED = {STRING: ros_types.STRING_MESSAGE_CDR, DIAGNOSTIC_ARRAY: ros_types.DIAGNOSTIC_ARRAY_CDR}
 
 
 def test_the_compiled_cdr_is_built():
-    assert ros_types.STRING_CDR is not ros_types.string_cdr
     assert ros_types.DIAGNOSTIC_ARRAY_CDR is not ros_types.diagnostic_array_cdr
+    assert ros_types.STRING_MESSAGE_CDR is not ros_types.string_message_cdr
 
 
 def test_compiled_cdr_is_the_pure_one_on_every_message(any_scenario):
@@ -31,19 +29,26 @@ def test_compiled_cdr_is_the_pure_one_on_every_message(any_scenario):
     assert all(seen.values()), seen
 
 
-def test_unchanged_statuses_are_copied_and_the_same_bytes(any_scenario):
-    """Per topic, the statuses of the previous message (the plan view's) copied, not rewritten."""
+def test_the_sinks_serializers_give_the_same_bytes(any_scenario):
+    """
+    Each topic's serializer, as the bag sink uses them, is the pure version.
+
+    A DiagnosticArray's copies the statuses of the topic's previous message
+    (the plan view's), which it then holds, and no other.
+    """
+    builder = ros_types.RosbagsBuilder()
     mapper = Mapper()
-    bodies = {}
+    serializers = {t.name: builder.serializer(t.type) for t in mapper.contract}
     copied = 0
     for cycle in LogReader(any_scenario['log']).cycles():
         for out in mapper.map_cycle(cycle):
+            serialize = serializers[out.topic]
             if out.type == DIAGNOSTIC_ARRAY:
-                known = bodies.setdefault(out.topic, {})
+                known = serialize.keywords['bodies']
                 copied += sum(1 for s in out.msg['status']
                               if known.get(id(s), (None,))[0] is s)
-                assert ros_types.DIAGNOSTIC_ARRAY_CDR(out.msg, known) \
-                    == PURE[DIAGNOSTIC_ARRAY](out.msg), out
+            assert serialize(out.msg) == PURE.get(out.type, builder.serialize)(out.msg), out
+            if out.type == DIAGNOSTIC_ARRAY:
                 assert [known[id(s)][0] for s in out.msg['status']] == out.msg['status']
     if not any_scenario['name'].startswith('roby-testsuite/'):   # (tests: a few cycles each)
         assert copied, 'no status of a plan view was copied'
@@ -56,8 +61,13 @@ def test_a_status_made_again_is_written_again():
     again = dict(first, status=[first['status'][0], status(name='changed')])
     assert ros_types.DIAGNOSTIC_ARRAY_CDR(again, bodies) == ros_types.diagnostic_array_cdr(again)
     assert len(bodies) == 2 and all(e[0] in again['status'] for e in bodies.values())
+    assert ros_types.DIAGNOSTIC_ARRAY_CDR(again, bodies=bodies) \
+        == ros_types.diagnostic_array_cdr(again)
+    for bad in (([],), ({}, {}), (None, None, None)):
+        with pytest.raises(TypeError):
+            ros_types.DIAGNOSTIC_ARRAY_CDR(first, *bad)
     with pytest.raises(TypeError):
-        ros_types.DIAGNOSTIC_ARRAY_CDR(first, [])
+        ros_types.DIAGNOSTIC_ARRAY_CDR(first, other={})
 
 
 def status(**change):
@@ -94,6 +104,10 @@ def test_bad_values_fail_as_the_pure_version_does(plain, error):
 
 @pytest.mark.parametrize('text', ['', 'a', 'abc', 'abcd', 'é' * 1000, '\0'])
 def test_strings_give_the_same_bytes(text):
-    assert ros_types.STRING_CDR(text) == ros_types.string_cdr(text)
-    with pytest.raises(UnicodeEncodeError):
-        ros_types.STRING_CDR('\udc80')
+    plain = {'data': text}
+    assert ros_types.STRING_MESSAGE_CDR(plain) == ros_types.string_message_cdr(plain)
+    for bad, error in (({'data': '\udc80'}, UnicodeEncodeError), ({}, KeyError)):
+        with pytest.raises(error):
+            ros_types.string_message_cdr(bad)
+        with pytest.raises(error):
+            ros_types.STRING_MESSAGE_CDR(bad)

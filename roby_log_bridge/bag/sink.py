@@ -17,7 +17,7 @@ import os
 import re
 import sqlite3
 from types import TracebackType
-from typing import Any, Iterable, Iterator, Literal, Optional, Union
+from typing import Iterable, Iterator, Literal, Optional, Union
 
 from rosbags.interfaces import (
     Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime,
@@ -87,8 +87,8 @@ class BagSink:
         self.counts: dict[str, int] = {}
         self.builder = RosbagsBuilder()
         self._connections: dict[str, Connection] = {}
-        # per topic: the statuses of its last DiagnosticArray, their CDR reused
-        self._bodies: dict[str, dict[int, Any]] = {topic.name: {} for topic in contract}
+        self._serializers = {topic.name: self.builder.serializer(topic.type)
+                             for topic in contract}
         self._staging = self.target.stage()
         self.writer: Optional[Union[RosbagsWriter, FoxgloveWriter]] = None
         with self._or_abort('cannot create the bag'):
@@ -134,13 +134,12 @@ class BagSink:
 
     def write(self, messages: Iterable[OutMessage]) -> None:
         """Write OutMessages, each at its log time."""
-        serialize = self.builder.serialize
+        serializers = self._serializers
         connections = self._connections
-        bodies = self._bodies
         counts = self.counts
         with self._or_abort('cannot write the bag'):
-            batch = [(connections[out.topic], out.stamp_ns,
-                      serialize(out.type, out.msg, bodies[out.topic])) for out in messages]
+            batch = [(connections[out.topic], out.stamp_ns, serializers[out.topic](out.msg))
+                     for out in messages]
             self._open_writer().write_many(batch)
             for out in messages:
                 counts[out.topic] += 1
