@@ -2,6 +2,12 @@
 
 """The plan model itself against Roby's PlanRebuilder (expected.json), every corpus log."""
 
+import dataclasses
+
+import pytest
+
+from conftest import DATA
+from roby_log_bridge.droby import v5
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.plan import PlanModel, Task
 
@@ -38,3 +44,23 @@ def test_finalized_tasks_leave_the_plan(any_scenario):
     live = {i for i, o in plan.objects.items() if type(o) is Task}
     assert live == set(seen) - finalized
     assert all(seen[i].finalized for i in finalized)
+
+
+@pytest.mark.parametrize('pair, problem', [
+    (0, '@tasks[0] is a 70-bit Integer, not a 64-bit one while serving merged_plan('),
+    (1, '@tasks[1] (a task) is an Integer, not a TaskDumper::DRoby while serving merged_plan('),
+], ids=['id', 'dump'])
+def test_a_bad_pair_of_a_plan_dump_is_named(pair, problem):
+    """A merged plan's @tasks checked pair by pair: the bad one named, its dump not merged."""
+    plan = PlanModel()
+    for cycle in LogReader(DATA / 'basic' / 'basic.log').cycles():
+        for msg in cycle.messages:
+            if msg.name == 'merged_plan' and isinstance(msg.args[1], v5.PlanDump) \
+                    and msg.args[1].tasks:
+                tasks = msg.args[1].tasks
+                tasks[pair] = dataclasses.replace(tasks[0], id=2**69) if pair == 0 else 7
+                rec = plan.apply(msg)
+                assert rec.problem is not None and rec.problem.startswith(problem), rec
+                return
+            plan.apply(msg)
+    pytest.fail('no merged_plan with tasks in the log')

@@ -486,8 +486,12 @@ def _pairs(dump: object, ivar: str, dump_types: type, what: str) -> list[Any]:
     """Check an Array of id, dump pairs (@tasks, @task_events, @free_events); return the dumps."""
     pairs = expect(getattr(dump, ivar[1:]), list, ivar) or []
     for i, (rid, item) in enumerate(zip(pairs[::2], pairs[1::2])):
-        _ident(rid, f'{ivar}[{2 * i}]')
-        expect(item, dump_types, f'{ivar}[{2 * i + 1}] ({what})', optional=False)
+        ident = droby_id(rid)
+        if not isinstance(item, dump_types) or not (
+                ident is None or type(ident) is int and -2**63 <= ident < 2**64):
+            # the checks again, to say what is wrong (their texts made only then)
+            _ident(rid, f'{ivar}[{2 * i}]')
+            expect(item, dump_types, f'{ivar}[{2 * i + 1}] ({what})', optional=False)
     return pairs[1::2]
 
 
