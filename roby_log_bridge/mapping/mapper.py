@@ -131,7 +131,10 @@ class Mapper:
         ended = False
         routes = self._routes
         log = self.contract.topics.get('log')
+        log_name, log_type = (log.name, log.type) if log is not None else ('', '')
         log_text = self.resolver.log_text
+        chunk = cycle.index
+        append = out.append
         for index, msg in enumerate(messages):
             name = msg.name
             route = routes.get(name, _AS_IS)
@@ -147,12 +150,12 @@ class Mapper:
             try:
                 if handler is not None and len(args) >= arity:
                     handler(args)
-                out.append(OutMessage(log.name, log.type, sec * 1_000_000_000 + usec * 1000, {
-                    'data': log_text(name, sec, usec, cycle.index, cycle_index, args)}))
+                append(OutMessage(log_name, log_type, sec * 1_000_000_000 + usec * 1000, {
+                    'data': log_text(name, sec, usec, chunk, cycle_index, args)}))
             except CONTENT_ERRORS as exc:
                 problem = serving(exc, str(name), args)
                 self._warn(cycle, index, problem)
-                out.append(self._unresolved(msg, str(name), cycle.index, cycle_index, problem))
+                append(self._unresolved(msg, str(name), chunk, cycle_index, problem))
         if not ended and messages:
             last = messages[-1]
             self._flush_tasks(out, last.sec, last.usec, cycle, len(messages) - 1)
