@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs the tests of the C extensions (the Marshal decoder, the canonical JSON
-# encoder) against builds with AddressSanitizer and UBSan: any out-of-bounds
+# encoder, the CDR) against builds with AddressSanitizer and UBSan: any out-of-bounds
 # read, use after free or undefined behaviour on the corpus, the stress corpus
 # or the corrupted and truncated inputs aborts the run. Needs the venv of
 # scripts/setup.sh.
@@ -22,8 +22,10 @@ cd "$work"   # not the checkout: the package must come from the instrumented bui
 import roby_log_bridge.ruby_marshal._cdecoder as c, sys
 assert c.__file__ == sys.argv[1], (c.__file__, sys.argv[1])" "$so"
 "$repo/.venv/bin/python" -c "
-import roby_log_bridge.mapping._cjson as j, sys
-assert j.__file__.startswith(sys.argv[1]), j.__file__" "$work/lib"
+import roby_log_bridge.mapping._cjson as j, roby_log_bridge._cdr as c, sys
+assert j.__file__.startswith(sys.argv[1]), j.__file__
+assert c.__file__.startswith(sys.argv[1]), c.__file__" "$work/lib"
 "$repo/.venv/bin/python" -m pytest -q -p no:cacheprovider "$repo/test/test_marshal_compiled.py" \
   "$repo/test/test_marshal_bounds.py" "$repo/test/test_marshal_oracle.py" "$repo/test/test_reader.py" \
-  "$repo/test/test_canonical_json.py" "$repo/test/test_mapping.py"
+  "$repo/test/test_canonical_json.py" "$repo/test/test_mapping.py" \
+  "$repo/test/test_mapping_fast.py" "$repo/test/test_cdr_compiled.py"

@@ -6,15 +6,7 @@ import pytest
 
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.mapping import encoding, Mapper, mapper as mapper_module
-
-
-def mapped(log):
-    mapper = Mapper()
-    out = []
-    for cycle in LogReader(log).cycles():
-        out += mapper.map_cycle(cycle)
-        out += mapper.take_warnings()
-    return out, mapper.plan.unknown_refs
+from test_mapping_compiled_refs import mapped
 
 
 class _General(dict):
