@@ -2,7 +2,6 @@
 
 """JSON forms of decoded values with Roby references resolved through the plan."""
 
-import functools
 from typing import Any, Optional
 
 from ..canonical import Canonical, to_canonical
@@ -67,10 +66,6 @@ class Resolver:
         self.plan = plan
         self.encoder = JsonEncoder((v5.DRobyID, v5.RemoteDRobyID, plan.objects, plan.models,
                                     REF_KINDS, v5.EventDump, RubyTime))
-        # log_text(name, sec, usec, cycle, cycle_index, args): the log topic's
-        # text of a message (its head, its args resolved) in one pass; called
-        # for most messages, so bound here rather than through a method
-        self.log_text = functools.partial(self.encoder.encode_log, hook=self._hook)
 
     def json(self, value: object) -> Canonical:
         """Return the JSON form of value (canonical, references resolved)."""
@@ -87,6 +82,11 @@ class Resolver:
     def json_text_with(self, head: dict[str, Any], key: str, value: object) -> str:
         """Return ``dumps(dict(head, key=self.json(value)))``, key in head already, in one pass."""
         return self.encoder.encode_with(head, key, value, self._hook)
+
+    def log_text(self, name: str, sec: int, usec: int, cycle: int,
+                 cycle_index: Optional[int], args: object) -> str:
+        """Return the log topic's text of a message (its head, its args resolved), in one pass."""
+        return self.encoder.encode_log(name, sec, usec, cycle, cycle_index, args, self._hook)
 
     def exception_class(self, dump: Any) -> Optional[str]:
         """
