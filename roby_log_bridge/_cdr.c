@@ -2,46 +2,17 @@
  * Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
  *
  * The CDR of the two message types that make nearly every message of a bag,
- * compiled: string_cdr(text) is std_msgs/String's, diagnostic_array_cdr(plain)
- * DiagnosticArray's, byte for byte what ros_types' pure-Python versions
- * return (tested on every corpus message). Little-endian, 4-byte header;
+ * compiled: string_message_cdr(plain) is std_msgs/String's,
+ * diagnostic_array_cdr(plain) DiagnosticArray's, byte for
+ * byte what ros_types' pure-Python versions return (tested on every corpus
+ * message). Little-endian, 4-byte header;
  * only 4-byte alignment occurs in either, so it is by the buffer's length.
  */
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
+#include "_buffer.h"
 #include <stdint.h>
-#include <string.h>
 
-typedef struct {
-    char *buf;
-    Py_ssize_t len, cap;
-} Buf;
-
-static PyObject *k_header, *k_stamp, *k_sec, *k_nanosec, *k_frame_id, *k_status, *k_level,
-    *k_name, *k_message, *k_hardware_id, *k_values, *k_key, *k_value;
-
-static int
-grow(Buf *b, Py_ssize_t extra)
-{
-    if (b->len + extra <= b->cap)
-        return 0;
-    Py_ssize_t cap = b->cap ? b->cap : 512;
-    while (cap < b->len + extra) {
-        if (cap > PY_SSIZE_T_MAX / 2) {
-            PyErr_NoMemory();
-            return -1;
-        }
-        cap *= 2;
-    }
-    char *buf = PyMem_Realloc(b->buf, cap);
-    if (buf == NULL) {
-        PyErr_NoMemory();
-        return -1;
-    }
-    b->buf = buf;
-    b->cap = cap;
-    return 0;
-}
+static PyObject *k_data, *k_header, *k_stamp, *k_sec, *k_nanosec, *k_frame_id, *k_status,
+    *k_level, *k_name, *k_message, *k_hardware_id, *k_values, *k_key, *k_value;
 
 static void
 put_u32(char *at, uint32_t v)
@@ -54,7 +25,7 @@ put_u32(char *at, uint32_t v)
 
 /* pad to 4, then a uint32 */
 static int
-put_uint32(Buf *b, uint32_t v)
+put_uint32(Buffer *b, uint32_t v)
 {
     Py_ssize_t pad = (4 - b->len % 4) % 4;
     if (grow(b, pad + 4) < 0)
@@ -67,7 +38,7 @@ put_uint32(Buf *b, uint32_t v)
 
 /* pad to 4, then uint32 size with the NUL, UTF-8 bytes, NUL */
 static int
-put_string(Buf *b, PyObject *text)
+put_string(Buffer *b, PyObject *text)
 {
     Py_ssize_t n;
     if (!PyUnicode_Check(text)) {
@@ -98,7 +69,7 @@ item(PyObject *plain, PyObject *key)
 }
 
 static int
-put_item_string(Buf *b, PyObject *plain, PyObject *key)
+put_item_string(Buffer *b, PyObject *plain, PyObject *key)
 {
     PyObject *v = item(plain, key);
     if (v == NULL)
@@ -129,31 +100,29 @@ int_in(PyObject *v, long long lo, long long hi, PyObject *error, long long *out)
     return 0;
 }
 
-/* the bytes of a message: the encapsulation header, then put(plain) */
-static PyObject *
-message_cdr(int (*put)(Buf *, PyObject *), PyObject *plain)
+/* a message's buffer, begun with the encapsulation header */
+static int
+begin(Buffer *b)
 {
-    Buf b = {NULL, 0, 0};
-    if (grow(&b, 4) < 0)
-        return NULL;
-    memcpy(b.buf, "\x00\x01\x00\x00", 4);
-    b.len = 4;
-    PyObject *out = NULL;
-    if (put(&b, plain) == 0)
-        out = PyBytes_FromStringAndSize(b.buf, b.len);
-    PyMem_Free(b.buf);
-    return out;
+    if (grow(b, 4) < 0)
+        return -1;
+    memcpy(b->buf, "\x00\x01\x00\x00", 4);
+    b->len = 4;
+    return 0;
 }
 
+/* the bytes of a message (if rc is 0); the buffer is freed */
 static PyObject *
-string_cdr(PyObject *self, PyObject *text)
+finish(Buffer *b, int rc)
 {
-    return message_cdr(put_string, text);
+    PyObject *out = rc == 0 ? PyBytes_FromStringAndSize(b->buf, b->len) : NULL;
+    PyMem_Free(b->buf);
+    return out;
 }
 
 /* the values of a status: a sequence of {key, value} */
 static int
-put_values(Buf *b, PyObject *values)
+put_values(Buffer *b, PyObject *values)
 {
     PyObject *seq = PySequence_Fast(values, "values must be a sequence");
     if (seq == NULL)
@@ -170,25 +139,9 @@ put_values(Buf *b, PyObject *values)
     return rc;
 }
 
+/* a status after its level byte: name, message, hardware_id, values (4-aligned) */
 static int
-put_level(Buf *b, PyObject *status)
-{
-    long long level;
-    PyObject *v = item(status, k_level);
-    if (v == NULL)
-        return -1;
-    int rc = int_in(v, 0, 255, PyExc_ValueError, &level);
-    Py_DECREF(v);
-    if (rc < 0 || grow(b, 1) < 0)
-        return -1;
-    b->buf[b->len++] = (char)level;
-    return 0;
-}
-
-/* what follows a status's level: it starts 4-aligned (its name's size), so its
-   bytes are the same wherever the status is in the array */
-static int
-put_status_rest(Buf *b, PyObject *status)
+put_status_body(Buffer *b, PyObject *status)
 {
     if (put_item_string(b, status, k_name) < 0 || put_item_string(b, status, k_message) < 0
             || put_item_string(b, status, k_hardware_id) < 0)
@@ -201,57 +154,78 @@ put_status_rest(Buf *b, PyObject *status)
     return rc;
 }
 
-static int
-put_status(Buf *b, PyObject *status)
-{
-    return put_level(b, status) < 0 ? -1 : put_status_rest(b, status);
-}
-
 /*
- * A status through the cache {id(status): (status, its rest's bytes)}: the
- * plan view repeats, message after message, the same status objects of the
- * tasks that did not change (the mapping never changes a status once made),
- * and most of a long log's bag is the plan view. The entry holds the status,
- * so its id is not reused while cached; ``used`` gets the entries of this call.
+ * The statuses of a topic's previous message ({id: (status, body bytes)}),
+ * and those of this one: a status that is the same object as before is
+ * taken as unchanged (the mapping makes a new one for any change), its body
+ * copied. The body begins 4-aligned, so its bytes do not depend on where.
  */
-static int
-put_status_cached(Buf *b, PyObject *status, PyObject *cache, PyObject *used)
+typedef struct {
+    PyObject *before, *now;
+} Bodies;
+
+/* the body of a status from the previous message, or made now; NULL on error */
+static PyObject *
+body_of(PyObject *status, Bodies *bodies)
 {
     PyObject *key = PyLong_FromVoidPtr(status);
     if (key == NULL)
-        return -1;
-    PyObject *entry = PyDict_GetItemWithError(cache, key);   /* borrowed */
-    PyObject *rest = NULL;
-    int rc = -1;
-    if (entry != NULL && PyTuple_CheckExact(entry) && PyTuple_GET_SIZE(entry) == 2
-            && PyTuple_GET_ITEM(entry, 0) == status
-            && PyBytes_CheckExact(PyTuple_GET_ITEM(entry, 1))) {
-        rest = PyTuple_GET_ITEM(entry, 1);
-        Py_INCREF(rest);
-    } else if (!PyErr_Occurred()) {
-        Buf t = {NULL, 0, 0};
-        if (put_status_rest(&t, status) == 0)
-            rest = PyBytes_FromStringAndSize(t.buf, t.len);
+        return NULL;
+    PyObject *entry = PyDict_GetItemWithError(bodies->before, key);
+    if (entry != NULL && PyTuple_GET_ITEM(entry, 0) == status) {
+        Py_INCREF(entry);
+    } else if (PyErr_Occurred()) {
+        Py_DECREF(key);
+        return NULL;
+    } else {
+        Buffer t = {NULL, 0, 0, 0};
+        int rc = put_status_body(&t, status);
+        PyObject *body = rc == 0 ? PyBytes_FromStringAndSize(t.buf, t.len) : NULL;
         PyMem_Free(t.buf);
+        entry = body ? PyTuple_Pack(2, status, body) : NULL;
+        Py_XDECREF(body);
     }
-    if (rest != NULL && put_level(b, status) == 0) {
-        Py_ssize_t pad = (4 - b->len % 4) % 4, n = PyBytes_GET_SIZE(rest);
-        if (grow(b, pad + n) == 0) {
-            memset(b->buf + b->len, 0, pad);
-            memcpy(b->buf + b->len + pad, PyBytes_AS_STRING(rest), n);
-            b->len += pad + n;
-            PyObject *kept = PyTuple_Pack(2, status, rest);
-            rc = kept == NULL ? -1 : PyDict_SetItem(used, key, kept);
-            Py_XDECREF(kept);
-        }
+    if (entry == NULL || PyDict_SetItem(bodies->now, key, entry) < 0) {
+        Py_DECREF(key);
+        Py_XDECREF(entry);
+        return NULL;
     }
-    Py_XDECREF(rest);
     Py_DECREF(key);
+    PyObject *body = Py_NewRef(PyTuple_GET_ITEM(entry, 1));
+    Py_DECREF(entry);
+    return body;
+}
+
+static int
+put_status(Buffer *b, PyObject *status, Bodies *bodies)
+{
+    long long level;
+    PyObject *v = item(status, k_level);
+    if (v == NULL)
+        return -1;
+    int rc = int_in(v, 0, 255, PyExc_ValueError, &level);
+    Py_DECREF(v);
+    if (rc < 0 || grow(b, 1) < 0)
+        return -1;
+    b->buf[b->len++] = (char)level;
+    if (bodies == NULL)
+        return put_status_body(b, status);
+    PyObject *body = body_of(status, bodies);
+    if (body == NULL)
+        return -1;
+    Py_ssize_t pad = (4 - b->len % 4) % 4, n = PyBytes_GET_SIZE(body);
+    rc = grow(b, pad + n);
+    if (rc == 0) {
+        memset(b->buf + b->len, 0, pad);
+        memcpy(b->buf + b->len + pad, PyBytes_AS_STRING(body), n);
+        b->len += pad + n;
+    }
+    Py_DECREF(body);
     return rc;
 }
 
 static int
-put_header(Buf *b, PyObject *header)
+put_header(Buffer *b, PyObject *header)
 {
     long long sec, nanosec;
     PyObject *stamp = item(header, k_stamp);
@@ -274,9 +248,8 @@ put_header(Buf *b, PyObject *header)
     return put_item_string(b, header, k_frame_id);
 }
 
-/* the array; ``cache`` (a dict, or NULL) as put_status_cached's, left with this array's */
 static int
-put_array_cached(Buf *b, PyObject *plain, PyObject *cache)
+put_array(Buffer *b, PyObject *plain, Bodies *bodies)
 {
     PyObject *header = item(plain, k_header);
     if (header == NULL)
@@ -294,53 +267,66 @@ put_array_cached(Buf *b, PyObject *plain, PyObject *cache)
         return -1;
     Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
     rc = put_uint32(b, (uint32_t)n);
-    PyObject *used = cache == NULL ? NULL : PyDict_New();
-    if (cache != NULL && used == NULL)
-        rc = -1;
-    for (Py_ssize_t i = 0; rc == 0 && i < n; i++) {
-        PyObject *status = PySequence_Fast_GET_ITEM(seq, i);
-        rc = used == NULL ? put_status(b, status) : put_status_cached(b, status, cache, used);
-    }
+    for (Py_ssize_t i = 0; rc == 0 && i < n; i++)
+        rc = put_status(b, PySequence_Fast_GET_ITEM(seq, i), bodies);
     Py_DECREF(seq);
-    if (rc == 0 && used != NULL) {
-        PyDict_Clear(cache);
-        rc = PyDict_Update(cache, used);
-    }
-    Py_XDECREF(used);
     return rc;
 }
 
+/*
+ * diagnostic_array_cdr(plain, bodies=None): with bodies (a dict kept per
+ * topic, empty at first), the unchanged statuses of the topic's previous
+ * message are copied, not written again; bodies then holds this message's.
+ */
 static PyObject *
-diagnostic_array_cdr(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+diagnostic_array_cdr(PyObject *self, PyObject *const *args, Py_ssize_t nargs,
+                     PyObject *kwnames)
 {
-    if (nargs < 1 || nargs > 2) {
-        PyErr_SetString(PyExc_TypeError, "diagnostic_array_cdr(plain, cache=None)");
+    PyObject *plain = nargs >= 1 ? args[0] : NULL, *given = nargs >= 2 ? args[1] : Py_None;
+    Py_ssize_t nkw = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
+    int bad = nargs < 1 || nargs > 2 || nkw > 1 || (nkw == 1 && nargs == 2);
+    if (!bad && nkw == 1) {
+        bad = !PyUnicode_Check(PyTuple_GET_ITEM(kwnames, 0))
+            || PyUnicode_CompareWithASCIIString(PyTuple_GET_ITEM(kwnames, 0), "bodies") != 0;
+        given = args[nargs];
+    }
+    if (bad || (given != Py_None && !PyDict_CheckExact(given))) {
+        PyErr_SetString(PyExc_TypeError, "diagnostic_array_cdr(plain, bodies: dict = None)");
         return NULL;
     }
-    PyObject *cache = nargs == 2 && args[1] != Py_None ? args[1] : NULL;
-    if (cache != NULL && !PyDict_CheckExact(cache)) {
-        PyErr_SetString(PyExc_TypeError, "the cache must be a dict");
+    Bodies bodies = {given != Py_None ? given : NULL, NULL};
+    if (bodies.before != NULL && (bodies.now = PyDict_New()) == NULL)
         return NULL;
+    Buffer b = {NULL, 0, 0, 0};
+    int rc = begin(&b) < 0 ? -1 : put_array(&b, plain, bodies.before ? &bodies : NULL);
+    if (rc == 0 && bodies.before != NULL) {
+        PyDict_Clear(bodies.before);
+        rc = PyDict_Update(bodies.before, bodies.now);
     }
-    Buf b = {NULL, 0, 0};
-    if (grow(&b, 4) < 0)
+    Py_XDECREF(bodies.now);
+    return finish(&b, rc);
+}
+
+/* string_message_cdr(plain): a std_msgs/String of its plain dict, {"data": text} */
+static PyObject *
+string_message_cdr(PyObject *self, PyObject *plain)
+{
+    PyObject *text = item(plain, k_data);
+    if (text == NULL)
         return NULL;
-    memcpy(b.buf, "\x00\x01\x00\x00", 4);
-    b.len = 4;
-    PyObject *out = NULL;
-    if (put_array_cached(&b, args[0], cache) == 0)
-        out = PyBytes_FromStringAndSize(b.buf, b.len);
-    PyMem_Free(b.buf);
+    Buffer b = {NULL, 0, 0, 0};
+    PyObject *out = finish(&b, begin(&b) < 0 ? -1 : put_string(&b, text));
+    Py_DECREF(text);
     return out;
 }
 
 static PyMethodDef methods[] = {
-    {"string_cdr", string_cdr, METH_O,
-     "string_cdr(text): the CDR bytes of a std_msgs/String holding text."},
-    {"diagnostic_array_cdr", (PyCFunction)(void (*)(void))diagnostic_array_cdr, METH_FASTCALL,
-     "diagnostic_array_cdr(plain, cache=None): the CDR bytes of a DiagnosticArray (plain\n"
-     "dicts); cache: a dict kept from one call to the next, for arrays that repeat\n"
-     "status objects (the plan view), which it then holds."},
+    {"string_message_cdr", string_message_cdr, METH_O,
+     "string_message_cdr(plain): the CDR bytes of a std_msgs/String given as {'data': text}."},
+    {"diagnostic_array_cdr", (PyCFunction)(void (*)(void))diagnostic_array_cdr,
+     METH_FASTCALL | METH_KEYWORDS,
+     "diagnostic_array_cdr(plain, bodies=None): the CDR bytes of a DiagnosticArray (plain "
+     "dicts); bodies: a dict per topic, to copy the statuses its previous message had."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -353,10 +339,10 @@ static struct PyModuleDef module = {
 PyMODINIT_FUNC
 PyInit__cdr(void)
 {
-    PyObject **keys[] = {&k_header, &k_stamp, &k_sec, &k_nanosec, &k_frame_id, &k_status,
-                         &k_level, &k_name, &k_message, &k_hardware_id, &k_values, &k_key,
-                         &k_value};
-    const char *names[] = {"header", "stamp", "sec", "nanosec", "frame_id", "status",
+    PyObject **keys[] = {&k_data, &k_header, &k_stamp, &k_sec, &k_nanosec, &k_frame_id,
+                         &k_status, &k_level, &k_name, &k_message, &k_hardware_id, &k_values,
+                         &k_key, &k_value};
+    const char *names[] = {"data", "header", "stamp", "sec", "nanosec", "frame_id", "status",
                            "level", "name", "message", "hardware_id", "values", "key",
                            "value"};
     for (size_t i = 0; i < sizeof(keys) / sizeof(keys[0]); i++) {

@@ -17,7 +17,7 @@ import os
 import re
 import sqlite3
 from types import TracebackType
-from typing import Any, Iterable, Iterator, Literal, Optional, Union
+from typing import Iterable, Iterator, Literal, Optional, Union
 
 from rosbags.interfaces import (
     Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime,
@@ -87,9 +87,8 @@ class BagSink:
         self.counts: dict[str, int] = {}
         self.builder = RosbagsBuilder()
         self._connections: dict[str, Connection] = {}
-        # the plan view repeats the statuses of unchanged tasks: their CDR is kept
-        self._caches: dict[str, dict[int, Any]] = \
-            {contract['plan'].name: {}} if 'plan' in contract.topics else {}
+        self._serializers = {topic.name: self.builder.serializer(topic.type)
+                             for topic in contract}
         self._staging = self.target.stage()
         self.writer: Optional[Union[RosbagsWriter, FoxgloveWriter]] = None
         with self._or_abort('cannot create the bag'):
@@ -135,13 +134,11 @@ class BagSink:
 
     def write(self, messages: Iterable[OutMessage]) -> None:
         """Write OutMessages, each at its log time."""
-        serialize = self.builder.serialize
+        serializers = self._serializers
         connections = self._connections
         counts = self.counts
-        caches = self._caches
         with self._or_abort('cannot write the bag'):
-            batch = [(connections[out.topic], out.stamp_ns,
-                      serialize(out.type, out.msg, caches.get(out.topic)))
+            batch = [(connections[out.topic], out.stamp_ns, serializers[out.topic](out.msg))
                      for out in messages]
             self._open_writer().write_many(batch)
             for out in messages:

@@ -235,7 +235,7 @@ class PlanModel:
         the same keeps the names of later references by id independent of
         which topics are mapped. A walk through what each value holds (the
         values are a tree of bounded size, links expanded: see
-        logfile.expansion), once per shared value.
+        ruby_marshal.expansion), once per shared value.
         """
         seen: set[int] = set()
         level: list[Any] = [args]
@@ -247,6 +247,20 @@ class PlanModel:
                 if type(value) in _ANNOUNCED_MODELS:
                     self.model(value)
             level = found
+
+    def quiet_handlers(self) -> dict[str, tuple[Callable[[Args], Optional[Meaning]], int]]:
+        """
+        Return the handler and arity of each message that changes the plan but means nothing.
+
+        Such a message (a finalization, say) goes to the log topic as is;
+        ``handler(args)`` (if ``len(args) >= arity``) is what ``apply`` does
+        with it, without the Record.
+        """
+        return {name: (self._handlers[name], _ARITY[name]) for name in _QUIET}
+
+    def special_names(self) -> frozenset[str]:
+        """Return the message names ``apply`` does anything with (any other means nothing)."""
+        return frozenset(self._handlers).union(OLD_NAMES, ('garbage',))
 
     def _arg_object(self, args: Args, i: int) -> Any:
         return self.resolve(args[i]) if len(args) > i else None
@@ -445,6 +459,11 @@ _ARITY = {
 }
 
 
+# the handlers that only change the plan: they never return a Meaning
+_QUIET = ('register_executable_plan', 'event_status_change', 'garbage_task', 'garbage_event',
+          'quarantined_task', 'finalized_task', 'finalized_event')
+
+
 def serving(exc: Union[BaseException, str], name: str, args: Args) -> str:
     """Return ``<problem> while serving name(args)``, as Roby's PlanRebuilder says it."""
     shown = ', '.join(_display(a) for a in args)
@@ -492,8 +511,12 @@ def _pairs(dump: object, ivar: str, dump_types: type, what: str) -> list[Any]:
     """Check an Array of id, dump pairs (@tasks, @task_events, @free_events); return the dumps."""
     pairs = expect(getattr(dump, ivar[1:]), list, ivar) or []
     for i, (rid, item) in enumerate(zip(pairs[::2], pairs[1::2])):
-        _ident(rid, f'{ivar}[{2 * i}]')
-        expect(item, dump_types, f'{ivar}[{2 * i + 1}] ({what})', optional=False)
+        ident = droby_id(rid)
+        if not isinstance(item, dump_types) or not (
+                ident is None or type(ident) is int and -2**63 <= ident < 2**64):
+            # the checks again, to say what is wrong (their texts made only then)
+            _ident(rid, f'{ivar}[{2 * i}]')
+            expect(item, dump_types, f'{ivar}[{2 * i + 1}] ({what})', optional=False)
     return pairs[1::2]
 
 
