@@ -158,3 +158,13 @@ def test_record_log_raises_the_damage_of_a_log(tmp_path):
     cut.write_bytes(data[:-10])
     with pytest.raises(RobyLogError, match=r'cut\.log.*file ends inside cycle'):
         record_log(cut)
+
+
+def test_a_bag_sink_takes_any_iterable_of_a_cycle(tmp_path):
+    """A generator is read once: every message written and counted."""
+    cycles = cycles_of(LOG)
+    with BagSink(tmp_path / 'bag', Contract()) as bag:
+        for cycle in cycles:
+            bag.write(m for m in cycle)
+    assert sum(bag.counts.values()) == sum(map(len, cycles))
+    assert len(read_rosbags(tmp_path / 'bag')) == sum(map(len, cycles))

@@ -14,7 +14,6 @@ the source logs in ``custom_data``.
 import contextlib
 import hashlib
 import os
-import re
 import sqlite3
 from types import TracebackType
 from typing import Iterable, Iterator, Literal, Optional, Union
@@ -32,15 +31,13 @@ from ..output_path import plan_output
 from ..ros_types import RosbagsBuilder
 from .earlier import bag_output
 from .foxglove import FoxgloveWriter
+from .rosbag2 import naming_the_distro
 from .writers import open_writer, RosbagsWriter
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 # what the writer raises when the output fails (a full disk, a vanished directory)
 _OUTPUT_ERRORS = (OSError, sqlite3.Error, WriterError)
 _INFINITE = QosTime(9223372036, 854775807)
-# the distribution of the typestore; rosbags writes its own name there
-ROS_DISTRO = 'jazzy'
-_ROSBAGS_DISTRO = re.compile(r'^(\s*ros_distro:) rosbags$', re.MULTILINE)
 
 
 def source_data(logs: Iterable[StrPath]) -> dict[str, str]:
@@ -138,10 +135,11 @@ class BagSink:
         connections = self._connections
         counts = self.counts
         with self._or_abort('cannot write the bag'):
+            outs = list(messages)   # an iterable is read once
             batch = [(connections[out.topic], out.stamp_ns, serializers[out.topic](out.msg))
-                     for out in messages]
+                     for out in outs]
             self._open_writer().write_many(batch)
-            for out in messages:
+            for out in outs:
                 counts[out.topic] += 1
 
     def close(self) -> None:
@@ -152,7 +150,7 @@ class BagSink:
                 writer.set_custom_data(key, value)
             writer.close()
             metadata = self._staging.path / 'metadata.yaml'
-            metadata.write_text(_ROSBAGS_DISTRO.sub(rf'\1 {ROS_DISTRO}', metadata.read_text()))
+            metadata.write_text(naming_the_distro(metadata.read_text()))
         self.writer = None
         self._staging.commit()
 
