@@ -12,7 +12,9 @@ median of the rounds' ratios, each printed too. With a subscriber, both
 rates are set by the reliable QoS's acknowledgements (a full history makes
 the publisher wait) and swing by 2x from round to round, so only ratios
 taken side by side compare. (3) the replay node at rate 1 on the log's first
-cycles: p50 / p99 of publish time minus due time.
+cycles: p50 / p99 of publish time minus due time, with min_spacing as
+configured (a log denser than one message per spacing plays up to
+playback.SPACING_SLACK late) and with min_spacing 0 (the player alone).
 DDS stays on loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, own domain).
 Usage: python bench/replay.py [LOG or LOG.xz] [--cycles N] [--rounds N]
        [--jitter-cycles N]
@@ -90,14 +92,15 @@ def bare_loop(log, rclpy, subscriber=True):
     return elapsed, len(built), received
 
 
-def bridge(log, rclpy, rate, lag_samples=None, subscriber=True):
+def bridge(log, rclpy, rate, lag_samples=None, subscriber=True, min_spacing=None):
     """Time the replay node (in this process, as `replay` runs it) on the log."""
     from rclpy.parameter import Parameter
     from roby_log_bridge.ros.replay import ReplayNode
     sub = counting_subscriber(len(outs_of(log))) if subscriber else None
+    spacing = [] if min_spacing is None else [Parameter('min_spacing', value=min_spacing)]
     node = ReplayNode(parameter_overrides=[
         Parameter('log_file', value=str(log)), Parameter('rate', value=float(rate)),
-        Parameter('wait_for_subscribers', value=1 if sub else 0)])
+        Parameter('wait_for_subscribers', value=1 if sub else 0), *spacing])
     if lag_samples is not None:
         node.player.lag_samples = lag_samples
     started = threading.Event()
@@ -134,9 +137,10 @@ def main():
             for sub in (True, False):
                 results[sub].append((bare_loop(log, rclpy, sub),
                                      bridge(log, rclpy, 0, subscriber=sub)))
-        lags = []
-        bridge(head_of(long_log(args.log), args.jitter_cycles), rclpy, 1.0, lags,
-               subscriber=False)
+        lags, unspaced = [], []   # min_spacing as configured, and 0 (the player's own)
+        jitter_log = head_of(long_log(args.log), args.jitter_cycles)
+        bridge(jitter_log, rclpy, 1.0, lags, subscriber=False)
+        bridge(jitter_log, rclpy, 1.0, unspaced, subscriber=False, min_spacing=0.0)
     finally:
         rclpy.try_shutdown()
     print(f'log: {log}, {args.rounds} rounds')
@@ -151,10 +155,11 @@ def main():
         print(f'{label}: bare rclpy loop vs replay node rate 0, msg/s by round: {rates}{got}; '
               f'bridge overhead {statistics.median(ratios):.2f}x (median of '
               f'{", ".join(f"{r:.2f}x" for r in ratios)}{"; target 1.3x" if sub else ""})')
-    lags_ms = sorted(x * 1e3 for x in lags)
-    p99 = lags_ms[int(len(lags_ms) * 0.99) - 1]
-    print(f'rate 1 jitter over {len(lags_ms)} messages ({args.jitter_cycles} cycles): '
-          f'p50 {statistics.median(lags_ms):.3f} ms, p99 {p99:.3f} ms')
+    for samples, what in ((lags, 'min_spacing as default'), (unspaced, 'min_spacing 0')):
+        lags_ms = sorted(x * 1e3 for x in samples)
+        p99 = lags_ms[int(len(lags_ms) * 0.99) - 1]
+        print(f'rate 1 lateness over {len(lags_ms)} messages ({args.jitter_cycles} cycles, '
+              f'{what}): p50 {statistics.median(lags_ms):.3f} ms, p99 {p99:.3f} ms')
 
 
 if __name__ == '__main__':

@@ -18,7 +18,7 @@ from typing import Callable, Optional, Sequence
 from .errors import ContentWarning, Location, RobyLogError, StrPath
 from .logfile import Cycle, LogReader
 from .mapping import Contract, Mapper, OutMessage
-from .sink import Sink
+from .sink import BuildsAhead, Sink
 
 # the most min_spacing may delay a message past its due time (wall seconds)
 SPACING_SLACK = 0.1
@@ -340,6 +340,8 @@ class Player:
         """Publish a cycle's messages at their log times; return END unless stopped or seeking."""
         state = self.state
         failure: Optional[Exception] = None
+        if isinstance(self.sink, BuildsAhead):
+            self.sink.ahead(outs)
         for m in outs:
             if not self.clock.wait_until(m.stamp_ns) or self._stop.is_set() \
                     or self._seek_ns is not None:

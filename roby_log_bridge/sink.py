@@ -2,7 +2,7 @@
 
 """Where mapped messages go: the last step of the data flow (a bag, a publisher, a test)."""
 
-from typing import Iterable, Protocol
+from typing import Iterable, Protocol, runtime_checkable, Sequence
 
 from .mapping import OutMessage
 
@@ -21,3 +21,17 @@ class Sink(Protocol):
 
     def close(self) -> None:
         """Finish: everything written is kept (a bag is moved to its name)."""
+
+
+@runtime_checkable
+class BuildsAhead(Protocol):
+    """
+    A sink that turns each OutMessage into something else before writing it.
+
+    The Player hands it a cycle's messages before the first is due, so that
+    building them (a plan view's rclpy message takes milliseconds) does not
+    make them late: ``ros.publish.PublisherSink``.
+    """
+
+    def ahead(self, messages: Sequence[OutMessage]) -> None:
+        """Build the messages that ``write`` will take next."""

@@ -86,6 +86,36 @@ def test_a_message_the_publisher_cannot_build_costs_no_other(publisher):
         per_topic((m.topic, m.msg) for m in cycle)
 
 
+def test_messages_built_ahead_are_the_ones_published(publisher):
+    """The Player's ahead(): built before they are due, published as built, failures kept."""
+    from roby_log_bridge.ros.publish import PublisherSink
+    from roby_log_bridge.sink import BuildsAhead
+    publishers, subs = publisher
+    cycle = cycles_of(LOG)[1]
+    broken = OutMessage(cycle[0].topic, cycle[0].type, cycle[0].stamp_ns, {'no': 'field'})
+    sink = PublisherSink(publishers)
+    assert isinstance(sink, BuildsAhead)
+    outs = [cycle[0], broken, *cycle[1:]]
+    sink.ahead(outs)
+    built = {id(o): entry[1] for o, entry in zip(outs, sink._built.values())}
+    sent = []
+    publish = publishers.publish
+    publishers.publish = lambda item: (sent.append(item), publish(item))
+    try:
+        failures = 0
+        for out in outs:   # one at a time, as the Player writes them when due
+            try:
+                sink.write((out,))
+            except KeyError:
+                failures += 1
+    finally:
+        publishers.publish = publish
+    assert failures == 1 and sink.published == len(cycle)
+    assert sent == [built[id(o)] for o in outs if o is not broken]
+    assert not sink._built   # nothing kept once written
+    assert subs.wait_for(len(cycle), timeout=15)
+
+
 def test_a_publisher_sink_stops_at_a_failure_when_the_node_is_going_away(publisher):
     from roby_log_bridge.ros.publish import PublisherSink
     publishers, _ = publisher

@@ -4,7 +4,7 @@
 
 import time
 from types import TracebackType
-from typing import Any, Callable, Iterable, Literal, Optional, TYPE_CHECKING
+from typing import Any, Callable, Iterable, Literal, Optional, Sequence, TYPE_CHECKING
 
 from rclpy.duration import Duration
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -65,6 +65,8 @@ class PublisherSink:
         self.publishers = publishers
         self.keep_going = keep_going
         self.published = 0
+        # id(OutMessage) -> (it, its ROS message or why it could not be built)
+        self._built: dict[int, tuple[OutMessage, Any, Optional[Exception]]] = {}
 
     def __enter__(self) -> 'PublisherSink':
         return self
@@ -75,13 +77,31 @@ class PublisherSink:
             self.close()
         return False
 
+    def ahead(self, messages: Sequence[OutMessage]) -> None:
+        """Build the ROS messages of the next ones to write (those of an earlier call go)."""
+        built = self._built = {}
+        prepare = self.publishers.prepare
+        for out in messages:
+            try:
+                built[id(out)] = (out, prepare(out), None)
+            except Exception as exc:  # noqa: BLE001 - raised when it is written
+                built[id(out)] = (out, None, exc)
+
+    def _prepared(self, out: OutMessage) -> Any:
+        entry = self._built.pop(id(out), None)
+        if entry is None or entry[0] is not out:
+            return self.publishers.prepare(out)
+        if entry[2] is not None:
+            raise entry[2]
+        return entry[1]
+
     def write(self, messages: Iterable[OutMessage]) -> None:
         """Publish each OutMessage in turn (with backpressure); raise the first failure."""
         publishers = self.publishers
         failure: Optional[Exception] = None
         for out in messages:
             try:
-                publishers.publish(publishers.prepare(out))
+                publishers.publish(self._prepared(out))
             except Exception as exc:  # noqa: BLE001 - raised once the others went out
                 if not self.keep_going():
                     raise
