@@ -22,6 +22,7 @@ from roby_log_bridge.droby import v5
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import holds_models
 from roby_log_bridge.mapping import Contract, Mapper
+from roby_log_bridge.ruby_marshal.expansion import containers
 
 
 def mapped(log, contract):
@@ -55,7 +56,6 @@ def test_a_chunk_without_model_class_names_holds_no_model(name):
             continue
         level, seen = [[m.args for m in cycle.messages]], set()
         while level:
-            level = [v for v in gc.get_referents(*level)
-                     if gc.is_tracked(v) and not callable(v) and id(v) not in seen]
+            level = [v for v in containers(gc.get_referents(*level)) if id(v) not in seen]
             seen.update(map(id, level))
             assert not any(type(v) in announced for v in level)

@@ -16,6 +16,7 @@ from typing import Any, Callable, Optional, Union
 
 from ..droby import v5
 from ..logfile.reader import Message
+from ..ruby_marshal.expansion import containers
 from ..shapes import describe, expect, UnexpectedShape
 from .objects import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
 from .text import ruby_text
@@ -240,8 +241,7 @@ class PlanModel:
         seen: set[int] = set()
         level: list[Any] = [args]
         while level:
-            found = [v for v in gc.get_referents(*level)
-                     if gc.is_tracked(v) and not callable(v) and id(v) not in seen]
+            found = [v for v in containers(gc.get_referents(*level)) if id(v) not in seen]
             seen.update(map(id, found))
             for value in found:
                 if type(value) in _ANNOUNCED_MODELS:

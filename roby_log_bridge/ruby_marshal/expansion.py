@@ -40,6 +40,11 @@ _is_container = gc.is_tracked   # str, bytes, int, float, None: untracked leaves
 _is_class = callable
 
 
+def containers(values: list[Any]) -> list[Any]:
+    """Return the containers among values (what a walk goes into): tracked, and no class."""
+    return list(filterfalse(_is_class, filter(_is_container, values)))
+
+
 def walk(value: object, limit: int, max_depth: int) -> tuple[int, int]:
     """
     Return the size and depth of value, links expanded; DecodeError past a bound.
@@ -61,7 +66,7 @@ def walk(value: object, limit: int, max_depth: int) -> tuple[int, int]:
         if count > limit:
             raise DecodeError(f'the chunk expands to more than {limit} values (shared '
                               'links): refused', offset=0)
-        level = list(filterfalse(_is_class, filter(_is_container, held)))
+        level = containers(held)
     return count, depth
 
 
