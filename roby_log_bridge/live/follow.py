@@ -36,7 +36,7 @@ from typing import BinaryIO, Callable, Iterator, Optional, Union
 
 from ..errors import CorruptChunk, DecodeError, one_line, RobyLogError, StrPath, TruncatedLog
 from ..logfile.reader import (
-    Cycle, cycle_decoder, holds_models, MAGIC, open_regular, PROLOGUE_SIZE, read_header,
+    Cycle, cycle_decoder, MAGIC, open_regular, PROLOGUE_SIZE, read_header,
 )
 from .framing import check_frame
 from .items import Item, NewLog, Status
@@ -218,8 +218,7 @@ class LogFollower:
             self._mark = (end - len(tail), tail)
             budget -= 4 + length
             try:
-                cycle = Cycle(index, pos, length, self._decode(payload),
-                              holds_models(payload))
+                cycle = self._decode(index, pos, payload)
             except DecodeError as exc:
                 yield Status('error', str(CorruptChunk.undecodable(exc, str(target), pos, index)))
                 continue

@@ -22,7 +22,7 @@ import time
 from typing import Callable, Generator, Iterator, Optional, TypedDict, Union
 
 from ..errors import DecodeError
-from ..logfile.reader import Cycle, cycle_decoder, holds_models
+from ..logfile.reader import cycle_decoder
 from ..ruby_marshal import loads
 from .framing import complete_chunks
 from .items import Item, NewLog, Status
@@ -207,8 +207,7 @@ class ServerSource:
             return   # sent again after a reconnection
         self._seen = index + 1
         try:
-            cycle = Cycle(index, None, len(payload), self._decode(payload),
-                          holds_models(payload))
+            cycle = self._decode(index, None, payload)
         except DecodeError as exc:
             yield Status('error', f'{self.name} at byte {state["at"]} of the stream: '
                                   f'cycle {index} cannot be decoded: {exc.message}')

@@ -131,13 +131,17 @@ def _file_type(mode: int) -> str:
     return next((name for test, name in kinds if test(mode)), 'not a file')
 
 
-def cycle_decoder(registry: ClassRegistry = REGISTRY) -> Callable[[bytes], list[Message]]:
+ChunkDecoder = Callable[[int, Optional[int], bytes], Cycle]   # (index, pos, payload) -> Cycle
+
+
+def cycle_decoder(registry: ClassRegistry = REGISTRY) -> ChunkDecoder:
     """
-    Return ``decode(payload)``: one cycle chunk into its list of Messages.
+    Return ``decode(index, pos, payload)``: one cycle chunk into its Cycle.
 
     A decoder belongs to one log: it remembers the last valid log time, which
     stamps a message whose own time is out of range. With the compiled
-    decoder, the Messages are built by its compiled ``messages_of``.
+    decoder, the Messages are built by its compiled ``messages_of``. Used by
+    the reader, the file follower and the log server's client alike.
     """
     implementation = default_implementation()
     loads_chunk = make_loads(registry, implementation=implementation, expansion=EXPANSION)
@@ -146,8 +150,9 @@ def cycle_decoder(registry: ClassRegistry = REGISTRY) -> Callable[[bytes], list[
         build = compiled.message_builder(Message, MAX_SEC)
     last = [0, 0]
 
-    def decode(payload: bytes) -> list[Message]:
-        return build(loads_chunk(payload), last)
+    def decode(index: int, pos: Optional[int], payload: bytes) -> Cycle:
+        return Cycle(index, pos, len(payload), build(loads_chunk(payload), last),
+                     holds_models(payload))
     return decode
 
 
@@ -248,14 +253,14 @@ class LogReader:
         """Yield every complete cycle, decoded, in file order."""
         for index, pos, payload in self.chunks(start_pos, start_index):
             try:
-                messages = self._decode(payload)
+                cycle = self._decode(index, pos, payload)
             except DecodeError as exc:
                 err = CorruptChunk.undecodable(exc, self.path, pos, index)
                 if not self.skip_corrupt:
                     raise err from None
                 self.errors.append(err)
                 continue
-            yield Cycle(index, pos, len(payload), messages, holds_models(payload))
+            yield cycle
 
 
 def read_header(io: BinaryIO, path: Location) -> tuple[int, dict[Any, Any], int]:
