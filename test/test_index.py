@@ -88,6 +88,19 @@ def test_bad_index_files(tmp_path, data, message):
         read_index(tmp_path / 'missing.idx')
 
 
+def test_an_entry_past_the_expansion_bound_is_refused(ruby, tmp_path):
+    """An index entry is decoded with the chunks' bound: a link bomb in it is an error."""
+    entry = subprocess.run(
+        [ruby, '-e', 'v = [1]; 7.times { v = [v] * 10 }; print Marshal.dump(pos: 0, x: v)'],
+        capture_output=True, check=True).stdout
+    assert len(entry) < 200   # 10 million values once its links are expanded
+    path = tmp_path / 'bomb.idx'
+    path.write_bytes(b'\0' * 16 + len(entry).to_bytes(4, 'little') + entry)
+    with pytest.raises(IndexFileError, match='index entry cannot be decoded: the chunk expands '
+                                             'to more than'):
+        read_index(path)
+
+
 @pytest.mark.parametrize('command', ['info', 'stats'])
 def test_a_huge_stale_index_is_not_read(tmp_path, command):
     """A stale index costs one header, whatever its size (here 8 GiB, sparse)."""

@@ -21,6 +21,7 @@ from ..droby import REGISTRY
 from ..errors import DecodeError, IndexFileError, MessageWarning, StrPath
 from ..output_path import OutputKind, plan_output, Target
 from ..ruby_marshal import dumps, make_loads
+from ..ruby_marshal.expansion import EXPANSION
 from ..ruby_marshal.types import Symbol
 from ..shapes import describe
 from .reader import Cycle, is_log_time, LogReader, open_regular
@@ -87,7 +88,8 @@ def read_index(path: StrPath, log_path: Optional[StrPath] = None) -> LogIndex:
             data += io.read()
     except OSError as exc:
         raise IndexFileError(f'cannot read index: {exc.strerror}', path) from None
-    loads = make_loads(REGISTRY)   # one decoder for every entry
+    # one decoder for every entry, bounded as the log's chunks are (an untrusted file)
+    loads = make_loads(REGISTRY, expansion=EXPANSION)
     pos = _HEADER.size
     while pos < len(data):
         if pos + 4 > len(data):
