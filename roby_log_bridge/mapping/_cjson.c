@@ -11,6 +11,7 @@
  */
 #include "../_buffer.h"
 #include <math.h>
+#include <structmember.h>   /* PyMember_GetOne, SetOne: in Python.h from 3.12 */
 
 #define MAX_DEPTH 1000
 
@@ -26,6 +27,10 @@ typedef struct {
     /* and the emitted events (EventDump) whose generator is one of them */
     PyObject *event_dump_type, *ruby_time_type;
     PyObject *str_generator, *str_propagation_id, *str_time, *str_sec, *str_usec;
+    /* set_log_run: the mapping's loop over messages logged as is (log_run) */
+    PyObject *message_type, *out_type, *as_is, *content_errors, *refused_log, *log_hook;
+    PyObject *message_members, *out_members;   /* PyMemberDef pointers, in bytes */
+    PyObject *str_data, *str_timepoint;
 } Encoder;
 
 #define PUT_LITERAL(out, s) put((out), (s), (Py_ssize_t)sizeof(s) - 1)
@@ -592,8 +597,38 @@ Encoder_encode_with(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
 /*
  * The log topic's text of a message: json.dumps({"name": name, "time": sec
  * + usec / 1e6, "cycle": cycle, "cycle_index": cycle_index, "args":
- * to_canonical(args, hook)}), without the head dict.
+ * to_canonical(args, hook)}), without the head dict. sec and usec are the
+ * reader's log times: 0 <= sec <= MAX_SEC, 0 <= usec < 10**6.
  */
+static PyObject *
+log_text(Encoder *self, PyObject *name, long long sec, long long usec, PyObject *cycle,
+         PyObject *cycle_index, PyObject *args, PyObject *hook)
+{
+    Buffer out = {NULL, 0, 0, 0};
+    int rc = PUT_LITERAL(&out, "{\"name\":");
+    if (rc == 0)
+        rc = put_string(&out, name);
+    if (rc == 0)
+        rc = PUT_LITERAL(&out, ",\"time\":");
+    if (rc == 0)
+        rc = put_log_time(&out, sec, usec);
+    if (rc == 0)
+        rc = PUT_LITERAL(&out, ",\"cycle\":");
+    if (rc == 0)
+        rc = plain(self, &out, cycle);
+    if (rc == 0)
+        rc = PUT_LITERAL(&out, ",\"cycle_index\":");
+    if (rc == 0)
+        rc = plain(self, &out, cycle_index);
+    if (rc == 0)
+        rc = PUT_LITERAL(&out, ",\"args\":");
+    if (rc == 0)
+        rc = canonical(self, &out, args, hook);
+    if (rc == 0)
+        rc = put(&out, "}", 1);
+    return text_of(&out, rc);
+}
+
 static PyObject *
 Encoder_encode_log(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -604,36 +639,243 @@ Encoder_encode_log(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
                         "args, hook)");
         return NULL;
     }
-    /* the reader's log times: 0 <= sec <= MAX_SEC, 0 <= usec < 10**6 */
     long long sec = PyLong_AsLongLong(args[1]), usec;
     if (sec == -1 && PyErr_Occurred())
         return NULL;
     usec = PyLong_AsLongLong(args[2]);
     if (usec == -1 && PyErr_Occurred())
         return NULL;
-    Buffer out = {NULL, 0, 0, 0};
-    int rc = PUT_LITERAL(&out, "{\"name\":");
-    if (rc == 0)
-        rc = put_string(&out, args[0]);
-    if (rc == 0)
-        rc = PUT_LITERAL(&out, ",\"time\":");
-    if (rc == 0)
-        rc = put_log_time(&out, sec, usec);
-    if (rc == 0)
-        rc = PUT_LITERAL(&out, ",\"cycle\":");
-    if (rc == 0)
-        rc = plain(self, &out, args[3]);
-    if (rc == 0)
-        rc = PUT_LITERAL(&out, ",\"cycle_index\":");
-    if (rc == 0)
-        rc = plain(self, &out, args[4]);
-    if (rc == 0)
-        rc = PUT_LITERAL(&out, ",\"args\":");
-    if (rc == 0)
-        rc = canonical(self, &out, args[5], args[6]);
-    if (rc == 0)
-        rc = put(&out, "}", 1);
-    return text_of(&out, rc);
+    return log_text(self, args[0], sec, usec, args[3], args[4], args[5], args[6]);
+}
+
+/*
+ * The PyMemberDef of each name of a slots class, as pointers in a bytes
+ * object (they live as long as the class, which the encoder holds). NULL
+ * with TypeError if any is not a writable object slot.
+ */
+static PyObject *
+slot_members(PyObject *type, const char *const *names, Py_ssize_t count)
+{
+    PyObject *out = PyBytes_FromStringAndSize(NULL, count * (Py_ssize_t)sizeof(PyMemberDef *));
+    if (out == NULL)
+        return NULL;
+    PyMemberDef **members = (PyMemberDef **)PyBytes_AS_STRING(out);
+    for (Py_ssize_t k = 0; k < count; k++) {
+        PyObject *descr = PyObject_GetAttrString(type, names[k]);
+        PyErr_Clear();
+        PyMemberDef *def = descr != NULL && Py_IS_TYPE(descr, &PyMemberDescr_Type)
+            ? ((PyMemberDescrObject *)descr)->d_member : NULL;
+        Py_XDECREF(descr);
+        if (def == NULL || def->type != T_OBJECT_EX || (def->flags & READONLY)) {
+            PyErr_Format(PyExc_TypeError, "%R: no writable slot %s", type, names[k]);
+            Py_DECREF(out);
+            return NULL;
+        }
+        members[k] = def;
+    }
+    return out;
+}
+
+#define MEMBER(members, k) (((PyMemberDef *const *)PyBytes_AS_STRING(members))[k])
+enum { M_NAME, M_SEC, M_USEC, M_ARGS, M_RAW_TIME };   /* Message's slots */
+enum { O_TOPIC, O_TYPE, O_STAMP_NS, O_MSG };             /* OutMessage's */
+
+/* The exception being raised, normalized, with its traceback; none raised after. */
+static PyObject *
+take_exception(void)
+{
+    PyObject *type, *value, *tb;
+    PyErr_Fetch(&type, &value, &tb);
+    PyErr_NormalizeException(&type, &value, &tb);
+    if (tb != NULL && value != NULL)
+        PyException_SetTraceback(value, tb);
+    Py_XDECREF(type);
+    Py_XDECREF(tb);
+    return value;
+}
+
+/*
+ * One message of log_run: 0 when logged as is (appended to out), 1 when it
+ * is for the general path (nothing done), 2 when its handler or its text
+ * raised a content error (*problem: the exception; the handler may have
+ * run), -1 on any other error.
+ */
+static int
+log_one(Encoder *self, PyObject *msg, PyObject *routes, PyObject *const *args, PyObject *out,
+        PyObject **problem)
+{
+    if (!Py_IS_TYPE(msg, (PyTypeObject *)self->message_type))
+        return 1;
+    PyObject *slots[5] = {NULL, NULL, NULL, NULL, NULL};
+    PyObject *route = NULL, *text = NULL, *fields[4] = {NULL, NULL, NULL, NULL};
+    int rc = -1, j;
+    for (j = 0; j < 5; j++)
+        if ((slots[j] = PyMember_GetOne((char *)msg, MEMBER(self->message_members, j))) == NULL)
+            goto done;
+    PyObject *name = slots[M_NAME], *args_ = slots[M_ARGS];
+    rc = 1;
+    long long sec, usec;
+    if (slots[M_RAW_TIME] != Py_None || !PyUnicode_Check(name) || !PyList_Check(args_)
+            || !PyLong_CheckExact(slots[M_SEC]) || !PyLong_CheckExact(slots[M_USEC]))
+        goto done;
+    sec = PyLong_AsLongLong(slots[M_SEC]);
+    usec = PyLong_AsLongLong(slots[M_USEC]);
+    if (PyErr_Occurred()) {   /* out of long long: for the general path */
+        PyErr_Clear();
+        goto done;
+    }
+    if (sec < 0 || sec >= (1LL << 32) || usec < 0 || usec >= 1000000)
+        goto done;
+    route = PyDict_GetItemWithError(routes, name);
+    if (route == NULL && PyErr_Occurred()) {
+        rc = -1;
+        goto done;
+    }
+    route = Py_NewRef(route != NULL ? route : self->as_is);
+    if (route == Py_None || !PyTuple_CheckExact(route) || PyTuple_GET_SIZE(route) != 2
+            || !PyLong_CheckExact(PyTuple_GET_ITEM(route, 1)))
+        goto done;
+    if (route == self->as_is) {
+        Py_ssize_t timepoint = PyUnicode_Tailmatch(name, self->str_timepoint, 0,
+                                                   PY_SSIZE_T_MAX, -1);
+        if (timepoint != 0) {
+            rc = timepoint < 0 ? -1 : 1;
+            goto done;
+        }
+    }
+    PyObject *handler = PyTuple_GET_ITEM(route, 0);
+    if (handler != Py_None) {
+        Py_ssize_t arity = PyLong_AsSsize_t(PyTuple_GET_ITEM(route, 1));
+        if (arity == -1 && PyErr_Occurred()) {
+            PyErr_Clear();
+            goto done;
+        }
+        if (PyList_GET_SIZE(args_) >= arity) {
+            PyObject *r = PyObject_CallOneArg(handler, args_);
+            if (r == NULL)
+                goto failed;
+            Py_DECREF(r);
+        }
+    }
+    /* args: log_run's from cycle on (cycle, cycle_index, log_name, log_type) */
+    text = log_text(self, name, sec, usec, args[0], args[1], args_, self->log_hook);
+    if (text == NULL && (PyErr_ExceptionMatches(PyExc_TypeError)
+                || PyErr_ExceptionMatches(PyExc_ValueError)
+                || PyErr_ExceptionMatches(PyExc_RecursionError))) {
+        /* refused by this encoder: JsonEncoder's Python walk, as encode_log */
+        PyErr_Clear();
+        PyObject *call[7] = {name, slots[M_SEC], slots[M_USEC], args[0], args[1], args_,
+                             self->log_hook};
+        text = PyObject_Vectorcall(self->refused_log, call, 7, NULL);
+    }
+    if (text == NULL)
+        goto failed;
+    fields[O_TOPIC] = Py_NewRef(args[2]);
+    fields[O_TYPE] = Py_NewRef(args[3]);
+    fields[O_STAMP_NS] = PyLong_FromLongLong(sec * 1000000000LL + usec * 1000);
+    fields[O_MSG] = PyDict_New();
+    rc = -1;
+    if (fields[O_STAMP_NS] == NULL || fields[O_MSG] == NULL
+            || PyDict_SetItem(fields[O_MSG], self->str_data, text) < 0)
+        goto done;
+    /* an OutMessage with its slots set, as its __init__ (no other code) sets them */
+    PyTypeObject *tp = (PyTypeObject *)self->out_type;
+    PyObject *made = tp->tp_alloc(tp, 0);
+    if (made == NULL)
+        goto done;
+    for (j = 0; j < 4; j++)
+        if (PyMember_SetOne((char *)made, MEMBER(self->out_members, j), fields[j]) < 0)
+            break;
+    if (j == 4 && PyList_Append(out, made) == 0)
+        rc = 0;
+    Py_DECREF(made);
+    goto done;
+failed:
+    rc = -1;
+    if (PyErr_ExceptionMatches(self->content_errors)) {
+        *problem = take_exception();
+        rc = 2;
+    }
+done:
+    for (j = 0; j < 5; j++)
+        Py_XDECREF(slots[j]);
+    for (j = 0; j < 4; j++)
+        Py_XDECREF(fields[j]);
+    Py_XDECREF(route);
+    Py_XDECREF(text);
+    return rc;
+}
+
+/*
+ * Mapper.map_cycle's loop for the messages logged as is, from messages[start]
+ * on: each message whose route (routes.get(name, as_is)) logs it as is gets
+ * its handler called and its OutMessage appended to out, as the Python loop
+ * does; stops at the first message for the general path (or one this loop
+ * does not take: the Python loop then does) and returns (its index, None),
+ * or (its index, the exception) when its handler or its text raised one of
+ * the content errors.
+ */
+static PyObject *
+Encoder_log_run(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    /* routes read as a dict: a subclass's get would be ignored */
+    if (nargs != 8 || !PyList_Check(args[0]) || !PyDict_CheckExact(args[2])
+            || !PyList_Check(args[7])) {
+        PyErr_SetString(PyExc_TypeError, "log_run(messages: list, start: int, routes: dict, "
+                        "cycle, cycle_index, log_name, log_type, out: list)");
+        return NULL;
+    }
+    if (self->message_type == NULL) {
+        PyErr_SetString(PyExc_TypeError, "log_run before set_log_run");
+        return NULL;
+    }
+    Py_ssize_t i = PyLong_AsSsize_t(args[1]);
+    if (i == -1 && PyErr_Occurred())
+        return NULL;
+    PyObject *problem = NULL;
+    for (; i < PyList_GET_SIZE(args[0]); i++) {
+        PyObject *msg = Py_NewRef(PyList_GET_ITEM(args[0], i));
+        int rc = log_one(self, msg, args[2], args + 3, args[7], &problem);
+        Py_DECREF(msg);
+        if (rc < 0)
+            return NULL;
+        if (rc > 0)
+            break;
+    }
+    PyObject *result = Py_BuildValue("(nO)", i, problem ? problem : Py_None);
+    Py_XDECREF(problem);
+    return result;
+}
+
+static PyObject *
+Encoder_set_log_run(Encoder *self, PyObject *args)
+{
+    PyObject *message_type, *out_type, *as_is, *errors, *refused, *hook;
+    if (!PyArg_ParseTuple(args, "O!O!OO!OO:set_log_run", &PyType_Type, &message_type,
+                          &PyType_Type, &out_type, &as_is, &PyTuple_Type, &errors, &refused,
+                          &hook))
+        return NULL;
+    static const char *const message_slots[] = {"name", "sec", "usec", "args", "raw_time"};
+    static const char *const out_slots[] = {"topic", "type", "stamp_ns", "msg"};
+    PyObject *message_members = slot_members(message_type, message_slots, 5);
+    PyObject *out_members = message_members ? slot_members(out_type, out_slots, 4) : NULL;
+    if (out_members == NULL) {
+        Py_XDECREF(message_members);
+        return NULL;
+    }
+    Py_XSETREF(self->message_members, message_members);
+    Py_XSETREF(self->out_members, out_members);
+    Py_XSETREF(self->message_type, Py_NewRef(message_type));
+    Py_XSETREF(self->out_type, Py_NewRef(out_type));
+    Py_XSETREF(self->as_is, Py_NewRef(as_is));
+    Py_XSETREF(self->content_errors, Py_NewRef(errors));
+    Py_XSETREF(self->refused_log, Py_NewRef(refused));
+    Py_XSETREF(self->log_hook, Py_NewRef(hook));
+    Py_XSETREF(self->str_data, PyUnicode_InternFromString("data"));
+    Py_XSETREF(self->str_timepoint, PyUnicode_InternFromString("timepoint"));
+    if (self->str_data == NULL || self->str_timepoint == NULL)
+        return NULL;
+    Py_RETURN_NONE;
 }
 
 static PyObject *
@@ -713,6 +955,12 @@ Encoder_traverse(Encoder *self, visitproc visit, void *arg)
     Py_VISIT(self->hash_with_default_type);
     Py_VISIT(self->typed);
     Py_VISIT(self->to_canonical);
+    Py_VISIT(self->message_type);
+    Py_VISIT(self->out_type);
+    Py_VISIT(self->as_is);
+    Py_VISIT(self->content_errors);
+    Py_VISIT(self->refused_log);
+    Py_VISIT(self->log_hook);
     return 0;
 }
 
@@ -745,6 +993,16 @@ Encoder_clear(Encoder *self)
     Py_CLEAR(self->str_time);
     Py_CLEAR(self->str_sec);
     Py_CLEAR(self->str_usec);
+    Py_CLEAR(self->message_type);
+    Py_CLEAR(self->out_type);
+    Py_CLEAR(self->as_is);
+    Py_CLEAR(self->content_errors);
+    Py_CLEAR(self->refused_log);
+    Py_CLEAR(self->log_hook);
+    Py_CLEAR(self->message_members);
+    Py_CLEAR(self->out_members);
+    Py_CLEAR(self->str_data);
+    Py_CLEAR(self->str_timepoint);
     return 0;
 }
 
@@ -765,6 +1023,12 @@ static PyMethodDef Encoder_methods[] = {
      "encode_with(head, key, value, hook): head's JSON, to_canonical(value) as head[key]."},
     {"encode_log", (PyCFunction)(void (*)(void))Encoder_encode_log, METH_FASTCALL,
      "encode_log(name, sec, usec, cycle, cycle_index, args, hook): a log topic's text."},
+    {"log_run", (PyCFunction)(void (*)(void))Encoder_log_run, METH_FASTCALL,
+     "log_run(messages, start, routes, cycle, cycle_index, log_name, log_type, out): "
+     "the messages logged as is from start on; (where it stopped, content error or None)."},
+    {"set_log_run", (PyCFunction)Encoder_set_log_run, METH_VARARGS,
+     "set_log_run(message_type, out_type, as_is, content_errors, refused_log, hook): "
+     "what log_run needs of the mapping."},
     {"set_refs", (PyCFunction)Encoder_set_refs, METH_VARARGS,
      "set_refs(droby_id, remote_droby_id, objects, models, kinds, event_dump, ruby_time): "
      "refs (and events emitted by them) written here."},

@@ -22,6 +22,14 @@ class Encoder:
     def encode_log(self, name: str, sec: int, usec: int, cycle: Any, cycle_index: Any,
                    args: object, hook: Optional[Callable[[Any], Any]]) -> str: ...
 
+    def log_run(self, messages: list[Any], start: int, routes: dict[str, Any], cycle: int,
+                cycle_index: Optional[int], log_name: str, log_type: str,
+                out: list[Any]) -> tuple[int, Optional[Exception]]: ...
+
+    def set_log_run(self, message_type: type, out_type: type, as_is: object,
+                    content_errors: tuple[type[Exception], ...],
+                    refused_log: Callable[..., str], hook: Callable[[Any], Any]) -> None: ...
+
     def set_refs(self, droby_id: type, remote_droby_id: type, objects: dict[Any, Any],
                  models: dict[Any, Any], kinds: dict[type, int], event_dump: type,
                  ruby_time: type) -> None: ...

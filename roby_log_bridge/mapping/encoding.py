@@ -9,7 +9,7 @@ it was built (one pass, no intermediate dicts), else that Python expression.
 """
 
 import json
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 from ..canonical import Hook, to_canonical
 from ..droby.v5 import OBJECT_CLASSES
@@ -23,6 +23,10 @@ except ImportError:  # not built: no compiler when the package was installed
     _CEncoder = None
 
 AVAILABLE = _CEncoder is not None
+# _cjson.Encoder.log_run: (messages, start, routes, cycle, cycle_index, log_name,
+# log_type, out) -> (index where it stopped, content error or None)
+LogRun = Callable[[list[Any], int, dict[str, Any], int, Optional[int], str, str, list[Any]],
+                  tuple[int, Optional[Exception]]]
 
 # Payloads are compact JSON (NaN-free: canonical JSON has no NaN); one encoder serves all.
 dumps = json.JSONEncoder(ensure_ascii=False, separators=(',', ':')).encode
@@ -116,5 +120,25 @@ class JsonEncoder:
                 return self._compiled.encode_log(name, sec, usec, cycle, cycle_index, args,
                                                  hook)
             except (TypeError, ValueError, RecursionError):
-                self.fallbacks += 1
+                return self._refused_log(name, sec, usec, cycle, cycle_index, args, hook)
         return python_log_json(name, sec, usec, cycle, cycle_index, args, hook)
+
+    def _refused_log(self, name: str, sec: int, usec: int, cycle: Any, cycle_index: Any,
+                     args: object, hook: Optional[Hook] = None) -> str:
+        """Return what encode_log gives for args the compiled encoder refused."""
+        self.fallbacks += 1
+        return python_log_json(name, sec, usec, cycle, cycle_index, args, hook)
+
+    def log_run(self, message_type: type, out_type: type, as_is: object,
+                errors: tuple[type[Exception], ...], hook: Hook) -> Optional[LogRun]:
+        """
+        Return the compiled loop of ``Mapper.map_cycle`` over messages logged as is.
+
+        None when the encoder is not built (the mapping's Python loop then
+        does it all). Their texts are ``encode_log``'s with this hook.
+        """
+        if self._compiled is None:
+            return None
+        self._compiled.set_log_run(message_type, out_type, as_is, errors, self._refused_log,
+                                   hook)
+        return self._compiled.log_run

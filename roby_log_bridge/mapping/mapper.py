@@ -104,6 +104,7 @@ class Mapper:
         self.source = source
         self.warnings: list[MessageWarning] = []
         self._routes = routes(self.plan)
+        self._log_run = self.resolver.log_run(Message, OutMessage, _AS_IS, CONTENT_ERRORS)
 
     def take_warnings(self) -> list[MessageWarning]:
         """Return the MessageWarnings of the cycles mapped since the last call."""
@@ -136,12 +137,27 @@ class Mapper:
         chunk = cycle.index
         append = out.append
         models = cycle.models   # the plan model registers them (apply)
-        for index, msg in enumerate(messages):
+        # the compiled loop takes the messages logged as is, up to the next one for
+        # the general path (or one it leaves to this loop)
+        run = self._log_run if log is not None and not models else None
+        index, count = 0, len(messages)
+        while index < count:
+            if run is not None:
+                index, error = run(messages, index, routes, chunk, cycle_index, log_name,
+                                   log_type, out)
+                if error is not None:
+                    self._as_is_failed(out, cycle, index, cycle_index, error)
+                    index += 1
+                    continue
+                if index == count:
+                    break
+            msg = messages[index]
             name = msg.name
             route = routes.get(name, _AS_IS)
             if route is None or log is None or msg.raw_time is not None or models \
                     or (route is _AS_IS and name.startswith('timepoint')):
                 ended |= self._map_message(out, cycle, index, cycle_index, info)
+                index += 1
                 continue
             # the common case, a message logged as is (its handler at most updates
             # the plan): as apply then _log do, without a Record
@@ -154,13 +170,21 @@ class Mapper:
                 append(OutMessage(log_name, log_type, sec * 1_000_000_000 + usec * 1000, {
                     'data': log_text(name, sec, usec, chunk, cycle_index, args)}))
             except CONTENT_ERRORS as exc:
-                problem = serving(exc, str(name), args)
-                self._warn(cycle, index, problem)
-                append(self._unresolved(msg, str(name), chunk, cycle_index, problem))
+                self._as_is_failed(out, cycle, index, cycle_index, exc)
+            index += 1
         if not ended and messages:
             last = messages[-1]
             self._flush_tasks(out, last.sec, last.usec, cycle, len(messages) - 1)
         return out
+
+    def _as_is_failed(self, out: list[OutMessage], cycle: Cycle, index: int,
+                      cycle_index: Optional[int], exc: Exception) -> None:
+        """Append a message logged as is whose handler or text failed: warned, unresolved."""
+        msg = cycle.messages[index]
+        name = str(msg.name)
+        problem = serving(exc, name, msg.args)
+        self._warn(cycle, index, problem)
+        out.append(self._unresolved(msg, name, cycle.index, cycle_index, problem))
 
     def _map_message(self, out: list[OutMessage], cycle: Cycle, index: int,
                      cycle_index: Optional[int], info: dict[Any, Any]) -> bool:

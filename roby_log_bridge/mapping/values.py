@@ -9,7 +9,7 @@ from ..droby import v5
 from ..plan import FreeEvent, Model, Plan, PlanModel, Task, TaskEvent, Unknown
 from ..plan.text import ruby_text
 from ..ruby_marshal.types import RubyTime
-from .encoding import JsonEncoder
+from .encoding import JsonEncoder, LogRun
 
 
 def ref(obj: Any) -> Optional[dict[str, Any]]:
@@ -87,6 +87,11 @@ class Resolver:
                  cycle_index: Optional[int], args: object) -> str:
         """Return the log topic's text of a message (its head, its args resolved), in one pass."""
         return self.encoder.encode_log(name, sec, usec, cycle, cycle_index, args, self._hook)
+
+    def log_run(self, message_type: type, out_type: type, as_is: object,
+                errors: tuple[type[Exception], ...]) -> Optional[LogRun]:
+        """Return the compiled loop over messages logged as is (``JsonEncoder.log_run``)."""
+        return self.encoder.log_run(message_type, out_type, as_is, errors, self._hook)
 
     def exception_class(self, dump: Any) -> Optional[str]:
         """

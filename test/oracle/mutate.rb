@@ -225,6 +225,14 @@ MUTATIONS = {
     args[[Integer(pos), args.size].min] = VALUES.fetch(value).call
     [o, c]
   end,
+  # message INDEX: the @id of its argument POS (a DRobyID, or the one of a RemoteDRobyID)
+  'arg_id' => lambda do |_p, o, c, index, pos, value|
+    ci, mi = messages(c)[Integer(index)]
+    id = args_of(c, ci, mi)[Integer(pos)]
+    id = id.instance_variable_get(:@droby_id) if id.instance_variable_defined?(:@droby_id)
+    id.instance_variable_set(:@id, VALUES.fetch(value).call)
+    [o, c]
+  end,
   'args_not_array' => lambda do |_p, o, c, index|
     ci, mi = messages(c)[Integer(index)]
     c[ci][mi * 4 + 3] = 7
