@@ -17,7 +17,7 @@
 
 typedef struct {
     PyObject_HEAD
-    PyObject *symbol_type, *distinct_key_type, *hash_with_default_type;
+    PyObject *symbol_type, *distinct_key_type, *hash_with_default_type, *ruby_set_type;
     PyObject *typed;        /* frozenset of the typed Roby classes */
     PyObject *to_canonical; /* the Python walk, for every other type */
     PyObject *str_value, *str_default;
@@ -150,11 +150,19 @@ put_log_time(Buffer *out, long long sec, long long usec)
         diff = -diff;
     if (2 * diff >= 1000000)                         /* not within half a spacing */
         return put_float(out, d);
-    char text[40];
-    int n = snprintf(text, sizeof text, "%lld.%06lld", sec, usec);
-    while (text[n - 1] == '0' && text[n - 2] != '.')
-        n--;
-    return put(out, text, n);
+    char text[24];   /* "sec.usec", written by hand: snprintf cost more than the rest */
+    int n = sizeof text - 7;
+    for (int i = 0; i < 6; i++, usec /= 10)
+        text[n + 1 + 5 - i] = (char)('0' + usec % 10);
+    text[n] = '.';
+    int end = n + 7;
+    while (text[end - 1] == '0' && text[end - 2] != '.')
+        end--;
+    do {
+        text[--n] = (char)('0' + sec % 10);
+        sec /= 10;
+    } while (sec);
+    return put(out, text + n, end - n);
 }
 
 static int
@@ -466,6 +474,20 @@ canonical(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook)
         }
         if (rc == 0)
             rc = put(out, "]", 1);
+    } else if (t == (PyTypeObject *)enc->ruby_set_type) {   /* {"_set": [...]} */
+        rc = PUT_LITERAL(out, "{\"_set\":[");
+        for (Py_ssize_t i = 0; rc == 0 && i < PyList_GET_SIZE(v); i++) {
+            if (i)
+                rc = put(out, ",", 1);
+            if (rc == 0) {
+                PyObject *item = PyList_GET_ITEM(v, i);
+                Py_INCREF(item);
+                rc = canonical(enc, out, item, hook);
+                Py_DECREF(item);
+            }
+        }
+        if (rc == 0)
+            rc = PUT_LITERAL(out, "]}");
     } else if (t == (PyTypeObject *)enc->symbol_type) {
         rc = PUT_LITERAL(out, "{\"_sym\":");
         if (rc == 0)
@@ -892,14 +914,19 @@ Encoder_encode(Encoder *self, PyObject *const *args, Py_ssize_t nargs)
 static int
 Encoder_init(Encoder *self, PyObject *args, PyObject *kwds)
 {
-    static char *kwlist[] = {"symbol", "distinct_key", "hash_with_default", "typed",
-                             "to_canonical", NULL};
-    PyObject *symbol, *distinct_key, *hash_with_default, *typed, *to_canonical;
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!O!O!O!O:Encoder", kwlist,
+    static char *kwlist[] = {"symbol", "distinct_key", "hash_with_default", "ruby_set",
+                             "typed", "to_canonical", NULL};
+    PyObject *symbol, *distinct_key, *hash_with_default, *ruby_set, *typed, *to_canonical;
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!O!O!O!O!O:Encoder", kwlist,
                                      &PyType_Type, &symbol, &PyType_Type, &distinct_key,
-                                     &PyType_Type, &hash_with_default,
+                                     &PyType_Type, &hash_with_default, &PyType_Type, &ruby_set,
                                      &PyFrozenSet_Type, &typed, &to_canonical))
         return -1;
+    if (!PyType_IsSubtype((PyTypeObject *)ruby_set, &PyList_Type)) {
+        PyErr_SetString(PyExc_TypeError, "ruby_set: a list subclass");
+        return -1;
+    }
+    Py_XSETREF(self->ruby_set_type, Py_NewRef(ruby_set));
     Py_XSETREF(self->symbol_type, Py_NewRef(symbol));
     Py_XSETREF(self->distinct_key_type, Py_NewRef(distinct_key));
     Py_XSETREF(self->hash_with_default_type, Py_NewRef(hash_with_default));
@@ -953,6 +980,7 @@ Encoder_traverse(Encoder *self, visitproc visit, void *arg)
     Py_VISIT(self->symbol_type);
     Py_VISIT(self->distinct_key_type);
     Py_VISIT(self->hash_with_default_type);
+    Py_VISIT(self->ruby_set_type);
     Py_VISIT(self->typed);
     Py_VISIT(self->to_canonical);
     Py_VISIT(self->message_type);
@@ -970,6 +998,7 @@ Encoder_clear(Encoder *self)
     Py_CLEAR(self->symbol_type);
     Py_CLEAR(self->distinct_key_type);
     Py_CLEAR(self->hash_with_default_type);
+    Py_CLEAR(self->ruby_set_type);
     Py_CLEAR(self->typed);
     Py_CLEAR(self->to_canonical);
     Py_CLEAR(self->str_value);
@@ -1038,7 +1067,8 @@ static PyMethodDef Encoder_methods[] = {
 static PyTypeObject EncoderType = {
     PyVarObject_HEAD_INIT(NULL, 0)
     .tp_name = "roby_log_bridge.mapping._cjson.Encoder",
-    .tp_doc = "Encoder(symbol, distinct_key, hash_with_default, typed, to_canonical).",
+    .tp_doc = "Encoder(symbol, distinct_key, hash_with_default, ruby_set, typed, "
+              "to_canonical).",
     .tp_basicsize = sizeof(Encoder),
     .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
     .tp_new = PyType_GenericNew,

@@ -9,7 +9,8 @@ class Encoder:
     """Encodes decoded values as canonical JSON text in one pass."""
 
     def __init__(self, symbol: type, distinct_key: type, hash_with_default: type,
-                 object_classes: frozenset[type], to_canonical: Callable[..., Any]) -> None: ...
+                 ruby_set: type, object_classes: frozenset[type],
+                 to_canonical: Callable[..., Any]) -> None: ...
 
     def encode(self, value: object, hook: Optional[Callable[[Any], Any]]) -> str: ...
 

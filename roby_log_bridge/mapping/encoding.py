@@ -13,7 +13,7 @@ from typing import Any, Callable, Optional
 
 from ..canonical import Hook, to_canonical
 from ..droby.v5 import OBJECT_CLASSES
-from ..ruby_marshal.types import DistinctKey, HashWithDefault, Symbol
+from ..ruby_marshal.types import DistinctKey, HashWithDefault, RubySet, Symbol
 
 _CEncoder: Optional[type['_cjson.Encoder']]
 try:
@@ -79,7 +79,8 @@ class JsonEncoder:
     def __init__(self, refs: Optional[tuple[Any, ...]] = None) -> None:
         self.fallbacks = 0
         self._compiled = None if _CEncoder is None else _CEncoder(
-            Symbol, DistinctKey, HashWithDefault, frozenset(OBJECT_CLASSES), to_canonical)
+            Symbol, DistinctKey, HashWithDefault, RubySet, frozenset(OBJECT_CLASSES),
+            to_canonical)
         if self._compiled is not None and refs is not None:
             self._compiled.set_refs(*refs)
 
