@@ -16,7 +16,7 @@ from roby_log_bridge.mapping.encoding import (
     JsonEncoder, python_json, python_json_in, python_json_with, python_log_json,
 )
 from roby_log_bridge.ruby_marshal import make_loads
-from roby_log_bridge.ruby_marshal.types import DistinctKey, HashWithDefault, Symbol
+from roby_log_bridge.ruby_marshal.types import DistinctKey, HashWithDefault, RubySet, Symbol
 from test_marshal_oracle import chunks
 
 
@@ -78,6 +78,7 @@ def test_every_type_of_the_stress_corpus(encode, ruby, tmp_path):
     [[], [[]], {}], {Symbol('a'): [1, 2.5], 'b': None, 3: {}},
     {DistinctKey(0): 'zero', DistinctKey(False): 'false', DistinctKey([1]): 'list'},
     HashWithDefault({'k': 1}, default=Symbol('d')), [True, 1, 1.0, Symbol('1'), '1'],
+    RubySet(), RubySet([1, Symbol('s'), RubySet([{}]), float('nan')]),
 ])
 def test_edge_values(encode, value):
     assert encode(value) == python_json(value)
