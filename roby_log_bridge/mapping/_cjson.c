@@ -15,8 +15,25 @@
 
 #define MAX_DEPTH 1000
 
+/*
+ * The attributes of the plan's objects that a reference reads, one cache per
+ * place read: the type last seen there and its slot, while the type is
+ * unchanged (its version tag, which any change of the type's attributes
+ * resets), so that a slot is read as its descriptor would read it.
+ */
+enum { A_DROBY_ID, A_REMOTE_INNER, A_TASK_ID, A_TASK_MODEL, A_MODEL_NAME, A_EVENT_TASK,
+       A_EVENT_ID, A_EVENT_SYMBOL, A_FREE_ID, A_FREE_MODEL, A_PLAN_ID, A_PLAN_KIND,
+       A_DUMP_GENERATOR, A_DUMP_TIME, A_DUMP_PROPAGATION, A_TIME_SEC, A_TIME_USEC, A_COUNT };
+
+typedef struct {
+    PyTypeObject *type;   /* not a reference: a version tag is never given twice */
+    unsigned int version;
+    PyMemberDef *member;
+} SlotCache;
+
 typedef struct {
     PyObject_HEAD
+    SlotCache slots[A_COUNT];
     PyObject *symbol_type, *distinct_key_type, *hash_with_default_type, *ruby_set_type;
     PyObject *typed;        /* frozenset of the typed Roby classes */
     PyObject *to_canonical; /* the Python walk, for every other type */
@@ -293,13 +310,44 @@ canonical_hash(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook, int with_
     return rc;
 }
 
-/* PREFIX then plain(getattr(obj, name)) */
+/*
+ * getattr(obj, name), read at the place `at`: straight from its slot when its
+ * type is the one last seen there, unchanged since; else by PyObject_GetAttr,
+ * after which the slot is kept for the next read if the attribute is one
+ * (a member descriptor of the type, no __getattribute__ of its own).
+ */
+static PyObject *
+get_attr(Encoder *enc, int at, PyObject *obj, PyObject *name)
+{
+    SlotCache *c = &enc->slots[at];
+    PyTypeObject *t = Py_TYPE(obj);
+    if (t == c->type && t->tp_version_tag == c->version)
+        return PyMember_GetOne((char *)obj, c->member);
+    if (t->tp_getattro == PyObject_GenericGetAttr) {
+        PyObject *descr = PyObject_GetAttr((PyObject *)t, name);
+        if (descr == NULL)
+            PyErr_Clear();
+        else if (Py_IS_TYPE(descr, &PyMemberDescr_Type)
+                 && PyType_IsSubtype(t, PyDescr_TYPE(descr))
+                 && ((PyMemberDescrObject *)descr)->d_member->type == T_OBJECT_EX
+                 && PyType_HasFeature(t, Py_TPFLAGS_VALID_VERSION_TAG)
+                 && t->tp_version_tag != 0) {
+            c->type = t;
+            c->version = t->tp_version_tag;
+            c->member = ((PyMemberDescrObject *)descr)->d_member;
+        }
+        Py_XDECREF(descr);
+    }
+    return PyObject_GetAttr(obj, name);
+}
+
+/* PREFIX then plain(getattr(obj, name)), read at `at` */
 static int
-put_attr(Encoder *enc, Buffer *out, const char *prefix, PyObject *obj, PyObject *name)
+put_attr(Encoder *enc, Buffer *out, const char *prefix, PyObject *obj, int at, PyObject *name)
 {
     if (put(out, prefix, (Py_ssize_t)strlen(prefix)) < 0)
         return -1;
-    PyObject *v = PyObject_GetAttr(obj, name);
+    PyObject *v = get_attr(enc, at, obj, name);
     if (v == NULL)
         return -1;
     int rc = plain(enc, out, v);
@@ -309,12 +357,12 @@ put_attr(Encoder *enc, Buffer *out, const char *prefix, PyObject *obj, PyObject 
 
 /* ,"model": then the name of obj's model (objects.py's model_name: model.name) */
 static int
-put_model_name(Encoder *enc, Buffer *out, PyObject *obj)
+put_model_name(Encoder *enc, Buffer *out, PyObject *obj, int at)
 {
-    PyObject *model = PyObject_GetAttr(obj, enc->str_model);
+    PyObject *model = get_attr(enc, at, obj, enc->str_model);
     if (model == NULL)
         return -1;
-    int rc = put_attr(enc, out, ",\"model\":", model, enc->str_name);
+    int rc = put_attr(enc, out, ",\"model\":", model, A_MODEL_NAME, enc->str_name);
     Py_DECREF(model);
     return rc;
 }
@@ -330,17 +378,17 @@ direct_ref(Encoder *enc, Buffer *out, PyObject *v)
 {
     PyObject *ident;
     if (Py_IS_TYPE(v, (PyTypeObject *)enc->remote_id_type)) {
-        PyObject *inner = PyObject_GetAttr(v, enc->str_droby_id);
+        PyObject *inner = get_attr(enc, A_REMOTE_INNER, v, enc->str_droby_id);
         if (inner == NULL)
             return -1;
         if (!Py_IS_TYPE(inner, (PyTypeObject *)enc->droby_id_type)) {
             Py_DECREF(inner);
             return 1;
         }
-        ident = PyObject_GetAttr(inner, enc->str_id);
+        ident = get_attr(enc, A_DROBY_ID, inner, enc->str_id);
         Py_DECREF(inner);
     } else {
-        ident = PyObject_GetAttr(v, enc->str_id);
+        ident = get_attr(enc, A_DROBY_ID, v, enc->str_id);
     }
     if (ident == NULL)
         return -1;
@@ -357,34 +405,35 @@ direct_ref(Encoder *enc, Buffer *out, PyObject *v)
     int rc;
     switch (PyLong_AsLong(kind)) {
     case 0:   /* Task */
-        rc = put_attr(enc, out, "{\"_task\":", found, enc->str_id);
+        rc = put_attr(enc, out, "{\"_task\":", found, A_TASK_ID, enc->str_id);
         if (rc == 0)
-            rc = put_model_name(enc, out, found);
+            rc = put_model_name(enc, out, found, A_TASK_MODEL);
         break;
     case 1: { /* TaskEvent */
-        PyObject *task = PyObject_GetAttr(found, enc->str_task);
-        rc = task ? put_attr(enc, out, "{\"_task_event\":", found, enc->str_id) : -1;
+        PyObject *task = get_attr(enc, A_EVENT_TASK, found, enc->str_task);
+        rc = task ? put_attr(enc, out, "{\"_task_event\":", found, A_EVENT_ID, enc->str_id)
+                  : -1;
         if (rc == 0)
-            rc = put_attr(enc, out, ",\"task\":", task, enc->str_id);
+            rc = put_attr(enc, out, ",\"task\":", task, A_TASK_ID, enc->str_id);
         if (rc == 0)
-            rc = put_model_name(enc, out, task);
+            rc = put_model_name(enc, out, task, A_TASK_MODEL);
         if (rc == 0)
-            rc = put_attr(enc, out, ",\"symbol\":", found, enc->str_symbol);
+            rc = put_attr(enc, out, ",\"symbol\":", found, A_EVENT_SYMBOL, enc->str_symbol);
         Py_XDECREF(task);
         break;
     }
     case 2:   /* FreeEvent */
-        rc = put_attr(enc, out, "{\"_free_event\":", found, enc->str_id);
+        rc = put_attr(enc, out, "{\"_free_event\":", found, A_FREE_ID, enc->str_id);
         if (rc == 0)
-            rc = put_model_name(enc, out, found);
+            rc = put_model_name(enc, out, found, A_FREE_MODEL);
         break;
     case 3:   /* Model */
-        rc = put_attr(enc, out, "{\"_model\":", found, enc->str_name);
+        rc = put_attr(enc, out, "{\"_model\":", found, A_MODEL_NAME, enc->str_name);
         break;
     case 4:   /* Plan */
-        rc = put_attr(enc, out, "{\"_plan\":", found, enc->str_id);
+        rc = put_attr(enc, out, "{\"_plan\":", found, A_PLAN_ID, enc->str_id);
         if (rc == 0)
-            rc = put_attr(enc, out, ",\"kind\":", found, enc->str_kind);
+            rc = put_attr(enc, out, ",\"kind\":", found, A_PLAN_KIND, enc->str_kind);
         break;
     default:
         PyErr_SetString(PyExc_ValueError, "unknown reference kind");
@@ -404,7 +453,7 @@ static int
 direct_event(Encoder *enc, Buffer *out, PyObject *v)
 {
     Py_ssize_t start = out->len;
-    PyObject *gen = PyObject_GetAttr(v, enc->str_generator);
+    PyObject *gen = get_attr(enc, A_DUMP_GENERATOR, v, enc->str_generator);
     if (gen == NULL)
         return -1;
     int rc = 1;
@@ -417,18 +466,19 @@ direct_event(Encoder *enc, Buffer *out, PyObject *v)
     Py_DECREF(gen);
     PyObject *when = NULL;
     if (rc == 0) {
-        when = PyObject_GetAttr(v, enc->str_time);
+        when = get_attr(enc, A_DUMP_TIME, v, enc->str_time);
         if (when == NULL)
             rc = -1;
         else if (!Py_IS_TYPE(when, (PyTypeObject *)enc->ruby_time_type))
             rc = 1;
     }
     if (rc == 0)
-        rc = put_attr(enc, out, ",\"propagation_id\":", v, enc->str_propagation_id);
+        rc = put_attr(enc, out, ",\"propagation_id\":", v, A_DUMP_PROPAGATION,
+                      enc->str_propagation_id);
     if (rc == 0)
-        rc = put_attr(enc, out, ",\"time\":[", when, enc->str_sec);
+        rc = put_attr(enc, out, ",\"time\":[", when, A_TIME_SEC, enc->str_sec);
     if (rc == 0)
-        rc = put_attr(enc, out, ",", when, enc->str_usec);
+        rc = put_attr(enc, out, ",", when, A_TIME_USEC, enc->str_usec);
     Py_XDECREF(when);
     if (rc == 1)
         out->len = start;   /* for the hook: as if nothing was written */
