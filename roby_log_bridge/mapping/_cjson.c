@@ -8,6 +8,8 @@
  * floats, UTF-8 strings, arrays, hashes, Symbols, typed Roby objects through
  * the hook) are encoded here; any other value goes through the Python
  * to_canonical and its result is encoded as plain JSON, as json.dumps would.
+ * log_run is the mapping's loop over the messages logged as is (mapper.py):
+ * their handler, text and OutMessage without a Python call per message.
  */
 #include "../_buffer.h"
 #include <math.h>
