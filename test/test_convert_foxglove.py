@@ -12,8 +12,11 @@ import json
 import os
 import subprocess
 import sys
+import zlib
 
 from mcap.reader import make_reader
+from mcap.records import Chunk, DataEnd, Footer
+from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 import pytest
 from rosbags.highlevel import AnyReader
@@ -133,6 +136,25 @@ def test_an_uncompressed_bag_has_uncompressed_chunks(tmp_path, monkeypatch):
     convert_with('foxglove', ACTIONS, tmp_path / 'bag', monkeypatch)
     summary = records(tmp_path / 'bag')[1]
     assert summary.chunk_indexes and {c.compression for c in summary.chunk_indexes} == {''}
+
+
+@pytest.mark.parametrize('compress', [False, True])
+def test_the_crcs_are_the_ones_rosbag2_writes(tmp_path, monkeypatch, compress):
+    """The summary's CRC, not the chunks' nor the data section's (0: not computed)."""
+    bag = tmp_path / 'bag'
+    convert_with('foxglove', ACTIONS, bag, monkeypatch, compress=compress)
+    data = mcap_file(bag).read_bytes()
+    with open(mcap_file(bag), 'rb') as f:
+        found = list(StreamReader(f, emit_chunks=True, validate_crcs=True).records)
+    chunks = [r for r in found if isinstance(r, Chunk)]
+    [end] = [r for r in found if isinstance(r, DataEnd)]
+    [footer] = [r for r in found if isinstance(r, Footer)]
+    assert chunks and {c.uncompressed_crc for c in chunks} == {0}
+    assert end.data_section_crc == 0
+    # the summary's: from its start to the footer's CRC field (then the magic)
+    assert footer.summary_crc == zlib.crc32(data[footer.summary_start:-12]) != 0
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert len(records(bag)[2]) == info['message_count'] > 0
 
 
 # converts in a process of its own (no other test's sockets), listing the

@@ -73,9 +73,14 @@ class FoxgloveMcapStorage:
         assert foxglove is not None   # chosen only when the SDK is installed
         self.path = path / f'{path.name}.mcap'   # the name rosbags and rosbag2 give it
         self.output = _Output(self.path)
+        # the CRCs rosbag2 writes: the summary's, not the chunks'
+        # (rosbag2_storage_mcap sets noChunkCRC) nor the data section's (off by
+        # default in mcap's C++ writer), which rosbags' writer leaves out too;
+        # the chunk CRCs cost a fifth of the SDK's time
         options = MCAPWriteOptions(
             compression=MCAPCompression.Zstd if compression == CompressionMode.STORAGE
-            else None, profile='ros2')
+            else None, profile='ros2', calculate_chunk_crcs=False,
+            calculate_data_section_crc=False)
         self.context = foxglove.Context()
         self.writer = foxglove.open_mcap(self.output, context=self.context,
                                          writer_options=options)
