@@ -123,7 +123,8 @@ def convert(logs: Sequence[StrPath], out: StrPath, *, storage: str = 'mcap',
     except BaseException:
         sink.abort()
         raise
-    summary.counts = dict(sink.counts)
+    summary.counts = sink.counts
+    summary.first_ns, summary.last_ns = sink.first_ns, sink.last_ns
     summary.kept_earlier = summary.interrupted and sink.target.replaces
     if summary.kept_earlier:
         sink.abort()
@@ -166,11 +167,6 @@ def _convert_log(reader: LogReader, mapper: Mapper, sink: Sink, summary: Summary
         summary.windowed_out += len(mapped) - len(kept)
         if kept:
             sink.write(kept)
-            stamps = [m.stamp_ns for m in kept]
-            first, last = min(stamps), max(stamps)
-            summary.first_ns = first if summary.first_ns is None \
-                else min(summary.first_ns, first)
-            summary.last_ns = last if summary.last_ns is None else max(summary.last_ns, last)
         if progress is not None:
             progress(4 + cycle.size)
         if should_stop is not None and should_stop():

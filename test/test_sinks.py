@@ -14,6 +14,7 @@ import threading
 import time
 
 import pytest
+import yaml
 
 from conftest import DATA, load_scenario
 from mapped import mapped, per_topic
@@ -198,3 +199,36 @@ def test_a_bag_sink_takes_any_iterable_of_a_cycle(tmp_path):
             bag.write(m for m in cycle)
     assert sum(bag.counts.values()) == sum(map(len, cycles))
     assert len(read_rosbags(tmp_path / 'bag')) == sum(map(len, cycles))
+
+
+@pytest.mark.parametrize('storage, writer', [('mcap', 'foxglove'), ('mcap', 'rosbags'),
+                                             ('sqlite3', 'rosbags')])
+def test_a_bag_sink_counts_and_spans_what_it_wrote(tmp_path, monkeypatch, storage, writer):
+    """Every writer's metadata.yaml: the sink's counts and stamps, the last cycle first."""
+    monkeypatch.setenv('ROBY_LOG_BRIDGE_MCAP_WRITER', writer)
+    cycles = cycles_of(LOG)[::-1]   # the earliest stamp comes last
+    with BagSink(tmp_path / 'bag', Contract(), storage=storage) as bag:
+        for cycle in cycles:
+            bag.write(cycle)
+    stamps = [m.stamp_ns for cycle in cycles for m in cycle]
+    assert (bag.first_ns, bag.last_ns) == (min(stamps), max(stamps)) != (stamps[0], stamps[-1])
+    counts = collections.Counter(m.topic for cycle in cycles for m in cycle)
+    assert bag.counts == {t.name: counts[t.name] for t in Contract()}
+    info = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())[
+        'rosbag2_bagfile_information']
+    assert {t['topic_metadata']['name']: t['message_count']
+            for t in info['topics_with_message_count']} == bag.counts
+    assert info['message_count'] == len(read_rosbags(tmp_path / 'bag')) == len(stamps)
+    assert info['starting_time']['nanoseconds_since_epoch'] == min(stamps)
+    assert info['duration']['nanoseconds'] == max(stamps) - min(stamps)
+
+
+def test_a_message_that_cannot_be_serialized_leaves_nothing(tmp_path):
+    """The messages before it are counted, the bag is dropped."""
+    cycle = max(cycles_of(LOG), key=len)
+    bad = OutMessage('/roby/log', 'std_msgs/msg/String', cycle[0].stamp_ns, {'text': 'x'})
+    bag = BagSink(tmp_path / 'bag', Contract())
+    with pytest.raises(KeyError, match='data'):
+        bag.write(cycle[:2] + [bad] + cycle[2:])
+    assert sum(bag.counts.values()) == 2
+    assert list(tmp_path.iterdir()) == []

@@ -13,7 +13,7 @@ with the file as its only sink: no server is started, no socket opened.
 
 import pathlib
 from types import ModuleType
-from typing import Any, cast, Optional, Sequence
+from typing import Any, Callable, cast, Optional
 
 from rosbags.interfaces import Connection, ConnectionExtRosbag2
 from rosbags.rosbag2 import WriterError
@@ -107,13 +107,6 @@ class FoxgloveMcapStorage:
         """Write one message."""
         self.channels[connection.id].log(data, log_time=timestamp)
 
-    def write_many(self, batch: Sequence[tuple[Connection, int, bytes]]) -> None:
-        """Write ``(connection, stamp_ns, data)`` triples; raise the output's first failure."""
-        channels = self.channels
-        for connection, stamp, data in batch:
-            channels[connection.id].log(data, log_time=stamp)
-        self.output.check()
-
     def close(self, _version: int, metadata: str) -> None:
         """Write the ``rosbag2`` metadata record and the summary, then close the file."""
         try:
@@ -139,26 +132,25 @@ class FoxgloveMcapStorage:
 
 
 class FoxgloveWriter(RosbagsWriter):
-    """rosbags' rosbag2 ``Writer`` whose MCAP storage is the SDK's, written a batch at a time."""
+    """rosbags' rosbag2 ``Writer`` with the SDK's MCAP storage, whose channels the sink logs to."""
 
     STORAGE_PLUGINS = {
         StoragePlugin.MCAP: FoxgloveMcapStorage,  # type: ignore[dict-item]  # - a StorageWriter
     }
 
-    def write_many(self, batch: Sequence[tuple[Connection, int, bytes]]) -> None:
+    def logger(self, connection: Connection) -> Callable[[bytes, int], None]:
         """
-        Write ``(connection, stamp_ns, data)`` triples in order, counted as ``write`` does.
+        Return the ``log(data, stamp_ns)`` of a connection's messages: its SDK channel's.
 
-        One call into the SDK storage for the batch instead of ``write`` for
-        each message (what ``write`` adds is rosbags' MESSAGE compression, which
-        the sink never asks of an MCAP bag).
+        Called without ``write`` (what it adds is rosbags' MESSAGE compression,
+        which the sink never asks of an MCAP bag): the sink counts.
         """
-        if not batch:
-            return
-        self.storage.write_many(batch)  # type: ignore[union-attr]  # - ours, open by now
-        counts = self.counts
-        for connection, _, _ in batch:
-            counts[connection.id] += 1
-        stamps = [stamp for _, stamp, _ in batch]
-        self.min_timestamp = min(self.min_timestamp, min(stamps))
-        self.max_timestamp = max(self.max_timestamp, max(stamps))
+        log: Callable[[bytes, int], None] = self._storage().channels[connection.id].log
+        return log
+
+    def check(self) -> None:
+        """Raise the output's first failure (the SDK only logs it)."""
+        self._storage().output.check()
+
+    def _storage(self) -> FoxgloveMcapStorage:
+        return cast(FoxgloveMcapStorage, self.storage)   # ours, open by now

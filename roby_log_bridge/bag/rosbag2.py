@@ -10,8 +10,9 @@ are a class attribute (``STORAGE_PLUGINS``): ours pass the copy on with the
 distribution of the typestore instead, as rosbag2 writes it.
 """
 
+import functools
 import re
-from typing import Sequence
+from typing import Callable, Optional
 
 from rosbags.interfaces import Connection
 from rosbags.rosbag2 import Writer
@@ -40,13 +41,29 @@ class _McapStorage(McapWriter):
 
 
 class RosbagsWriter(Writer):
-    """rosbags' rosbag2 ``Writer`` as the bag sink uses it: batches, the distribution named."""
+    """rosbags' rosbag2 ``Writer`` as the bag sink uses it: loggers, the distribution named."""
 
     STORAGE_PLUGINS = {StoragePlugin.SQLITE3: _Sqlite3Storage,
                        StoragePlugin.MCAP: _McapStorage}
 
-    def write_many(self, batch: Sequence[tuple[Connection, int, bytes]]) -> None:
-        """Write ``(connection, stamp_ns, data)`` triples in order (a writer may batch them)."""
-        write = self.write
-        for connection, stamp, data in batch:
-            write(connection, stamp, data)
+    def logger(self, connection: Connection) -> Callable[[bytes, int], None]:
+        """Return the ``log(data, stamp_ns)`` of a connection's messages (``write``)."""
+        return functools.partial(self._log, connection)
+
+    def _log(self, connection: Connection, data: bytes, stamp: int) -> None:
+        self.write(connection, stamp, data)
+
+    def check(self) -> None:
+        """Raise a failure of the output kept for later: none, rosbags' storages raise at once."""
+
+    def set_totals(self, counts: dict[int, int], first: Optional[int],
+                   last: Optional[int]) -> None:
+        """
+        Set what ``metadata.yaml`` says of the messages: counts by connection id, stamps.
+
+        The sink's counts, kept as it logs: a logger may bypass ``write``,
+        which counts (the SDK's); through ``write``, the same numbers.
+        """
+        self.counts.update(counts)
+        if first is not None and last is not None:
+            self.min_timestamp, self.max_timestamp = first, last
