@@ -7,9 +7,10 @@ Prints the conversion times divided by Ruby's decode-only time (measured in
 the same run): MCAP through the Foxglove SDK (the default), MCAP through
 rosbags' writer (``ROBY_LOG_BRIDGE_MCAP_WRITER=rosbags``) and sqlite3; and
 the peak memory of converting long.log and a synthetic log three times
-longer made from its real cycles: the peak must not grow. Also the floor
-that rosbags' writer sets: the time it takes to write the same messages,
-already serialized (read back from the bag, reading not timed). Each round
+longer made from its real cycles: the peak must not grow. Also the floors
+that the writers set: the time rosbags' writer and the Foxglove SDK take to
+write the same messages, already serialized (read back from the bag, reading
+not timed; the SDK through the channels the bag sink logs to). Each round
 times Ruby and each conversion back to back; ratios are of the best time of
 each (this machine's speed drifts between runs).
 Usage: python bench/convert.py [LOG or LOG.xz] [--times N] [--rounds N]
@@ -56,21 +57,24 @@ def child(log, out, storage='mcap'):
                       'peak_rss_mb': peak_rss_mb()}))
 
 
-def writer_floor(bag, out, batch=20000):
+def batches(reader, writer, of=lambda connection: connection, batch=20000):
+    """Yield a bag's messages as ``(of(writer's connection), stamp, data)``, a batch at a time."""
+    conns = {c.id: of(writer.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data,
+                                            rihs01=c.digest))
+             for c in reader.connections}
+    messages = reader.messages()
+    while todo := [(conns[c.id], t, d) for c, t, d in itertools.islice(messages, batch)]:
+        yield todo
+
+
+def writer_floor(bag, out):
     """Print the seconds rosbags' Writer takes to write the messages of ``bag`` again."""
     from rosbags.rosbag2 import Reader, Writer
     from roby_log_bridge.bag.sink import STORAGES
     seconds = 0.0
     with Reader(bag) as reader, Writer(out, version=9,
                                        storage_plugin=STORAGES['mcap']) as writer:
-        conns = {c.id: writer.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data,
-                                             rihs01=c.digest)
-                 for c in reader.connections}
-        messages = reader.messages()
-        while True:
-            todo = [(conns[c.id], t, d) for c, t, d in itertools.islice(messages, batch)]
-            if not todo:
-                break
+        for todo in batches(reader, writer):
             write = writer.write
             start = time.perf_counter()
             for conn, stamp, data in todo:
@@ -79,8 +83,24 @@ def writer_floor(bag, out, batch=20000):
     print(json.dumps({'seconds': seconds}))
 
 
+def sdk_floor(bag, out):
+    """Print the seconds the Foxglove SDK takes to log the messages of ``bag`` again."""
+    from rosbags.rosbag2 import Reader
+    from roby_log_bridge.bag.foxglove import FoxgloveWriter
+    from roby_log_bridge.bag.sink import STORAGES
+    seconds = 0.0
+    with Reader(bag) as reader, FoxgloveWriter(out, version=9,
+                                               storage_plugin=STORAGES['mcap']) as writer:
+        for todo in batches(reader, writer, writer.logger):
+            start = time.perf_counter()
+            for log, stamp, data in todo:
+                log(data, stamp)
+            seconds += time.perf_counter() - start
+    print(json.dumps({'seconds': seconds}))
+
+
 def measure(log, workdir, floor=False, storage='mcap', writer='foxglove'):
-    """Convert ``log`` in a child process; with ``floor``, time rosbags' floor too."""
+    """Convert ``log`` in a child process; with ``floor``, time both writers' floors too."""
     out = pathlib.Path(workdir) / f'{log.stem}.bag'
     shutil.rmtree(out, ignore_errors=True)
     result = json.loads(subprocess.run(
@@ -89,10 +109,12 @@ def measure(log, workdir, floor=False, storage='mcap', writer='foxglove'):
         env={**os.environ, 'ROBY_LOG_BRIDGE_MCAP_WRITER': writer}).stdout)
     if floor:
         again = pathlib.Path(workdir) / 'again.bag'
-        shutil.rmtree(again, ignore_errors=True)
-        result['floor_seconds'] = json.loads(subprocess.run(
-            [sys.executable, __file__, '--writer-floor', str(out), str(again)],
-            capture_output=True, text=True, check=True).stdout)['seconds']
+        for key, option in [('floor_seconds', '--writer-floor'),
+                            ('sdk_floor_seconds', '--sdk-floor')]:
+            shutil.rmtree(again, ignore_errors=True)
+            result[key] = json.loads(subprocess.run(
+                [sys.executable, __file__, option, str(out), str(again)],
+                capture_output=True, text=True, check=True).stdout)['seconds']
         shutil.rmtree(again, ignore_errors=True)
     shutil.rmtree(out, ignore_errors=True)
     return result
@@ -105,11 +127,14 @@ def main():
     parser.add_argument('--rounds', type=int, default=2)
     parser.add_argument('--child', nargs=3, help=argparse.SUPPRESS)
     parser.add_argument('--writer-floor', nargs=2, help=argparse.SUPPRESS)
+    parser.add_argument('--sdk-floor', nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
         return child(*args.child)
     if args.writer_floor:
         return writer_floor(*args.writer_floor)
+    if args.sdk_floor:
+        return sdk_floor(*args.sdk_floor)
     log = long_log(args.log)
     rubies, ones, via_rosbags, sqlites = [], [], [], []
     with tempfile.TemporaryDirectory(dir=log.parent) as workdir:
@@ -131,6 +156,9 @@ def main():
         print(f'{what}: {best:.2f} s = {best / ruby:.2f}x Ruby decode-only (rounds: {rounds})')
     floor = min(r['floor_seconds'] for r in via_rosbags)
     print(f'rosbags Writer alone, same messages pre-serialized: {floor:.2f} s = '
+          f'{floor / ruby:.2f}x Ruby decode-only')
+    floor = min(r['sdk_floor_seconds'] for r in via_rosbags)
+    print(f'Foxglove SDK alone, same messages pre-serialized: {floor:.2f} s = '
           f'{floor / ruby:.2f}x Ruby decode-only')
     peak = min(ones, key=lambda r: r['seconds'])['peak_rss_mb']
     print(f'peak RSS: {peak:.0f} MB for long.log, {many["peak_rss_mb"]:.0f} MB '
