@@ -31,12 +31,14 @@ def test_warnings_are_logged_counted_and_still_published(ros, ruby, tmp_path, co
     options = ('--rate', 0.5) if command == 'replay' else ()
     proc = node(command, log, *options, '--wait-for-subscribers', 1)
 
-    def warned():
+    def warned_and_delivered():
+        # the count and the unresolved message come on two topics, in either order
         return any(v['key'] == 'warnings' and v['value'] == '1'
                    for d in c.messages('/diagnostics') for s in d['status']
-                   for v in s['values'])
+                   for v in s['values']) \
+            and any('warning' in json.loads(m['data']) for m in c.messages('/roby/log'))
     try:
-        assert c.wait_until(warned, timeout=30)
+        assert c.wait_until(warned_and_delivered, timeout=30)
     finally:
         proc.send_signal(2)
         _, err = proc.communicate(timeout=30)
