@@ -32,3 +32,23 @@ def ruby_decode_seconds(log):
     out = subprocess.run(['ruby', str(BENCH / 'ruby_decode.rb'), str(log)],
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout)
+
+
+def roby_rebuild_seconds(log):
+    """
+    Time Roby's own Reader + PlanRebuilder pass over the log, or None without Roby.
+
+    Roby and its dependencies are found on ``ROBY_RUBYLIB`` (a RUBYLIB path,
+    see README.md); the pass must rebuild the plan Roby logged (its task count
+    after every cycle).
+    """
+    rubylib = os.environ.get('ROBY_RUBYLIB')
+    if not rubylib:
+        return None
+    out = subprocess.run(['ruby', str(BENCH / 'roby_rebuild.rb'), str(log)],
+                         capture_output=True, text=True, check=True,
+                         env={**os.environ, 'RUBYLIB': rubylib})
+    result = json.loads(out.stdout.splitlines()[-1])
+    if result['plan_task_count_mismatches']:
+        raise RuntimeError(f'Roby\'s rebuild of {log} is not the plan it logged: {result}')
+    return result['seconds']

@@ -10,9 +10,12 @@ the peak memory of converting long.log and a synthetic log three times
 longer made from its real cycles: the peak must not grow. Also the floors
 that the writers set: the time rosbags' writer and the Foxglove SDK take to
 write the same messages, already serialized (read back from the bag, reading
-not timed; the SDK through the channels the bag sink logs to). Each round
-times Ruby and each conversion back to back; ratios are of the best time of
-each (this machine's speed drifts between runs).
+not timed; the SDK through the channels the bag sink logs to). With Roby
+on ``ROBY_RUBYLIB``, also the conversion against Roby's own Reader +
+PlanRebuilder pass over the log (``roby_rebuild.rb``: the work ``convert``
+does, in Roby's terms). Each round times Ruby and each conversion back to
+back; ratios are of the best time of each (this machine's speed drifts
+between runs).
 Usage: python bench/convert.py [LOG or LOG.xz] [--times N] [--rounds N]
 """
 
@@ -27,7 +30,7 @@ import sys
 import tempfile
 import time
 
-from common import BENCH, long_log, ruby_decode_seconds
+from common import BENCH, long_log, roby_rebuild_seconds, ruby_decode_seconds
 
 sys.path.insert(0, str(BENCH.parent / 'test'))
 from logtools import repeat_log  # noqa: E402
@@ -136,10 +139,11 @@ def main():
     if args.sdk_floor:
         return sdk_floor(*args.sdk_floor)
     log = long_log(args.log)
-    rubies, ones, via_rosbags, sqlites = [], [], [], []
+    rubies, rebuilds, ones, via_rosbags, sqlites = [], [], [], [], []
     with tempfile.TemporaryDirectory(dir=log.parent) as workdir:
         for _ in range(args.rounds):
             rubies.append(ruby_decode_seconds(log)['seconds'])
+            rebuilds.append(roby_rebuild_seconds(log))
             ones.append(measure(log, workdir))
             via_rosbags.append(measure(log, workdir, floor=True, writer='rosbags'))
             sqlites.append(measure(log, workdir, storage='sqlite3'))
@@ -160,6 +164,12 @@ def main():
     floor = min(r['sdk_floor_seconds'] for r in via_rosbags)
     print(f'Foxglove SDK alone, same messages pre-serialized: {floor:.2f} s = '
           f'{floor / ruby:.2f}x Ruby decode-only')
+    if rebuilds[0] is not None:
+        rebuild = min(rebuilds)
+        best = min(r['seconds'] for r in ones)
+        print(f"Roby's Reader + PlanRebuilder pass: {rebuild:.2f} s (rounds: "
+              f"{', '.join(f'{r:.2f}' for r in rebuilds)}); convert to MCAP: "
+              f'{best / rebuild:.2f}x of it')
     peak = min(ones, key=lambda r: r['seconds'])['peak_rss_mb']
     print(f'peak RSS: {peak:.0f} MB for long.log, {many["peak_rss_mb"]:.0f} MB '
           f'for a log {args.times}x longer ({many["seconds"]:.1f} s)')
