@@ -7,14 +7,15 @@ The Foxglove SDK's ``Channel.log`` holds the GIL, so a writer thread cannot
 overlap it; a writer process could, if handing it the serialized messages
 cost the converting process less than the SDK's own writing. This times,
 in alternating rounds on the same messages (a bag that ``convert`` wrote,
-read back with ``mcap``, reading not timed):
+read back with rosbags, reading not timed):
 
-- the SDK writing them (what a writer process would take off), and
-- handing them to a child process that only reads them: each cycle's
-  messages framed (channel, stamp, size) and their bytes joined, written to
-  a pipe (what the converting process would pay instead).
+- the SDK writing them through the bag sink's writer and options (what a
+  writer process would take off), and
+- handing them to a child process that only reads them: 200 messages at a
+  time framed (channel, stamp, size) and their bytes joined, written to a
+  pipe (what the converting process would pay instead).
 
-Usage: python bench/handoff.py [BAG.mcap] [--rounds N]
+Usage: python bench/handoff.py [BAG] [--rounds N]
 (without a bag, long.log is converted first into bench/out)
 """
 
@@ -28,68 +29,46 @@ import sys
 import time
 
 from common import long_log, OUT
+from convert import batches
 
 _FRAME = struct.Struct('<IqI')   # channel id, log time, size
 _DRAIN = ('import sys\nprint(flush=True)\nr = sys.stdin.buffer.raw\n'
           'while r.read(1 << 20):\n    pass\n')
 
 
-def read_bag(path):
-    """Return the bag's messages as (channel id, log time, data), and its topics by channel."""
-    from mcap.reader import make_reader
-    messages, topics = [], {}
-    with open(path, 'rb') as f:
-        for _, channel, message in make_reader(f).iter_messages(log_time_order=False):
-            topics[channel.id] = channel.topic
-            messages.append((channel.id, message.log_time, message.data))
-    return messages, topics
+def read_bag(bag, workdir):
+    """Return the bag's messages in batches of (the SDK's log of its channel, stamp, data)."""
+    from rosbags.rosbag2 import Reader
+    from roby_log_bridge.bag.foxglove import FoxgloveWriter
+    from roby_log_bridge.bag.sink import STORAGES
+    out = pathlib.Path(workdir) / 'sdk.bag'
+    shutil.rmtree(out, ignore_errors=True)
+    writer = FoxgloveWriter(out, version=9, storage_plugin=STORAGES['mcap'])
+    writer.open()
+    with Reader(bag) as reader:
+        return writer, list(batches(reader, writer, writer.logger, batch=200))
 
 
-def by_cycle(messages):
-    """Return the messages in batches of one stamp's worth, as convert hands them over."""
-    batches, batch, stamp = [], [], None
-    for message in messages:
-        if batch and message[1] != stamp and len(batch) >= 100:
-            batches.append(batch)
-            batch = []
-        batch.append(message)
-        stamp = message[1]
-    return batches + [batch] if batch else batches
+def sdk_seconds(writer, todo):
+    """Time the SDK logging the messages, as the bag sink does (its options, its channels)."""
+    start = time.perf_counter()
+    for batch in todo:
+        for log, stamp, data in batch:
+            log(data, stamp)
+    writer.close()
+    return time.perf_counter() - start
 
 
-def sdk_seconds(batches, topics, workdir):
-    """Time the SDK writing the batches into an MCAP file (as bag.foxglove does)."""
-    import foxglove
-    from foxglove.mcap import MCAPWriteOptions
-    path = pathlib.Path(workdir) / 'sdk.mcap'
-    path.unlink(missing_ok=True)
-    context = foxglove.Context()
-    with open(path, 'xb', buffering=0) as output:
-        writer = foxglove.open_mcap(output, context=context, writer_options=MCAPWriteOptions(
-            compression=None, profile='ros2'))
-        schema = foxglove.Schema(name='std_msgs/msg/String', encoding='ros2msg', data=b'')
-        channels = {i: context._create_channel(topic, message_encoding='cdr', schema=schema,
-                                               metadata={}) for i, topic in topics.items()}
-        start = time.perf_counter()
-        for batch in batches:
-            for channel, stamp, data in batch:
-                channels[channel].log(data, log_time=stamp)
-        writer.close()
-        seconds = time.perf_counter() - start
-    path.unlink()
-    return seconds
-
-
-def pipe_seconds(batches):
-    """Time handing the batches to a child process through a pipe, framed."""
+def pipe_seconds(todo):
+    """Time handing the messages to a child process through a pipe, framed."""
     child = subprocess.Popen([sys.executable, '-c', _DRAIN], stdin=subprocess.PIPE,
                              stdout=subprocess.PIPE)
     child.stdout.readline()   # started: its start-up is not timed
     pack = _FRAME.pack
     start = time.perf_counter()
     with child.stdin as pipe:
-        for batch in batches:
-            pipe.write(b''.join([pack(c, s, len(d)) for c, s, d in batch]))
+        for batch in todo:
+            pipe.write(b''.join([pack(0, s, len(d)) for _, s, d in batch]))
             pipe.write(b''.join([d for _, _, d in batch]))
     child.wait()
     child.stdout.close()
@@ -109,18 +88,19 @@ def main():
         shutil.rmtree(out, ignore_errors=True)
         subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'convert', str(long_log()),
                         '-o', str(out)], check=True, stdout=subprocess.DEVNULL)
-        bag = out / f'{out.name}.mcap'
-    messages, topics = read_bag(bag)
-    batches = by_cycle(messages)
-    size = sum(len(d) for _, _, d in messages)
-    print(f'{bag}: {len(messages)} messages, {size / 1e6:.0f} MB, {len(batches)} batches')
+        bag = out
     for _ in range(args.rounds):
-        sdk = sdk_seconds(batches, topics, OUT)
-        pipe = pipe_seconds(batches)
-        print(f'SDK writing: {sdk:.2f} s; handing over through a pipe: {pipe:.2f} s '
-              f'({pipe / sdk:.2f}x the SDK)', flush=True)
+        writer, todo = read_bag(bag, OUT)
+        count = sum(map(len, todo))
+        size = sum(len(d) for batch in todo for _, _, d in batch)
+        sdk = sdk_seconds(writer, todo)
+        shutil.rmtree(OUT / 'sdk.bag')
+        pipe = pipe_seconds(todo)
+        del writer, todo
+        print(f'{count} messages, {size / 1e6:.0f} MB: SDK writing: {sdk:.2f} s; '
+              f'handing over through a pipe: {pipe:.2f} s ({pipe / sdk:.2f}x the SDK)', flush=True)
     if not args.bag:
-        shutil.rmtree(bag.parent)
+        shutil.rmtree(bag)
 
 
 if __name__ == '__main__':
