@@ -487,6 +487,24 @@ direct_event(Encoder *enc, Buffer *out, PyObject *v)
     return rc == 0 ? PUT_LITERAL(out, "]}") : rc;
 }
 
+/* the items of a list (an Array, or a RubySet's members), comma-separated */
+static int
+put_items(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook)
+{
+    int rc = 0;
+    for (Py_ssize_t i = 0; rc == 0 && i < PyList_GET_SIZE(v); i++) {
+        if (i)
+            rc = put(out, ",", 1);
+        if (rc == 0) {
+            PyObject *item = PyList_GET_ITEM(v, i);
+            Py_INCREF(item);
+            rc = canonical(enc, out, item, hook);
+            Py_DECREF(item);
+        }
+    }
+    return rc;
+}
+
 /* A decoded value, as to_canonical(value, hook) then json.dumps. */
 static int
 canonical(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook)
@@ -514,30 +532,14 @@ canonical(Encoder *enc, Buffer *out, PyObject *v, PyObject *hook)
     int rc;
     if (t == &PyList_Type) {
         rc = put(out, "[", 1);
-        for (Py_ssize_t i = 0; rc == 0 && i < PyList_GET_SIZE(v); i++) {
-            if (i)
-                rc = put(out, ",", 1);
-            if (rc == 0) {
-                PyObject *item = PyList_GET_ITEM(v, i);
-                Py_INCREF(item);
-                rc = canonical(enc, out, item, hook);
-                Py_DECREF(item);
-            }
-        }
+        if (rc == 0)
+            rc = put_items(enc, out, v, hook);
         if (rc == 0)
             rc = put(out, "]", 1);
     } else if (t == (PyTypeObject *)enc->ruby_set_type) {   /* {"_set": [...]} */
         rc = PUT_LITERAL(out, "{\"_set\":[");
-        for (Py_ssize_t i = 0; rc == 0 && i < PyList_GET_SIZE(v); i++) {
-            if (i)
-                rc = put(out, ",", 1);
-            if (rc == 0) {
-                PyObject *item = PyList_GET_ITEM(v, i);
-                Py_INCREF(item);
-                rc = canonical(enc, out, item, hook);
-                Py_DECREF(item);
-            }
-        }
+        if (rc == 0)
+            rc = put_items(enc, out, v, hook);
         if (rc == 0)
             rc = PUT_LITERAL(out, "]}");
     } else if (t == (PyTypeObject *)enc->symbol_type) {
