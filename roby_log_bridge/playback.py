@@ -20,7 +20,7 @@ from .logfile import Cycle, LogReader
 from .mapping import Contract, Mapper, OutMessage
 from .sink import BuildsAhead, Sink
 
-# the most min_spacing may delay a message past its due time (wall seconds)
+# the most min_spacing may add to a message's delay past its due time (wall seconds)
 SPACING_SLACK = 0.1
 
 
@@ -253,6 +253,7 @@ class Player:
         self._stop = threading.Event()
         self._seek_ns: Optional[int] = None
         self._last_publication = 0.0
+        self._spaced = 0.0   # what _space_out waited in the current burst
         self._plan_topic = contract['plan'].name if 'plan' in contract else None
 
     def stop(self) -> None:
@@ -343,10 +344,11 @@ class Player:
         if isinstance(self.sink, BuildsAhead):
             self.sink.ahead(outs)
         for m in outs:
+            due = self.clock.lateness(m.stamp_ns) >= 0
             if not self.clock.wait_until(m.stamp_ns) or self._stop.is_set() \
                     or self._seek_ns is not None:
                 return STOP if self._stop.is_set() else SEEK
-            self._space_out(m.stamp_ns)
+            self._space_out(due)
             try:
                 self.sink.write((m,))
             except Exception as exc:  # noqa: BLE001 - reported, the next one is tried
@@ -364,20 +366,26 @@ class Player:
         state.cycles += 1
         return SEEK if self._seek_ns is not None else END
 
-    def _space_out(self, log_ns: int) -> None:
+    def _space_out(self, due: bool) -> None:
         """
         At a rate > 0, keep ``min_spacing`` wall seconds since the last publication.
 
-        Only while that keeps the message within ``SPACING_SLACK`` of its due
-        time: a burst is spread over the quiet time after it, but a log that is
-        dense throughout (more messages than spacings per second) plays at its
-        rate, as near as the slack allows, instead of falling further behind.
+        A burst is the run of messages that were due (or late) when their turn
+        came; its waits add up to at most ``SPACING_SLACK``. So a burst is
+        spread over the quiet time after it, a log that is dense throughout
+        plays at its rate, as near as the slack allows, instead of falling
+        further behind, and a player already late for another reason (a slow
+        start, a stalled disk) still spaces out the backlog it catches up with.
         """
         spacing = self.window.min_spacing
         if spacing > 0 and self.clock.rate > 0 and not self.clock.paused:
-            wait = self._last_publication + spacing - time.monotonic()
-            if wait > 0 and self.clock.lateness(log_ns) + wait <= SPACING_SLACK:
+            if not due:
+                self._spaced = 0.0
+            now = time.monotonic()
+            wait = self._last_publication + spacing - now
+            if wait > 0 and self._spaced + wait <= SPACING_SLACK:
                 time.sleep(wait)
+                self._spaced += time.monotonic() - now   # what the sleep really took
         self._last_publication = time.monotonic()
 
     def _failed(self, cycle: Cycle, exc: BaseException, what: str = 'cycle') -> None:

@@ -303,3 +303,38 @@ def test_min_spacing_never_makes_a_dense_log_fall_behind():
     player.run()
     assert player.state.error is None and len(lags) == len(every)
     assert max(lags) < 2 * SPACING_SLACK
+
+
+def test_min_spacing_spaces_out_the_backlog_after_a_slow_start():
+    """The first publication stalls 0.3 s (a cold start): the backlog it leaves is still spaced."""
+    from roby_log_bridge.mapping import Contract
+    from roby_log_bridge.playback import LogClock, Player, SPACING_SLACK, Window
+    from roby_log_bridge.testing import RigSink
+
+    class StallsFirst(RigSink):
+        """A rig sink whose first write takes 0.3 s; it notes when each write began."""
+
+        def __init__(self):
+            super().__init__()
+            self.times = []
+
+        def write(self, messages):
+            self.times.append(time.monotonic())
+            if len(self.times) == 1:
+                time.sleep(0.3)
+            super().write(messages)
+
+    log = DATA / 'failure' / 'failure.log'
+    every = echo(log)
+    spacing = 0.0005
+    stamps = [m['stamp_ns'] for m in every]
+    backlog = sum(s - stamps[0] < 0.3e9 for s in stamps)
+    # the log has a burst in that time, and spacing the backlog fits in the slack
+    assert 50 < backlog and backlog * spacing < SPACING_SLACK
+    sink = StallsFirst()
+    player = Player(log, Contract(), LogClock(rate=1.0), sink,
+                    window=Window(min_spacing=spacing))
+    player.run()
+    assert player.state.error is None and len(sink.times) == len(every)
+    gaps = [b - a for a, b in zip(sink.times[:backlog], sink.times[1:backlog])]
+    assert min(gaps) > 0.8 * spacing
