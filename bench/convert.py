@@ -45,18 +45,30 @@ def peak_rss_mb():
 
 def child(log, out, storage='mcap'):
     """
-    Convert in this process; print seconds and peak RSS as JSON.
+    Convert in this process as the command line does; print seconds and peak RSS as JSON.
 
-    The peak is the kernel's high-water mark of this program (VmHWM, which
-    exec resets), not ru_maxrss, which Linux carries over from the parent
-    across exec, nor a sampling of the RSS, which misses short peaks: the
-    final cycle of long.log (9,336 messages) lasts a fraction of a second.
+    It is the CLI's own ``main`` (``convert LOG -o OUT``, its collector
+    policy and summary included), timed from the call to its return. The peak is the
+    kernel's high-water mark of this program (VmHWM, which exec resets), not
+    ru_maxrss, which Linux carries over from the parent across exec, nor a
+    sampling of the RSS, which misses short peaks: the final cycle of
+    long.log (9,336 messages) lasts a fraction of a second.
     """
-    from roby_log_bridge.convert import convert
+    import contextlib
+    import io
+    from roby_log_bridge.cli import build_parser, main
+    build_parser()   # its imports are not timed (nor are Ruby's)
+    printed = io.StringIO()
     start = time.perf_counter()
-    summary = convert([log], out, storage=storage)
+    with contextlib.redirect_stdout(printed):
+        status = main(['convert', str(log), '-o', str(out), '--storage', storage,
+                       '--no-progress'])
     seconds = time.perf_counter() - start
-    print(json.dumps({'seconds': seconds, 'messages': summary.messages,
+    if status != 0:
+        sys.exit(f'convert exited with {status}')
+    messages = next(int(line.split()[1]) for line in printed.getvalue().splitlines()
+                    if line.startswith('Messages:'))
+    print(json.dumps({'seconds': seconds, 'messages': messages,
                       'peak_rss_mb': peak_rss_mb()}))
 
 

@@ -4,8 +4,10 @@
 Benchmark: the cost of the plan model + mapping per message, and memory along the file.
 
 Times, in one run on long.log, decoding alone and decoding + plan model +
-mapping, and prints the difference per message; samples the RSS after
-each tenth of the file to show it stays flat.
+mapping, and prints the difference per message, and how much of it the
+compiled loop for the messages logged as is (``_cjson``'s ``log_run``) took:
+what compiling the rest (the plan model's general path) could at most take
+off. Samples the RSS after each tenth of the file to show it stays flat.
 Usage: python bench/mapping.py [LOG or LOG.xz]
 """
 
@@ -33,6 +35,17 @@ def main():
     reader = LogReader(log)
     size = reader.file_size()
     mapper = Mapper()
+    compiled = [0.0, 0]   # seconds in the compiled loop, its calls
+    log_run = mapper._log_run
+
+    def timed_log_run(*args):
+        start = time.perf_counter()
+        try:
+            return log_run(*args)
+        finally:
+            compiled[0] += time.perf_counter() - start
+            compiled[1] += 1
+    mapper._log_run = timed_log_run
     published = 0
     samples = []
     start = time.perf_counter()
@@ -46,6 +59,9 @@ def main():
     print(f'log: {log} ({messages} messages -> {published} ROS messages)')
     print(f'decode only: {decode:.2f} s; decode + plan model + mapping: {total:.2f} s')
     print(f'plan model + mapping: {mapping:.2f} s = {mapping / messages * 1e6:.1f} us/message')
+    print(f'of which the compiled loop for the messages logged as is: {compiled[0]:.2f} s '
+          f'({compiled[1]} calls); the rest (the plan model\'s general path, the mapping '
+          f'around it): {mapping - compiled[0]:.2f} s')
     print('RSS (MB) after each tenth of the file: '
           + ' '.join(f'{s:.0f}' for s in samples))
     print(f'live plan at the end: {len(mapper.plan.objects)} objects, '
