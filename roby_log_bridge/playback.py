@@ -381,11 +381,11 @@ class Player:
         if spacing > 0 and self.clock.rate > 0 and not self.clock.paused:
             if not due:
                 self._spaced = 0.0
-            now = time.monotonic()
-            wait = self._last_publication + spacing - now
+            wait = self._last_publication + spacing - time.monotonic()
             if wait > 0 and self._spaced + wait <= SPACING_SLACK:
+                # (what was asked: a loaded machine oversleeping does not end the spacing)
                 time.sleep(wait)
-                self._spaced += time.monotonic() - now   # what the sleep really took
+                self._spaced += wait
         self._last_publication = time.monotonic()
 
     def _failed(self, cycle: Cycle, exc: BaseException, what: str = 'cycle') -> None:
