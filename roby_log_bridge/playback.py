@@ -299,6 +299,7 @@ class Player:
         end: Optional[int] = None
         playing = False
         plan: Optional[OutMessage] = None   # the last plan view before the start, unpublished
+        self._spaced = 0.0   # a pass starts a burst of its own
         self._report(reader.warnings)
         for cycle in reader.cycles():
             try:

@@ -338,3 +338,39 @@ def test_min_spacing_spaces_out_the_backlog_after_a_slow_start():
     assert player.state.error is None and len(sink.times) == len(every)
     gaps = [b - a for a, b in zip(sink.times[:backlog], sink.times[1:backlog])]
     assert min(gaps) > 0.8 * spacing
+
+
+def test_each_pass_of_a_loop_spaces_out_its_first_burst():
+    """actions.log at rate 100 ends a pass with the slack used up: the next one starts afresh."""
+    import threading
+    from roby_log_bridge.mapping import Contract
+    from roby_log_bridge.playback import LogClock, Player, Window
+    from roby_log_bridge.testing import RigSink
+
+    class Times(RigSink):
+        """A rig sink that notes when each write began, and the pass it belongs to."""
+
+        def __init__(self):
+            super().__init__()
+            self.times = []
+
+        def write(self, messages):
+            self.times.append((time.monotonic(), player.state.loops))
+            super().write(messages)
+            if player.state.loops == 1 and sum(p for _, p in self.times) >= 50:
+                player.stop()
+
+    log = DATA / 'actions' / 'actions.log'
+    spacing = 0.0005
+    sink = Times()
+    player = Player(log, Contract(), LogClock(rate=100.0), sink, loop=True,
+                    window=Window(min_spacing=spacing))
+    thread = threading.Thread(target=player.run)
+    thread.start()
+    thread.join(timeout=60)
+    assert not thread.is_alive() and player.state.error is None
+    first, second = ([t for t, p in sink.times if p == n] for n in (0, 1))
+    for times in (first, second):
+        assert min(b - a for a, b in zip(times[:50], times[1:50])) > 0.8 * spacing
+    # the pass before ended with its bursts published as they came (the slack used up)
+    assert min(b - a for a, b in zip(first[-50:], first[-49:])) < 0.5 * spacing
