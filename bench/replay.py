@@ -30,7 +30,7 @@ import threading
 import time
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 50))
+os.environ.setdefault('ROS_DOMAIN_ID', str(61 + os.getpid() % 20))   # see test/conftest.py
 
 from common import BENCH, long_log, OUT  # noqa: E402
 

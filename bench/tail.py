@@ -20,7 +20,7 @@ import tempfile
 import time
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.setdefault('ROS_DOMAIN_ID', str(200 + os.getpid() % 30))
+os.environ.setdefault('ROS_DOMAIN_ID', str(81 + os.getpid() % 20))   # see test/conftest.py
 
 from common import BENCH, long_log  # noqa: E402
 

@@ -11,7 +11,8 @@ import pytest
 
 # Hard rule: DDS traffic stays on 127.0.0.1, with a domain of this run's own.
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
+# (1-60: IDs up to 101 keep DDS ports below Linux's ephemeral range; bench/ uses 61-100)
+os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 60))
 
 DATA = pathlib.Path(__file__).parent / 'data'
 SCENARIOS = sorted(p.name for p in DATA.iterdir() if (p / 'expected.json').exists())

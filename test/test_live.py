@@ -219,7 +219,9 @@ def test_follower_polls_without_inotify(tmp_path):
     follower = LogFollower(dst, poll=0.01, use_inotify=False)
     assert not follower.watch.uses_inotify
     items = []
-    for item in follower.items(lambda: not writer.is_alive() and len(items) > 14):
+    # until all 14 cycles came (a 'waiting' status comes first if the follower is first)
+    for item in follower.items(lambda: not writer.is_alive()
+                               and sum(isinstance(i, Cycle) for i in items) >= 14):
         items.append(item)
     writer.join()
     waiting = [i for i in items if isinstance(i, Status) and i.state == 'waiting']
