@@ -9,11 +9,16 @@ import pty
 import subprocess
 import sys
 import termios
+import threading
 import time
 
 import pytest
 from builtin_interfaces.msg import Time
 from std_msgs.msg import Float64
+
+from roby_log_bridge.mapping import Contract
+from roby_log_bridge.playback import LogClock, Player, SPACING_SLACK, Window
+from roby_log_bridge.testing import RigSink
 
 from conftest import DATA
 from mapped import echo, per_topic
@@ -264,9 +269,6 @@ def test_keyboard_controls_can_be_disabled(collector):
 def test_a_start_offset_plays_everything_after_it_even_when_the_clock_went_back():
     """A log of Roby's own test suite whose clock is set back: nothing after the start is lost."""
     from conftest import corpus_log, OTHER_SCENARIOS
-    from roby_log_bridge.mapping import Contract
-    from roby_log_bridge.playback import LogClock, Player, Window
-    from roby_log_bridge.testing import RigSink
     [name] = [n for n in OTHER_SCENARIOS if 'test_deadline_updates_on_emission' in n]
     log = corpus_log(name)
     every = echo(log)
@@ -286,11 +288,27 @@ def test_a_start_offset_plays_everything_after_it_even_when_the_clock_went_back(
     assert got == [{'topic': m['topic'], 'msg': m['msg']} for m in plan + every[first:]]
 
 
+class TimedSink(RigSink):
+    """A rig sink that notes when each write began; ``before(n)`` runs before the n-th."""
+
+    def __init__(self, before):
+        super().__init__()
+        self.times = []
+        self.before = before
+
+    def write(self, messages):
+        self.times.append(time.monotonic())
+        self.before(len(self.times))
+        super().write(messages)
+
+
+def smallest_gap(times):
+    """Return the least time between two consecutive writes."""
+    return min(b - a for a, b in zip(times, times[1:]))
+
+
 def test_min_spacing_never_makes_a_dense_log_fall_behind():
     """At rate 100, actions.log is far denser than one message per 0.5 ms: no drift."""
-    from roby_log_bridge.mapping import Contract
-    from roby_log_bridge.playback import LogClock, Player, SPACING_SLACK, Window
-    from roby_log_bridge.testing import RigSink
     log = DATA / 'actions' / 'actions.log'
     every = echo(log)
     duration = (every[-1]['stamp_ns'] - every[0]['stamp_ns']) / 1e9 / 100
@@ -307,23 +325,6 @@ def test_min_spacing_never_makes_a_dense_log_fall_behind():
 
 def test_min_spacing_spaces_out_the_backlog_after_a_slow_start():
     """The first publication stalls 0.3 s (a cold start): the backlog it leaves is still spaced."""
-    from roby_log_bridge.mapping import Contract
-    from roby_log_bridge.playback import LogClock, Player, SPACING_SLACK, Window
-    from roby_log_bridge.testing import RigSink
-
-    class StallsFirst(RigSink):
-        """A rig sink whose first write takes 0.3 s; it notes when each write began."""
-
-        def __init__(self):
-            super().__init__()
-            self.times = []
-
-        def write(self, messages):
-            self.times.append(time.monotonic())
-            if len(self.times) == 1:
-                time.sleep(0.3)
-            super().write(messages)
-
     log = DATA / 'failure' / 'failure.log'
     every = echo(log)
     spacing = 0.0005
@@ -331,46 +332,37 @@ def test_min_spacing_spaces_out_the_backlog_after_a_slow_start():
     backlog = sum(s - stamps[0] < 0.3e9 for s in stamps)
     # the log has a burst in that time, and spacing the backlog fits in the slack
     assert 50 < backlog and backlog * spacing < SPACING_SLACK
-    sink = StallsFirst()
+
+    def stall_first(n):
+        if n == 1:
+            time.sleep(0.3)
+    sink = TimedSink(stall_first)
     player = Player(log, Contract(), LogClock(rate=1.0), sink,
                     window=Window(min_spacing=spacing))
     player.run()
     assert player.state.error is None and len(sink.times) == len(every)
-    gaps = [b - a for a, b in zip(sink.times[:backlog], sink.times[1:backlog])]
-    assert min(gaps) > 0.8 * spacing
+    assert smallest_gap(sink.times[:backlog]) > 0.8 * spacing
 
 
 def test_each_pass_of_a_loop_spaces_out_its_first_burst():
     """actions.log at rate 100 ends a pass with the slack used up: the next one starts afresh."""
-    import threading
-    from roby_log_bridge.mapping import Contract
-    from roby_log_bridge.playback import LogClock, Player, Window
-    from roby_log_bridge.testing import RigSink
-
-    class Times(RigSink):
-        """A rig sink that notes when each write began, and the pass it belongs to."""
-
-        def __init__(self):
-            super().__init__()
-            self.times = []
-
-        def write(self, messages):
-            self.times.append((time.monotonic(), player.state.loops))
-            super().write(messages)
-            if player.state.loops == 1 and sum(p for _, p in self.times) >= 50:
-                player.stop()
-
     log = DATA / 'actions' / 'actions.log'
     spacing = 0.0005
-    sink = Times()
+    passes = []   # the pass of each write
+
+    def before(n):
+        passes.append(player.state.loops)
+        if passes[-1] == 1 and passes.count(1) == 50:
+            player.stop()
+    sink = TimedSink(before)
     player = Player(log, Contract(), LogClock(rate=100.0), sink, loop=True,
                     window=Window(min_spacing=spacing))
     thread = threading.Thread(target=player.run)
     thread.start()
     thread.join(timeout=60)
     assert not thread.is_alive() and player.state.error is None
-    first, second = ([t for t, p in sink.times if p == n] for n in (0, 1))
+    first, second = ([t for t, p in zip(sink.times, passes) if p == n] for n in (0, 1))
     for times in (first, second):
-        assert min(b - a for a, b in zip(times[:50], times[1:50])) > 0.8 * spacing
+        assert smallest_gap(times[:50]) > 0.8 * spacing
     # the pass before ended with its bursts published as they came (the slack used up)
-    assert min(b - a for a, b in zip(first[-50:], first[-49:])) < 0.5 * spacing
+    assert smallest_gap(first[-50:]) < 0.5 * spacing
