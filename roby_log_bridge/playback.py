@@ -344,8 +344,9 @@ class Player:
         failure: Optional[Exception] = None
         if isinstance(self.sink, BuildsAhead):
             self.sink.ahead(outs)
+        spaced = self.window.min_spacing > 0   # (else no lateness to look up per message)
         for m in outs:
-            due = self.clock.lateness(m.stamp_ns) >= 0
+            due = spaced and self.clock.lateness(m.stamp_ns) >= 0
             if not self.clock.wait_until(m.stamp_ns) or self._stop.is_set() \
                     or self._seek_ns is not None:
                 return STOP if self._stop.is_set() else SEEK
