@@ -11,6 +11,8 @@ newline in a file name, in what a log holds) is escaped.
 import os
 from typing import Optional, TypeVar, Union
 
+from .escape import one_line as one_line   # the rule of every error line, re-exported
+
 # a file's path, as the functions that open files take it
 StrPath = Union[str, 'os.PathLike[str]']
 # where an error was found: a file (its path), a stream's name ('<stdout>'), or unknown
@@ -18,11 +20,6 @@ Location = Optional[StrPath]
 E = TypeVar('E', bound='RobyLogError')
 C = TypeVar('C', bound='CorruptChunk')
 M = TypeVar('M', bound='MessageWarning')
-
-
-def one_line(text: str) -> str:
-    """Return ``text`` with what is not printable escaped as ``ascii()`` escapes it."""
-    return ''.join(c if c.isprintable() else ascii(c)[1:-1] for c in text)
 
 
 class RobyLogError(Exception):

@@ -2,10 +2,10 @@
 
 """``roby-log-bridge decode``: every message as one JSON line."""
 
-import json
 import sys
 
 from ..canonical import to_canonical
+from ..escape import json_line
 from ..logfile import LogReader
 from .report import add_strict, warner
 
@@ -31,10 +31,10 @@ def run(args):
     out = sys.stdout
     for cycle in reader.cycles():
         for msg in cycle.messages:
-            out.write(json.dumps({
+            out.write(json_line({
                 'cycle': cycle.index, 'name': str(msg.name),
                 'time': to_canonical(list(msg.raw_time or (msg.sec, msg.usec))),
-                'args': to_canonical(msg.args)}, ensure_ascii=False))
+                'args': to_canonical(msg.args)}))
             out.write('\n')
     for err in reader.errors:
         print(f'roby-log-bridge: skipped: {err}', file=sys.stderr)

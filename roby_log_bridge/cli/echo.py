@@ -2,9 +2,9 @@
 
 """``roby-log-bridge echo``: what the bridge would publish, as JSON Lines."""
 
-import json
 import sys
 
+from ..escape import json_line
 from ..logfile import LogReader
 from ..mapping import Contract, Mapper
 from .report import add_strict, warner
@@ -42,6 +42,6 @@ def run(args):
         for warning in mapper.take_warnings():
             warn(warning)
         for m in messages:
-            out.write(json.dumps(m.to_json(), ensure_ascii=False))
+            out.write(json_line(m.to_json()))
             out.write('\n')
     return 0

@@ -9,9 +9,9 @@ the page's script (page.js) draws only the rows in view.
 """
 
 from importlib import resources
-import json
 import re
 
+from ..escape import markup_text, script_json
 from .data import MODES, STATES
 from .style import EVENT_COLOUR, LIFELINE_COLOUR, MODE_STYLE, OTHER_MODE, STATE_STYLE
 
@@ -88,11 +88,7 @@ def _asset(name):
 
 def render_html(timeline):
     """Return the page of a timeline, as text."""
-    data = json.dumps(page_data(timeline), ensure_ascii=False, separators=(',', ':'),
-                      allow_nan=False)
-    # '<' only occurs inside JSON strings, where \u003c means the same: no '</script>'
-    data = data.replace('<', '\\u003c')
-    title = f'{timeline.name}: timeline'.replace('&', '&amp;').replace('<', '&lt;')
-    parts = {'TITLE': title, 'SCRIPT': _asset('page.js'), 'DATA': data}
+    parts = {'TITLE': markup_text(f'{timeline.name}: timeline'), 'SCRIPT': _asset('page.js'),
+             'DATA': script_json(page_data(timeline))}
     return re.sub(r'\{\{(TITLE|SCRIPT|DATA)\}\}', lambda m: parts[m.group(1)],
                   _asset('page.html'))

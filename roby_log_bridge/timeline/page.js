@@ -285,13 +285,18 @@
       el.dataset.mission = flags & MISSION ? 'true' : 'false';
       el.dataset.permanent = flags & PERMANENT ? 'true' : 'false';
       el.title = taskText(r);
-      el.innerHTML = (flags & MISSION ? '<b class="m">M</b>' : '') +
-        (flags & PERMANENT ? '<b class="p">P</b>' : '') +
-        `${escape(model)} <span class="id">#${T.id[r]}</span>`;
+      el.replaceChildren(...(flags & MISSION ? [element('b', 'M', 'm')] : []),
+        ...(flags & PERMANENT ? [element('b', 'P', 'p')] : []),
+        `${model} `, element('span', `#${T.id[r]}`, 'id'));
     }
   }
-  const escape = (s) => s.replace(/[&<>"]/g, (c) => ({
-    '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' })[c]);
+  // text from the log only ever becomes text (textContent), never markup
+  function element(tag, text, className) {
+    const e = document.createElement(tag);
+    e.textContent = text;
+    if (className) e.className = className;
+    return e;
+  }
   const when = (t) => (isNaN(t) ? '-' : `+${t.toFixed(6)} s (${clock(t, 1e-6)} UTC)`);
   function taskText(r) {
     const flags = T.flags[r], role = [];
@@ -450,16 +455,24 @@
     list.appendChild(o);
   }
   const SHAPES = {   // legend icons: the shapes drawn on the canvas
-    state: (c) => `<rect x="1" y="2" width="12" height="8" fill="${c}" stroke="#0006"/>`,
-    fatal: (c) => `<path d="M7 0L13 6L7 12L1 6Z" fill="${c}" stroke="#000"/>`,
-    nonfatal: (c) => `<path d="M7 0L13 11H1Z" fill="${c}" stroke="#000"/>`,
-    handled: (c) => `<circle cx="7" cy="6" r="5" fill="${c}" stroke="#000"/>`,
-    emit_failed: () => '<path d="M7 0L13 6L7 12L1 6Z" fill="none" stroke="#000"/>',
+    state: (c) => ['rect', { x: 1, y: 2, width: 12, height: 8, fill: c, stroke: '#0006' }],
+    fatal: (c) => ['path', { d: 'M7 0L13 6L7 12L1 6Z', fill: c, stroke: '#000' }],
+    nonfatal: (c) => ['path', { d: 'M7 0L13 11H1Z', fill: c, stroke: '#000' }],
+    handled: (c) => ['circle', { cx: 7, cy: 6, r: 5, fill: c, stroke: '#000' }],
+    emit_failed: () => ['path', { d: 'M7 0L13 6L7 12L1 6Z', fill: 'none', stroke: '#000' }],
   };
   const shape = (m) => (SHAPES[m] || SHAPES.fatal);   // other modes: a filled diamond
-  function legendItem(key, text, icon, set) {
+  const SVG_NS = 'http://www.w3.org/2000/svg';
+  function icon([tag, attributes]) {
+    const svg = document.createElementNS(SVG_NS, 'svg'), e = document.createElementNS(SVG_NS, tag);
+    svg.setAttribute('viewBox', '0 0 14 12');
+    for (const [k, v] of Object.entries(attributes)) e.setAttribute(k, v);
+    svg.appendChild(e);
+    return svg;
+  }
+  function legendItem(key, text, shapeOf, set) {
     const s = document.createElement('span');
-    s.innerHTML = `<svg viewBox="0 0 14 12">${icon}</svg>${escape(text)}`;
+    s.append(icon(shapeOf), text);
     s.dataset.key = key;
     s.title = 'click to show or hide';
     s.onclick = () => {

@@ -11,8 +11,8 @@ small.
 
 import datetime
 import math
-from xml.sax.saxutils import escape, quoteattr
 
+from ..escape import markup_attribute, markup_text
 from .style import (
     EVENT_COLOUR, LIFELINE_COLOUR, MODE_STYLE, nice_step, OTHER_MODE, STATE_STYLE,
 )
@@ -73,15 +73,15 @@ def render_svg(timeline, width=WIDTH):
 
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
            f'viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="11">',
-           f'<title>{escape(timeline.name)}: timeline</title>',
+           f'<title>{markup_text(timeline.name)}: timeline</title>',
            f'<rect width="{width}" height="{height}" fill="#fff"/>',
            f'<defs><clipPath id="plot"><rect x="{LABEL_W}" y="0" width="{plot_w}" '
            f'height="{height}"/></clipPath></defs>',
-           f'<text x="6" y="16" font-size="14" font-weight="bold">{escape(timeline.name)}'
+           f'<text x="6" y="16" font-size="14" font-weight="bold">{markup_text(timeline.name)}'
            f'</text><text x="{LABEL_W}" y="16">{len(timeline.tasks)} tasks, '
            f'{sum(len(r.events) for r in timeline.tasks)} events, '
            f'{len(timeline.errors)} exceptions; log start '
-           f'{escape(_clock(timeline.origin_ns, 0, 1e-3))} UTC</text>']
+           f'{markup_text(_clock(timeline.origin_ns, 0, 1e-3))} UTC</text>']
     out.extend(_legend())
     out.extend(_axis(timeline, t0, t1, x_of, height))
     shown = {row.id for row in timeline.tasks}
@@ -91,8 +91,7 @@ def render_svg(timeline, width=WIDTH):
     for i, row in enumerate(timeline.tasks):
         out.extend(_row(row, top + i * ROW_H, x_of, timeline.end, error_rows.get(row.id, ())))
     for e in error_rows.get(None, ()):
-        out.append(f'<g class="error" data-mode="{e.mode}"><title>'
-                   f'{escape(_error_title(e))}</title>{_mark(e.mode, x_of(e.time), top - 6)}</g>')
+        out.append(_error(e, x_of(e.time), top - 6))
     out.append('</svg>\n')
     return '\n'.join(out)
 
@@ -103,11 +102,11 @@ def _legend():
     x = 6
     for state, (colour, text) in STATE_STYLE.items():
         out.append(f'<rect x="{x}" y="26" width="12" height="9" fill="{colour}" '
-                   f'stroke="#0006"/><text x="{x + 15}" y="35">{escape(text)}</text>')
+                   f'stroke="#0006"/><text x="{x + 15}" y="35">{markup_text(text)}</text>')
         x += 24 + 6 * len(text)
     x = 6
     for mode, (_, text) in MODE_STYLE.items():
-        out.append(f'{_mark(mode, x + 6, 45)}<text x="{x + 15}" y="49">{escape(text)}</text>')
+        out.append(f'{_mark(mode, x + 6, 45)}<text x="{x + 15}" y="49">{markup_text(text)}</text>')
         x += 24 + 6 * len(text)
     return out
 
@@ -131,9 +130,12 @@ def _axis(timeline, t0, t1, x_of, height):
     return out
 
 
-def _error_title(e):
+def _error(e, x, y):
+    """Return an exception's mark with its hover text."""
     involved = f"\ninvolved tasks: {', '.join(map(str, e.involved))}" if e.involved else ''
-    return f'{e.mode}: {e.exception_class}\n{e.message}\nat {_when(e.time)}{involved}'
+    title = f'{e.mode}: {e.exception_class}\n{e.message}\nat {_when(e.time)}{involved}'
+    return (f'<g class="error" data-mode="{markup_attribute(e.mode)}"><title>'
+            f'{markup_text(title)}</title>{_mark(e.mode, x, y)}</g>')
 
 
 def _row(row, y, x_of, log_end, errors):
@@ -142,11 +144,11 @@ def _row(row, y, x_of, log_end, errors):
     colour = STATE_STYLE[row.state][0]
     label = ('[M] ' if row.mission_ever else '') + ('[P] ' if row.permanent_ever else '')
     weight = ' font-weight="bold"' if row.mission_ever else ''
-    out = [f'<g class="task" data-id="{row.id}" data-model={quoteattr(row.model)} '
+    out = [f'<g class="task" data-id="{row.id}" data-model="{markup_attribute(row.model)}" '
            f'data-state="{row.state}" data-mission="{str(row.mission_ever).lower()}" '
            f'data-permanent="{str(row.permanent_ever).lower()}">'
-           f'<title>{escape(_task_title(row))}</title>',
-           f'<text x="6" y="{mid + 4:.1f}"{weight}>{escape(label + row.model)} '
+           f'<title>{markup_text(_task_title(row))}</title>',
+           f'<text x="6" y="{mid + 4:.1f}"{weight}>{label}{markup_text(row.model)} '
            f'<tspan fill="#777">#{row.id}</tspan></text><g clip-path="url(#plot)">',
            f'<line x1="{x_of(row.added):.1f}" y1="{mid:.1f}" x2="{x_of(end):.1f}" '
            f'y2="{mid:.1f}" stroke="{LIFELINE_COLOUR}"/>']
@@ -166,10 +168,9 @@ def _row(row, y, x_of, log_end, errors):
         ticks = ''.join(f'M{x_of(t):.1f} {y + 1}v{ROW_H - 2}' for t, _ in row.events)
         out.append(f'<path class="events" d="{ticks}" stroke="{EVENT_COLOUR}" '
                    f'stroke-width="1.5"><title>'
-                   + escape(', '.join(f'{s} {_when(t)}' for t, s in row.events))
+                   + markup_text(', '.join(f'{s} {_when(t)}' for t, s in row.events))
                    + '</title></path>')
     for e in errors:
-        out.append(f'<g class="error" data-mode="{e.mode}"><title>'
-                   f'{escape(_error_title(e))}</title>{_mark(e.mode, x_of(e.time), mid)}</g>')
+        out.append(_error(e, x_of(e.time), mid))
     out.append('</g></g>')
     return out

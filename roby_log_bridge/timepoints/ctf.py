@@ -22,6 +22,7 @@ import uuid as uuidlib
 from .analysis import Group
 from .source import ruby_to_s
 from ..errors import OutputError
+from ..escape import c_string, one_line, tsdl_string
 from ..output_path import OutputKind
 
 MAGIC = 0xC1FC1FC1
@@ -107,10 +108,6 @@ event {
 """
 
 
-def _cstring(text):
-    return text.encode('utf-8', 'replace').replace(b'\0', b' ') + b'\0'
-
-
 def trace_events(analysis):
     """Return ``[(time µs, event id, vtid, thread name, name)]``, sorted by time."""
     events = []
@@ -179,10 +176,10 @@ def write_trace(analysis, directory, log_name='', names=None):
     addresses = {}
     body = bytearray()
     for time, event_id, vtid, thread, name in events:
-        body += struct.pack('<IQI', event_id, time - base, vtid) + _cstring(thread)
+        body += struct.pack('<IQI', event_id, time - base, vtid) + c_string(thread)
         if event_id != EVENT_TIMEPOINT:
             body += struct.pack('<Q', addresses.setdefault(name, len(addresses) + 1))
-        body += _cstring(name)
+        body += c_string(name)
     trace_uuid = uuidlib.uuid4()
     begin = events[0][0] - base if events else 0
     end = events[-1][0] - base if events else 0
@@ -191,18 +188,18 @@ def write_trace(analysis, directory, log_name='', names=None):
               + struct.pack('<QQQQI', begin, end, size_bits, size_bits, 0) + body)
     metadata = METADATA % {
         'uuid': trace_uuid, 'offset_s': offset_s,
-        'log': log_name.replace('\\', '\\\\').replace('"', '\\"'),
+        'log': tsdl_string(log_name),
         'timepoint': EVENT_TIMEPOINT, 'entry': EVENT_ENTRY, 'exit': EVENT_EXIT}
     directory = os.path.normpath(directory)
     try:
         os.makedirs(directory, exist_ok=True)
-        with open(os.path.join(directory, 'metadata'), 'w') as io:
+        with open(os.path.join(directory, 'metadata'), 'w', encoding='utf-8') as io:
             io.write(metadata)
         with open(os.path.join(directory, 'channel0_0'), 'wb') as io:
             io.write(packet)
-        with open(names or directory + '.names', 'w') as io:
+        with open(names or directory + '.names', 'w', encoding='utf-8') as io:
             for name, addr in addresses.items():
-                io.write(f'{addr:016x} T {name}\n')
+                io.write(f'{addr:016x} T {one_line(name)}\n')
     except OSError as exc:
         raise OutputError(f'cannot write the CTF trace: {exc.strerror}', directory) from None
     return len(events)

@@ -10,8 +10,9 @@ which hides most of a cycle). The folded stacks the page was drawn from are
 embedded as JSON (``<script type="application/json" id="folded-stacks">``).
 """
 
-import html
 import json
+
+from ..escape import markup_attribute, markup_text, script_json
 
 _ROW = 18
 _WIDTH = 1200
@@ -129,17 +130,17 @@ def render(folded, title='Timepoints flame graph'):
         label = _label(frame.name, sw)
         parts.append(
             f'<g class="frame" data-x="{x}" data-w="{t}" data-depth="{d}" '
-            f'data-self="{frame.self_us}" data-name="{html.escape(frame.name)}" '
-            f'data-path="{html.escape(json.dumps(path))}">'
-            f'<title>{html.escape(tip)}</title>'
+            f'data-self="{frame.self_us}" data-name="{markup_attribute(frame.name)}" '
+            f'data-path="{markup_attribute(json.dumps(path))}">'
+            f'<title>{markup_text(tip)}</title>'
             f'<rect x="{sx:.2f}" y="{y}" width="{max(sw, 0.1):.2f}" height="{_ROW - 1}" '
             f'fill="{_color(frame.name)}"/>'
-            f'<text x="{sx + 3:.2f}" y="{y + _ROW - 5}">{html.escape(label)}</text></g>')
-    data = json.dumps([[list(p), v] for p, v in folded]).replace('</', '<\\/')
+            f'<text x="{sx + 3:.2f}" y="{y + _ROW - 5}">{markup_text(label)}</text></g>')
+    data = script_json([[list(p), v] for p, v in folded])
     return (
         '<!DOCTYPE html>\n<html><head><meta charset="utf-8">'
-        f'<title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>\n'
-        f'<h1>{html.escape(title)}</h1><p>Total {total} µs. Click a frame to zoom on it, '
+        f'<title>{markup_text(title)}</title><style>{_STYLE}</style></head><body>\n'
+        f'<h1>{markup_text(title)}</h1><p>Total {total} µs. Click a frame to zoom on it, '
         'the background to zoom out.</p><div id="details"></div>\n'
         f'<svg id="flamegraph" width="{_WIDTH}" '
         f'height="{height}" viewBox="0 0 {_WIDTH} {height}">\n'
