@@ -7,6 +7,7 @@
 #   ruby mutate.rb IN OUTDIR --random COUNT SEED   COUNT seeded mutations,
 #       OUTDIR/NNNN.log each, their names on stdout (one line per file)
 require_relative 'missing_constants'
+require_relative 'hostile'
 
 V5 = 'Roby::DRoby::V5::'
 MARKER = 'ROBY-LOG-BRIDGE-SPLICE'.b
@@ -281,6 +282,8 @@ MUTATIONS = {
     [o, c]
   end,
   'none' => ->(_p, o, c) { [o, c] },
+  # an attacker's text in every String and shown Symbol (hostile.rb)
+  'hostile' => ->(_p, o, c) { [o, Hostile.new.apply(c)] },
   'bomb_only' => lambda do |_p, o, _c, levels|
     [o, [[:cycle_end, 1_700_000_000, 0, [{ cycle_index: 0, bomb: bomb(Integer(levels)) }]]]]
   end
