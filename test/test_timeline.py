@@ -12,6 +12,7 @@ from browser import Browser, chromium_path
 from conftest import corpus_log, DATA, OTHER_SCENARIOS, SCENARIOS
 from mapped import cli
 from roby_log_bridge.timeline import read_timeline, select
+from roby_log_bridge.timeline.style import STATE_STYLE
 from roby_log_bridge.timeline.svg import render_svg
 
 SVG = '{http://www.w3.org/2000/svg}'
@@ -342,3 +343,71 @@ def test_a_window_keeps_the_tasks_in_the_plan_at_its_edges():
         assert row.id not in {r.id for r in later.tasks}
     for row in timeline.tasks:   # added exactly when it ends
         assert row.id in {r.id for r in select(timeline, end=row.added).tasks}
+
+
+def test_legend_axis_filter_and_failed_start_in_chromium(tmp_path, chromium):
+    """Q is in both legends; no axis label is cut; the placeholder shows whole; a task
+    that failed to start is drawn as the legend's 'failed to start'."""
+    timeline = read_timeline(corpus_log('failure'))
+    failed = [i for i, r in enumerate(timeline.tasks) if r.state == 'failed_to_start']
+    quarantined = [r.id for r in timeline.tasks if r.quarantined]
+    assert failed and quarantined   # the log has both
+    colour = STATE_STYLE['failed_to_start'][0]
+    page, picture = tmp_path / 'plan.html', tmp_path / 'plan.svg'
+    for out in (page, picture):
+        assert cli('timeline', corpus_log('failure'), '-o', out).returncode == 0
+    with Browser(1400, 600) as browser:
+        browser.load(page)
+        legend = browser.evaluate('[...document.querySelectorAll("#legend span")]'
+                                  '.map(s => s.textContent)')
+        assert 'Q quarantined' in legend
+        # the placeholder's text fits the box it is shown in (typed in, it does not scroll)
+        inner, box = browser.evaluate('''(() => {
+            const f = document.getElementById("filter");
+            f.value = f.placeholder;
+            const size = [f.scrollWidth, f.clientWidth];
+            f.value = "";
+            return size;
+        })()''')
+        assert inner <= box, (inner, box)
+        assert browser.errors() == []   # before the pixels are read (chromium warns of that)
+        # the labels of the last tick are drawn inside the axis: its right edge is blank
+        edge, ticks = browser.evaluate('''(() => {
+            const a = document.getElementById("axis"), d = a.getContext("2d")
+                .getImageData(a.width - 3, 0, 3, a.height - 8).data;
+            const b = a.getContext("2d").getImageData(0, 0, a.width, a.height - 8).data;
+            return [d.filter((v, i) => i % 4 === 3 && v > 0).length,
+                    b.filter((v, i) => i % 4 === 3 && v > 0).length];
+        })()''')
+        assert edge == 0 and ticks > 0
+        # the row of the task that failed to start holds a block of the state's colour:
+        # columns of it at least 8 pixels high (a cross or a mark's outline has none)
+        rgb = [int(colour[k:k + 2], 16) for k in (1, 3, 5)]
+        for i in failed:
+            columns = browser.evaluate(f'''(() => {{
+                const p = document.getElementById("plot"), w = p.width;
+                const d = p.getContext("2d").getImageData(0, {i * 18}, w, 18).data;
+                const high = new Int32Array(w);
+                for (let k = 0; k < d.length; k += 4)
+                    if (d[k] === {rgb[0]} && d[k + 1] === {rgb[1]} && d[k + 2] === {rgb[2]}) {{
+                        high[(k / 4) % w]++;
+                    }}
+                return high.filter((n) => n >= 8).length;
+            }})()''')
+            assert columns >= 8, columns
+        # the picture: the same, every text inside it
+        browser.load(picture)
+        width = browser.evaluate('document.documentElement.width.baseVal.value')
+        right = browser.evaluate('Math.max(...[...document.querySelectorAll("text")].map('
+                                 't => { const b = t.getBBox(); return b.x + b.width; }))')
+        assert 0 < right <= width
+        assert browser.evaluate('[...document.querySelectorAll("text")].some('
+                                't => t.textContent === "quarantined")')
+    root = ET.parse(picture).getroot()
+    rows = [g for g in root.iter(f'{SVG}g') if g.get('class') == 'task']
+    marked = [int(g.get('data-id')) for g in rows
+              if g.find(f".//{SVG}text[@class='quarantined']") is not None]
+    assert marked == quarantined
+    blocks = [i for i, g in enumerate(rows)
+              if g.find(f".//{SVG}rect[@class='failed-start'][@fill='{colour}']") is not None]
+    assert blocks == failed

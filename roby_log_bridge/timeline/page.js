@@ -16,6 +16,7 @@
   const sec = (a) => Float64Array.from(a, (v) => (v < 0 ? NaN : v * US));
   const started = sec(T.start), stopped = sec(T.stop), gone = sec(T.gone);
   const MISSION = 1, PERMANENT = 2, QUARANTINED = 16;
+  const FAILED_W = 24;   // the block of a task that failed to start (svg.py's too)
   // events and errors of a row: [first, last) slices of arrays sorted by row
   const E = D.events, evT = Float64Array.from(E.t, (v) => v * US);
   const R = D.errors, erT = Float64Array.from(R.t, (v) => v * US);
@@ -196,11 +197,11 @@
         ctx.beginPath(); ctx.moveTo(x1, y + 1); ctx.lineTo(x1 + 6, mid);
         ctx.lineTo(x1, y + ROW_H - 1); ctx.fill();
       }
-    } else if (!isNaN(stopped[r])) {   // failed to start: a cross where it failed
+    } else if (!isNaN(stopped[r])) {   // failed to start: the legend's block, up to where
       const x = xOf(stopped[r]);
-      ctx.strokeStyle = D.stateColour[state]; ctx.lineWidth = 3;
-      ctx.beginPath(); ctx.moveTo(x - 5, y + 4); ctx.lineTo(x + 5, y + ROW_H - 4);
-      ctx.moveTo(x + 5, y + 4); ctx.lineTo(x - 5, y + ROW_H - 4); ctx.stroke();
+      ctx.fillStyle = D.stateColour[state]; ctx.strokeStyle = '#0006'; ctx.lineWidth = 1;
+      ctx.fillRect(x - FAILED_W, y + 3, FAILED_W, ROW_H - 6);
+      ctx.strokeRect(x - FAILED_W + 0.5, y + 3.5, FAILED_W - 1, ROW_H - 7);
     }
     ctx.fillStyle = D.eventColour;
     for (let k = evFirst[r]; k < evFirst[r + 1]; k++) {
@@ -253,9 +254,15 @@
     for (let k = Math.ceil(view.t0 / step); k * step <= view.t1; k++) {
       const t = k * step + 0, x = (t - view.t0) / (view.t1 - view.t0) * AW;
       actx.fillRect(x, AH - 6, 1, 6);
-      actx.fillText(`+${fmt(t, step)} s`, x + 3, 13);
-      actx.fillText(clock(t, step), x + 3, 26);
+      const labels = [`+${fmt(t, step)} s`, clock(t, step)];
+      // right of the tick, or left of it where the canvas would cut them
+      const wide = Math.max(...labels.map((l) => actx.measureText(l).width));
+      const left = x + 3 + wide > AW;
+      actx.textAlign = left ? 'right' : 'left';
+      actx.fillText(labels[0], left ? x - 3 : x + 3, 13);
+      actx.fillText(labels[1], left ? x - 3 : x + 3, 26);
     }
+    actx.textAlign = 'left';
     for (const e of planErrors) {
       if (shownMode.has(D.modes[R.mode[e]])) {
         mark(actx, (erT[e] - view.t0) / (view.t1 - view.t0) * AW, AH - 7, R.mode[e]);
@@ -486,6 +493,10 @@
     legendItem(s, D.stateText[s], SHAPES.state(D.stateColour[s]), shownState);
   }
   for (const m of D.modes) legendItem(m, D.modeText[m], shape(m)(D.modeColour[m]), shownMode);
+  const q = element('span', ' quarantined', 'flag');   // a mark, not a filter
+  q.prepend(element('b', 'Q'));
+  q.title = 'a quarantined task: Q after its row';
+  $('legend').appendChild(q);
 
   window.addEventListener('resize', resize);
   resize();

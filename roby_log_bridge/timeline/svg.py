@@ -22,6 +22,8 @@ LABEL_W = 300
 ROW_H = 16
 HEAD_H = 60
 AXIS_H = 30
+CHAR_W = 7      # an upper bound of a digit's width at font-size 11 (DejaVu Sans: 7.0)
+FAILED_W = 24   # the block of a task that failed to start, ending where it failed
 
 
 def _clock(origin_ns, t, step):
@@ -83,13 +85,14 @@ def render_svg(timeline, width=WIDTH):
            f'{len(timeline.errors)} exceptions; log start '
            f'{markup_text(_clock(timeline.origin_ns, 0, 1e-3))} UTC</text>']
     out.extend(_legend())
-    out.extend(_axis(timeline, t0, t1, x_of, height))
+    out.extend(_axis(timeline, t0, t1, x_of, height, width))
     shown = {row.id for row in timeline.tasks}
     error_rows = {}
     for e in timeline.errors:   # on the row of their task, else above the rows
         error_rows.setdefault(e.task if e.task in shown else None, []).append(e)
     for i, row in enumerate(timeline.tasks):
-        out.extend(_row(row, top + i * ROW_H, x_of, timeline.end, error_rows.get(row.id, ())))
+        out.extend(_row(row, top + i * ROW_H, x_of, timeline.end, error_rows.get(row.id, ()),
+                        LABEL_W + plot_w))
     for e in error_rows.get(None, ()):
         out.append(_error(e, x_of(e.time), top - 6))
     out.append('</svg>\n')
@@ -108,23 +111,29 @@ def _legend():
     for mode, (_, text) in MODE_STYLE.items():
         out.append(f'{_mark(mode, x + 6, 45)}<text x="{x + 15}" y="49">{markup_text(text)}</text>')
         x += 24 + 6 * len(text)
+    out.append(f'<text x="{x + 2}" y="49" font-size="10" font-weight="bold">Q</text>'
+               f'<text x="{x + 15}" y="49">quarantined</text>')
     return out
 
 
-def _axis(timeline, t0, t1, x_of, height):
-    step = nice_step(t1 - t0, (WIDTH - LABEL_W) / 110)
+def _axis(timeline, t0, t1, x_of, height, width):
+    step = nice_step(t1 - t0, (width - LABEL_W) / 110)
     out = [f'<g class="axis" stroke="#ccc"><line x1="{LABEL_W}" y1="{HEAD_H + AXIS_H}" '
-           f'x2="{WIDTH}" y2="{HEAD_H + AXIS_H}"/>']
+           f'x2="{width}" y2="{HEAD_H + AXIS_H}"/>']
     k = math.ceil(t0 / step)
     digits = 0 if step >= 1 else min(6, len(f'{step:.6f}'.rstrip('0').split('.')[1]))
     while k * step <= t1:
         t = k * step
         x = x_of(t)
+        labels = (f'+{t:.{digits}f} s', _clock(timeline.origin_ns, t, step))
+        # right of the tick, or left of it where the picture would cut them
+        at = ' text-anchor="end"' if x + 3 + CHAR_W * max(map(len, labels)) > width else ''
+        lx = x - 3 if at else x + 3
         out.append(f'<line x1="{x:.1f}" y1="{HEAD_H + AXIS_H - 6}" x2="{x:.1f}" '
                    f'y2="{height}" stroke-dasharray="2 4"/>'
-                   f'<text x="{x + 3:.1f}" y="{HEAD_H + 10}" stroke="none" fill="#333">'
-                   f'+{t:.{digits}f} s</text><text x="{x + 3:.1f}" y="{HEAD_H + 22}" '
-                   f'stroke="none" fill="#333">{_clock(timeline.origin_ns, t, step)}</text>')
+                   f'<text x="{lx:.1f}" y="{HEAD_H + 10}" stroke="none" fill="#333"{at}>'
+                   f'{labels[0]}</text><text x="{lx:.1f}" y="{HEAD_H + 22}" '
+                   f'stroke="none" fill="#333"{at}>{labels[1]}</text>')
         k += 1
     out.append('</g>')
     return out
@@ -138,7 +147,7 @@ def _error(e, x, y):
             f'{markup_text(title)}</title>{_mark(e.mode, x, y)}</g>')
 
 
-def _row(row, y, x_of, log_end, errors):
+def _row(row, y, x_of, log_end, errors, right):
     mid = y + ROW_H / 2
     end = row.finalized if row.finalized is not None else log_end
     colour = STATE_STYLE[row.state][0]
@@ -160,10 +169,9 @@ def _row(row, y, x_of, log_end, errors):
             if row.permanent_ever else ''
         out.append(f'<rect class="bar" x="{x0:.1f}" y="{y + 3}" width="{x1 - x0:.1f}" '
                    f'height="{ROW_H - 6}" fill="{colour}"{outline}/>')
-    elif row.stop is not None:
-        x = x_of(row.stop)
-        out.append(f'<path d="M{x - 4:.1f} {y + 3}l8 {ROW_H - 6}m0 {6 - ROW_H}l-8 {ROW_H - 6}" '
-                   f'stroke="{colour}" stroke-width="3"/>')
+    elif row.stop is not None:   # failed to start: the legend's block, up to where it failed
+        out.append(f'<rect class="failed-start" x="{x_of(row.stop) - FAILED_W:.1f}" y="{y + 3}" '
+                   f'width="{FAILED_W}" height="{ROW_H - 6}" fill="{colour}" stroke="#0006"/>')
     if row.events:
         ticks = ''.join(f'M{x_of(t):.1f} {y + 1}v{ROW_H - 2}' for t, _ in row.events)
         out.append(f'<path class="events" d="{ticks}" stroke="{EVENT_COLOUR}" '
@@ -172,5 +180,8 @@ def _row(row, y, x_of, log_end, errors):
                    + '</title></path>')
     for e in errors:
         out.append(_error(e, x_of(e.time), mid))
+    if row.quarantined:
+        out.append(f'<text class="quarantined" x="{min(right - 10, x_of(end) + 8):.1f}" '
+                   f'y="{mid + 4:.1f}" font-size="10" font-weight="bold">Q</text>')
     out.append('</g></g>')
     return out
