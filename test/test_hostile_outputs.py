@@ -24,6 +24,9 @@ import pytest
 
 from browser import Browser, chromium_path
 from content import mutate, run
+from roby_log_bridge.escape import (
+    c_string, json_line, markup_attribute, markup_text, one_line, script_json, tsdl_string,
+)
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.timeline import read_timeline
 from roby_log_bridge.timeline.style import MODE_STYLE
@@ -212,3 +215,22 @@ def test_stats_csv_and_json(logs, tmp_path):
         assert all(re.fullmatch(r'\d\d:\d\d:\d\d\.\d{3} [-0-9.,]+', r) for r in rows)
         code, out, err = run('stats', log, '--json')
         assert (code, err) == (0, []) and json.loads(out)['cycles'] == len(rows)
+
+
+def test_ctf_metadata_names_any_log(logs, tmp_path):
+    """A log's file name is one TSDL string literal (no raw line break, as CTF 1.8 says)."""
+    log = tmp_path / 'my "run"\\\n\u00e9.log'
+    shutil.copyfile(logs['timepoints'], log)
+    assert run('timepoints', log, '--ctf', tmp_path / 'trace')[::2] == (0, [])
+    metadata = (tmp_path / 'trace' / 'metadata').read_text(encoding='utf-8')
+    assert re.search(r'\n\troby_log = "my \\"run\\"\\\\\\\\n\u00e9\.log";\n', metadata)
+    read = subprocess.run([shutil.which('babeltrace2'), str(tmp_path / 'trace')],
+                          capture_output=True, timeout=60)
+    assert read.returncode == 0, read.stderr
+
+
+@pytest.mark.parametrize('escape', [markup_text, markup_attribute, one_line, tsdl_string])
+def test_a_missing_name_is_empty_text(escape):
+    """A log may lack a name (a task model without one): None is the empty text."""
+    assert escape(None) == ''
+    assert (script_json(None), json_line(None), c_string(None)) == ('null', 'null', b'\0')

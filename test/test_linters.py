@@ -15,7 +15,7 @@ PATHS = [str(ROOT / 'roby_log_bridge'), str(ROOT / 'test'), str(ROOT / 'setup.py
          str(ROOT / 'msg_defs'), str(ROOT / 'launch'),
          str(ROOT / 'bench')]
 # the core and the public surface, checked by mypy --strict (setup.cfg's [mypy])
-TYPED = ['errors', 'logfile', 'plan', 'mapping', 'convert', 'bag', 'playback', 'live',
+TYPED = ['errors', 'escape', 'logfile', 'plan', 'mapping', 'convert', 'bag', 'playback', 'live',
          'testing', 'sink', 'output_path', 'shapes',
          # the nodes, checked less strictly (setup.cfg): each hands the core a Sink
          'ros.publish', 'ros.replay', 'ros.tail']
