@@ -68,8 +68,8 @@ def markup_attribute(value: Any) -> str:
     return _ATTRIBUTE_RE.sub(lambda m: _ATTRIBUTE[m.group()], xml_chars(value))
 
 
-def _unicode_escapes(pattern: 're.Pattern[str]', text: str) -> str:
-    """Write what pattern matches in JSON text as ``\\uXXXX`` (only strings hold it)."""
+def _unicode_escapes(pattern: re.Pattern[str], text: str) -> str:
+    r"""Write what pattern matches in JSON text as ``\uXXXX`` (only strings hold it)."""
     return pattern.sub(lambda m: f'\\u{ord(m.group()):04x}', text)
 
 
