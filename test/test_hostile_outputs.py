@@ -49,14 +49,14 @@ def xml_text(text):
 
 @pytest.fixture(scope='module')
 def logs(ruby, tmp_path_factory):
-    """The hostile copies of real logs: scenario -> path."""
+    """Write the hostile copies of real logs: scenario -> path."""
     base = tmp_path_factory.mktemp('hostile')
     return {name: mutate(ruby, name, base / f'{name}.log', 'hostile') for name in SCENARIOS}
 
 
 @pytest.fixture(scope='module')
 def outputs(logs, tmp_path_factory):
-    """Every output written from every hostile log, each command clean (exit 0, no stderr)."""
+    """Write every output of every hostile log, each command clean (exit 0, no stderr)."""
     base = tmp_path_factory.mktemp('outputs')
     out = {}
     for name, log in logs.items():
@@ -73,7 +73,7 @@ def outputs(logs, tmp_path_factory):
 
 @pytest.fixture(scope='module')
 def browser():
-    """One chromium for every page and picture of the module."""
+    """Start one chromium for every page and picture of the module."""
     if chromium_path() is None:
         pytest.fail('chromium is required: it is the browser of the page tests '
                     '(apt-get install chromium)')
@@ -166,7 +166,7 @@ def test_flame_graph_in_chromium(logs, outputs, browser):
 
 
 def babeltrace_text(text):
-    """Undo babeltrace2's escapes of a string field (C's, and \\e)."""
+    r"""Undo babeltrace2's escapes of a string field (C's, and \e)."""
     simple = {'n': '\n', 't': '\t', 'r': '\r', 'b': '\b', 'v': '\v', 'f': '\f', 'e': '\x1b',
               'a': '\a', '\\': '\\', '"': '"', "'": "'"}
     return re.sub(r'\\(x[0-9a-fA-F]{2}|.)', lambda m: chr(int(m.group(1)[1:], 16))

@@ -346,8 +346,7 @@ def test_a_window_keeps_the_tasks_in_the_plan_at_its_edges():
 
 
 def test_legend_axis_filter_and_failed_start_in_chromium(tmp_path, chromium):
-    """Q is in both legends; no axis label is cut; the placeholder shows whole; a task
-    that failed to start is drawn as the legend's 'failed to start'."""
+    """Q is in both legends, no axis label is cut, the placeholder shows, failed starts show."""
     timeline = read_timeline(corpus_log('failure'))
     failed = [i for i, r in enumerate(timeline.tasks) if r.state == 'failed_to_start']
     quarantined = [r.id for r in timeline.tasks if r.quarantined]
