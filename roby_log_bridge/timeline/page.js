@@ -16,6 +16,7 @@
   const sec = (a) => Float64Array.from(a, (v) => (v < 0 ? NaN : v * US));
   const started = sec(T.start), stopped = sec(T.stop), gone = sec(T.gone);
   const MISSION = 1, PERMANENT = 2, QUARANTINED = 16;
+  const FAILED_W = 24;   // the block of a task that failed to start (svg.py's too)
   // events and errors of a row: [first, last) slices of arrays sorted by row
   const E = D.events, evT = Float64Array.from(E.t, (v) => v * US);
   const R = D.errors, erT = Float64Array.from(R.t, (v) => v * US);
@@ -196,11 +197,11 @@
         ctx.beginPath(); ctx.moveTo(x1, y + 1); ctx.lineTo(x1 + 6, mid);
         ctx.lineTo(x1, y + ROW_H - 1); ctx.fill();
       }
-    } else if (!isNaN(stopped[r])) {   // failed to start: a cross where it failed
+    } else if (!isNaN(stopped[r])) {   // failed to start: the legend's block, up to where
       const x = xOf(stopped[r]);
-      ctx.strokeStyle = D.stateColour[state]; ctx.lineWidth = 3;
-      ctx.beginPath(); ctx.moveTo(x - 5, y + 4); ctx.lineTo(x + 5, y + ROW_H - 4);
-      ctx.moveTo(x + 5, y + 4); ctx.lineTo(x - 5, y + ROW_H - 4); ctx.stroke();
+      ctx.fillStyle = D.stateColour[state]; ctx.strokeStyle = '#0006'; ctx.lineWidth = 1;
+      ctx.fillRect(x - FAILED_W, y + 3, FAILED_W, ROW_H - 6);
+      ctx.strokeRect(x - FAILED_W + 0.5, y + 3.5, FAILED_W - 1, ROW_H - 7);
     }
     ctx.fillStyle = D.eventColour;
     for (let k = evFirst[r]; k < evFirst[r + 1]; k++) {
@@ -253,9 +254,15 @@
     for (let k = Math.ceil(view.t0 / step); k * step <= view.t1; k++) {
       const t = k * step + 0, x = (t - view.t0) / (view.t1 - view.t0) * AW;
       actx.fillRect(x, AH - 6, 1, 6);
-      actx.fillText(`+${fmt(t, step)} s`, x + 3, 13);
-      actx.fillText(clock(t, step), x + 3, 26);
+      const labels = [`+${fmt(t, step)} s`, clock(t, step)];
+      // right of the tick, or left of it where the canvas would cut them
+      const wide = Math.max(...labels.map((l) => actx.measureText(l).width));
+      const left = x + 3 + wide > AW;
+      actx.textAlign = left ? 'right' : 'left';
+      actx.fillText(labels[0], left ? x - 3 : x + 3, 13);
+      actx.fillText(labels[1], left ? x - 3 : x + 3, 26);
     }
+    actx.textAlign = 'left';
     for (const e of planErrors) {
       if (shownMode.has(D.modes[R.mode[e]])) {
         mark(actx, (erT[e] - view.t0) / (view.t1 - view.t0) * AW, AH - 7, R.mode[e]);
@@ -285,13 +292,18 @@
       el.dataset.mission = flags & MISSION ? 'true' : 'false';
       el.dataset.permanent = flags & PERMANENT ? 'true' : 'false';
       el.title = taskText(r);
-      el.innerHTML = (flags & MISSION ? '<b class="m">M</b>' : '') +
-        (flags & PERMANENT ? '<b class="p">P</b>' : '') +
-        `${escape(model)} <span class="id">#${T.id[r]}</span>`;
+      el.replaceChildren(...(flags & MISSION ? [element('b', 'M', 'm')] : []),
+        ...(flags & PERMANENT ? [element('b', 'P', 'p')] : []),
+        `${model} `, element('span', `#${T.id[r]}`, 'id'));
     }
   }
-  const escape = (s) => s.replace(/[&<>"]/g, (c) => ({
-    '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' })[c]);
+  // text from the log only ever becomes text (textContent), never markup
+  function element(tag, text, className) {
+    const e = document.createElement(tag);
+    e.textContent = text;
+    if (className) e.className = className;
+    return e;
+  }
   const when = (t) => (isNaN(t) ? '-' : `+${t.toFixed(6)} s (${clock(t, 1e-6)} UTC)`);
   function taskText(r) {
     const flags = T.flags[r], role = [];
@@ -450,16 +462,24 @@
     list.appendChild(o);
   }
   const SHAPES = {   // legend icons: the shapes drawn on the canvas
-    state: (c) => `<rect x="1" y="2" width="12" height="8" fill="${c}" stroke="#0006"/>`,
-    fatal: (c) => `<path d="M7 0L13 6L7 12L1 6Z" fill="${c}" stroke="#000"/>`,
-    nonfatal: (c) => `<path d="M7 0L13 11H1Z" fill="${c}" stroke="#000"/>`,
-    handled: (c) => `<circle cx="7" cy="6" r="5" fill="${c}" stroke="#000"/>`,
-    emit_failed: () => '<path d="M7 0L13 6L7 12L1 6Z" fill="none" stroke="#000"/>',
+    state: (c) => ['rect', { x: 1, y: 2, width: 12, height: 8, fill: c, stroke: '#0006' }],
+    fatal: (c) => ['path', { d: 'M7 0L13 6L7 12L1 6Z', fill: c, stroke: '#000' }],
+    nonfatal: (c) => ['path', { d: 'M7 0L13 11H1Z', fill: c, stroke: '#000' }],
+    handled: (c) => ['circle', { cx: 7, cy: 6, r: 5, fill: c, stroke: '#000' }],
+    emit_failed: () => ['path', { d: 'M7 0L13 6L7 12L1 6Z', fill: 'none', stroke: '#000' }],
   };
   const shape = (m) => (SHAPES[m] || SHAPES.fatal);   // other modes: a filled diamond
-  function legendItem(key, text, icon, set) {
+  const SVG_NS = 'http://www.w3.org/2000/svg';
+  function icon([tag, attributes]) {
+    const svg = document.createElementNS(SVG_NS, 'svg'), e = document.createElementNS(SVG_NS, tag);
+    svg.setAttribute('viewBox', '0 0 14 12');
+    for (const [k, v] of Object.entries(attributes)) e.setAttribute(k, v);
+    svg.appendChild(e);
+    return svg;
+  }
+  function legendItem(key, text, shapeOf, set) {
     const s = document.createElement('span');
-    s.innerHTML = `<svg viewBox="0 0 14 12">${icon}</svg>${escape(text)}`;
+    s.append(icon(shapeOf), text);
     s.dataset.key = key;
     s.title = 'click to show or hide';
     s.onclick = () => {
@@ -473,6 +493,10 @@
     legendItem(s, D.stateText[s], SHAPES.state(D.stateColour[s]), shownState);
   }
   for (const m of D.modes) legendItem(m, D.modeText[m], shape(m)(D.modeColour[m]), shownMode);
+  const q = element('span', ' quarantined', 'flag');   // a mark, not a filter
+  q.prepend(element('b', 'Q'));
+  q.title = 'a quarantined task: Q after its row';
+  $('legend').appendChild(q);
 
   window.addEventListener('resize', resize);
   resize();
