@@ -129,3 +129,67 @@ class MessageWarning(ContentWarning):
         err = super().located(path, base)
         err.cycle, err.index, err.name = self.cycle, self.index, self.name
         return err
+
+
+class InterfaceError(RobyLogError):
+    """
+    Roby's remote interface (V2) failed us; located at ``HOST:PORT`` (and a stream offset).
+
+    The subclasses say what a user can do about it.
+    """
+
+
+class InterfaceUnreachable(InterfaceError):
+    """No connection could be made (refused, unknown host, timed out)."""
+
+
+class InterfaceProtocolError(InterfaceError):
+    """The peer does not speak Roby's V2 interface: bad frames or Marshal, V1, another server."""
+
+
+class InterfaceClosed(InterfaceError):
+    """The connection ended (Roby quit, or the peer closed it)."""
+
+
+class InterfaceTimeout(InterfaceError):
+    """Roby did not answer, or a job did not reach a state, in time."""
+
+
+class BadCall(InterfaceError):
+    """Roby raised on a call (``:bad_call``): its exception's class and message."""
+
+    def __init__(self, message: str, path: Location = None, offset: Optional[int] = None,
+                 class_name: str = '', roby_message: str = '') -> None:
+        super().__init__(message, path, offset)
+        self.class_name = class_name
+        self.roby_message = roby_message
+
+    def located(self, path: Location, base: int = 0) -> 'BadCall':
+        """Keep Roby's exception when relocating."""
+        err = BadCall(self.message, path, self.offset if self.offset is None
+                      else self.offset + base, self.class_name, self.roby_message)
+        err.__cause__ = self.__cause__
+        return err
+
+
+class JobFailed(InterfaceError):
+    """
+    A job ended in failure (failed, planning_failed) or otherwise than waited for.
+
+    ``state`` is the job's final state as Roby names it; ``exception`` the
+    interface exception that involved the job (``protocol.ExceptionReport``), if any.
+    """
+
+    def __init__(self, message: str, path: Location = None, offset: Optional[int] = None,
+                 job_id: int = 0, state: str = '', exception: object = None) -> None:
+        super().__init__(message, path, offset)
+        self.job_id = job_id
+        self.state = state
+        self.exception = exception
+
+    def located(self, path: Location, base: int = 0) -> 'JobFailed':
+        """Keep the job, its state and exception when relocating."""
+        err = JobFailed(self.message, path, self.offset if self.offset is None
+                        else self.offset + base, self.job_id, self.state, self.exception)
+        err.__cause__ = self.__cause__
+        return err

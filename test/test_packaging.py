@@ -31,6 +31,7 @@ ROSDEP_KEYS = {
     'ament_pep257': 'ament_pep257', 'ament_index_python': 'ament_index_python',
     'launch': 'launch', 'launch_ros': 'launch_ros', 'mypy': 'python3-mypy',
     'jsonschema': 'python3-jsonschema', 'foxglove': 'python3-foxglove-sdk-pip',
+    'wsproto': 'python3-wsproto',
 }
 # the tests' own modules, imported from test/ by name
 TEST_MODULES = {p.stem for p in (ROOT / 'test').glob('*.py')}

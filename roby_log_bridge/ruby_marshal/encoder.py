@@ -3,14 +3,15 @@
 """
 A Ruby Marshal 4.8 writer for the values this package writes back.
 
-Used for index files, whose entries are Hashes of cycle information. Symbols
+Used for index files, whose entries are Hashes of cycle information, and for
+the calls of Roby's remote interface (``interface``). Symbols
 are linked as Ruby does; other repeated objects are written again (Ruby
 loads that the same, only shared identity is lost).
 """
 
 import math
 
-from .types import EncodedBytes, EncodedStr, HashWithDefault, RubyUserDefined, Symbol
+from .types import EncodedBytes, EncodedStr, HashWithDefault, RubyRegexp, RubyUserDefined, Symbol
 
 _FIXNUM_MAX = (1 << 30) - 1
 _FIXNUM_MIN = -(1 << 30)
@@ -82,6 +83,17 @@ class _Encoder:
             self.symbol('encoding')
             self.string(encoding.encode('ascii'), None)
 
+    def regexp(self, value):
+        """A Regexp of a str source: US-ASCII when ASCII-only, as Ruby makes literals."""
+        source = value.source
+        data = source.encode('utf-8') if isinstance(source, str) else bytes(source)
+        self.out += b'I/'
+        self.raw(data)
+        self.out.append(value.options & 0xFF)
+        self.long(1)
+        self.symbol('E')
+        self.out.append(0x46 if data.isascii() else 0x54)
+
     def write(self, value):  # noqa: C901 - one branch per Ruby type
         out = self.out
         if value is None:
@@ -138,6 +150,8 @@ class _Encoder:
                 self.write(item)
             if has_default:
                 self.write(value.default)
+        elif isinstance(value, RubyRegexp):
+            self.regexp(value)
         elif isinstance(value, RubyUserDefined) or hasattr(value, 'ruby_class'):
             name = getattr(value, 'class_name', None) or value.ruby_class
             out.append(0x75)
