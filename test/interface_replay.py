@@ -24,6 +24,7 @@ import json
 import pathlib
 import socket
 import threading
+import time
 
 from wsproto.frame_protocol import FrameProtocol, Opcode
 
@@ -175,15 +176,27 @@ class Replay(Server):
     ``calls``: the recorded calls the client makes (indices, in order; all
     by default). ``mismatches`` lists the calls that differed. ``at_end``:
     ``'wait'`` keeps the connection open until the client closes it,
-    ``'close'`` closes it once all is sent (Roby quitting).
+    ``'close'`` closes it once all is sent, ``'quit'`` right after the last
+    call's answer (Roby quitting then). ``piece``: send
+    in pieces of that many bytes, each on its own (0: as recorded).
     """
 
-    def __init__(self, session='normal', calls=None, at_end='wait', connections=1):
+    def __init__(self, session='normal', calls=None, at_end='wait', connections=1, piece=0):
         self.sections = sections(session)
+        self.piece = piece
         self.calls = list(range(len(self.sections))) if calls is None else list(calls)
         self.at_end = at_end
         self.received = []
         super().__init__(self._replay, connections)
+
+    def _send(self, conn, data):
+        if not self.piece:
+            conn.sendall(data)
+            return
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        for i in range(0, len(data), self.piece):
+            conn.sendall(data[i:i + self.piece])
+            time.sleep(0.0001)
 
     def _replay(self, conn):
         protocol = FrameProtocol(client=False, extensions=[])
@@ -198,13 +211,13 @@ class Replay(Server):
                 raise AssertionError(f'call {index}: sent {loads(sent)!r}, recorded '
                                      f'{loads(expected.call)!r}')
             for ghost in self.sections[cursor:index]:
-                conn.sendall(b''.join(f for f in ghost.frames if not is_reply(f)))
+                self._send(conn, b''.join(f for f in ghost.frames if not is_reply(f)))
             for data in expected.reads:
-                conn.sendall(data)
+                self._send(conn, data)
             cursor = index + 1
-        for ghost in self.sections[cursor:]:
-            conn.sendall(b''.join(f for f in ghost.frames if not is_reply(f)))
-        if self.at_end == 'close':
+        for ghost in self.sections[cursor:] if self.at_end != 'quit' else ():
+            self._send(conn, b''.join(f for f in ghost.frames if not is_reply(f)))
+        if self.at_end in ('close', 'quit'):
             conn.close()
             return
         while read_message(conn, protocol) is not None:

@@ -45,6 +45,8 @@ V1_PORT = 20201
 # Roby's own Interface.terminal_state? (interface.rb)
 TERMINAL_STATES = frozenset({'planning_failed', 'failed', 'success', 'finished', 'finalized'})
 ERROR_STATES = frozenset({'planning_failed', 'failed'})
+# the states of which a job reaches one at most (finalized comes after any of them)
+ENDS = TERMINAL_STATES - {'finalized'}
 # a Marshal dump's values, links expanded, may be this many times its size (as the log reader)
 _EXPANSION = (1_000_000, 4)
 # called with each pushed message (of the classes it was registered for)
@@ -71,7 +73,7 @@ class JobInfo:
 
     @property
     def arguments(self) -> Any:
-        """Return the job's action arguments (a Hash), when its job task says them."""
+        """Return the keyword arguments the job was started with, when its job task says them."""
         if isinstance(self.task, Task):
             return self.task.arguments.get('action_arguments')
         return None
@@ -317,25 +319,16 @@ class RobyInterface:
         return self.on_message(callback, [ExceptionReport])
 
     def messages(self, kinds: Optional[Sequence[type]] = None,
-                 timeout: Optional[float] = None) -> Iterator[Pushed]:
+                 timeout: Optional[float] = None) -> 'Messages':
         """
-        Iterate over what Roby pushes from now on (messages of those classes).
+        Return an iterator over what Roby pushes from now on (messages of those classes).
 
-        Ends after ``timeout`` s without a message (None: never); raises the
-        error that ends the connection once what arrived before it is given.
+        The messages are queued from this call on, so none is lost before
+        the first ``next()``. It ends after ``timeout`` s without a message
+        (None: never) or at ``close()``, and raises the error that ends the
+        connection once what arrived before it is given.
         """
-        arrived: 'queue.Queue[Pushed]' = queue.Queue()
-        remove = self.on_message(arrived.put, kinds)
-        try:
-            while True:
-                try:
-                    yield arrived.get(timeout=0.1 if timeout is None else timeout)
-                except queue.Empty:
-                    self._check()
-                    if timeout is not None:
-                        return
-        finally:
-            remove()
+        return Messages(self, kinds, timeout)
 
     def job_states(self, job_id: int) -> list[str]:
         """Return the states job_id went through so far, as Roby named them."""
@@ -372,8 +365,7 @@ class RobyInterface:
                 if terminal in ERROR_STATES:
                     if history.exceptions or history.cycles_after_error >= 1:
                         raise self._job_failed(job_id, terminal, history)
-                elif terminal is not None and (state in TERMINAL_STATES
-                                               or 'finalized' in history.states):
+                elif terminal is not None and (state in ENDS or 'finalized' in history.states):
                     raise self._job_failed(job_id, terminal, history)
                 if self._error is not None:
                     raise self._error
@@ -477,3 +469,41 @@ class RobyInterface:
             if self._error is None:
                 self._error = error
             self._changed.notify_all()
+
+
+class Messages:
+    """What ``RobyInterface.messages`` returns: a queue of pushed messages, iterable."""
+
+    def __init__(self, roby: RobyInterface, kinds: Optional[Sequence[type]],
+                 timeout: Optional[float]) -> None:
+        self._roby = roby
+        self._timeout = timeout
+        self._queue: 'queue.Queue[Pushed]' = queue.Queue()
+        self._remove: Optional[Callable[[], None]] = roby.on_message(self._queue.put, kinds)
+
+    def __iter__(self) -> Iterator[Pushed]:
+        return self
+
+    def __next__(self) -> Pushed:
+        while self._remove is not None:
+            try:
+                return self._queue.get(timeout=0.1 if self._timeout is None else self._timeout)
+            except queue.Empty:
+                self._roby._check()
+                if self._timeout is not None:
+                    break
+        self.close()
+        raise StopIteration
+
+    def close(self) -> None:
+        """Stop queueing messages."""
+        if self._remove is not None:
+            self._remove()
+            self._remove = None
+
+    def __enter__(self) -> 'Messages':
+        return self
+
+    def __exit__(self, kind: Optional[type[BaseException]], exc: Optional[BaseException],
+                 traceback: Optional[TracebackType]) -> None:
+        self.close()
