@@ -400,34 +400,34 @@ class RobyInterface:
                                               self.name) from None
                     return
                 if not data:
-                    held = ' in the middle of a message' if self._framer.holding else ''
+                    held = ' in the middle of a frame' if self._framer.holding else ''
                     raise InterfaceClosed(f'Roby closed the connection{held} (did it quit?)',
                                           self.name, self._received)
+                self._received += len(data)
                 received = self._framer.feed(data)
                 for reply in received.replies:
                     self._send(reply)
-                for message in received.messages:
-                    self._message(message)
-                self._received += len(data)
+                for offset, message in received.messages:
+                    self._message(offset, message)
                 if received.closed is not None:
                     code, reason = received.closed
                     raise InterfaceClosed(f'Roby closed the interface (code {code}'
                                           f'{", " + reason if reason else ""})', self.name)
         except InterfaceError as exc:
             self._fail(exc)
-        except Exception as exc:   # a callback's own error ends the connection, told
-            self._fail(InterfaceClosed(f'a message callback raised {type(exc).__name__}: '
-                                       f'{exc}', self.name))
+        except Exception as exc:   # a bug: the connection ends, told, and waits with it
+            self._fail(InterfaceClosed(f'the reader failed: {type(exc).__name__}: {exc}',
+                                       self.name))
 
-    def _message(self, data: bytes) -> None:
+    def _message(self, offset: int, data: bytes) -> None:
         try:
             value = self._loads(data)
         except DecodeError as exc:
             raise InterfaceProtocolError(f'a message is no Marshal data Roby would send: '
-                                         f'{exc.message}', self.name, self._received) from None
+                                         f'{exc.message}', self.name, offset) from None
         if not (isinstance(value, list) and len(value) == 2 and isinstance(value[0], Symbol)):
             raise InterfaceProtocolError(f'a message is not [tag, payload]: {value!r:.200}',
-                                         self.name, self._received)
+                                         self.name, offset)
         tag, payload = str(value[0]), value[1]
         if tag in ('reply', 'bad_call', 'protocol_error'):
             with self._changed:
@@ -440,14 +440,18 @@ class RobyInterface:
         try:
             message = pushed(tag, payload)
         except ValueError as exc:
-            raise InterfaceProtocolError(f'{exc}'[:300], self.name, self._received) from None
+            raise InterfaceProtocolError(f'{exc}'[:300], self.name, offset) from None
         with self._changed:
             self._record(message)
             callbacks = [c for c, kinds in self._callbacks
                          if kinds is None or type(message) in kinds]
             self._changed.notify_all()
         for callback in callbacks:
-            callback(message)
+            try:
+                callback(message)
+            except Exception as exc:
+                raise InterfaceClosed(f'a message callback raised {type(exc).__name__}: '
+                                      f'{exc}', self.name) from exc
 
     def _record(self, message: Pushed) -> None:
         if isinstance(message, JobProgress):

@@ -28,11 +28,20 @@ MAX_MESSAGE = 32 << 20
 
 @dataclass(frozen=True)
 class Received:
-    """What a piece of the stream held: whole messages, bytes to send back, a close."""
+    """
+    What a piece of the stream completed: messages, bytes to send back, a close.
 
-    messages: list[bytes]
+    ``messages`` are ``(stream offset of the message's first frame, payload)``.
+    """
+
+    messages: list[tuple[int, bytes]]
     replies: list[bytes]
     closed: Optional[tuple[int, str]]
+
+
+def _header_size(payload: int) -> int:
+    """Return the size of an unmasked frame header for that payload length (RFC 6455 5.2)."""
+    return 2 if payload < 126 else 4 if payload < 1 << 16 else 10
 
 
 class ClientFramer:
@@ -51,8 +60,9 @@ class ClientFramer:
         self.max_message = max_message
         self._protocol = FrameProtocol(client=True, extensions=[])
         self._parts: list[bytes] = []
-        self._size = 0
-        self._received = 0      # stream offset of the end of what was fed
+        self._size = 0          # bytes of the message being read
+        self._frame = 0         # bytes of the frame being read's payload
+        self._at = 0            # stream offset of the frame being read
         self._start = 0         # stream offset of the message being read
         self._closed = False
 
@@ -60,13 +70,9 @@ class ClientFramer:
         """Return one masked binary frame holding payload."""
         return bytes(self._protocol.send_data(payload, fin=True))
 
-    def close_frame(self) -> bytes:
-        """Return a close frame (normal closure), for a polite end."""
-        return bytes(self._protocol.close(1000))
-
     def feed(self, data: bytes) -> Received:
         """Take the next bytes of the stream; return what they complete."""
-        messages: list[bytes] = []
+        messages: list[tuple[int, bytes]] = []
         replies: list[bytes] = []
         closed: Optional[tuple[int, str]] = None
         self._protocol.receive_bytes(data)
@@ -79,37 +85,38 @@ class ClientFramer:
                         replies.append(bytes(self._protocol.close(closed[0])))
                     self._closed = True
                     break
-                if frame.opcode is Opcode.PING:
-                    assert isinstance(frame.payload, bytes)
-                    replies.append(bytes(self._protocol.pong(frame.payload)))
-                    continue
-                if frame.opcode is Opcode.PONG:
-                    continue
                 if frame.opcode is Opcode.TEXT:
                     raise self._error('a text frame (Roby sends binary frames only)')
-                self._add(frame.payload, frame.frame_finished and frame.message_finished,
-                          messages)
+                assert isinstance(frame.payload, bytes)   # binary, ping or pong
+                if frame.opcode is Opcode.PING:
+                    replies.append(bytes(self._protocol.pong(frame.payload)))
+                elif frame.opcode is not Opcode.PONG:
+                    self._add(frame.payload, frame.message_finished, messages)
+                self._frame += len(frame.payload)
+                if frame.frame_finished:
+                    self._at += _header_size(self._frame) + self._frame
+                    self._frame = 0
         except ParseFailed as exc:
             raise self._error(f'not a WebSocket frame as RFC 6455 has it: {exc}') from None
-        self._received += len(data)
         return Received(messages, replies, closed)
 
     @property
     def holding(self) -> bool:
-        """Return whether part of a message was received and not its end."""
-        return bool(self._parts)
+        """Return whether part of a frame or message was received and not its end."""
+        return bool(self._parts) or self._frame > 0
 
-    def _add(self, payload: object, finished: bool, messages: list[bytes]) -> None:
-        assert isinstance(payload, (bytes, bytearray))
+    def _add(self, payload: bytes, finished: bool, messages: list[tuple[int, bytes]]) -> None:
+        if not self._parts:
+            self._start = self._at
         self._size += len(payload)
         if self._size > self.max_message:
             raise self._error(f'a message of more than {self.max_message} bytes')
-        self._parts.append(bytes(payload))
+        self._parts.append(payload)
         if finished:
-            messages.append(b''.join(self._parts))
+            messages.append((self._start, b''.join(self._parts)))
             self._parts.clear()
             self._size = 0
 
     def _error(self, what: str) -> InterfaceProtocolError:
         return InterfaceProtocolError(f'{what}: is this Roby\'s V2 interface?', self.name,
-                                      self._received)
+                                      self._at)
