@@ -1,7 +1,7 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
 """
-Servers that lie to RobyInterface: each ends in one line naming HOST:PORT, in bounded time and memory.
+Servers that lie to RobyInterface: each ends in one line naming HOST:PORT, bounded.
 
 The frames are the recorded handshake reply (Roby's real bytes) or made
 with wsproto's server side; Marshal payloads are Ruby's own dumps where
@@ -207,8 +207,8 @@ def test_fragments_pings_and_a_close_are_handled_as_the_rfc_says():
             with pytest.raises(InterfaceClosed) as closed:
                 roby.wait_for_job(1)
         assert server.errors == []
-    assert 'Roby closed the interface (code 1001, going away)' in one_line(closed.value,
-                                                                         server.port)
+    text = one_line(closed.value, server.port)
+    assert 'Roby closed the interface (code 1001, going away)' in text
 
 
 @pytest.mark.parametrize('cut', [1, 3, 40])
