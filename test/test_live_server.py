@@ -9,7 +9,9 @@ import pytest
 
 from conftest import DATA
 from roby_log_bridge.live import ServerSource, Status
-from roby_log_bridge.live.server import DEFAULT_PORT, parse_server_address
+from roby_log_bridge.address import parse_address
+from roby_log_bridge.interface import DEFAULT_PORT as INTERFACE_PORT
+from roby_log_bridge.live.server import DEFAULT_PORT
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import Cycle
 from servertools import framed, LyingServer, send_log
@@ -90,7 +92,10 @@ def test_a_server_that_closes_at_once_gets_backoff():
     ('[::1]', ('::1', DEFAULT_PORT)), ('[::1]:20201', ('::1', 20201)),
     ('fe80::1%eth0', ('fe80::1%eth0', DEFAULT_PORT)), ('[2001:db8::7]:80', ('2001:db8::7', 80))])
 def test_server_addresses(text, address):
-    assert parse_server_address(text) == address
+    assert parse_address(text, DEFAULT_PORT) == address
+    # the interface's default port for the same forms
+    assert parse_address(text, INTERFACE_PORT) == \
+        (address[0], INTERFACE_PORT if address[1] == DEFAULT_PORT else address[1])
 
 
 @pytest.mark.parametrize('text, why', [
@@ -101,7 +106,7 @@ def test_server_addresses(text, address):
     ('', ''), (':5', ''), ('h :5', ''), ('h\n', '')])
 def test_bad_server_addresses_name_the_value(text, why):
     with pytest.raises(ValueError) as err:
-        parse_server_address(text)
+        parse_address(text, DEFAULT_PORT)
     assert str(err.value).startswith(f'{text!r} is not HOST[:PORT], [IPV6][:PORT] or IPV6')
     assert why in str(err.value) and '\n' not in str(err.value)
 
@@ -109,7 +114,7 @@ def test_bad_server_addresses_name_the_value(text, why):
 def test_an_ipv6_server():
     server = LyingServer([lambda c: send_log(c, BASIC)], host='::1')
     want = len(list(LogReader(BASIC).cycles()))
-    host, port = parse_server_address(f'[::1]:{server.port}')
+    host, port = parse_address(f'[::1]:{server.port}', DEFAULT_PORT)
     assert port == server.port
     items = run_client(server, lambda items: sum(isinstance(i, Cycle) for i in items) == want,
                        timeout=20, host=host)

@@ -2,7 +2,8 @@
 
 """``roby-log-bridge tail``: the tail node with command-line options."""
 
-from ..live.server import DEFAULT_PORT, parse_server_address, server_address
+from ..address import parse_address, server_address
+from ..live.server import DEFAULT_PORT
 from ..mapping import Contract
 from . import usage_error
 from .rosargs import add_contract_options, contract_parameters, ros_parameters, yaml_string
@@ -26,7 +27,7 @@ def add_parser(subparsers):
 
 def ros_arguments(args):
     """Return the ``--ros-args`` list of the options given (the others keep the defaults)."""
-    server = server_address(*parse_server_address(args.server)) if args.server else ''
+    server = server_address(*parse_address(args.server, DEFAULT_PORT)) if args.server else ''
     params = {'path': yaml_string(args.path) if args.path else None,
               'server': yaml_string(server) if server else None}
     params.update(contract_parameters(args))
@@ -42,7 +43,7 @@ def run(args):
                            f'--server {args.server!r})')
     if args.server:
         try:
-            parse_server_address(args.server)
+            parse_address(args.server, DEFAULT_PORT)
         except ValueError as exc:
             return usage_error(f'tail: --server: {exc}')
     try:

@@ -15,12 +15,11 @@ is a NewLog. A frame is checked as soon as its size prefix arrives (see
 """
 
 import hashlib
-import ipaddress
-import re
 import socket
 import time
 from typing import Callable, Generator, Iterator, Optional, TypedDict, Union
 
+from ..address import server_address
 from ..errors import DecodeError
 from ..logfile.reader import cycle_decoder
 from ..ruby_marshal import loads
@@ -31,48 +30,6 @@ from .items import Item, NewLog, Status
 DEFAULT_PORT = 20200
 INIT = 'log_server_connection_init'
 INIT_DONE = 'log_server_connection_init_done'
-_ADDRESS = re.compile(r'\[(?P<v6>[^\[\]]*)\](?::(?P<v6port>[^:]*))?|(?P<host>[^:\[\]]+)'
-                      r'(?::(?P<port>[^:]*))?')
-_FORMS = 'HOST[:PORT], [IPV6][:PORT] or IPV6'
-
-
-def parse_server_address(text: str) -> tuple[str, int]:
-    """
-    Return (host, port) of ``HOST[:PORT]``, ``[IPV6][:PORT]`` or a bare IPv6 address.
-
-    The port defaults to DEFAULT_PORT; a bare IPv6 address has none (its
-    colons would make one ambiguous). ValueError names the value and why.
-    """
-    if text.count(':') > 1 and not text.startswith('['):
-        _ipv6(text, text)
-        return text, DEFAULT_PORT
-    match = _ADDRESS.fullmatch(text)
-    if match is None or any(c.isspace() for c in text):
-        raise ValueError(f'{text!r} is not {_FORMS}')
-    if match['v6'] is not None:
-        host, port = _ipv6(match['v6'], text), match['v6port']
-    else:
-        host, port = match['host'], match['port']
-    return host, DEFAULT_PORT if port is None else _port(port, text)
-
-
-def _ipv6(host: str, text: str) -> str:
-    try:
-        ipaddress.IPv6Address(host)
-    except ValueError:
-        raise ValueError(f'{text!r} is not {_FORMS}: {host!r} is no IPv6 address') from None
-    return host
-
-
-def _port(port: str, text: str) -> int:
-    if not re.fullmatch('[0-9]{1,5}', port) or not 0 < int(port) < 65536:
-        raise ValueError(f'{text!r} is not {_FORMS}: the port must be a number in 1..65535')
-    return int(port)
-
-
-def server_address(host: str, port: int) -> str:
-    """Return ``HOST:PORT``, ``[IPV6]:PORT`` for an IPv6 host: what parse_server_address reads."""
-    return f'[{host}]:{port}' if ':' in host else f'{host}:{port}'
 
 
 class _Session(TypedDict):

@@ -18,10 +18,11 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterType
 from rclpy.node import Node
 
+from ..address import parse_address
 from ..errors import one_line
 from ..gc_pacing import streaming_gc
 from ..live import LogFollower, NewLog, ServerSource, Status
-from ..live.server import parse_server_address
+from ..live.server import DEFAULT_PORT
 from ..logfile.reader import Cycle
 from ..mapping import Mapper
 from ..playback import unpublished
@@ -60,7 +61,7 @@ def make_source(path, server, poll):
                          f"server {server!r})")
     if server:
         try:
-            return ServerSource(*parse_server_address(server))
+            return ServerSource(*parse_address(server, DEFAULT_PORT))
         except ValueError as exc:
             raise ValueError(f"parameter 'server': {exc}") from None
     if not path:
