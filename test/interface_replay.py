@@ -123,13 +123,25 @@ class Server:
         self.port = self.sock.getsockname()[1]
         self.errors = []
         self.conns = []
+        self._stop = threading.Event()
         self._thread = threading.Thread(target=self._serve, args=(connections,), daemon=True)
         self._thread.start()
+
+    def _accept(self):
+        self.sock.settimeout(0.05)
+        while not self._stop.is_set():
+            try:
+                conn, _ = self.sock.accept()
+            except socket.timeout:
+                continue
+            conn.settimeout(None)
+            return conn
+        raise OSError('stopped')
 
     def _serve(self, connections):
         try:
             for _ in range(connections):
-                conn, _ = self.sock.accept()
+                conn = self._accept()
                 self.conns.append(conn)
                 try:
                     self.handle(conn)
@@ -143,6 +155,7 @@ class Server:
 
     def close(self):
         """Stop listening and close every connection."""
+        self._stop.set()
         self.sock.close()
         for conn in self.conns:
             conn.close()

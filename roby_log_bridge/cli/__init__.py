@@ -28,15 +28,15 @@ def build_parser():
     import argparse
 
     from . import (
-        convert, current, decode, echo, index, info, repair, replay, stats, tail, timeline,
-        timepoints,
+        convert, current, decode, echo, index, info, interface, repair, replay, stats, tail,
+        timeline, timepoints,
     )
     parser = argparse.ArgumentParser(
         prog='roby-log-bridge',
         description='Read Roby event logs (DRoby format 5) and bridge them to ROS 2.')
     subparsers = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
     for module in (info, decode, echo, convert, index, repair, replay, tail, stats,
-                   timepoints, current, timeline):
+                   timepoints, current, timeline, interface):
         module.add_parser(subparsers)
     return parser
 

@@ -24,7 +24,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from types import TracebackType
-from typing import Any, Callable, Iterator, Optional, Sequence
+from typing import Any, Callable, Collection, Iterator, Optional, Sequence, Union
 
 from ..errors import (
     BadCall, DecodeError, InterfaceClosed, InterfaceError, InterfaceProtocolError,
@@ -342,39 +342,50 @@ class RobyInterface:
             history = self._jobs.get(job_id)
             return list(history.exceptions) if history else []
 
-    def wait_for_job(self, job_id: int, state: str = 'success',
+    def wait_for_job(self, job_id: int, state: Union[str, Collection[str]] = 'success',
                      timeout: Optional[float] = None) -> str:
         """
-        Wait until the job reaches ``state`` (as Roby names it); return it.
+        Wait until the job reaches ``state`` (as Roby names it; or one of several); return it.
 
         When the job fails first (``failed``, ``planning_failed``), JobFailed
         carries Roby's exception, which Roby pushes after the job's progress in
-        the same cycle (so it is waited for until that cycle's end). Another of
-        Roby's terminal states (``success finished``) when a terminal state was
+        the same cycle (so it is waited for until that cycle's end); unless
+        ``finalized`` is waited for: the job's end, however it ends. Another of
+        Roby's terminal states (``success finished``) when one of them was
         waited for, or the job finalized without reaching ``state``, raise
         JobFailed too; nothing in ``timeout`` s, InterfaceTimeout.
         """
         timeout = self.timeout if timeout is None else timeout
+        wanted = {state} if isinstance(state, str) else set(state)
         end = time.monotonic() + timeout
         with self._changed:
             while True:
                 history = self._jobs.setdefault(job_id, _JobHistory())
-                if state in history.states:
-                    return state
-                terminal = next((s for s in history.states if s in TERMINAL_STATES), None)
-                if terminal in ERROR_STATES:
-                    if history.exceptions or history.cycles_after_error >= 1:
-                        raise self._job_failed(job_id, terminal, history)
-                elif terminal is not None and (state in ENDS or 'finalized' in history.states):
-                    raise self._job_failed(job_id, terminal, history)
+                reached = self._reached(history, wanted)
+                if reached is not None:
+                    if reached in wanted:
+                        return reached
+                    if reached not in ERROR_STATES or history.exceptions \
+                            or history.cycles_after_error >= 1:
+                        raise self._job_failed(job_id, reached, history)
                 if self._error is not None:
                     raise self._error
                 left = end - time.monotonic()
                 if left <= 0:
                     seen = ' '.join(history.states) or 'nothing'
-                    raise InterfaceTimeout(f'job {job_id} did not reach {state} within '
+                    states = ' or '.join(sorted(wanted))
+                    raise InterfaceTimeout(f'job {job_id} did not reach {states} within '
                                            f'{timeout} s (seen: {seen})', self.name)
-                self._changed.wait(left)
+                self._changed.wait(min(left, 1.0))   # timeout may be inf
+
+    @staticmethod
+    def _reached(history: _JobHistory, wanted: set[str]) -> Optional[str]:
+        """Return the state that ends the wait: wanted, or one that rules it out; None yet."""
+        for state in history.states:
+            if state in wanted or (state in ENDS and wanted & ENDS) \
+                    or (state in ERROR_STATES and 'finalized' not in wanted):
+                return state
+        return 'finalized' if 'finalized' in history.states else None
 
     def _job_failed(self, job_id: int, state: str, history: _JobHistory) -> JobFailed:
         name = f' ({history.name})' if history.name else ''
