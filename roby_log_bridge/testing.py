@@ -19,9 +19,19 @@ bridge process nor DDS::
     rig = record_log('logs/current/app.log')
     rig.wait_for_task_state(model='Demo::Worker', state='success')
 
-The pytest plugin (``pytest_plugin.py``) gives the ``roby_rig`` fixture,
-which makes rigs and stops them after the test. rclpy is imported when a
-rig starts, not before.
+``RobyInterface`` makes Roby do things, through its remote interface V2
+(``roby_log_bridge.interface``): start a job, wait for its end, kill it::
+
+    with RobyInterface('localhost:20203') as roby:
+        job = roby.start_job('succeeds', duration=0.5)
+        job.wait()                        # 'success', or JobFailed with Roby's exception
+
+A ``RobyRig`` given ``interface='HOST[:PORT]'`` does both: it starts jobs
+and waits for what the bridge publishes.
+
+The pytest plugin (``pytest_plugin.py``) gives the ``roby_rig`` and
+``roby_interface`` fixtures, which make rigs and interfaces and stop them
+after the test. rclpy is imported when a rig starts, not before.
 """
 
 import json
@@ -34,7 +44,12 @@ import time
 from types import TracebackType
 from typing import Any, Callable, IO, Iterable, Optional, Sequence, TypeVar
 
+from .address import parse_address
 from .errors import RobyLogError, StrPath
+from .interface import (
+    ActionModel, DEFAULT_PORT, ExceptionReport, JobInfo, Notification, Pushed,
+)
+from .interface import RobyInterface as Client
 from .mapping import Contract, OutMessage
 from .playback import LogClock, Player
 from .ros_types import RclpyBuilder
@@ -263,11 +278,109 @@ class Questions:
                                  f"{first['message']}")
 
 
+class Job:
+    """
+    A job started through a RobyInterface: its id, and waiting for its end.
+
+    ``wait()`` returns the state reached (``'success'`` by default) and
+    raises ``JobFailed`` with Roby's exception (``.exception``, an
+    ``ExceptionReport``) when the job fails or its planning fails.
+    """
+
+    def __init__(self, client: Client, job_id: int, action: str,
+                 arguments: dict[str, Any]) -> None:
+        self.client = client
+        self.job_id = job_id
+        self.action = action
+        self.arguments = arguments
+
+    def wait(self, state: str = 'success', timeout: float = 30.0) -> str:
+        """Wait until the job reaches ``state`` (as Roby names it); return it."""
+        return self.client.wait_for_job(self.job_id, state, timeout)
+
+    def states(self) -> list[str]:
+        """Return the states the job went through so far."""
+        return self.client.job_states(self.job_id)
+
+    def exceptions(self) -> list[ExceptionReport]:
+        """Return the exceptions that involved the job so far."""
+        return self.client.job_exceptions(self.job_id)
+
+    def kill(self) -> bool:
+        """Kill the job; return whether Roby still had it."""
+        return self.client.kill_job(self.job_id)
+
+    def __repr__(self) -> str:
+        return f'Job({self.job_id}, {self.action!r}, {self.arguments!r})'
+
+
+class RobyInterface:
+    """
+    Roby's remote interface V2 for a rig: actions, jobs, what Roby pushes.
+
+    ``address`` is ``HOST[:PORT]`` (default port 20203; Roby must run with
+    ``--v2`` or ``--interface-versions=2``). A context manager; what Roby
+    pushes (notifications, exceptions) is recorded from the connection on.
+    """
+
+    def __init__(self, address: str = 'localhost', timeout: float = 10.0) -> None:
+        host, port = parse_address(address, DEFAULT_PORT)
+        self.client = Client(host, port, timeout=timeout)
+        self.pushed: list[Pushed] = []
+        self.client.on_message(self.pushed.append, [ExceptionReport, Notification])
+
+    def connect(self) -> 'RobyInterface':
+        """Connect and handshake; return self."""
+        self.client.connect()
+        return self
+
+    def close(self) -> None:
+        """Close the connection."""
+        self.client.close()
+
+    def __enter__(self) -> 'RobyInterface':
+        return self.connect()
+
+    def __exit__(self, kind: Optional[type[BaseException]], exc: Optional[BaseException],
+                 traceback: Optional[TracebackType]) -> None:
+        self.close()
+
+    def actions(self) -> list[ActionModel]:
+        """Return Roby's actions (name, doc, arguments)."""
+        return self.client.actions()
+
+    def start_job(self, action: str, **arguments: Any) -> Job:
+        """Start a job of ``action``; return it (``job.wait()`` waits for its end)."""
+        return Job(self.client, self.client.start_job(action, **arguments), action, arguments)
+
+    def kill_job(self, job: 'Job | int') -> bool:
+        """Kill a job (a Job or a job id); return whether Roby had it."""
+        return self.client.kill_job(job.job_id if isinstance(job, Job) else job)
+
+    def jobs(self) -> dict[int, JobInfo]:
+        """Return Roby's jobs that are not finalized, by job id."""
+        return self.client.jobs()
+
+    def notifications(self) -> list[Notification]:
+        """Return the notifications Roby sent so far (``Roby.app.notify``)."""
+        return [m for m in self.pushed if isinstance(m, Notification)]
+
+    def interface_exceptions(self) -> list[ExceptionReport]:
+        """Return the plan exceptions Roby's interface reported so far."""
+        return [m for m in self.pushed if isinstance(m, ExceptionReport)]
+
+
 class RobyRig(Questions):
-    """A bridge process and subscriptions to its topics."""
+    """
+    A bridge process and subscriptions to its topics; with ``interface``, Roby's commands too.
+
+    ``interface='HOST[:PORT]'`` connects a RobyInterface when the rig starts:
+    ``start_job``, ``kill_job``, ``jobs`` and ``actions`` are then the rig's.
+    """
 
     def __init__(self, source: StrPath, mode: str = 'tail', prefix: str = '/roby',
-                 options: Iterable[object] = (), name: Optional[str] = None) -> None:
+                 options: Iterable[object] = (), name: Optional[str] = None,
+                 interface: Optional[str] = None) -> None:
         self.source = str(source)
         self.mode = mode
         self.prefix = prefix.rstrip('/')
@@ -277,6 +390,7 @@ class RobyRig(Questions):
         self.process: Optional[subprocess.Popen[str]] = None
         self._output: Optional[IO[str]] = None
         self.printed = ''
+        self.interface = None if interface is None else RobyInterface(interface)
 
     def start(self) -> 'RobyRig':
         """
@@ -300,6 +414,12 @@ class RobyRig(Questions):
         # no terminal for the bridge: its keyboard controls stay off
         self.process = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=self._output,
                                         stderr=subprocess.STDOUT, text=True)
+        if self.interface is not None:
+            try:
+                self.interface.connect()
+            except RobyLogError:
+                self.stop()
+                raise
         return self
 
     def output(self) -> str:
@@ -310,7 +430,9 @@ class RobyRig(Questions):
         return self._output.read()
 
     def stop(self) -> None:
-        """Stop the bridge (SIGINT, as a user would) and the subscriptions."""
+        """Stop the bridge (SIGINT, as a user would), the subscriptions and the interface."""
+        if self.interface is not None:
+            self.interface.close()
         if self.process is not None and self.process.poll() is None:
             self.process.send_signal(2)
             try:
@@ -332,6 +454,27 @@ class RobyRig(Questions):
     def __exit__(self, kind: Optional[type[BaseException]], exc: Optional[BaseException],
                  traceback: Optional[TracebackType]) -> None:
         self.stop()
+
+    def _commands(self) -> RobyInterface:
+        if self.interface is None:
+            raise RuntimeError("the rig has no interface (RobyRig(..., interface='HOST[:PORT]'))")
+        return self.interface
+
+    def actions(self) -> list[ActionModel]:
+        """Return Roby's actions (the rig's interface)."""
+        return self._commands().actions()
+
+    def start_job(self, action: str, **arguments: Any) -> Job:
+        """Start a job of ``action`` (the rig's interface); return it."""
+        return self._commands().start_job(action, **arguments)
+
+    def kill_job(self, job: 'Job | int') -> bool:
+        """Kill a job (the rig's interface); return whether Roby had it."""
+        return self._commands().kill_job(job)
+
+    def jobs(self) -> dict[int, JobInfo]:
+        """Return Roby's jobs that are not finalized (the rig's interface)."""
+        return self._commands().jobs()
 
     def _record(self) -> Subscriptions:
         if self.subs is None:

@@ -211,10 +211,15 @@ class Replay(Server):
             conn.sendall(data[i:i + self.piece])
             time.sleep(0.0001)
 
+    def _ghosts(self, conn, start, end):
+        """Send what Roby pushed after the calls start..end-1 that the client does not make."""
+        for ghost in self.sections[start:end]:
+            self._send(conn, b''.join(f for f in ghost.frames if not is_reply(f)))
+
     def _replay(self, conn):
         protocol = FrameProtocol(client=False, extensions=[])
         cursor = 0
-        for index in self.calls:
+        for n, index in enumerate(self.calls):
             sent = read_message(conn, protocol)
             if sent is None:
                 return
@@ -223,13 +228,13 @@ class Replay(Server):
             if not same_call(sent, expected.call):
                 raise AssertionError(f'call {index}: sent {loads(sent)!r}, recorded '
                                      f'{loads(expected.call)!r}')
-            for ghost in self.sections[cursor:index]:
-                self._send(conn, b''.join(f for f in ghost.frames if not is_reply(f)))
+            self._ghosts(conn, cursor, index)
             for data in expected.reads:
                 self._send(conn, data)
-            cursor = index + 1
-        for ghost in self.sections[cursor:] if self.at_end != 'quit' else ():
-            self._send(conn, b''.join(f for f in ghost.frames if not is_reply(f)))
+            # the ghost makes its calls right away, up to the client's next one
+            cursor = self.calls[n + 1] if n + 1 < len(self.calls) else \
+                index + 1 if self.at_end == 'quit' else len(self.sections)
+            self._ghosts(conn, index + 1, cursor)
         if self.at_end in ('close', 'quit'):
             conn.close()
             return
