@@ -346,7 +346,7 @@ class RobyInterface:
         self.close()
 
     def actions(self) -> list[ActionModel]:
-        """Return Roby's actions (name, doc, arguments)."""
+        """Return what Roby can start as jobs: name, doc, arguments of each."""
         return self.client.actions()
 
     def start_job(self, action: str, **arguments: Any) -> Job:
@@ -461,7 +461,7 @@ class RobyRig(Questions):
         return self.interface
 
     def actions(self) -> list[ActionModel]:
-        """Return Roby's actions (the rig's interface)."""
+        """Return what Roby can start as jobs (the rig's interface)."""
         return self._commands().actions()
 
     def start_job(self, action: str, **arguments: Any) -> Job:

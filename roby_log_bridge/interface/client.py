@@ -120,8 +120,6 @@ class RobyInterface:
         self._error: Optional[InterfaceError] = None
         self._callbacks: list[tuple[Callback, Optional[frozenset[type]]]] = []
         self._jobs: dict[int, _JobHistory] = {}
-        self._exceptions: list[ExceptionReport] = []
-        self._cycle: Optional[CycleEnd] = None
         self._received = 0
 
     # -- the connection
@@ -470,11 +468,9 @@ class RobyInterface:
             history.name = message.job_name or history.name
             history.states.append(message.kind)
         elif isinstance(message, ExceptionReport):
-            self._exceptions.append(message)
             for job_id in message.job_ids:
                 self._jobs.setdefault(job_id, _JobHistory()).exceptions.append(message)
         elif isinstance(message, CycleEnd):
-            self._cycle = message
             for history in self._jobs.values():
                 if any(s in ERROR_STATES for s in history.states):
                     history.cycles_after_error += 1

@@ -84,7 +84,7 @@ class _Encoder:
             self.string(encoding.encode('ascii'), None)
 
     def regexp(self, value):
-        """A Regexp of a str source: US-ASCII when ASCII-only, as Ruby makes literals."""
+        """Write a Regexp: US-ASCII when its source is ASCII-only, as Ruby makes literals."""
         source = value.source
         data = source.encode('utf-8') if isinstance(source, str) else bytes(source)
         self.out += b'I/'
