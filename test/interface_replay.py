@@ -191,12 +191,15 @@ class Replay(Server):
     ``'wait'`` keeps the connection open until the client closes it,
     ``'close'`` closes it once all is sent, ``'quit'`` right after the last
     call's answer (Roby quitting then). ``piece``: send
-    in pieces of that many bytes, each on its own (0: as recorded).
+    in pieces of that many bytes, each on its own (0: as recorded);
+    ``pause``: seconds between two recorded reads (Roby's cycles apart).
     """
 
-    def __init__(self, session='normal', calls=None, at_end='wait', connections=1, piece=0):
+    def __init__(self, session='normal', calls=None, at_end='wait', connections=1, piece=0,
+                 pause=0.0):
         self.sections = sections(session)
         self.piece = piece
+        self.pause = pause
         self.calls = list(range(len(self.sections))) if calls is None else list(calls)
         self.at_end = at_end
         self.received = []
@@ -231,6 +234,7 @@ class Replay(Server):
             self._ghosts(conn, cursor, index)
             for data in expected.reads:
                 self._send(conn, data)
+                time.sleep(self.pause)
             # the ghost makes its calls right away, up to the client's next one
             cursor = self.calls[n + 1] if n + 1 < len(self.calls) else \
                 index + 1 if self.at_end == 'quit' else len(self.sections)

@@ -182,3 +182,13 @@ def test_the_stream_cut_anywhere_reassembles():
                 time.sleep(0.01)   # the second finalized (the planning task's) comes after
             assert ' '.join(roby.job_states(job)) == RECORDED[1]
         assert server.errors == []
+
+
+def test_a_failure_waits_for_roby_s_exception():
+    """Roby pushes the exception after the job's failed progress: the wait gets it."""
+    with Replay('normal', calls=[0, 11], pause=0.3) as server:
+        with RobyInterface('127.0.0.1', server.port, timeout=10) as roby:
+            job = roby.start_job('fails')
+            with pytest.raises(JobFailed) as failed:
+                roby.wait_for_job(job)
+    assert failed.value.exception.error.class_name == 'Roby::MissionFailedError'
