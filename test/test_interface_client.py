@@ -192,3 +192,13 @@ def test_a_failure_waits_for_roby_s_exception():
             with pytest.raises(JobFailed) as failed:
                 roby.wait_for_job(job)
     assert failed.value.exception.error.class_name == 'Roby::MissionFailedError'
+
+
+def test_one_connection_per_object():
+    with Replay('normal', calls=[0]) as server:
+        roby = RobyInterface('127.0.0.1', server.port, timeout=10).connect()
+        with pytest.raises(RuntimeError, match='was connected already'):
+            roby.connect()
+        roby.close()
+        with pytest.raises(InterfaceClosed, match='closed by this client'):
+            roby.jobs()

@@ -115,6 +115,7 @@ class RobyInterface:
         self._lock = threading.Lock()
         self._changed = threading.Condition(self._lock)
         self._call_lock = threading.Lock()
+        self._send_lock = threading.Lock()   # a call's frame and the reader's pongs
         self._replies: list[tuple[str, Any]] = []
         self._abandoned = 0          # calls given up on (timed out): their replies are dropped
         self._error: Optional[InterfaceError] = None
@@ -125,7 +126,9 @@ class RobyInterface:
     # -- the connection
 
     def connect(self) -> 'RobyInterface':
-        """Connect and handshake; return self."""
+        """Connect and handshake; return self (one connection per object: make another)."""
+        if self._thread is not None:
+            raise RuntimeError(f'{self.name}: this RobyInterface was connected already')
         try:
             sock = socket.create_connection((self.host, self.port), timeout=self.timeout)
         except socket.timeout:
@@ -238,7 +241,8 @@ class RobyInterface:
         if sock is None:
             raise InterfaceClosed('the connection is closed', self.name)
         try:
-            sock.sendall(data)
+            with self._send_lock:
+                sock.sendall(data)
         except OSError as exc:
             error = InterfaceClosed(f'cannot send: {exc.strerror or exc} (did Roby quit?)',
                                     self.name)
@@ -296,7 +300,8 @@ class RobyInterface:
         Call ``callback(message)`` for every pushed message (of those classes); return a remover.
 
         Callbacks run in the reader thread, in arrival order: one that raises
-        ends the connection with that error.
+        ends the connection with that error, and one must not make calls (their
+        replies come through that thread: use ``messages()`` to act on them).
         """
         entry = (callback, None if kinds is None else frozenset(kinds))
         with self._lock:
