@@ -261,3 +261,21 @@ def test_a_callback_that_raises_ends_the_connection_told():
             with pytest.raises(InterfaceClosed) as closed:
                 roby.jobs()
     assert 'a message callback raised ZeroDivisionError' in one_line(closed.value, server.port)
+
+
+def test_a_link_bomb_is_refused_bounded():
+    """A few KiB of Marshal whose links expand to 10^8 values: refused as the log reader does."""
+    bomb = ruby_dump('(a = [0] * 1000; b = [a] * 1000; [:reply, [b] * 100])')
+    assert len(bomb) < 10_000
+
+    def send(conn, protocol):
+        read_message(conn, protocol)
+        conn.sendall(frame(bomb))
+        hold(conn, protocol)
+    with Server(handshaken(send)) as server:
+        with RobyInterface('127.0.0.1', server.port, timeout=10) as roby:
+            start = time.monotonic()
+            with pytest.raises(InterfaceProtocolError) as bad:
+                roby.jobs()
+            assert time.monotonic() - start < 5
+    assert 'no Marshal data Roby would send' in one_line(bad.value, server.port)
