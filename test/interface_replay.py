@@ -190,7 +190,8 @@ class Replay(Server):
     by default). ``mismatches`` lists the calls that differed. ``at_end``:
     ``'wait'`` keeps the connection open until the client closes it,
     ``'close'`` closes it once all is sent, ``'quit'`` right after the last
-    call's answer (Roby quitting then). ``piece``: send
+    call's answer (Roby quitting then), ``'hold'`` keeps it open, silent,
+    after that answer (a job that never ends). ``piece``: send
     in pieces of that many bytes, each on its own (0: as recorded);
     ``pause``: seconds between two recorded reads (Roby's cycles apart).
     """
@@ -237,7 +238,7 @@ class Replay(Server):
                 time.sleep(self.pause)
             # the ghost makes its calls right away, up to the client's next one
             cursor = self.calls[n + 1] if n + 1 < len(self.calls) else \
-                index + 1 if self.at_end == 'quit' else len(self.sections)
+                index + 1 if self.at_end in ('quit', 'hold') else len(self.sections)
             self._ghosts(conn, index + 1, cursor)
         if self.at_end in ('close', 'quit'):
             conn.close()

@@ -219,3 +219,16 @@ def test_a_silent_server_times_out_in_one_line():
         out = interface(server.port, '--call-timeout', '0.5', 'jobs')
     assert out.returncode == 1
     assert error_line(out, server.port).endswith('no reply to handshake within 0.5 s')
+
+
+@pytest.mark.parametrize('at_end, why', [
+    ('hold', 'job 4 was started, then: job 4 did not reach dropped or finished or success '
+             'within 1.0 s (seen: monitored planning_ready planning replaced planning ready '
+             'started)'),
+    ('quit', 'job 4 was started, then: Roby closed the connection (did it quit?)'),
+])
+def test_a_job_lost_while_waited_for_is_named(at_end, why):
+    out, port = replayed('normal', NORMAL['start runs_forever'], 'start', 'runs_forever',
+                         '--wait', '--timeout', '1', at_end=at_end)
+    assert out.returncode == 1 and out.stdout == '4\n'
+    assert error_line(out, port).endswith(why)

@@ -8,7 +8,7 @@ background; ``framing`` is RFC 6455 without the HTTP upgrade; ``protocol``
 the typed values Roby sends.
 """
 
-from .client import DEFAULT_PORT, JobInfo, RobyInterface, TERMINAL_STATES
+from .client import DEFAULT_PORT, JobInfo, Messages, RobyInterface, TERMINAL_STATES
 from .protocol import (
     ActionArgument, ActionModel, CycleEnd, Error, ExceptionReport, ExecutionException,
     JobProgress, LogEvent, Notification, OtherMessage, Pushed, StructObject, Task, to_json,
@@ -17,5 +17,5 @@ from .protocol import (
 
 __all__ = ['ActionArgument', 'ActionModel', 'CycleEnd', 'DEFAULT_PORT', 'Error',
            'ExceptionReport', 'ExecutionException', 'JobInfo', 'JobProgress', 'LogEvent',
-           'Notification', 'OtherMessage', 'Pushed', 'RobyInterface', 'StructObject', 'Task',
-           'TERMINAL_STATES', 'to_json', 'UiEvent', 'VOID']
+           'Messages', 'Notification', 'OtherMessage', 'Pushed', 'RobyInterface',
+           'StructObject', 'Task', 'TERMINAL_STATES', 'to_json', 'UiEvent', 'VOID']
