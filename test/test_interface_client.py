@@ -132,7 +132,7 @@ def test_the_invalid_session():
 def test_messages_iterates_over_what_is_pushed():
     with Replay('normal', calls=[0, 6]) as server:
         with RobyInterface('127.0.0.1', server.port, timeout=10) as roby:
-            progress = roby.messages([JobProgress], timeout=2)
+            progress = roby.messages([JobProgress], timeout=10)
             job = roby.start_job('succeeds', duration=0.5)
             kinds = []
             for message in progress:

@@ -414,6 +414,8 @@ class RobyInterface:
                                               self.name) from None
                     return
                 if not data:
+                    if self._sock is None:
+                        return   # close(): it tells the waiters
                     held = ' in the middle of a frame' if self._framer.holding else ''
                     raise InterfaceClosed(f'Roby closed the connection{held} (did it quit?)',
                                           self.name, self._received)
