@@ -16,6 +16,7 @@ CLI = f'roby-log-bridge = {PACKAGE}.cli:main'
 # setup.cfg says); pip puts console scripts on PATH, where a ``tail`` would
 # shadow the system's.
 NODES = [f'replay = {PACKAGE}.ros.replay:main', f'tail = {PACKAGE}.ros.tail:main',
+         f'interface = {PACKAGE}.ros.interface:main',
          f'convert = {PACKAGE}.cli:convert_main']
 COLCON = bool({'install', 'develop'} & set(sys.argv[1:]))
 
@@ -88,8 +89,10 @@ setup(
         (f'share/{PACKAGE}', ['package.xml']),
         (f'share/{PACKAGE}/msg_defs', [
             'msg_defs/topics.json', 'msg_defs/events.schema.json', 'msg_defs/log.schema.json']),
-        (f'share/{PACKAGE}/launch', ['launch/replay.launch.py', 'launch/tail.launch.py']),
-        (f'share/{PACKAGE}/config', ['config/replay.yaml', 'config/tail.yaml']),
+        (f'share/{PACKAGE}/launch', ['launch/replay.launch.py', 'launch/tail.launch.py',
+                                     'launch/interface.launch.py']),
+        (f'share/{PACKAGE}/config', ['config/replay.yaml', 'config/tail.yaml',
+                                     'config/interface.yaml']),
     ],
     # foxglove-sdk writes MCAP (compiled) where it has wheels; rosbags elsewhere
     install_requires=['setuptools', 'rosbags>=0.10', 'ruamel.yaml', 'tqdm', 'wsproto>=1.2',

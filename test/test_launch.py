@@ -39,12 +39,14 @@ def literal(path, name):
 def launch_parameters(path):
     """Return the parameters a launch file declares: its own and the helper's COMMON ones."""
     own = literal(path, 'PARAMETERS')
+    if path.name == 'interface.launch.py':   # not a log node: none of COMMON
+        return own
     common = literal(ROOT / 'roby_log_bridge' / 'ros' / 'launch.py', 'COMMON')
     assert not set(own) & set(common)
     return {**own, **common}
 
 
-@pytest.mark.parametrize('node', ['replay', 'tail'])
+@pytest.mark.parametrize('node', ['replay', 'tail', 'interface'])
 def test_launch_file_declares_every_parameter_of_its_node(node):
     declared = launch_parameters(ROOT / 'launch' / f'{node}.launch.py')
     params = node_parameters(node)
@@ -56,10 +58,11 @@ def test_launch_file_declares_every_parameter_of_its_node(node):
             assert (kind == 'string') == is_string, name
     # the launch file hands them to the shared helper, which names the node
     text = (ROOT / 'launch' / f'{node}.launch.py').read_text()
-    assert f"node_launch('{node}', 'roby_{node}', PARAMETERS)" in text
+    common = ', common={}' if node == 'interface' else ''
+    assert f"node_launch('{node}', 'roby_{node}', PARAMETERS{common})" in text
 
 
-@pytest.mark.parametrize('node', ['replay', 'tail'])
+@pytest.mark.parametrize('node', ['replay', 'tail', 'interface'])
 def test_config_file_holds_every_parameter_with_its_default(node):
     config = yaml.safe_load((ROOT / 'config' / f'{node}.yaml').read_text())
     assert list(config) == ['/**']
@@ -70,7 +73,7 @@ def test_config_file_holds_every_parameter_with_its_default(node):
 def test_setup_installs_launch_and_config_files():
     text = (ROOT / 'setup.py').read_text()
     for name in ('launch/replay.launch.py', 'launch/tail.launch.py', 'config/replay.yaml',
-                 'config/tail.yaml'):
+                 'config/tail.yaml', 'launch/interface.launch.py', 'config/interface.yaml'):
         assert f"'{name}'" in text, name
 
 

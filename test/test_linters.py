@@ -16,9 +16,9 @@ PATHS = [str(ROOT / 'roby_log_bridge'), str(ROOT / 'test'), str(ROOT / 'setup.py
          str(ROOT / 'bench')]
 # the core and the public surface, checked by mypy --strict (setup.cfg's [mypy])
 TYPED = ['errors', 'logfile', 'plan', 'mapping', 'convert', 'bag', 'playback', 'live',
-         'testing', 'sink', 'output_path', 'shapes', 'interface',
+         'testing', 'sink', 'output_path', 'shapes', 'interface', 'job_view',
          # the nodes, checked less strictly (setup.cfg): each hands the core a Sink
-         'ros.publish', 'ros.replay', 'ros.tail']
+         'ros.publish', 'ros.replay', 'ros.tail', 'ros.interface']
 COPYRIGHT = '# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.'
 
 

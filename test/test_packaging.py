@@ -153,10 +153,10 @@ def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
     assert package.startswith(str(ws))
     libdir = pathlib.Path(prefix) / 'lib' / 'roby_log_bridge'
     assert sorted(p.name for p in libdir.iterdir()) == [
-        'convert', 'replay', 'roby-log-bridge', 'tail']
+        'convert', 'interface', 'replay', 'roby-log-bridge', 'tail']
     share = pathlib.Path(prefix) / 'share' / 'roby_log_bridge'
     for name in ('launch/replay.launch.py', 'launch/tail.launch.py', 'config/replay.yaml',
-                 'config/tail.yaml'):
+                 'config/tail.yaml', 'launch/interface.launch.py', 'config/interface.yaml'):
         assert (share / name).read_text() == (ROOT / name).read_text(), name
     log = DATA / 'basic' / 'basic.log'
     expected = echo(log)
@@ -194,3 +194,21 @@ def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
             collector.close()
         assert proc.returncode == 0, err
         assert 'Traceback' not in err
+
+    # the interface node, on Roby's recorded session, with its installed parameter file
+    from interface_replay import Replay
+    from test_interface_node import finalized, subscriber
+    collector = subscriber('packaging_interface')
+    with Replay('normal', calls=[0, 1]) as server:
+        proc = subprocess.Popen([str(libdir / 'interface'), '--ros-args', '--params-file',
+                                 str(share / 'config' / 'interface.yaml'), '-p',
+                                 'host:=127.0.0.1', '-p', f'port:={server.port}', '-p',
+                                 'wait_for_subscribers:=1'], env=env, cwd=tmp_path,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            assert sorted(finalized(collector, [1, 2, 3, 4])) == [1, 2, 3, 4]
+        finally:
+            proc.send_signal(2)
+            _, err = proc.communicate(timeout=30)
+            collector.close()
+    assert proc.returncode == 0, err

@@ -100,3 +100,25 @@ class Contract:
 
     def __iter__(self) -> Iterator[Topic]:
         return iter(self.topics.values())
+
+
+def interface_topics(prefix: Optional[str] = None) -> dict[str, Topic]:
+    """
+    Return the topics of the interface node (``interface_topics`` of topics.json), by key.
+
+    They come from Roby's remote interface, not from a log: apart from the
+    log topics of ``Contract``, so that no log node advertises them.
+    """
+    spec = Contract.spec()
+    check_version(spec)
+    prefix = (prefix if prefix is not None else spec['default_prefix']).rstrip('/')
+    topics = {}
+    for t in spec['interface_topics']:
+        name = f"{prefix}/{t['name']}"
+        problem = topic_name_problem(name)
+        if problem is not None:
+            raise ValueError(f'topic prefix {prefix!r} gives the topic name {name!r}, '
+                             f'which {problem}')
+        topics[t['name']] = Topic(t['name'], name, t['type'], spec['qos_profiles'][t['qos']],
+                                  tuple(t['sources']))
+    return topics

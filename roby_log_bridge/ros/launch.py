@@ -17,7 +17,7 @@ from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 import yaml
 
-# the parameters both nodes have: name -> (kind, description)
+# the parameters both log nodes have (replay, tail): name -> (kind, description)
 COMMON = {
     'wait_for_subscribers': ('yaml', 'wait for this many subscribers on <prefix>/events'),
     'topic_prefix': ('string', 'prefix of the contract topics'),
@@ -29,15 +29,15 @@ COMMON = {
 }
 
 
-def node_launch(executable, node_name, parameters):
+def node_launch(executable, node_name, parameters, common=COMMON):
     """
     Return the LaunchDescription of a bridge node.
 
-    ``parameters``: {name: (kind, description)}, its own besides ``COMMON``;
-    kind 'string' or 'yaml' (the argument's text is read as YAML: numbers,
-    booleans, lists).
+    ``parameters``: {name: (kind, description)}, its own besides ``common``
+    (the log nodes': ``COMMON``); kind 'string' or 'yaml' (the argument's
+    text is read as YAML: numbers, booleans, lists).
     """
-    parameters = {**parameters, **COMMON}
+    parameters = {**parameters, **common}
     declared = [
         DeclareLaunchArgument('node_name', default_value=node_name, description='node name'),
         DeclareLaunchArgument('namespace', default_value='', description='node namespace'),
