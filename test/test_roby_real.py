@@ -1,0 +1,158 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""
+Against a real Roby: the shared RiDemo app under ``roby run --interface-versions=2``.
+
+Roby from sources (bench/README.md, "Roby from sources"); skipped, saying
+why, where there is none (CI). One ``roby run`` on a free 127.0.0.1 port
+serves the module: the client, then the interface node commanded by a real
+rclpy client; the job states each sees are the ones Roby's own client saw
+in the recordings, and the events log of the run holds the jobs' tasks.
+"""
+
+import json
+import time
+
+from mapped import echo
+import pytest
+from robytools import roby_missing, RobyApp
+from test_interface_node import (
+    EXCEPTIONS, job_call, jobs, recorded_states, start_node, statuses, stop, subscriber,
+)
+
+from roby_log_bridge.errors import JobFailed
+from roby_log_bridge.interface import RobyInterface
+
+NORMAL, INVALID = recorded_states('normal'), recorded_states('invalid')
+# what Roby's own client saw of each action's job in the recordings
+EXPECTED = {'succeeds': NORMAL[1], 'say': NORMAL[2], 'fails': NORMAL[3],
+            'runs_forever': NORMAL[4], 'say without message': INVALID[6]}
+
+
+@pytest.fixture(scope='module')
+def roby(tmp_path_factory):
+    reason = roby_missing()
+    if reason:
+        pytest.skip(reason)
+    app = RobyApp(tmp_path_factory.mktemp('roby'))
+    yield app
+    app.stop()
+
+
+@pytest.fixture(scope='module')
+def tasks_seen():
+    """The jobs' task ids and models each test saw: the events log must hold them."""
+    return {}
+
+
+def settled(states, expected, timeout=15.0):
+    """Wait until ``states()`` is as long as ``expected`` (Roby's last cycles); return it."""
+    end = time.monotonic() + timeout
+    while len(states()) < len(expected) and time.monotonic() < end:
+        time.sleep(0.05)
+    time.sleep(0.3)   # nothing more comes after it
+    return states()
+
+
+def test_the_client_runs_every_action_as_roby_s_own_client_did(roby, tasks_seen):
+    with RobyInterface(roby.host, roby.port, timeout=10) as client:
+        actions = {a.name: a for a in client.actions()}
+        assert set(actions) == {'succeeds', 'fails', 'runs_forever', 'say'}
+        assert [(a.name, a.required) for a in actions['say'].arguments] == \
+            [('message', True), ('repeat', False)]
+
+        job = client.start_job('succeeds', duration=0.3)
+        assert client.wait_for_job(job, 'success', timeout=20) == 'success'
+        assert settled(lambda: client.job_states(job), EXPECTED['succeeds']) == \
+            EXPECTED['succeeds']
+
+        job = client.start_job('fails')
+        with pytest.raises(JobFailed, match='MissionFailedError') as failed:
+            client.wait_for_job(job, timeout=20)
+        assert failed.value.state == 'failed'
+        assert settled(lambda: client.job_states(job), EXPECTED['fails']) == EXPECTED['fails']
+
+        job = client.start_job('runs_forever')
+        assert client.wait_for_job(job, 'started', timeout=20) == 'started'
+        assert job in client.jobs()
+        assert client.kill_job(job) is True
+        assert settled(lambda: client.job_states(job), EXPECTED['runs_forever']) == \
+            EXPECTED['runs_forever']
+        assert client.kill_job(job) is False   # gone
+
+        job = client.start_job('say')   # Roby takes it, and fails it at planning
+        with pytest.raises(JobFailed, match=r'ended planning_failed: Roby::(CodeError|'
+                                            r'PlanningFailedError)') as failed:
+            client.wait_for_job(job, timeout=20)
+        assert failed.value.state == 'planning_failed'
+        assert settled(lambda: client.job_states(job), EXPECTED['say without message']) == \
+            EXPECTED['say without message']
+        assert client.jobs() == {}   # every job finalized
+
+
+def test_the_node_commands_and_publishes_every_action(roby, ros, tasks_seen):
+    collector = subscriber('real_roby')
+    node = start_node(roby.port, 'commands:=true')
+    try:
+        assert collector.wait_for(1, topic='/roby/jobs', timeout=30)
+
+        def run(expected, action, **arguments):
+            (r,) = job_call(collector.node, '/roby_interface/start_job', action=action,
+                            **arguments)
+            assert r.successful, r.reason
+            job = int(r.reason)
+
+            def states():
+                status = jobs(collector).get(job)
+                return json.loads(status['values']['states']) if status else []
+            if action == 'runs_forever':
+                assert collector.wait_until(lambda: 'started' in states(), 20), states()
+                (k,) = job_call(collector.node, '/roby_interface/kill_job', job_id=job)
+                assert k.successful, k.reason
+            assert settled(states, expected, timeout=20) == expected
+            status = jobs(collector)[job]
+            tasks_seen[status['values']['task_id']] = action
+            return status
+
+        done = run(EXPECTED['succeeds'], 'succeeds', duration=0.3)
+        assert (done['level'], done['values']['result']) == (0, 'success')
+        assert json.loads(done['values']['arguments']) == {'duration': 0.3}
+        failed = run(EXPECTED['fails'], 'fails')
+        assert (failed['level'], failed['values']['result']) == (2, 'failed')
+        killed = run(EXPECTED['runs_forever'], 'runs_forever')
+        assert killed['values']['result'] == 'failed'
+        said = run(EXPECTED['say'], 'say', message='hello from ROS', repeat=2)
+        assert said['values']['result'] == 'success'
+        planning = run(EXPECTED['say without message'], 'say')
+        assert (planning['level'], planning['values']['result']) == (2, 'planning_failed')
+        notes = collector.wait_until(
+            lambda: [s for m in collector.messages('/roby/notifications')
+                     for s in statuses(m)] or None, 10)
+        assert [n['message'] for n in notes] == ['say: hello from ROS'] * 2
+        classes = [statuses(m)[0]['values']['exception_class']
+                   for m in collector.messages(EXCEPTIONS)]
+        assert 'Roby::MissionFailedError' in classes and 'Roby::PlanningFailedError' in classes
+    finally:
+        code, err = stop(node)
+        collector.close()
+    assert code == 0 and 'Traceback' not in err, err
+    assert 'lacks its required argument(s) message' in err
+
+
+def test_the_events_log_of_the_run_holds_the_jobs_tasks(roby, tasks_seen):
+    if not tasks_seen:
+        pytest.skip('the node test did not run')
+    assert roby.stop() is not None
+    statuses_seen = {}
+    for out in echo(roby.events_log()):
+        if out['topic'] == '/roby/tasks':
+            for s in out['msg']['status']:
+                values = {v['key']: v['value'] for v in s['values']}
+                statuses_seen.setdefault(values['id'], set()).add(values['model'])
+    assert len(tasks_seen) == 5
+    models = {'succeeds': 'TimedSuccess', 'fails': 'FailsImmediately',
+              'runs_forever': 'RunsForever', 'say': 'Say'}
+    for task_id, action in tasks_seen.items():
+        # the job's task (its placeholder when planning failed), by the same id
+        assert statuses_seen.get(task_id) == {f'RiDemo::Tasks::{models[action]}'}, \
+            (task_id, action, statuses_seen.get(task_id))
