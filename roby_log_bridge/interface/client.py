@@ -30,7 +30,7 @@ from ..errors import (
     BadCall, DecodeError, InterfaceClosed, InterfaceError, InterfaceProtocolError,
     InterfaceTimeout, InterfaceUnreachable, JobFailed,
 )
-from ..live.server import server_address
+from ..address import server_address
 from ..ruby_marshal import dumps, make_loads
 from ..ruby_marshal.types import Symbol
 from .framing import ClientFramer, MAX_MESSAGE
@@ -45,6 +45,8 @@ V1_PORT = 20201
 # Roby's own Interface.terminal_state? (interface.rb)
 TERMINAL_STATES = frozenset({'planning_failed', 'failed', 'success', 'finished', 'finalized'})
 ERROR_STATES = frozenset({'planning_failed', 'failed'})
+# the states of which a job reaches one at most (finalized comes after any of them)
+ENDS = TERMINAL_STATES - {'finalized'}
 # a Marshal dump's values, links expanded, may be this many times its size (as the log reader)
 _EXPANSION = (1_000_000, 4)
 # called with each pushed message (of the classes it was registered for)
@@ -71,7 +73,7 @@ class JobInfo:
 
     @property
     def arguments(self) -> Any:
-        """Return the job's action arguments (a Hash), when its job task says them."""
+        """Return the keyword arguments the job was started with, when its job task says them."""
         if isinstance(self.task, Task):
             return self.task.arguments.get('action_arguments')
         return None
@@ -317,25 +319,16 @@ class RobyInterface:
         return self.on_message(callback, [ExceptionReport])
 
     def messages(self, kinds: Optional[Sequence[type]] = None,
-                 timeout: Optional[float] = None) -> Iterator[Pushed]:
+                 timeout: Optional[float] = None) -> 'Messages':
         """
-        Iterate over what Roby pushes from now on (messages of those classes).
+        Return an iterator over what Roby pushes from now on (messages of those classes).
 
-        Ends after ``timeout`` s without a message (None: never); raises the
-        error that ends the connection once what arrived before it is given.
+        The messages are queued from this call on, so none is lost before
+        the first ``next()``. It ends after ``timeout`` s without a message
+        (None: never) or at ``close()``, and raises the error that ends the
+        connection once what arrived before it is given.
         """
-        arrived: 'queue.Queue[Pushed]' = queue.Queue()
-        remove = self.on_message(arrived.put, kinds)
-        try:
-            while True:
-                try:
-                    yield arrived.get(timeout=0.1 if timeout is None else timeout)
-                except queue.Empty:
-                    self._check()
-                    if timeout is not None:
-                        return
-        finally:
-            remove()
+        return Messages(self, kinds, timeout)
 
     def job_states(self, job_id: int) -> list[str]:
         """Return the states job_id went through so far, as Roby named them."""
@@ -372,8 +365,7 @@ class RobyInterface:
                 if terminal in ERROR_STATES:
                     if history.exceptions or history.cycles_after_error >= 1:
                         raise self._job_failed(job_id, terminal, history)
-                elif terminal is not None and (state in TERMINAL_STATES
-                                               or 'finalized' in history.states):
+                elif terminal is not None and (state in ENDS or 'finalized' in history.states):
                     raise self._job_failed(job_id, terminal, history)
                 if self._error is not None:
                     raise self._error
@@ -408,34 +400,34 @@ class RobyInterface:
                                               self.name) from None
                     return
                 if not data:
-                    held = ' in the middle of a message' if self._framer.holding else ''
+                    held = ' in the middle of a frame' if self._framer.holding else ''
                     raise InterfaceClosed(f'Roby closed the connection{held} (did it quit?)',
                                           self.name, self._received)
+                self._received += len(data)
                 received = self._framer.feed(data)
                 for reply in received.replies:
                     self._send(reply)
-                for message in received.messages:
-                    self._message(message)
-                self._received += len(data)
+                for offset, message in received.messages:
+                    self._message(offset, message)
                 if received.closed is not None:
                     code, reason = received.closed
                     raise InterfaceClosed(f'Roby closed the interface (code {code}'
                                           f'{", " + reason if reason else ""})', self.name)
         except InterfaceError as exc:
             self._fail(exc)
-        except Exception as exc:   # a callback's own error ends the connection, told
-            self._fail(InterfaceClosed(f'a message callback raised {type(exc).__name__}: '
-                                       f'{exc}', self.name))
+        except Exception as exc:   # a bug: the connection ends, told, and waits with it
+            self._fail(InterfaceClosed(f'the reader failed: {type(exc).__name__}: {exc}',
+                                       self.name))
 
-    def _message(self, data: bytes) -> None:
+    def _message(self, offset: int, data: bytes) -> None:
         try:
             value = self._loads(data)
         except DecodeError as exc:
             raise InterfaceProtocolError(f'a message is no Marshal data Roby would send: '
-                                         f'{exc.message}', self.name, self._received) from None
+                                         f'{exc.message}', self.name, offset) from None
         if not (isinstance(value, list) and len(value) == 2 and isinstance(value[0], Symbol)):
             raise InterfaceProtocolError(f'a message is not [tag, payload]: {value!r:.200}',
-                                         self.name, self._received)
+                                         self.name, offset)
         tag, payload = str(value[0]), value[1]
         if tag in ('reply', 'bad_call', 'protocol_error'):
             with self._changed:
@@ -448,14 +440,18 @@ class RobyInterface:
         try:
             message = pushed(tag, payload)
         except ValueError as exc:
-            raise InterfaceProtocolError(f'{exc}'[:300], self.name, self._received) from None
+            raise InterfaceProtocolError(f'{exc}'[:300], self.name, offset) from None
         with self._changed:
             self._record(message)
             callbacks = [c for c, kinds in self._callbacks
                          if kinds is None or type(message) in kinds]
             self._changed.notify_all()
         for callback in callbacks:
-            callback(message)
+            try:
+                callback(message)
+            except Exception as exc:
+                raise InterfaceClosed(f'a message callback raised {type(exc).__name__}: '
+                                      f'{exc}', self.name) from exc
 
     def _record(self, message: Pushed) -> None:
         if isinstance(message, JobProgress):
@@ -477,3 +473,41 @@ class RobyInterface:
             if self._error is None:
                 self._error = error
             self._changed.notify_all()
+
+
+class Messages:
+    """What ``RobyInterface.messages`` returns: a queue of pushed messages, iterable."""
+
+    def __init__(self, roby: RobyInterface, kinds: Optional[Sequence[type]],
+                 timeout: Optional[float]) -> None:
+        self._roby = roby
+        self._timeout = timeout
+        self._queue: 'queue.Queue[Pushed]' = queue.Queue()
+        self._remove: Optional[Callable[[], None]] = roby.on_message(self._queue.put, kinds)
+
+    def __iter__(self) -> Iterator[Pushed]:
+        return self
+
+    def __next__(self) -> Pushed:
+        while self._remove is not None:
+            try:
+                return self._queue.get(timeout=0.1 if self._timeout is None else self._timeout)
+            except queue.Empty:
+                self._roby._check()
+                if self._timeout is not None:
+                    break
+        self.close()
+        raise StopIteration
+
+    def close(self) -> None:
+        """Stop queueing messages."""
+        if self._remove is not None:
+            self._remove()
+            self._remove = None
+
+    def __enter__(self) -> 'Messages':
+        return self
+
+    def __exit__(self, kind: Optional[type[BaseException]], exc: Optional[BaseException],
+                 traceback: Optional[TracebackType]) -> None:
+        self.close()
