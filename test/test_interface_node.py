@@ -283,3 +283,30 @@ def test_no_roby_is_a_warning_and_retries(collector):
         code, err = stop(node)
     assert code == 0
     assert err.count('disconnected:') == 1, err   # said once, not at every retry
+
+
+def test_roby_quitting_is_told_and_the_node_connects_again(collector):
+    # Roby closes the connection once the session is sent (it quit), then comes back
+    with Replay('normal', calls=[0, 1], at_end='close', connections=2) as server:
+        node = start_node(server.port)
+        try:
+            def states():
+                return [s['values'] for m in collector.messages('/diagnostics')
+                        for s in statuses(m) if s['name'] == 'roby_log_bridge: interface']
+            again = collector.wait_until(
+                lambda: [v for v in states() if v['connections'] == '2'], 30)
+            assert again, states()
+
+            # the jobs of the Roby connected to: what the first connection saw is not kept
+            # (the same job ids again would otherwise go through their states twice)
+            def seen():
+                return {j: json.loads(s['values']['states'])
+                        for j, s in jobs(collector).items()}
+            expected = recorded_states('normal')
+            assert collector.wait_until(lambda: seen() == expected, 15), seen()
+        finally:
+            code, err = stop(node)
+        assert server.errors == []
+    assert code == 0
+    assert 'disconnected: ' in err and 'Roby closed the connection' in err, err
+    assert err.count('connected: 4 actions, 0 jobs running') == 2, err

@@ -145,6 +145,8 @@ class InterfaceNode(Node):
         while not self._stop.is_set():
             client = RobyInterface(self.host, self.port, timeout=self.timeout)
             client.on_message(self._on_message, [JobProgress, ExceptionReport, Notification])
+            with self._lock:   # the jobs of the Roby connected to (a restarted one counts anew)
+                self.view = JobView()
             try:
                 client.connect()
                 jobs = client.jobs()
