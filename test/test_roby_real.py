@@ -41,7 +41,7 @@ def roby(tmp_path_factory):
 
 @pytest.fixture(scope='module')
 def tasks_seen():
-    """The jobs' task ids and models each test saw: the events log must hold them."""
+    """Give the task id of each job the node ran (and its action): the events log holds them."""
     return {}
 
 
