@@ -7,9 +7,15 @@ import json
 
 from interface_replay import frame_payload, Replay, sections
 
-from roby_log_bridge.interface import RobyInterface
+from roby_log_bridge.interface import (
+    ExceptionReport, JobProgress, Notification, RobyInterface,
+)
 from roby_log_bridge.interface.protocol import pushed, REGISTRY
-from roby_log_bridge.job_view import ERROR, JobView, KEPT_FINALIZED, OK, WARN
+from roby_log_bridge.job_view import (
+    ERROR, exception_status, JobView, KEPT_FINALIZED, notification_status, OK, WARN,
+)
+from roby_log_bridge.mapping import Contract
+from roby_log_bridge.mapping.contract import interface_topics
 from roby_log_bridge.ruby_marshal import make_loads
 
 LOADS = make_loads(REGISTRY)
@@ -69,3 +75,32 @@ def test_finalized_jobs_are_kept_up_to_the_bound():
     assert kept == list(range(6, count + 1))
     assert all(json.loads(s.values['states']) == [p.kind for p in job1]
                for s in view.statuses())
+
+
+def declared(key):
+    """Return the value keys topics.json declares for an interface topic (first words)."""
+    topic = next(t for t in Contract.spec()['interface_topics'] if t['name'] == key)
+    return [v.split(' ', 1)[0] for v in topic['status']['values']]
+
+
+def test_the_statuses_have_the_values_the_contract_declares():
+    view = JobView()
+    reports, notes = [], []
+    for session in ('normal', 'invalid'):
+        for section in sections(session):
+            for frame in section.frames:
+                tag, payload = LOADS(frame_payload(frame))
+                message = pushed(str(tag), payload) if str(tag) != 'reply' else None
+                if isinstance(message, JobProgress):
+                    view.update(message)
+                elif isinstance(message, ExceptionReport):
+                    reports.append(exception_status(message))
+                elif isinstance(message, Notification):
+                    notes.append(notification_status(message))
+    assert len(reports) == 3 and len(notes) == 2
+    for key, statuses in (('jobs', view.statuses()), ('job_exceptions', reports),
+                          ('notifications', notes)):
+        assert all(list(s.values) == declared(key) for s in statuses), key
+    assert set(interface_topics()) == {'jobs', 'job_exceptions', 'notifications'}
+    assert interface_topics('/robot')['jobs'].name == '/robot/jobs'
+    assert not set(interface_topics()) & set(Contract().topics)   # log nodes never have them
