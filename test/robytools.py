@@ -25,10 +25,7 @@ LOOPBACK = HERE / 'roby_loopback.rb'
 
 def roby_env():
     """Return the environment a Ruby loading Roby runs in (RUBYLIB, the loopback shim)."""
-    env = dict(os.environ, RUBYLIB=os.environ.get('ROBY_RUBYLIB', ''),
-               RUBYOPT=f'-r{LOOPBACK}')
-    env.pop('ROBY_ENV', None)
-    return env
+    return dict(os.environ, RUBYLIB=os.environ.get('ROBY_RUBYLIB', ''), RUBYOPT=f'-r{LOOPBACK}')
 
 
 @functools.lru_cache(maxsize=None)
