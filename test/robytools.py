@@ -98,3 +98,27 @@ class RobyApp:
                 self.proc.kill()
                 self.proc.wait()
         return self.proc.returncode
+
+
+def listening_addresses(pid):
+    """Return the (address, port) of every TCP socket process pid listens on (from /proc)."""
+    inodes = set()
+    for fd in pathlib.Path(f'/proc/{pid}/fd').iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith('socket:['):
+            inodes.add(target[8:-1])
+    found = []
+    for table in ('tcp', 'tcp6'):
+        for line in pathlib.Path(f'/proc/net/{table}').read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[3] == '0A' and fields[9] in inodes:   # 0A: LISTEN
+                address, port = fields[1].split(':')
+                raw = bytes.fromhex(address)
+                # /proc writes each 32-bit word in host (little-endian) order
+                words = b''.join(raw[i:i + 4][::-1] for i in range(0, len(raw), 4))
+                family = socket.AF_INET if table == 'tcp' else socket.AF_INET6
+                found.append((socket.inet_ntop(family, words), int(port, 16)))
+    return found

@@ -15,7 +15,7 @@ import time
 
 from mapped import echo
 import pytest
-from robytools import roby_missing, RobyApp
+from robytools import listening_addresses, roby_missing, RobyApp
 from test_interface_node import (
     EXCEPTIONS, job_call, jobs, recorded_states, start_node, statuses, stop, subscriber,
 )
@@ -52,6 +52,12 @@ def settled(states, expected, timeout=15.0):
         time.sleep(0.05)
     time.sleep(0.3)   # nothing more comes after it
     return states()
+
+
+def test_roby_listens_on_loopback_only(roby):
+    found = listening_addresses(roby.proc.pid)
+    assert ('127.0.0.1', roby.port) in found
+    assert {address for address, _ in found} == {'127.0.0.1'}, found
 
 
 def test_the_client_runs_every_action_as_roby_s_own_client_did(roby, tasks_seen):
