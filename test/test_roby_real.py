@@ -11,6 +11,8 @@ in the recordings, and the events log of the run holds the jobs' tasks.
 """
 
 import json
+import subprocess
+import sys
 import time
 
 from mapped import echo
@@ -94,6 +96,83 @@ def test_the_client_runs_every_action_as_roby_s_own_client_did(roby, tasks_seen)
         assert settled(lambda: client.job_states(job), EXPECTED['say without message']) == \
             EXPECTED['say without message']
         assert client.jobs() == {}   # every job finalized
+
+
+def cli(roby, *args, timeout=60):
+    """Run ``roby-log-bridge interface --host HOST:PORT ARGS``; return the finished process."""
+    return subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'interface', '--host',
+                           f'{roby.host}:{roby.port}', *args], capture_output=True, text=True,
+                          timeout=timeout, stdin=subprocess.DEVNULL)
+
+
+def up_to(states, last):
+    """Return the states up to the first ``last``."""
+    return states[:states.index(last) + 1]
+
+
+def test_the_cli_runs_every_action_as_roby_s_own_client_did(roby):
+    out = cli(roby, 'actions', '--json')
+    assert out.returncode == 0, out.stderr
+    assert [a['name'] for a in json.loads(out.stdout)] == \
+        ['succeeds', 'fails', 'runs_forever', 'say']
+    # every job progress, as `watch` prints it, while the other commands run
+    watch = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'interface', '--host',
+                              f'{roby.host}:{roby.port}', 'watch', '--json'],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             stdin=subprocess.DEVNULL)
+    try:
+        time.sleep(1.0)   # connected and handshaken
+        out = cli(roby, 'start', 'succeeds', 'duration=0.3', '--wait', '--json')
+        assert out.returncode == 0, out.stderr
+        done = json.loads(out.stdout)
+        assert (done['state'], done['states']) == \
+            ('success', up_to(EXPECTED['succeeds'], 'success'))
+
+        out = cli(roby, 'start', 'fails', '--wait')
+        assert out.returncode == 1
+        assert out.stdout.split() == [out.stdout.split()[0], 'failed']
+        assert 'MissionFailedError' in out.stderr and len(out.stderr.splitlines()) == 1
+        failed = int(out.stdout.split()[0])
+
+        out = cli(roby, 'start', 'runs_forever')
+        assert out.returncode == 0, out.stderr
+        forever = int(out.stdout)
+        end = time.monotonic() + 20
+        while time.monotonic() < end:
+            jobs = cli(roby, 'jobs', '--json')
+            assert jobs.returncode == 0, jobs.stderr
+            rows = {r['job_id']: r for r in json.loads(jobs.stdout)}
+            if rows.get(forever, {}).get('state') == 'started':
+                break
+            time.sleep(0.2)
+        assert rows[forever]['action'] == 'runs_forever'
+        out = cli(roby, 'kill', str(forever))
+        assert out.returncode == 0, out.stderr
+        time.sleep(1.0)
+        out = cli(roby, 'kill', str(forever))
+        assert out.returncode == 1 and f'Roby has no job {forever}' in out.stderr
+
+        out = cli(roby, 'start', 'say', '--wait', '--json')
+        assert out.returncode == 1
+        planning = json.loads(out.stdout)
+        assert (planning['state'], planning['states']) == \
+            ('planning_failed', up_to(EXPECTED['say without message'], 'planning_failed'))
+        assert 'required argument message not given' in out.stderr
+        time.sleep(1.0)   # the last cycles' progress
+    finally:
+        watch.send_signal(2)
+        printed, err = watch.communicate(timeout=30)
+    seen = {}
+    for line in printed.splitlines():
+        row = json.loads(line)
+        if row['type'] == 'job_progress':
+            seen.setdefault(row['job_id'], []).append(row['kind'])
+    assert seen[done['job_id']] == EXPECTED['succeeds']
+    assert seen[failed] == EXPECTED['fails']
+    assert seen[forever] == EXPECTED['runs_forever']
+    assert seen[planning['job_id']] == EXPECTED['say without message']
+    out = cli(roby, 'jobs', '--json')
+    assert (out.returncode, json.loads(out.stdout)) == (0, [])
 
 
 def test_the_node_commands_and_publishes_every_action(roby, ros, tasks_seen):
