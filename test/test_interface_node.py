@@ -78,12 +78,16 @@ def statuses(msg):
     return [dict(s, values={v['key']: v['value'] for v in s['values']}) for s in msg['status']]
 
 
-def finalized(collector, job_ids, timeout=30):
-    """Wait until every job is finalized on /roby/jobs; return the jobs."""
+def finalized(collector, job_ids, timeout=30, states=None):
+    """Wait until every job is finalized on /roby/jobs (with these states); return the jobs."""
     def done():
         found = jobs(collector)
-        return found if all(found.get(j, {}).get('message') == 'finalized'
-                            for j in job_ids) else None
+        if not all(found.get(j, {}).get('message') == 'finalized' for j in job_ids):
+            return None
+        if states is not None and {j: json.loads(found[j]['values']['states'])
+                                   for j in job_ids} != states:
+            return None   # a job is finalized twice (its placeholder, its planning task)
+        return found
     found = collector.wait_until(done, timeout)
     assert found, jobs(collector)
     return found
@@ -121,7 +125,7 @@ def test_jobs_exceptions_and_notifications_of_the_normal_session(collector):
     with Replay('normal', calls=[0, 1]) as server:   # handshake, jobs: the node's calls
         node = start_node(server.port)
         try:
-            found = finalized(collector, expected)
+            found = finalized(collector, expected, states=expected)
             assert collector.wait_for(2, topic=NOTIFICATIONS, timeout=10)
             assert collector.wait_for(1, topic=EXCEPTIONS, timeout=10)
         finally:
@@ -173,7 +177,7 @@ def test_planning_failed_and_its_exceptions_in_the_invalid_session(collector):
     with Replay('invalid', calls=[0, 5]) as server:
         node = start_node(server.port)
         try:
-            found = finalized(collector, [6])
+            found = finalized(collector, [6], states=expected)
             assert collector.wait_for(2, topic=EXCEPTIONS, timeout=10)
         finally:
             stop(node)
@@ -198,7 +202,7 @@ def test_a_late_subscriber_gets_the_jobs_at_once(ros):
         node = start_node(server.port)
         first = subscriber('interface_first')
         try:
-            finalized(first, [1, 2, 3, 4])
+            finalized(first, [1, 2, 3, 4], states=recorded_states('normal'))
             late = subscriber('interface_late')
             try:
                 assert late.wait_for(1, topic=JOBS, timeout=15)
