@@ -24,6 +24,7 @@ from test_interface_node import (
 
 from roby_log_bridge.errors import JobFailed
 from roby_log_bridge.interface import RobyInterface
+from roby_log_bridge.testing import RobyRig
 
 NORMAL, INVALID = recorded_states('normal'), recorded_states('invalid')
 # what Roby's own client saw of each action's job in the recordings
@@ -222,6 +223,41 @@ def test_the_node_commands_and_publishes_every_action(roby, ros, tasks_seen):
         collector.close()
     assert code == 0 and 'Traceback' not in err, err
     assert 'lacks its required argument(s) message' in err
+
+
+def test_one_rig_starts_jobs_and_waits_for_their_bridged_events(roby, ros, roby_interface):
+    assert [a.name for a in roby_interface(f'{roby.host}:{roby.port}').actions()] == \
+        ['succeeds', 'fails', 'runs_forever', 'say']
+    # the rig tails the run's log directory and drives Roby through its interface
+    with RobyRig(roby.dir / 'logs' / 'current', interface=f'{roby.host}:{roby.port}') as rig:
+        job = rig.start_job('succeeds', duration=1.0)
+        assert job.wait('started', timeout=20) == 'started'
+        task_id = rig.jobs()[job.job_id].placeholder.id
+        assert job.wait(timeout=20) == 'success'
+        # the job's task, by the id the interface gave, succeeded in the bridged log
+        event = rig.wait_for_event(event='success', timeout=20,
+                                   where=lambda e: e['task_id'] == task_id)
+        assert event['task'] == 'RiDemo::Tasks::TimedSuccess'
+        assert rig.wait_for_task_state(task_id=task_id, state='success', timeout=20)
+
+        job = rig.start_job('fails')
+        with pytest.raises(JobFailed, match='MissionFailedError'):
+            job.wait(timeout=20)
+        assert rig.wait_for_exception(exception_class='Roby::MissionFailedError',
+                                      mode='fatal', timeout=20)
+
+        job = rig.start_job('runs_forever')
+        assert job.wait('started', timeout=20) == 'started'
+        assert rig.kill_job(job) is True
+        assert settled(job.states, EXPECTED['runs_forever']) == EXPECTED['runs_forever']
+
+        job = rig.start_job('say')
+        with pytest.raises(JobFailed) as failed:
+            job.wait(timeout=20)
+        assert failed.value.state == 'planning_failed'
+        assert settled(job.states, EXPECTED['say without message']) == \
+            EXPECTED['say without message']
+        assert rig.jobs() == {}
 
 
 def test_the_events_log_of_the_run_holds_the_jobs_tasks(roby, tasks_seen):
