@@ -314,3 +314,12 @@ def test_roby_quitting_is_told_and_the_node_connects_again(collector):
     assert code == 0
     assert 'disconnected: ' in err and 'Roby closed the connection' in err, err
     assert err.count('connected: 4 actions, 0 jobs running') == 2, err
+
+
+def test_a_bad_topic_prefix_is_a_usage_error():
+    node = node_main('interface', '-p', 'topic_prefix:=/no spaces')
+    _, err = node.communicate(timeout=60)
+    assert node.returncode == 2
+    assert err.strip().splitlines() == [
+        "InterfaceNode: error: topic prefix '/no spaces' gives the topic name "
+        "'/no spaces/jobs', which " + err.split(', which ', 1)[1].strip()]
