@@ -190,13 +190,17 @@ class Replay(Server):
     by default). ``mismatches`` lists the calls that differed. ``at_end``:
     ``'wait'`` keeps the connection open until the client closes it,
     ``'close'`` closes it once all is sent, ``'quit'`` right after the last
-    call's answer (Roby quitting then). ``piece``: send
-    in pieces of that many bytes, each on its own (0: as recorded).
+    call's answer (Roby quitting then), ``'hold'`` keeps it open, silent,
+    after that answer (a job that never ends). ``piece``: send
+    in pieces of that many bytes, each on its own (0: as recorded);
+    ``pause``: seconds between two recorded reads (Roby's cycles apart).
     """
 
-    def __init__(self, session='normal', calls=None, at_end='wait', connections=1, piece=0):
+    def __init__(self, session='normal', calls=None, at_end='wait', connections=1, piece=0,
+                 pause=0.0):
         self.sections = sections(session)
         self.piece = piece
+        self.pause = pause
         self.calls = list(range(len(self.sections))) if calls is None else list(calls)
         self.at_end = at_end
         self.received = []
@@ -231,9 +235,10 @@ class Replay(Server):
             self._ghosts(conn, cursor, index)
             for data in expected.reads:
                 self._send(conn, data)
+                time.sleep(self.pause)
             # the ghost makes its calls right away, up to the client's next one
             cursor = self.calls[n + 1] if n + 1 < len(self.calls) else \
-                index + 1 if self.at_end == 'quit' else len(self.sections)
+                index + 1 if self.at_end in ('quit', 'hold') else len(self.sections)
             self._ghosts(conn, index + 1, cursor)
         if self.at_end in ('close', 'quit'):
             conn.close()
