@@ -2,6 +2,7 @@
 
 """The roby-log-bridge command line, run as users do (a subprocess)."""
 
+import collections
 import json
 import os
 import shutil
@@ -78,6 +79,34 @@ def test_bad_input_is_one_line_and_exit_1(tmp_path, scenario):
     out = cli('decode', cut)
     cycles = {json.loads(line)['cycle'] for line in out.stdout.splitlines()}
     assert cycles == set(range(scenario['expected']['cycle_count'] - 1))
+
+
+def test_info_on_a_truncated_log_summarizes_what_convert_keeps(tmp_path, scenario):
+    """The complete cycles' summary on stdout (text or JSON), then the error: exit 1."""
+    exp = scenario['expected']
+    last = exp['per_cycle'][-1]
+    cut = tmp_path / 'cut.log'
+    cut.write_bytes(scenario['log'].read_bytes()[:last['file_pos'] + 10])
+    kept = exp['messages'][:-1]
+    names = collections.Counter(m['name'] for cycle in kept for m in cycle)
+    bag = cli('convert', cut, '-o', tmp_path / 'bag', '--no-progress')
+    assert bag.returncode == 1
+    said = bag.stderr.strip().split('; the bag holds')[0]
+    for extra in ((), ('--json',)):
+        out = cli('info', cut, *extra)
+        assert out.returncode == 1 and out.stderr.strip().splitlines() == [
+            f'{said}; the summary is of the {len(kept)} complete cycles before it']
+        assert f'{cut} at byte {last["file_pos"]}: file ends inside cycle' in out.stderr
+    info = json.loads(out.stdout)
+    assert info['cycles'] == len(kept) == exp['cycle_count'] - 1
+    assert info['messages'] == sum(names.values())
+    assert info['messages_by_name'] == dict(sorted(names.items()))
+    assert info['error'] == said.removeprefix('roby-log-bridge: error: ')
+    end = kept[-1][-1]['time']
+    assert info['end'] == pytest.approx(end[0] + end[1] / 1e6)
+    text = cli('info', cut).stdout
+    assert f'Cycles:         {len(kept)}\n' in text and 'Messages by name:' in text
+    assert json.loads(cli('info', scenario['log'], '--json').stdout)['error'] is None
 
 
 @pytest.mark.parametrize('command', ['info', 'decode', 'echo', 'stats', 'convert'])

@@ -5,8 +5,9 @@
 import collections
 import json
 import os
+import sys
 
-from ..errors import IndexFileError, MessageWarning
+from ..errors import IndexFileError, MessageWarning, RobyLogError
 from ..logfile import LogReader, index_path_for, read_index
 from ..logfile.reader import FORMAT_VERSION, out_of_range
 from ..plan import PlanModel
@@ -41,6 +42,9 @@ def summarize(path, on_warning=None):
     Read the whole log once and return the summary as a dict.
 
     ``on_warning(ContentWarning)`` gets what the plan model could not apply.
+    A log damaged after its header (truncated, a corrupt cycle, a warning made
+    an error by ``--strict``) is summarized up to its last complete cycle, as
+    ``convert`` keeps it: the error that ended it is in ``error`` (else None).
     """
     reader = LogReader(path)
     warned = 0
@@ -56,22 +60,30 @@ def summarize(path, on_warning=None):
     counts = collections.Counter()
     per_cycle = []
     first = last = None
-    for cycle in reader.cycles():
-        per_cycle.append(len(cycle.messages))
-        plan.begin_cycle(cycle.index, cycle.models)
-        for i, msg in enumerate(cycle.messages):
-            counts[str(msg.name)] += 1
-            rec = plan.apply(msg)
-            for problem in (msg.raw_time and serving(out_of_range(msg.raw_time), rec.name,
-                                                     msg.args), rec.problem):
-                if problem:
-                    warn(MessageWarning(problem, reader.path, cycle.pos, cycle.index, i,
-                                        str(msg.name)))
-        plan.end_cycle()
-        if cycle.messages:
-            if first is None:
-                first = cycle.messages[0].time
-            last = cycle.messages[-1].time
+    tasks_seen = unknown_refs = 0
+    error = None
+    try:
+        for cycle in reader.cycles():
+            counted = collections.Counter()   # a cycle counts once complete
+            plan.begin_cycle(cycle.index, cycle.models)
+            for i, msg in enumerate(cycle.messages):
+                counted[str(msg.name)] += 1
+                rec = plan.apply(msg)
+                for problem in (msg.raw_time and serving(out_of_range(msg.raw_time),
+                                                         rec.name, msg.args), rec.problem):
+                    if problem:
+                        warn(MessageWarning(problem, reader.path, cycle.pos, cycle.index, i,
+                                            str(msg.name)))
+            plan.end_cycle()
+            per_cycle.append(len(cycle.messages))
+            counts.update(counted)
+            tasks_seen, unknown_refs = plan.tasks_seen, plan.unknown_refs
+            if cycle.messages:
+                if first is None:
+                    first = cycle.messages[0].time
+                last = cycle.messages[-1].time
+    except RobyLogError as exc:
+        error = exc
     return {
         'file': path, 'format_version': FORMAT_VERSION, 'plugins': reader.plugins,
         'file_size': reader.file_size(), 'cycles': len(per_cycle),
@@ -82,19 +94,35 @@ def summarize(path, on_warning=None):
         'messages_per_cycle': {
             'min': min(per_cycle, default=0), 'max': max(per_cycle, default=0),
             'mean': sum(per_cycle) / len(per_cycle) if per_cycle else 0.0},
-        'tasks_seen': plan.tasks_seen,
-        'unknown_references': plan.unknown_refs,
+        'tasks_seen': tasks_seen,
+        'unknown_references': unknown_refs,
         'warnings': warned,
         'index': index_status(path),
+        'error': error,
     }
 
 
 def run(args):
-    """Print the summary, as text or JSON."""
+    """
+    Print the summary, as text or JSON; a damaged log's, then its error (exit 1).
+
+    The JSON names that error in ``error`` (null for a sound log), so a script
+    reading only stdout knows the figures stop before the damage.
+    """
     s = summarize(args.log, warner(args.strict))
+    error = s['error']
     if args.json:
-        print(json.dumps(s, indent=2))
-        return
+        print(json.dumps({**s, 'error': None if error is None else str(error)}, indent=2))
+    else:
+        _print_text(s)
+    if error is None:
+        return 0
+    print(f'roby-log-bridge: error: {error}; the summary is of the {s["cycles"]} complete '
+          'cycles before it', file=sys.stderr)
+    return 1
+
+
+def _print_text(s):
     mpc = s['messages_per_cycle']
     lines = [
         ('File', s['file']), ('Format version', s['format_version']),
