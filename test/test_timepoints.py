@@ -9,10 +9,12 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 
 import pytest
 
 from conftest import corpus_log, DATA, OTHER_SCENARIOS, SCENARIOS
+from content import mutate
 from mapped import cli, echo
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.rubyfmt import format_fixed
@@ -53,6 +55,33 @@ def test_raw_is_roby_byte_for_byte():
     out = timepoints(LOG, '--raw')
     assert (out.returncode, out.stderr) == (0, '')
     assert out.stdout == (DATA / 'timepoints' / 'roby-log-timepoints-raw.txt').read_text()
+
+
+def test_raw_writes_the_bytes_of_names_that_are_no_utf8(ruby, tmp_path):
+    """As Roby's ``puts``: a binary timepoint name is its bytes, not U+FFFD."""
+    first = next(i for i, m in enumerate(m for c in LogReader(LOG).cycles() for m in c.messages)
+                 if m.name == 'timepoint')
+    log = mutate(ruby, 'timepoints', tmp_path / 'bytes.log', 'set_arg', first, 2, 'bytes')
+    out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'timepoints', str(log),
+                          '--raw'], capture_output=True, env={**os.environ, 'TZ': 'UTC'})
+    assert (out.returncode, out.stderr) == (0, b'')
+    good = (DATA / 'timepoints' / 'roby-log-timepoints-raw.txt').read_bytes().splitlines()
+    lines = out.stdout.splitlines()
+    changed = [i for i, (a, b) in enumerate(zip(lines, good)) if a != b]
+    assert len(lines) == len(good) and len(changed) == 1
+    assert lines[changed[0]] == good[changed[0]].rsplit(b'/', 1)[0] + b'/A\xff\xfe\xc3'
+
+
+def test_raw_to_a_full_or_closed_standard_output_is_one_line():
+    """Bytes go through the same checked standard output as text."""
+    with open('/dev/full', 'wb') as full:
+        for how, said in [({'stdout': full}, 'No space left on device'),
+                          ({'preexec_fn': lambda: os.close(1)}, 'it is closed')]:
+            out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'timepoints',
+                                  str(LOG), '--raw'], stderr=subprocess.PIPE, text=True,
+                                 timeout=60, **how)
+            assert (out.returncode, out.stderr) == (
+                1, f'roby-log-bridge: error: <stdout>: cannot write: {said}\n')
 
 
 def test_roby_cannot_analyse_this_log_and_we_can():
@@ -303,8 +332,13 @@ def test_every_corpus_log(name):
                 for m in cycle.messages if m.name in NAMES)
     assert (raw.returncode, len(raw.stdout.splitlines())) == (0, count)
     assert (count > 0) == (name == 'timepoints')
-    if not count:
-        assert out.stdout == '\n'   # Roby: `puts analyzer.format` of nothing
+    if not count:   # Roby prints an empty line: we say why there is nothing, on stderr
+        for mode in (out, raw):
+            assert mode.stdout == ''
+            assert mode.stderr == (f'roby-log-bridge: {corpus_log(name)}: no timepoints in '
+                                   'this log (Roby logs them when run with --log-timepoints)\n')
+    else:
+        assert out.stderr == raw.stderr == ''
 
 
 def test_other_corpora_have_no_timepoints():

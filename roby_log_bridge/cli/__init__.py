@@ -130,6 +130,8 @@ class _Checked:
     """
     Standard output whose write errors are OutputErrors (one line, exit 1).
 
+    Its ``buffer`` (for bytes) is checked the same way.
+
     ``stream`` is None when the command was started with its standard output
     closed (``>&-``): writing to it is then such an error too.
     """
@@ -156,6 +158,14 @@ class _Checked:
             raise
         except OSError as exc:
             raise StdoutError(f'cannot write: {exc.strerror}', '<stdout>') from None
+
+    @property
+    def buffer(self):
+        """The binary stream under this one, checked alike (what was written before goes first)."""
+        if self._stream is None:
+            return self
+        self.flush()
+        return _Checked(self._stream.buffer)
 
     def __getattr__(self, name):
         return getattr(self._stream, name)

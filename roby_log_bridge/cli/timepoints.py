@@ -5,7 +5,7 @@
 import os
 import sys
 
-from ..errors import OutputError, RobyLogError
+from ..errors import one_line, OutputError, RobyLogError
 from ..logfile import LogReader
 from ..output_path import beginning_as, plan_output
 from ..timepoints import Analysis
@@ -63,15 +63,32 @@ def _targets(args):
     return flame, ctf, names
 
 
+class _Counted:
+    """The timepoints, counted as they go by."""
+
+    def __init__(self, timepoints):
+        self.timepoints, self.count = timepoints, 0
+
+    def __iter__(self):
+        for tp in self.timepoints:
+            self.count += 1
+            yield tp
+
+
 def run(args):
-    """Run one mode; a damaged log is processed up to its last complete cycle."""
+    """
+    Run one mode; a damaged log is processed up to its last complete cycle.
+
+    A log without timepoints is said on stderr (stdout stays empty: there is
+    nothing to list), exit 0.
+    """
     flame, ctf, names = _targets(args)
     cycles = _Collect(LogReader(args.log))
-    timepoints = timepoints_of(cycles)
+    timepoints = _Counted(timepoints_of(cycles))
     if args.raw:
-        out = sys.stdout
+        out = sys.stdout.buffer   # Roby prints the names' bytes, whatever they are
         for line in raw_lines(timepoints):
-            out.write(line + '\n')
+            out.write(line + b'\n')
     else:
         analysis = Analysis()
         for tp in timepoints:
@@ -89,8 +106,11 @@ def run(args):
             page = render(analysis.flamegraph(), f'Timepoints of {os.path.basename(args.log)}')
             with flame.stage() as path, open(path, 'w', encoding='utf-8') as io:
                 io.write(page)
-        if not args.ctf and not args.flamegraph:
+        if not args.ctf and not args.flamegraph and timepoints.count:
             print(analysis.format())
     if cycles.error is not None:
         raise cycles.error
+    if not timepoints.count:
+        print(f'roby-log-bridge: {one_line(args.log)}: no timepoints in this log (Roby logs '
+              'them when run with --log-timepoints)', file=sys.stderr)
     return 0

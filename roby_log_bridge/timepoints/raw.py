@@ -4,7 +4,7 @@
 
 import time
 
-from .source import ruby_to_s
+from .source import ruby_to_s_bytes
 
 
 def format_time(usec_since_epoch):
@@ -15,7 +15,7 @@ def format_time(usec_since_epoch):
 
 def raw_lines(timepoints):
     """
-    Yield one line per timepoint, as Roby prints them.
+    Yield one line per timepoint (bytes, without its newline), as Roby prints them.
 
     Roby keeps a path per thread that starts as ``[thread name]``; a group
     start pushes its name, an end pops one (even the thread name, when the
@@ -26,8 +26,9 @@ def raw_lines(timepoints):
         path = paths.setdefault(tp.thread_id, [tp.thread_name])
         if tp.kind == 'end' and path:
             path.pop()
-        prefix = '/'.join(ruby_to_s(p) for p in path)
-        suffix = {'point': '', 'start': ' {', 'end': ' }'}[tp.kind]
-        yield f'{format_time(tp.time)} {prefix}/{ruby_to_s(tp.name)}{suffix}'
+        prefix = b'/'.join(ruby_to_s_bytes(p) for p in path)
+        suffix = {'point': b'', 'start': b' {', 'end': b' }'}[tp.kind]
+        yield b'%s %s/%s%s' % (format_time(tp.time).encode(), prefix, ruby_to_s_bytes(tp.name),
+                               suffix)
         if tp.kind == 'start':
             path.append(tp.name)

@@ -2,10 +2,12 @@
 
 """The timepoint messages of a log, in file order."""
 
+import codecs
 from dataclasses import dataclass
 from typing import Any
 
 from ..droby.v5 import DRobyID
+from ..ruby_marshal.types import EncodedStr
 
 KINDS = {'timepoint': 'point', 'timepoint_group_start': 'start',
          'timepoint_group_end': 'end'}
@@ -31,6 +33,20 @@ def ruby_to_s(value):
     if isinstance(value, bytes):
         return value.decode('utf-8', 'replace')
     return str(value)
+
+
+def ruby_to_s_bytes(value):
+    """
+    Return the bytes Ruby's ``to_s`` gives for a decoded value, as ``puts`` writes them.
+
+    A String is its own bytes, whatever they are (binary, invalid in its
+    encoding, or text in an encoding other than UTF-8), not a decoding of them.
+    """
+    if isinstance(value, bytes):
+        return bytes(value)
+    if type(value) is EncodedStr:   # decoded with that codec: encoding it gives the bytes back
+        return str(value).encode(codecs.lookup(value.encoding).name)
+    return ruby_to_s(value).encode('utf-8', 'surrogateescape')
 
 
 def timepoints_of(cycles):

@@ -152,12 +152,21 @@ VALUES = {
   'huge' => -> { 10**5000 }
 }.freeze
 
+# Values that only named mutations use (not drawn by --random: its seeds stay valid):
+# bytes that are no UTF-8, as a String and as the name of a task argument.
+NAMED_VALUES = {
+  'bytes' => -> { "A\xFF\xFE\xC3".b },
+  'binary_name' => -> { { "A\xFF\xFE\xC3".b.to_sym => 1, "\xC3\xA9t\xC3\xA9".b.to_sym => 2 } }
+}.freeze
+
+def value_named(name) = VALUES.fetch(name) { NAMED_VALUES.fetch(name) }.call
+
 # name => lambda(prologue, options, chunks, *args) -> [options, chunks, splice]
 MUTATIONS = {
   # IVAR VALUE: an ivar of the first object whose class ends with SUFFIX
   'set_ivar' => lambda do |_p, o, c, suffix, ivar, value|
     _, obj = first_object(c, suffix)
-    obj.instance_variable_set(ivar.to_sym, VALUES.fetch(value).call)
+    obj.instance_variable_set(ivar.to_sym, value_named(value))
     [o, c]
   end,
   'extra_ivar' => lambda do |_p, o, c, suffix|
@@ -222,7 +231,7 @@ MUTATIONS = {
   'set_arg' => lambda do |_p, o, c, index, pos, value|
     ci, mi = messages(c)[Integer(index)]
     args = args_of(c, ci, mi)
-    args[[Integer(pos), args.size].min] = VALUES.fetch(value).call
+    args[[Integer(pos), args.size].min] = value_named(value)
     [o, c]
   end,
   # message INDEX: the @id of its argument POS (a DRobyID, or the one of a RemoteDRobyID)
