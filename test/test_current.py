@@ -4,6 +4,8 @@
 
 import os
 import shutil
+import subprocess
+import sys
 
 from conftest import corpus_log
 from mapped import cli
@@ -66,3 +68,24 @@ def test_no_current_log(tmp_path):
     out = cli('current', dangling)
     assert out.returncode == 1 and len(out.stderr.splitlines()) == 1
     assert 'dangling' in out.stderr
+
+
+def test_a_path_holding_a_newline_is_refused(tmp_path):
+    """For ``$(roby-log-bridge current)``: one line that is the path, or none and exit 1."""
+    odd = roby_log_dir(tmp_path / 'logs', 'run\nof today', ['robot-events.log'])
+    for extra, path in (((), odd / 'robot-events.log'), (('--dir',), odd)):
+        out = cli('current', odd, *extra)
+        assert (out.returncode, out.stdout) == (1, '')
+        assert out.stderr == (f'roby-log-bridge: error: {str(path).replace(chr(10), "[nl]")}'
+                              ': the path holds a newline: a script cannot read it back '
+                              'from the output; rename it\n').replace('[nl]', '\\n')
+
+
+def test_a_path_of_bytes_that_are_no_utf8_is_printed_as_it_is(tmp_path):
+    raw = os.fsencode(tmp_path) + b'/logs/\xff\xfe run'
+    os.makedirs(raw)
+    shutil.copyfile(corpus_log('basic'), raw + b'/robot-events.log')
+    out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'current', raw],
+                         capture_output=True, timeout=60,
+                         env={**os.environ, 'PYTHONIOENCODING': 'utf-8'})   # strict
+    assert (out.returncode, out.stdout, out.stderr) == (0, raw + b'/robot-events.log\n', b'')

@@ -3,6 +3,7 @@
 """``roby-log-bridge current``: the log Roby is writing, for scripts."""
 
 import os
+import sys
 
 from ..errors import RobyLogError
 from ..live.follow import newest_log
@@ -39,10 +40,23 @@ def run(args):
     """Print one absolute path (symlinks resolved); exit 1 when there is no log."""
     directory = current_dir(args.dir)
     if args.print_dir:
-        print(directory)
-        return 0
+        return _print_path(directory)
     log = newest_log(directory)
     if log is None:
         raise RobyLogError('no *-events.log in this log directory', directory)
-    print(log)
+    return _print_path(log)
+
+
+def _print_path(path):
+    """
+    Print a path as its bytes and a newline, for ``$(roby-log-bridge current)``.
+
+    A newline in it is refused (exit 1): the shell would read two lines, or
+    drop the trailing one; an escape would name another file.
+    """
+    raw = os.fsencode(path)
+    if b'\n' in raw:
+        raise RobyLogError('the path holds a newline: a script cannot read it back from '
+                           'the output; rename it', path)
+    sys.stdout.buffer.write(raw + b'\n')
     return 0
