@@ -64,6 +64,22 @@ def cycle_infos(path):
     return CycleInfos(entries)
 
 
+def sound_prefix(entries):
+    """
+    Return the entries before the first one whose figures are bad, and its error (or None).
+
+    Every report (text, CSV, JSON) is of these entries: each names the same
+    first bad cycle, at the same offset, whatever order it computes in.
+    """
+    for i, entry in enumerate(entries):
+        try:
+            cycle_values(entry)
+            _field(entry, 'event_count', entry)
+        except RobyLogError as exc:
+            return entries[:i], exc
+    return entries, None
+
+
 def _field(info, name, entry, types=(int, float)):
     """
     ``info[name]``, a finite number (or of ``types``).

@@ -6,10 +6,12 @@ import datetime
 import json
 import os
 import shutil
+import subprocess
 
 import pytest
 
 from conftest import corpus_log, DATA, OTHER_SCENARIOS
+from content import MUTATE, mutate
 from mapped import cli
 from roby_log_bridge.logfile import LogReader, read_index, write_index
 from roby_log_bridge.logfile.index import build_index
@@ -111,6 +113,31 @@ def test_stats_on_an_index_whose_entries_lie(tmp_path, field, value):
         assert out.stderr.startswith(f'roby-log-bridge: error: {log} at byte '
                                      f'{index.entries[1]["pos"]}: cycle 1 has '), out.stderr
         assert f' {field} in its cycle_end timing information' in out.stderr, out.stderr
+
+
+def test_text_and_json_name_the_first_bad_cycle_at_one_offset(ruby, tmp_path):
+    """
+    Cycle 3's gc (read for its CSV line) and cycle 7's utime (read for the summary) lie.
+
+    Both reports are of the three cycles before the first bad one, and name it.
+    """
+    first = mutate(ruby, 'basic', tmp_path / 'gc.log', 'cycle_info', 3, 'gc', 'string')
+    log = tmp_path / 'run.log'
+    subprocess.run([ruby, str(MUTATE), str(first), str(log), 'cycle_info', '7', 'utime',
+                    'string'], check=True, capture_output=True, timeout=120)
+    pos = [pos for _, pos, _ in LogReader(log).chunks()][3]
+    said = (f'roby-log-bridge: error: {log} at byte {pos}: cycle 3 has a String as gc in its '
+            'cycle_end timing information')
+    text, csv = roby_output('basic')
+    save = tmp_path / 'lines.csv'
+    for args in [(), ('--json',), ('--save', save)]:
+        out = stats(log, *args)
+        assert (out.returncode, out.stderr.splitlines()) == (1, [said]), args
+    report = json.loads(stats(log, '--json').stdout)
+    assert report['cycles'] == len(report['per_cycle']) == 3
+    lines = stats(log).stdout.splitlines()
+    assert lines[0].startswith('3 cycles between ') and lines[4:] == csv.splitlines()[:3]
+    assert save.read_text().splitlines() == csv.splitlines()[:3]
 
 
 def test_stats_json():

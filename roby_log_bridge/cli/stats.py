@@ -10,7 +10,9 @@ import sys
 
 from ..errors import RobyLogError
 from ..output_path import OutputKind, plan_output
-from ..stats import as_json, COLUMNS, csv_row, CSV_HEADER, cycle_infos, summary_lines
+from ..stats import (
+    as_json, COLUMNS, csv_row, CSV_HEADER, cycle_infos, sound_prefix, summary_lines,
+)
 
 # a line of ours: Roby's local time of day, a space, then the columns
 _ROW = re.compile(r'\d\d:\d\d:\d\d\.\d{3} ' + ','.join([r'[^,\s]*'] * len(COLUMNS)) + '$')
@@ -45,15 +47,23 @@ def add_parser(subparsers):
 
 
 def run(args):
-    """Print the report; a damaged log is reported up to its last complete cycle."""
+    """
+    Print the report; a damaged log is reported up to its last complete cycle.
+
+    So is a log whose timings are bad: up to the cycle before the first bad
+    one, which the error names (the same in text and JSON).
+    """
     save = None if args.save is None else plan_output(args.save, [args.log], STATS_CSV,
                                                       overwrite=True)
     infos = cycle_infos(args.log)
+    entries, bad = sound_prefix(infos.entries)   # the cycles before the first bad one
     try:
         if args.json:
-            print(json.dumps({'file': args.log, **as_json(infos.entries)}, indent=2))
+            print(json.dumps({'file': args.log, **as_json(entries)}, indent=2))
         else:
-            _report(infos.entries, save)
+            _report(entries, save)
+        if bad is not None:
+            raise bad
     except RobyLogError as exc:
         if exc.path is None:
             exc = exc.located(args.log)

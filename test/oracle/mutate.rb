@@ -220,6 +220,13 @@ MUTATIONS = {
     args_of(c, ci, mi)[0][:start] = VALUES.fetch(value).call
     [o, c]
   end,
+  # the cycle_end timing information of cycle INDEX: KEY (a Symbol; gc.KEY: in :gc) set to VALUE
+  'cycle_info' => lambda do |_p, o, c, index, key, value|
+    info = c[Integer(index)].each_slice(4).find { |m, *| m == :cycle_end }[3][0]
+    info = info[:gc] if key.start_with?('gc.')
+    info[key.delete_prefix('gc.').to_sym] = value_named(value)
+    [o, c]
+  end,
   'cycle_not_array' => ->(_p, o, c, index) { c[Integer(index)] = { a: 1 }; [o, c] },
   'cycle_odd_length' => ->(_p, o, c, index) { c[Integer(index)].pop; [o, c] },
   'rename' => lambda do |_p, o, c, index, name|
