@@ -166,10 +166,21 @@ def loading(pid):
         return '_cdecoder' in f.read()
 
 
+def default_signals():
+    """
+    In the child before exec: the default disposition of the signals the test sends.
+
+    Whoever started the suite may have left them ignored (``nohup``: SIGHUP; a
+    shell's ``&``: SIGINT), and an ignored signal is inherited by exec.
+    """
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, signal.SIG_DFL)
+
+
 def start_convert(log, bag):
     return subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
                              '-o', str(bag)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=default_signals)
 
 
 def check_bag_or_nothing(bag, tmp_path):
