@@ -28,4 +28,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/pip install -q --disable-pip-version-check --upgrade pip
-.venv/bin/pip install -q --disable-pip-version-check -e '.[ros,test]'
+# setuptools' advice printed at every editable install (a block of stars about
+# folders named as the package) is noise here: only that message is filtered
+PYTHONWARNINGS="${PYTHONWARNINGS:+$PYTHONWARNINGS,}ignore:Editable installation" \
+  .venv/bin/pip install -q --disable-pip-version-check -e '.[ros,test]'
