@@ -294,3 +294,25 @@ def test_the_last_log_time_in_range_is_kept_as_logged(logs):
     assert code == 0 and split_stderr(err) == ([], [])
     stamps = {m['stamp_ns'] for m in echo_lines(out)}
     assert (2**31 - 1) * 10**9 + (10**6 - 1) * 1000 in stamps
+
+
+BINARY_NAME = 'A\\xFF\\xFE\\xC3'   # the text rule of names: what is no UTF-8 is \xNN
+
+
+@pytest.mark.parametrize('decoder', ['c', 'python'])
+def test_argument_names_that_are_binary_symbols_follow_the_text_rule(ruby, tmp_path, decoder):
+    """A binary Symbol is read as UTF-8, its other bytes \\xNN: never Latin-1 (``AÿþÃ``)."""
+    log = mutate(ruby, 'basic', tmp_path / 'names.log', 'set_ivar', 'TaskDumper::DRoby',
+                 '@arguments', 'binary_name')
+    env = {**os.environ, 'ROBY_LOG_BRIDGE_DECODER': decoder}
+    out = cli('echo', log, '--topic', '/roby/tasks', env=env)
+    assert (out.returncode, out.stderr) == (0, '')
+    first = json.loads(out.stdout.splitlines()[0])['msg']['status'][0]['values']
+    names = [v['key'] for v in first if v['key'].startswith('argument.')]
+    assert names == [f'argument.{BINARY_NAME}', 'argument.été']
+    # the canonical form of the Symbol, and the timeline's hover text, say the same
+    decoded = cli('decode', log, env=env).stdout
+    assert json.dumps({'_sym': BINARY_NAME}) in decoded and 'Aÿþ' not in decoded
+    out = cli('timeline', log, '-o', tmp_path / 't.svg', env=env)
+    assert out.returncode == 0, out.stderr
+    assert f'arguments: {BINARY_NAME}: 1, été: 2' in (tmp_path / 't.svg').read_text()

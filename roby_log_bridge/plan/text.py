@@ -8,14 +8,15 @@ their Ruby encoding cannot be kept as it is in the canonical JSON form of
 values: a String is its characters, read in its own encoding (UTF-8,
 US-ASCII, ISO-8859-1, ...; a binary ASCII-8BIT String is read as UTF-8, as
 Roby's names are), and each byte that is not part of a valid character is
-written ``\xNN`` (upper-case hex, as Ruby's ``String#inspect``). In Ruby:
+written ``\xNN`` (upper-case hex, as Ruby's ``String#inspect``; the rule is
+``ruby_marshal/text.py``'s, which Symbols are decoded by). In Ruby:
 ``str.dup.force_encoding(ASCII-8BIT ? 'UTF-8' : str.encoding).scrub { |b|
 b.bytes.map { |c| format('\x%02X', c) }.join }.encode('UTF-8')``.
 """
 
-import codecs
 from typing import Optional
 
+from ..ruby_marshal.text import text_of
 from ..ruby_marshal.types import EncodedBytes
 
 
@@ -24,25 +25,7 @@ def ruby_text(value: object) -> Optional[str]:
     if isinstance(value, str):          # UTF-8 String, Symbol, or text in its encoding
         return str(value)
     if type(value) is bytes:            # ASCII-8BIT
-        return _scrubbed(value, 'utf-8')
+        return text_of(value)
     if type(value) is EncodedBytes:     # not valid in its encoding, or one Python lacks
-        try:
-            codec = codecs.lookup(value.encoding).name
-        except LookupError:
-            codec = 'utf-8'
-        return _scrubbed(bytes(value), codec)
+        return text_of(bytes(value), value.encoding)
     return None
-
-
-def _scrubbed(raw: bytes, codec: str) -> str:
-    r"""Decode raw bytes, writing every byte of an invalid sequence as ``\xNN`` (hex)."""
-    parts = []
-    while raw:
-        try:
-            parts.append(raw.decode(codec))
-            break
-        except UnicodeDecodeError as exc:
-            parts.append(raw[:exc.start].decode(codec))
-            parts.append(''.join(f'\\x{b:02X}' for b in raw[exc.start:exc.end]))
-            raw = raw[exc.end:]
-    return ''.join(parts)

@@ -59,6 +59,7 @@ typedef struct {
     X(H_RUBY_STRUCT, "RubyStruct") \
     X(H_STRING_VALUE, "string_value") \
     X(H_SYMBOL_VALUE, "symbol_value") \
+    X(H_BINARY_SYMBOL, "binary_symbol") \
     X(H_REGEXP_VALUE, "regexp_value") \
     X(H_WRAP_IVARS, "wrap_ivars") \
     X(H_EXTEND, "extend") \
@@ -539,7 +540,7 @@ finish(State *st, PyObject *obj)
 static PyObject *r_object(State *st, int depth);
 static PyObject *r_ivars(State *st, int depth);
 
-/* A Symbol without ivars (type ':'), through the cache. */
+/* A Symbol without ivars (type ':', binary), through the cache. */
 static PyObject *
 r_symreal_plain(State *st)
 {
@@ -558,9 +559,16 @@ r_symreal_plain(State *st)
         Py_DECREF(key);
         return NULL;
     } else {
-        PyObject *text = PyUnicode_DecodeLatin1((const char *)p, len, NULL);
-        sym = text ? PyObject_CallOneArg(dec->h[H_SYMBOL], text) : NULL;
-        Py_XDECREF(text);
+        Py_ssize_t i = 0;
+        while (i < len && p[i] < 0x80)
+            i++;
+        if (i == len) {   /* ASCII: the text is the bytes */
+            PyObject *text = PyUnicode_DecodeASCII((const char *)p, len, NULL);
+            sym = text ? PyObject_CallOneArg(dec->h[H_SYMBOL], text) : NULL;
+            Py_XDECREF(text);
+        } else {          /* binary: the rule of names, in Python */
+            sym = PyObject_CallOneArg(dec->h[H_BINARY_SYMBOL], key);
+        }
         if (sym != NULL && PyDict_GET_SIZE(dec->symbol_cache) < dec->symbol_cache_max
                 && PyDict_SetItem(dec->symbol_cache, key, sym) < 0)
             Py_CLEAR(sym);

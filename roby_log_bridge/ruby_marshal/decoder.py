@@ -19,6 +19,7 @@ from fractions import Fraction
 from itertools import repeat
 
 from ..errors import DecodeError
+from .text import text_of
 from .types import (
     EncodedBytes, EncodedStr, Extended, HashWithDefault, RubyData,
     RubyModule, RubyObject, RubyRange, RubyRegexp, RubySet, RubyStruct,
@@ -141,12 +142,20 @@ def string_value(raw, ivars):
 
 
 def symbol_value(raw, ivars):
-    """Return a Symbol from its bytes and ivars (its encoding; others dropped, as Ruby)."""
+    """
+    Return a Symbol from its bytes and ivars (its encoding; others dropped, as Ruby).
+
+    A Symbol is a name: bytes that are no text in its encoding (binary ones
+    read as UTF-8) are written ``\\xNN``, the one rule of names (``text.py``).
+    """
     encoding = split_encoding(ivars)[0]
-    if encoding is None:
-        return Symbol(raw.decode('latin-1'))
-    text = make_string(raw, encoding)
-    return Symbol(raw.decode('latin-1') if isinstance(text, bytes) else text)
+    text = None if encoding is None else make_string(raw, encoding)
+    return Symbol(text if isinstance(text, str) else text_of(raw, encoding))
+
+
+def binary_symbol(raw):
+    """Return a Symbol without ivars (ASCII-8BIT): its ASCII text, or the rule of names."""
+    return Symbol(raw.decode('ascii') if raw.isascii() else text_of(raw))
 
 
 def regexp_value(raw, options, ivars):
@@ -493,11 +502,11 @@ class _Decoder:
             return symbols[i]
 
         def r_symreal(depth=0):
-            """TYPE_SYMBOL ':': a Symbol without ivars, Latin-1 text, shared through the cache."""
+            """TYPE_SYMBOL ':': a Symbol without ivars (binary), shared through the cache."""
             raw = r_bytes()
             sym = symbol_cache.get(raw)
             if sym is None:
-                sym = Symbol(raw.decode('latin-1'))
+                sym = binary_symbol(raw)
                 if len(symbol_cache) < SYMBOL_CACHE_MAX:
                     symbol_cache[raw] = sym
             index = len(symbols)
