@@ -301,7 +301,7 @@ BINARY_NAME = 'A\\xFF\\xFE\\xC3'   # the text rule of names: what is no UTF-8 is
 
 @pytest.mark.parametrize('decoder', ['c', 'python'])
 def test_argument_names_that_are_binary_symbols_follow_the_text_rule(ruby, tmp_path, decoder):
-    """A binary Symbol is read as UTF-8, its other bytes \\xNN: never Latin-1 (``AÿþÃ``)."""
+    r"""A binary Symbol is read as UTF-8, its other bytes \xNN: never Latin-1 (``AÿþÃ``)."""
     log = mutate(ruby, 'basic', tmp_path / 'names.log', 'set_ivar', 'TaskDumper::DRoby',
                  '@arguments', 'binary_name')
     env = {**os.environ, 'ROBY_LOG_BRIDGE_DECODER': decoder}

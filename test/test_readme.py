@@ -17,7 +17,7 @@ OPTION = re.compile(r'(?<![\w-])(--?[A-Za-z][\w-]*)')
 
 
 def section(title):
-    """Return the text of a README section (``## title`` up to the next ``## ``)."""
+    """Return the text of a README section, from its ``## `` title up to the next one."""
     start = README.index(f'\n## {title}\n')
     end = README.find('\n## ', start + 1)
     return README[start:end if end >= 0 else None]

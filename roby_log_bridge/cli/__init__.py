@@ -161,7 +161,7 @@ class _Checked:
 
     @property
     def buffer(self):
-        """The binary stream under this one, checked alike (what was written before goes first)."""
+        """Return the binary stream under this one, checked alike (the text written first)."""
         if self._stream is None:
             return self
         self.flush()

@@ -142,11 +142,11 @@ def string_value(raw, ivars):
 
 
 def symbol_value(raw, ivars):
-    """
+    r"""
     Return a Symbol from its bytes and ivars (its encoding; others dropped, as Ruby).
 
     A Symbol is a name: bytes that are no text in its encoding (binary ones
-    read as UTF-8) are written ``\\xNN``, the one rule of names (``text.py``).
+    read as UTF-8) are written ``\xNN``, the one rule of names (``text.py``).
     """
     encoding = split_encoding(ivars)[0]
     text = None if encoding is None else make_string(raw, encoding)
