@@ -35,17 +35,23 @@ def command_table():
     return rows
 
 
-def sub_commands():
-    """Return {command: its argument parser}."""
-    return next(a for a in build_parser()._actions
-                if isinstance(a, argparse._SubParsersAction)).choices
+def sub_commands(parser=None):
+    """Return {command: its argument parser} of the CLI, or of one command ({} if it has none)."""
+    return next((a.choices for a in (parser or build_parser())._actions
+                 if isinstance(a, argparse._SubParsersAction)), {})
 
 
 def listed_options(parser):
-    """Return the option strings of each option a parser's --help lists."""
-    return [a.option_strings for a in parser._actions
-            if a.option_strings and a.help is not argparse.SUPPRESS
-            and not isinstance(a, argparse._HelpAction)]
+    """Return the option strings of each option a parser's --help lists, its sub-commands' too."""
+    options = []
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for sub in a.choices.values():
+                options += [o for o in listed_options(sub) if o not in options]
+        elif (a.option_strings and a.help is not argparse.SUPPRESS
+              and not isinstance(a, argparse._HelpAction)):
+            options.append(a.option_strings)
+    return options
 
 
 def test_the_command_table_lists_every_option_of_every_command():
@@ -62,8 +68,10 @@ def test_the_command_table_lists_every_option_of_every_command():
             known.add('--ros-args')
         assert given <= known, f'{command}: the README table names {given - known}'
         # what the table is checked against is what a user reads
-        shown = subprocess.run([sys.executable, '-m', 'roby_log_bridge', command, '--help'],
-                               capture_output=True, text=True, check=True).stdout
+        shown = ''.join(
+            subprocess.run([sys.executable, '-m', 'roby_log_bridge', *words, '--help'],
+                           capture_output=True, text=True, check=True).stdout
+            for words in [[command]] + [[command, sub] for sub in sub_commands(parsers[command])])
         assert all(strings[-1] in shown for strings in options), command
 
 
