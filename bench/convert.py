@@ -104,8 +104,7 @@ def sdk_floor(bag, out):
     from roby_log_bridge.bag.foxglove import FoxgloveWriter
     from roby_log_bridge.bag.sink import STORAGES
     seconds = 0.0
-    with Reader(bag) as reader, FoxgloveWriter(out, version=9,
-                                               storage_plugin=STORAGES['mcap']) as writer:
+    with Reader(bag) as reader, FoxgloveWriter(out, storage_plugin=STORAGES['mcap']) as writer:
         for todo in batches(reader, writer, writer.logger):
             start = time.perf_counter()
             for log, stamp, data in todo:

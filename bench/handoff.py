@@ -43,7 +43,7 @@ def read_bag(bag, workdir):
     from roby_log_bridge.bag.sink import STORAGES
     out = pathlib.Path(workdir) / 'sdk.bag'
     shutil.rmtree(out, ignore_errors=True)
-    writer = FoxgloveWriter(out, version=9, storage_plugin=STORAGES['mcap'])
+    writer = FoxgloveWriter(out, storage_plugin=STORAGES['mcap'])
     writer.open()
     with Reader(bag) as reader:
         return writer, list(batches(reader, writer, writer.logger, batch=200))

@@ -82,7 +82,8 @@ class _Window:
 
 
 def convert(logs: Sequence[StrPath], out: StrPath, *, storage: str = 'mcap',
-            compress: bool = False, contract: Optional[Contract] = None,
+            compress: Optional[bool] = None, preset: Optional[str] = None,
+            contract: Optional[Contract] = None,
             start: Optional[float] = None, end: Optional[float] = None,
             overwrite: bool = False, progress: Optional[Callable[[int], None]] = None,
             should_stop: Optional[Callable[[], bool]] = None, strict: bool = False,
@@ -96,6 +97,8 @@ def convert(logs: Sequence[StrPath], out: StrPath, *, storage: str = 'mcap',
     good cycle: the bag is closed and the error returned in the Summary. The
     output path follows ``output_path`` (``overwrite``: replace an earlier
     bag; never one of ``logs``); an output failure raises OutputError.
+    ``compress`` and ``preset`` (an MCAP storage preset profile): as
+    ``BagSink`` takes them (None: MCAP in zstd chunks, sqlite3 uncompressed).
     ``on_warning(ContentWarning)`` gets what could not be applied (still
     written, unresolved); with ``strict`` the first one is an error instead.
     """
@@ -104,8 +107,8 @@ def convert(logs: Sequence[StrPath], out: StrPath, *, storage: str = 'mcap',
     report = _Report(strict, on_warning)
     for reader in readers:
         report(reader.warnings)
-    sink = BagSink(out, contract, storage=storage, compress=compress, overwrite=overwrite,
-                   inputs=logs)
+    sink = BagSink(out, contract, storage=storage, compress=compress, preset=preset,
+                   overwrite=overwrite, inputs=logs)
     summary = Summary(sink.path, storage, types={t.name: t.type for t in contract})
     window = _Window(start, end)
     began = time.perf_counter()

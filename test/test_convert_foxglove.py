@@ -15,7 +15,7 @@ import sys
 import zlib
 
 from mcap.reader import make_reader
-from mcap.records import Chunk, DataEnd, Footer
+from mcap.records import Channel, Chunk, DataEnd, Footer, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 import pytest
@@ -26,10 +26,12 @@ from conftest import DATA
 from mapped import cli
 from roby_log_bridge.bag import foxglove
 from roby_log_bridge.convert import convert
+from roby_log_bridge.mapping import Contract
 from roby_log_bridge.ros_types import RosbagsBuilder
 from test_convert import plain
 
 ACTIONS = DATA / 'actions' / 'actions.log'
+FAILURE = DATA / 'failure' / 'failure.log'
 WRITER = 'ROBY_LOG_BRIDGE_MCAP_WRITER'
 
 pytestmark = pytest.mark.skipif(not foxglove.AVAILABLE, reason='foxglove-sdk not installed')
@@ -102,11 +104,13 @@ def test_the_foxglove_bag_is_the_rosbags_bag(any_scenario, tmp_path, monkeypatch
         assert encoding == 'ros2msg'
         assert data.decode() == store.generate_msgdef(name, ros_version=2)[0]
     # channels, with offered QoS and the type hash: every topic of the bag in
-    # rosbags' file; the SDK writes a channel with its first message, so a topic
-    # without messages is only in metadata.yaml (with its count, 0)
+    # both files, a topic without messages too (the SDK writes a channel with
+    # its first message: the sink adds the others)
     channels = {c.topic: c for c in summary.channels.values()}
     ref_channels = {c.topic: c for c in ref_summary.channels.values()}
-    assert set(ref_channels) == set(hashes) and set(channels) == written
+    assert set(ref_channels) == set(hashes) == set(channels) >= written
+    assert summary.statistics.channel_count == len(channels)
+    assert summary.statistics.schema_count == len(summary.schemas)
     for topic, channel in channels.items():
         assert channel.message_encoding == 'cdr'
         assert summary.schemas[channel.schema_id].name == \
@@ -117,6 +121,60 @@ def test_the_foxglove_bag_is_the_rosbags_bag(any_scenario, tmp_path, monkeypatch
     # from metadata.yaml and the typestore
     assert decoded(fox) == decoded(ref)
     assert any_reader(fox) == any_reader(ref)
+
+
+def data_section(bag):
+    """Return the schema names and channel topics of the data section, as a streaming reader sees them."""
+    with open(mcap_file(bag), 'rb') as f:
+        found = []
+        for record in StreamReader(f, validate_crcs=True).records:
+            if isinstance(record, DataEnd):
+                break
+            found.append(record)
+    return ({r.name for r in found if isinstance(r, Schema)},
+            {r.topic for r in found if isinstance(r, Channel)})
+
+
+@pytest.mark.parametrize('writer,options', [
+    ('foxglove', {}), ('foxglove', {'compress': False}), ('foxglove', {'preset': 'fastwrite'}),
+    ('foxglove', {'preset': 'zstd_small'}), ('rosbags', {})])
+def test_a_bag_of_no_complete_cycle_has_every_topic_and_its_schema(
+        tmp_path, monkeypatch, writer, options):
+    """rosbag2 writes every topic it created: AnyReader opens the bag, mcap lists them all."""
+    data = FAILURE.read_bytes()
+    first = json.loads((FAILURE.parent / 'expected.json').read_text())['per_cycle'][0]
+    log = tmp_path / 'cut.log'
+    log.write_bytes(data[:first['file_pos'] + 100])   # inside the first cycle
+    bag = tmp_path / 'bag'
+    monkeypatch.setenv(WRITER, writer)
+    summary = convert([log], bag, **options)
+    assert summary.error is not None and summary.cycles == 0 and summary.messages == 0
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    types = {t['topic_metadata']['name']: t['topic_metadata']['type']
+             for t in info['topics_with_message_count']}
+    assert set(types) == {t.name for t in Contract()}
+    _, mcap_summary, messages, _ = records(bag)   # CRCs checked
+    assert messages == [] and mcap_summary.statistics.message_count == 0
+    channels = {c.topic: c for c in mcap_summary.channels.values()}
+    assert mcap_summary.statistics.channel_count == len(channels)
+    assert mcap_summary.statistics.schema_count == len(mcap_summary.schemas)
+    store = RosbagsBuilder().typestore
+    hashes = {t['topic_metadata']['name']: t['topic_metadata']['type_description_hash']
+              for t in info['topics_with_message_count']}
+    assert set(channels) == set(types)
+    for topic, channel in channels.items():
+        schema = mcap_summary.schemas[channel.schema_id]
+        assert (schema.name, schema.encoding, schema.data.decode()) == (
+            types[topic], 'ros2msg', store.generate_msgdef(types[topic], ros_version=2)[0])
+        assert channel.message_encoding == 'cdr'
+        assert 'offered_qos_profiles' in channel.metadata
+        if writer == 'foxglove':
+            assert channel.metadata['topic_type_hash'] == hashes[topic]
+    # in the data section too, for a reader that streams the file
+    assert data_section(bag) == (set(types.values()), set(types))
+    with AnyReader([bag]) as reader:
+        assert {c.topic: c.msgtype for c in reader.connections} == types
+        assert list(reader.messages()) == []
 
 
 def test_compressed_chunks_are_zstd(tmp_path, monkeypatch):
@@ -132,10 +190,21 @@ def test_compressed_chunks_are_zstd(tmp_path, monkeypatch):
     assert messages == records(ref)[2]
 
 
-def test_an_uncompressed_bag_has_uncompressed_chunks(tmp_path, monkeypatch):
-    convert_with('foxglove', ACTIONS, tmp_path / 'bag', monkeypatch)
-    summary = records(tmp_path / 'bag')[1]
-    assert summary.chunk_indexes and {c.compression for c in summary.chunk_indexes} == {''}
+@pytest.mark.parametrize('writer', ['foxglove', 'rosbags'])
+def test_zstd_chunks_by_default_and_uncompressed_when_asked(tmp_path, monkeypatch, writer):
+    """As rosbag2's MCAP storage: zstd chunks unless told otherwise; both writers alike."""
+    convert_with(writer, ACTIONS, tmp_path / 'default', monkeypatch)
+    convert_with(writer, ACTIONS, tmp_path / 'plain', monkeypatch, compress=False)
+    compressed, plain_ = records(tmp_path / 'default'), records(tmp_path / 'plain')
+    assert {c.compression for c in compressed[1].chunk_indexes} == {'zstd'}
+    assert plain_[1].chunk_indexes and \
+        {c.compression for c in plain_[1].chunk_indexes} == {''}
+    assert compressed[2] == plain_[2]
+    # metadata.yaml: chunk compression is the storage's own (rosbag2 writes '' there)
+    for bag in ('default', 'plain'):
+        info = yaml.safe_load((tmp_path / bag / 'metadata.yaml').read_text())[
+            'rosbag2_bagfile_information']
+        assert (info['compression_mode'], info['compression_format']) == ('', '')
 
 
 @pytest.mark.parametrize('compress', [False, True])
@@ -163,6 +232,7 @@ def test_the_crcs_are_the_ones_rosbag2_writes(tmp_path, monkeypatch, compress):
 SOCKETS = '''
 import json, os, sys
 from roby_log_bridge.convert import convert
+from roby_log_bridge.mapping import Contract
 
 def sockets():
     links = set()

@@ -7,7 +7,9 @@ rosbags still makes the connections, type hashes, QoS and ``metadata.yaml``;
 the SDK writes the MCAP file: profile ``ros2``, ``ros2msg`` schemas of the
 full definitions, channel metadata ``offered_qos_profiles`` and
 ``topic_type_hash`` (as rosbag2 writes them), the ``rosbag2`` metadata record,
-zstd chunks when compressed. Each bag has a ``foxglove.Context`` of its own
+zstd chunks by default (``mcap_options``: compressed in worker threads, off
+the converting one), and every channel of the bag, messages or not
+(``mcap_channels``). Each bag has a ``foxglove.Context`` of its own
 with the file as its only sink: no server is started, no socket opened.
 """
 
@@ -19,6 +21,8 @@ from rosbags.interfaces import Connection, ConnectionExtRosbag2
 from rosbags.rosbag2 import WriterError
 from rosbags.rosbag2.enums import CompressionMode, StoragePlugin
 
+from .mcap_channels import add_channels, Declared
+from .mcap_options import DEFAULT, McapOptions
 from .rosbag2 import naming_the_distro, RosbagsWriter
 
 foxglove: Optional[ModuleType]
@@ -69,7 +73,8 @@ class _Output:
 class FoxgloveMcapStorage:
     """The MCAP storage of rosbags' ``Writer`` (its StorageWriter protocol), through the SDK."""
 
-    def __init__(self, path: pathlib.Path, compression: CompressionMode) -> None:
+    def __init__(self, path: pathlib.Path, _compression: CompressionMode,
+                 options: McapOptions = DEFAULT) -> None:
         assert foxglove is not None   # chosen only when the SDK is installed
         self.path = path / f'{path.name}.mcap'   # the name rosbags and rosbag2 give it
         self.output = _Output(self.path)
@@ -77,15 +82,18 @@ class FoxgloveMcapStorage:
         # (rosbag2_storage_mcap sets noChunkCRC) nor the data section's (off by
         # default in mcap's C++ writer), which rosbags' writer leaves out too;
         # the chunk CRCs cost a fifth of the SDK's time
-        options = MCAPWriteOptions(
-            compression=MCAPCompression.Zstd if compression == CompressionMode.STORAGE
-            else None, profile='ros2', calculate_chunk_crcs=False,
-            calculate_data_section_crc=False)
+        writer_options = MCAPWriteOptions(
+            compression=MCAPCompression.Zstd if options.compressed else None,
+            compression_level=options.level, compression_threads=options.threads,
+            use_chunks=options.chunked, chunk_size=options.chunk_size, profile='ros2',
+            calculate_chunk_crcs=False, calculate_data_section_crc=False,
+            calculate_summary_section_crc=options.summary_crc)
         self.context = foxglove.Context()
         self.writer = foxglove.open_mcap(self.output, context=self.context,
-                                         writer_options=options)
+                                         writer_options=writer_options)
         self.schemas: dict[str, Any] = {}
         self.channels: dict[int, Any] = {}
+        self.declared: list[Declared] = []
 
     def add_msgtype(self, connection: Connection) -> None:
         """Keep the schema of a message type (written with its first channel)."""
@@ -95,13 +103,15 @@ class FoxgloveMcapStorage:
             data=connection.msgdef.data.encode())
 
     def add_connection(self, connection: Connection, offered_qos_profiles: str) -> None:
-        """Add the channel of a connection."""
+        """Add the channel of a connection (the SDK writes it with its first message)."""
+        encoding = cast(ConnectionExtRosbag2, connection.ext).serialization_format
+        metadata = {'offered_qos_profiles': offered_qos_profiles,
+                    'topic_type_hash': connection.digest}
         self.channels[connection.id] = self.context._create_channel(
-            connection.topic,
-            message_encoding=cast(ConnectionExtRosbag2, connection.ext).serialization_format,
-            schema=self.schemas[connection.msgtype],
-            metadata={'offered_qos_profiles': offered_qos_profiles,
-                      'topic_type_hash': connection.digest})
+            connection.topic, message_encoding=encoding,
+            schema=self.schemas[connection.msgtype], metadata=metadata)
+        self.declared.append(Declared(connection.topic, connection.msgtype, 'ros2msg',
+                                      connection.msgdef.data.encode(), encoding, metadata))
 
     def write(self, connection: Connection, timestamp: int, data: bytes) -> None:
         """Write one message."""
@@ -119,6 +129,10 @@ class FoxgloveMcapStorage:
         finally:
             self.output.file.close()
         self.output.check()
+        try:
+            add_channels(self.path, self.declared)   # those without a message
+        except ValueError as exc:
+            raise WriterError(str(exc)) from None
 
     def abort(self) -> None:
         """Drop what is left to write and close the file (the staging directory goes)."""

@@ -1,24 +1,34 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
 """
-What both rosbag2 writers of a bag share: batch writes, and the ROS distribution named.
+What both rosbag2 writers of a bag share: loggers, MCAP options, the ROS distribution named.
 
 rosbags' ``Writer`` names itself (``ros_distro: rosbags``) in the metadata it
 hands its storage, which keeps a copy inside the bag file (the MCAP
 ``rosbag2`` metadata record, the sqlite3 ``metadata`` table). Its storages
 are a class attribute (``STORAGE_PLUGINS``): ours pass the copy on with the
-distribution of the typestore instead, as rosbag2 writes it.
+distribution of the typestore instead, as rosbag2 writes it; the MCAP one
+takes the bag's ``McapOptions`` (rosbags' own: the zstd level only).
 """
 
 import functools
+import pathlib
 import re
-from typing import Callable, Optional
+import sys
+from typing import Callable, Optional, Union
 
 from rosbags.interfaces import Connection
 from rosbags.rosbag2 import Writer
-from rosbags.rosbag2.enums import StoragePlugin
+from rosbags.rosbag2.enums import CompressionMode, StoragePlugin
 from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
+
+from .mcap_options import DEFAULT, McapOptions
+
+if sys.version_info >= (3, 14):   # the zstd rosbags compresses with
+    from compression import zstd
+else:
+    from backports import zstd
 
 # the distribution of the typestore (ros_types.TYPESTORE)
 ROS_DISTRO = 'jazzy'
@@ -36,6 +46,13 @@ class _Sqlite3Storage(Sqlite3Writer):
 
 
 class _McapStorage(McapWriter):
+    def __init__(self, path: pathlib.Path, compression: CompressionMode,
+                 options: McapOptions = DEFAULT) -> None:
+        super().__init__(path, compression)
+        if options.compressed:
+            self.compression = 'zstd'
+            self.compressor = functools.partial(zstd.compress, level=options.level)
+
     def close(self, version: int, metadata: str) -> None:
         super().close(version, naming_the_distro(metadata))
 
@@ -45,6 +62,14 @@ class RosbagsWriter(Writer):
 
     STORAGE_PLUGINS = {StoragePlugin.SQLITE3: _Sqlite3Storage,
                        StoragePlugin.MCAP: _McapStorage}
+
+    def __init__(self, path: Union[str, pathlib.Path], *, storage_plugin: StoragePlugin,
+                 mcap: McapOptions = DEFAULT) -> None:
+        super().__init__(path, version=9, storage_plugin=storage_plugin)
+        # the storages rosbags' open() makes: the MCAP one with the bag's options
+        self.STORAGE_PLUGINS = {  # type: ignore[misc]  # - per bag: the class's, with options
+            **self.STORAGE_PLUGINS, StoragePlugin.MCAP: functools.partial(
+                self.STORAGE_PLUGINS[StoragePlugin.MCAP], options=mcap)}
 
     def logger(self, connection: Connection) -> Callable[[bytes, int], None]:
         """Return the ``log(data, stamp_ns)`` of a connection's messages (``write``)."""

@@ -8,7 +8,9 @@ replaced, and only with ``overwrite``). The bag is written in a staging
 directory beside it and moved to its name only once closed cleanly; a write
 or close that fails (a full disk, ...) or an ``abort()`` leaves nothing.
 Its metadata names the ROS distribution as rosbag2 does (``ros_distro``) and
-the source logs in ``custom_data``.
+the source logs in ``custom_data``. Compressed as rosbag2 compresses: MCAP
+in zstd chunks unless told otherwise (``mcap_options``), sqlite3 only when
+asked (zstd per message).
 """
 
 import contextlib
@@ -31,6 +33,7 @@ from ..output_path import plan_output
 from ..ros_types import RosbagsBuilder
 from .earlier import bag_output
 from .foxglove import FoxgloveWriter
+from .mcap_options import mcap_options
 from .rosbag2 import naming_the_distro
 from .writers import open_writer, RosbagsWriter
 
@@ -95,14 +98,20 @@ class BagSink:
     Writes OutMessages of the contract's topics into one bag (a Sink).
 
     ``inputs``: the files being converted, which the output may never be
-    (and which ``custom_data`` names). Every failure of the output raises
+    (and which ``custom_data`` names). ``compress``: None for the storage's
+    default (MCAP: zstd chunks; sqlite3: none), True or False to ask;
+    ``preset``: one of rosbag2's MCAP storage preset profiles (ValueError for
+    sqlite3, an unknown one, or one that contradicts ``compress``). Every failure of the output raises
     OutputError with nothing left behind. As a context manager, the bag is
     closed when the block ends normally and aborted (nothing left) when it raises.
     """
 
     def __init__(self, path: StrPath, contract: Contract, storage: str = 'mcap',
-                 compress: bool = False, overwrite: bool = False,
-                 inputs: Iterable[StrPath] = ()) -> None:
+                 compress: Optional[bool] = None, preset: Optional[str] = None,
+                 overwrite: bool = False, inputs: Iterable[StrPath] = ()) -> None:
+        if preset is not None and storage != 'mcap':
+            raise ValueError(f'storage preset profile {preset}: for MCAP bags only')
+        mcap = mcap_options(compress, preset)
         self.target = plan_output(path, inputs, bag_output(storage), overwrite)
         self.path = self.target.given
         self.contract = contract
@@ -117,7 +126,8 @@ class BagSink:
         self._staging = self.target.stage()
         self.writer: Optional[Union[RosbagsWriter, FoxgloveWriter]] = None
         with self._or_abort('cannot create the bag'):
-            self._open(compress)
+            self._open(open_writer(self._staging.path, STORAGES[storage], mcap),
+                       compress is True and storage == 'sqlite3')
 
     def __enter__(self) -> 'BagSink':
         return self
@@ -130,12 +140,10 @@ class BagSink:
             self.abort()
         return False
 
-    def _open(self, compress: bool) -> None:
-        writer = self.writer = open_writer(self._staging.path, STORAGES[self.storage])
-        if compress:
-            mode = CompressionMode.STORAGE if self.storage == 'mcap' \
-                else CompressionMode.MESSAGE
-            writer.set_compression(mode, CompressionFormat.ZSTD)
+    def _open(self, writer: Union[RosbagsWriter, FoxgloveWriter], per_message: bool) -> None:
+        self.writer = writer
+        if per_message:   # sqlite3's (MCAP's is the storage's own, in its options)
+            writer.set_compression(CompressionMode.MESSAGE, CompressionFormat.ZSTD)
         writer.open()
         for topic in self.contract:
             connection = self._connections[topic.name] = writer.add_connection(

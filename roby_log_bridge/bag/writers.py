@@ -19,6 +19,7 @@ from typing import Union
 from rosbags.rosbag2.enums import StoragePlugin
 
 from . import foxglove
+from .mcap_options import DEFAULT, McapOptions
 from .rosbag2 import RosbagsWriter
 
 __all__ = ['MCAP_WRITERS', 'mcap_writer', 'open_writer', 'RosbagsWriter']
@@ -39,9 +40,9 @@ def mcap_writer() -> str:
     return 'foxglove' if foxglove.AVAILABLE else 'rosbags'
 
 
-def open_writer(path: pathlib.Path,
-                storage_plugin: StoragePlugin) -> Union['RosbagsWriter', foxglove.FoxgloveWriter]:
-    """Return the (unopened) rosbag2 writer of a bag at ``path``."""
+def open_writer(path: pathlib.Path, storage_plugin: StoragePlugin, mcap: McapOptions = DEFAULT
+                ) -> Union['RosbagsWriter', foxglove.FoxgloveWriter]:
+    """Return the (unopened) rosbag2 writer of a bag at ``path``; ``mcap``: how MCAP is written."""
     if storage_plugin == StoragePlugin.MCAP and mcap_writer() == 'foxglove':
-        return foxglove.FoxgloveWriter(path, version=9, storage_plugin=storage_plugin)
-    return RosbagsWriter(path, version=9, storage_plugin=storage_plugin)
+        return foxglove.FoxgloveWriter(path, storage_plugin=storage_plugin, mcap=mcap)
+    return RosbagsWriter(path, storage_plugin=storage_plugin, mcap=mcap)

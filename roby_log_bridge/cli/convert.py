@@ -9,6 +9,7 @@ import signal
 import sys
 
 from ..bag import STORAGES
+from ..bag.mcap_options import mcap_options, PRESETS
 from ..bag.writers import mcap_writer
 from ..convert import convert, select_topics
 from ..errors import one_line
@@ -31,8 +32,16 @@ def add_parser(subparsers):
     p.add_argument('-o', '--output', required=True, metavar='OUT', help='bag directory')
     p.add_argument('--storage', choices=sorted(STORAGES), default='mcap',
                    help='storage plugin (default: mcap, as in Jazzy)')
-    p.add_argument('--compress', action='store_true',
-                   help='zstd compression (MCAP: chunks; sqlite3: messages)')
+    compression = p.add_mutually_exclusive_group()
+    compression.add_argument('--compress', dest='compress', action='store_const', const=True,
+                             help='zstd compression: MCAP chunks (the default), sqlite3 '
+                                  'messages (rosbag2: --compression-mode message)')
+    compression.add_argument('--no-compress', dest='compress', action='store_const',
+                             const=False, help='MCAP: uncompressed chunks')
+    p.add_argument('--storage-preset-profile', choices=list(PRESETS), metavar='PROFILE',
+                   help="MCAP only, as ros2 bag record's: fastwrite (no chunks, no "
+                        'compression), zstd_fast (zstd level 1: the default), zstd_small '
+                        '(zstd level 22, 4 MiB chunks: slow)')
     p.add_argument('--topics', nargs='+', metavar='T', help='only these topics')
     p.add_argument('--exclude-topics', nargs='+', metavar='T', help='not these topics')
     p.add_argument('--prefix', default=None, help='topic prefix (default /roby)')
@@ -115,8 +124,12 @@ def run(args):
     """Convert, with a progress bar on a terminal; return the exit status."""
     if args.start is not None and args.end is not None and args.end < args.start:
         return usage_error(f'--end {args.end} is before --start {args.start}')
+    preset = args.storage_preset_profile
+    if preset is not None and args.storage != 'mcap':
+        return usage_error(f'--storage-preset-profile {preset}: for --storage mcap only')
     try:
         contract = select_topics(args.prefix, args.topics, args.exclude_topics)
+        mcap_options(args.compress, preset)
         mcap_writer()
     except ValueError as exc:
         return usage_error(exc)
@@ -126,8 +139,9 @@ def run(args):
     bar, progress = _progress_bar(args.logs, sys.stderr.isatty() and not args.no_progress)
     try:
         summary = convert(args.logs, args.output, storage=args.storage,
-                          compress=args.compress, contract=contract, start=args.start,
-                          end=args.end, overwrite=args.overwrite, progress=progress,
+                          compress=args.compress, preset=preset, contract=contract,
+                          start=args.start, end=args.end, overwrite=args.overwrite,
+                          progress=progress,
                           should_stop=stop.requested, strict=args.strict,
                           on_warning=warner(False))
     finally:
