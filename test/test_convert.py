@@ -96,12 +96,14 @@ def test_bag_holds_exactly_what_echo_prints(scenario, tmp_path, storage):
 
 
 def test_compression(tmp_path):
+    """MCAP: zstd chunks by default (``--compress`` kept: the same); sqlite3: when asked."""
     log = DATA / 'events' / 'events.log'
-    bag = tmp_path / 'z'
-    assert cli('convert', log, '-o', bag, '--compress').returncode == 0
-    msgs, summary = read_mcap(bag)
-    assert {c.compression for c in summary.chunk_indexes} == {'zstd'}
-    assert by_topic(msgs) == by_topic(echo(log))
+    for name, options in (('default', []), ('z', ['--compress'])):
+        bag = tmp_path / name
+        assert cli('convert', log, '-o', bag, *options).returncode == 0
+        msgs, summary = read_mcap(bag)
+        assert {c.compression for c in summary.chunk_indexes} == {'zstd'}
+        assert by_topic(msgs) == by_topic(echo(log))
     bag = tmp_path / 'zs'
     assert cli('convert', log, '-o', bag, '--compress', '--storage', 'sqlite3').returncode == 0
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']

@@ -91,9 +91,11 @@ def one_line_error(out, *words):
     assert len(lines) == 1 and all(w in lines[0] for w in words), lines
 
 
-@pytest.mark.parametrize('options', [[], ['--compress'], ['--storage', 'sqlite3'],
+@pytest.mark.parametrize('options', [[], ['--no-compress'],
+                                     ['--storage-preset-profile', 'fastwrite'],
+                                     ['--storage', 'sqlite3'],
                                      ['--storage', 'sqlite3', '--compress']],
-                         ids=['mcap', 'mcap-zstd', 'sqlite3', 'sqlite3-zstd'])
+                         ids=['mcap-zstd', 'mcap', 'mcap-fastwrite', 'sqlite3', 'sqlite3-zstd'])
 @pytest.mark.parametrize('writer', ['foxglove', 'rosbags'])
 def test_a_full_disk_leaves_nothing(tmp_path, small_disk, options, writer):
     log = repeat_log(ACTIONS, tmp_path / 'big.log', 20)   # bags of 0.3 to 4 MiB

@@ -124,7 +124,7 @@ def test_the_foxglove_bag_is_the_rosbags_bag(any_scenario, tmp_path, monkeypatch
 
 
 def data_section(bag):
-    """Return the schema names and channel topics of the data section, as a streaming reader sees them."""
+    """Return the schema names and channel topics of the data section, as a stream reader sees."""
     with open(mcap_file(bag), 'rb') as f:
         found = []
         for record in StreamReader(f, validate_crcs=True).records:

@@ -101,9 +101,10 @@ class BagSink:
     (and which ``custom_data`` names). ``compress``: None for the storage's
     default (MCAP: zstd chunks; sqlite3: none), True or False to ask;
     ``preset``: one of rosbag2's MCAP storage preset profiles (ValueError for
-    sqlite3, an unknown one, or one that contradicts ``compress``). Every failure of the output raises
-    OutputError with nothing left behind. As a context manager, the bag is
-    closed when the block ends normally and aborted (nothing left) when it raises.
+    sqlite3, an unknown one, or one that contradicts ``compress``). Every
+    failure of the output raises OutputError with nothing left behind. As a
+    context manager, the bag is closed when the block ends normally and
+    aborted (nothing left) when it raises.
     """
 
     def __init__(self, path: StrPath, contract: Contract, storage: str = 'mcap',
