@@ -16,7 +16,14 @@ PlanRebuilder pass over the log (``roby_rebuild.rb``: the work ``convert``
 does, in Roby's terms). Each round times Ruby and each conversion back to
 back; ratios are of the best time of each (this machine's speed drifts
 between runs).
+
+With ``--compression``, instead: the time (wall and CPU) and bag size of
+each MCAP compression choice of ``convert`` (the default, which is also
+``zstd_fast``, ``--no-compress``, ``fastwrite``; ``zstd_small`` only with
+``--small``: minutes),
+alternated within each round.
 Usage: python bench/convert.py [LOG or LOG.xz] [--times N] [--rounds N]
+       python bench/convert.py [LOG or LOG.xz] --compression [--rounds N] [--small]
 """
 
 import argparse
@@ -24,6 +31,7 @@ import itertools
 import json
 import os
 import pathlib
+import resource
 import shutil
 import subprocess
 import sys
@@ -43,7 +51,18 @@ def peak_rss_mb():
     return kib / 1024
 
 
-def child(log, out, storage='mcap'):
+# convert's MCAP compression choices, timed by --compression
+CHOICES = {'default': [], '--no-compress': ['--no-compress'],
+           'fastwrite': ['--storage-preset-profile', 'fastwrite']}   # zstd_fast: the default
+SMALL = {'zstd_small': ['--storage-preset-profile', 'zstd_small']}
+
+
+def bag_mb(path):
+    """Return the size of a bag directory in MB."""
+    return sum(f.stat().st_size for f in pathlib.Path(path).rglob('*') if f.is_file()) / 1e6
+
+
+def child(log, out, storage='mcap', options='[]'):
     """
     Convert in this process as the command line does; print seconds and peak RSS as JSON.
 
@@ -62,14 +81,15 @@ def child(log, out, storage='mcap'):
     start = time.perf_counter()
     with contextlib.redirect_stdout(printed):
         status = main(['convert', str(log), '-o', str(out), '--storage', storage,
-                       '--no-progress'])
+                       '--no-progress', *json.loads(options)])
     seconds = time.perf_counter() - start
+    usage = resource.getrusage(resource.RUSAGE_SELF)   # every thread's, the SDK's zstd too
     if status != 0:
         sys.exit(f'convert exited with {status}')
     messages = next(int(line.split()[1]) for line in printed.getvalue().splitlines()
                     if line.startswith('Messages:'))
-    print(json.dumps({'seconds': seconds, 'messages': messages,
-                      'peak_rss_mb': peak_rss_mb()}))
+    print(json.dumps({'seconds': seconds, 'messages': messages, 'peak_rss_mb': peak_rss_mb(),
+                      'cpu_seconds': usage.ru_utime + usage.ru_stime, 'bag_mb': bag_mb(out)}))
 
 
 def batches(reader, writer, of=lambda connection: connection, batch=20000):
@@ -113,12 +133,13 @@ def sdk_floor(bag, out):
     print(json.dumps({'seconds': seconds}))
 
 
-def measure(log, workdir, floor=False, storage='mcap', writer='foxglove'):
+def measure(log, workdir, floor=False, storage='mcap', writer='foxglove', options=()):
     """Convert ``log`` in a child process; with ``floor``, time both writers' floors too."""
     out = pathlib.Path(workdir) / f'{log.stem}.bag'
     shutil.rmtree(out, ignore_errors=True)
     result = json.loads(subprocess.run(
-        [sys.executable, __file__, '--child', str(log), str(out), storage],
+        [sys.executable, __file__, '--child', str(log), str(out), storage,
+         json.dumps(list(options))],
         capture_output=True, text=True, check=True,
         env={**os.environ, 'ROBY_LOG_BRIDGE_MCAP_WRITER': writer}).stdout)
     if floor:
@@ -139,7 +160,9 @@ def main():
     parser.add_argument('log', nargs='?')
     parser.add_argument('--times', type=int, default=3)
     parser.add_argument('--rounds', type=int, default=2)
-    parser.add_argument('--child', nargs=3, help=argparse.SUPPRESS)
+    parser.add_argument('--compression', action='store_true')
+    parser.add_argument('--small', action='store_true')
+    parser.add_argument('--child', nargs=4, help=argparse.SUPPRESS)
     parser.add_argument('--writer-floor', nargs=2, help=argparse.SUPPRESS)
     parser.add_argument('--sdk-floor', nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -150,6 +173,8 @@ def main():
     if args.sdk_floor:
         return sdk_floor(*args.sdk_floor)
     log = long_log(args.log)
+    if args.compression:
+        return compression(log, args.rounds, {**CHOICES, **(SMALL if args.small else {})})
     rubies, rebuilds, ones, via_rosbags, sqlites = [], [], [], [], []
     with tempfile.TemporaryDirectory(dir=log.parent) as workdir:
         for _ in range(args.rounds):
@@ -184,6 +209,23 @@ def main():
     peak = min(ones, key=lambda r: r['seconds'])['peak_rss_mb']
     print(f'peak RSS: {peak:.0f} MB for long.log, {many["peak_rss_mb"]:.0f} MB '
           f'for a log {args.times}x longer ({many["seconds"]:.1f} s)')
+
+
+def compression(log, rounds, choices):
+    """Print the wall and CPU seconds and the bag size of each choice, alternated per round."""
+    results = {name: [] for name in choices}
+    with tempfile.TemporaryDirectory(dir=log.parent) as workdir:
+        for _ in range(rounds):
+            for name, options in choices.items():
+                results[name].append(measure(log, workdir, options=options))
+    print(f'log: {log}: {results["default"][0]["messages"]} ROS messages; {rounds} rounds, '
+          f'alternated; load average {os.getloadavg()[0]:.1f} at the end')
+    for name, runs in results.items():
+        walls = ', '.join(f'{r["seconds"]:.2f}' for r in runs)
+        cpus = ', '.join(f'{r["cpu_seconds"]:.2f}' for r in runs)
+        print(f'{name}: bag {runs[0]["bag_mb"]:.1f} MB; wall best '
+              f'{min(r["seconds"] for r in runs):.2f} s (rounds: {walls}); CPU best '
+              f'{min(r["cpu_seconds"] for r in runs):.2f} s (rounds: {cpus})')
 
 
 if __name__ == '__main__':

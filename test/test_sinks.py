@@ -14,6 +14,7 @@ import threading
 import time
 
 import pytest
+from rosbags.highlevel import AnyReader
 import yaml
 
 from conftest import DATA, load_scenario
@@ -231,4 +232,27 @@ def test_a_message_that_cannot_be_serialized_leaves_nothing(tmp_path):
     with pytest.raises(KeyError, match='data'):
         bag.write(cycle[:2] + [bad] + cycle[2:])
     assert sum(bag.counts.values()) == 2
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize('storage, writer', [('mcap', 'foxglove'), ('mcap', 'rosbags'),
+                                             ('sqlite3', 'rosbags')])
+def test_a_bag_sink_that_wrote_nothing_is_a_bag_of_every_topic(
+        tmp_path, monkeypatch, storage, writer):
+    """As rosbag2: every topic created is in the file, with its type; rosbags opens it."""
+    monkeypatch.setenv('ROBY_LOG_BRIDGE_MCAP_WRITER', writer)
+    with BagSink(tmp_path / 'bag', Contract(), storage=storage) as bag:
+        pass
+    assert bag.counts == {t.name: 0 for t in Contract()}
+    with AnyReader([tmp_path / 'bag']) as reader:
+        assert {c.topic: c.msgtype for c in reader.connections} == \
+            {t.name: t.type for t in Contract()}
+        assert list(reader.messages()) == []
+
+
+def test_a_preset_of_mcap_for_sqlite3_is_refused_before_any_output(tmp_path):
+    with pytest.raises(ValueError, match='zstd_small: for MCAP bags only'):
+        BagSink(tmp_path / 'bag', Contract(), storage='sqlite3', preset='zstd_small')
+    with pytest.raises(ValueError, match="unknown MCAP storage preset profile 'small'"):
+        BagSink(tmp_path / 'bag', Contract(), preset='small')
     assert list(tmp_path.iterdir()) == []
