@@ -17,13 +17,13 @@ does, in Roby's terms). Each round times Ruby and each conversion back to
 back; ratios are of the best time of each (this machine's speed drifts
 between runs).
 
-With ``--compression``, instead: the time (wall and CPU) and bag size of
-each MCAP compression choice of ``convert`` (the default, which is also
-``zstd_fast``, ``--no-compress``, ``fastwrite``; ``zstd_small`` only with
-``--small``: minutes),
+With ``--compression [CHOICE,...]``, instead: the time (wall and CPU) and
+bag size of MCAP compression choices of ``convert`` (``CHOICES``: the
+default, which is also ``zstd_fast``, with its zstd worker threads, 1, or 0
+or 2; ``--no-compress``; ``fastwrite``; ``zstd_small``, which takes minutes),
 alternated within each round.
 Usage: python bench/convert.py [LOG or LOG.xz] [--times N] [--rounds N]
-       python bench/convert.py [LOG or LOG.xz] --compression [--rounds N] [--small]
+       python bench/convert.py [LOG or LOG.xz] --compression [CHOICE,...] [--rounds N]
 """
 
 import argparse
@@ -51,10 +51,13 @@ def peak_rss_mb():
     return kib / 1024
 
 
-# convert's MCAP compression choices, timed by --compression
-CHOICES = {'default': [], '--no-compress': ['--no-compress'],
-           'fastwrite': ['--storage-preset-profile', 'fastwrite']}   # zstd_fast: the default
-SMALL = {'zstd_small': ['--storage-preset-profile', 'zstd_small']}
+# convert's MCAP compression choices timed by --compression: the command line's
+# options, and the default's zstd worker threads (None: the default's own), which
+# is how the default was picked
+CHOICES = {'default': ([], None), 'default-0-threads': ([], 0), 'default-2-threads': ([], 2),
+           '--no-compress': (['--no-compress'], None),
+           'fastwrite': (['--storage-preset-profile', 'fastwrite'], None),   # zstd_fast: default
+           'zstd_small': (['--storage-preset-profile', 'zstd_small'], None)}
 
 
 def bag_mb(path):
@@ -62,7 +65,7 @@ def bag_mb(path):
     return sum(f.stat().st_size for f in pathlib.Path(path).rglob('*') if f.is_file()) / 1e6
 
 
-def child(log, out, storage='mcap', options='[]'):
+def child(log, out, storage='mcap', options='[[], null]'):
     """
     Convert in this process as the command line does; print seconds and peak RSS as JSON.
 
@@ -74,14 +77,19 @@ def child(log, out, storage='mcap', options='[]'):
     long.log (9,336 messages) lasts a fraction of a second.
     """
     import contextlib
+    import dataclasses
     import io
+    from roby_log_bridge.bag import mcap_options
     from roby_log_bridge.cli import build_parser, main
+    options, threads = json.loads(options)
+    if threads is not None:
+        mcap_options.DEFAULT = dataclasses.replace(mcap_options.DEFAULT, threads=threads)
     build_parser()   # its imports are not timed (nor are Ruby's)
     printed = io.StringIO()
     start = time.perf_counter()
     with contextlib.redirect_stdout(printed):
         status = main(['convert', str(log), '-o', str(out), '--storage', storage,
-                       '--no-progress', *json.loads(options)])
+                       '--no-progress', *options])
     seconds = time.perf_counter() - start
     usage = resource.getrusage(resource.RUSAGE_SELF)   # every thread's, the SDK's zstd too
     if status != 0:
@@ -133,13 +141,13 @@ def sdk_floor(bag, out):
     print(json.dumps({'seconds': seconds}))
 
 
-def measure(log, workdir, floor=False, storage='mcap', writer='foxglove', options=()):
+def measure(log, workdir, floor=False, storage='mcap', writer='foxglove', options=((), None)):
     """Convert ``log`` in a child process; with ``floor``, time both writers' floors too."""
     out = pathlib.Path(workdir) / f'{log.stem}.bag'
     shutil.rmtree(out, ignore_errors=True)
     result = json.loads(subprocess.run(
         [sys.executable, __file__, '--child', str(log), str(out), storage,
-         json.dumps(list(options))],
+         json.dumps(options)],
         capture_output=True, text=True, check=True,
         env={**os.environ, 'ROBY_LOG_BRIDGE_MCAP_WRITER': writer}).stdout)
     if floor:
@@ -160,8 +168,8 @@ def main():
     parser.add_argument('log', nargs='?')
     parser.add_argument('--times', type=int, default=3)
     parser.add_argument('--rounds', type=int, default=2)
-    parser.add_argument('--compression', action='store_true')
-    parser.add_argument('--small', action='store_true')
+    parser.add_argument('--compression', nargs='?', const=','.join(CHOICES),
+                        metavar='CHOICE,...')
     parser.add_argument('--child', nargs=4, help=argparse.SUPPRESS)
     parser.add_argument('--writer-floor', nargs=2, help=argparse.SUPPRESS)
     parser.add_argument('--sdk-floor', nargs=2, help=argparse.SUPPRESS)
@@ -174,7 +182,8 @@ def main():
         return sdk_floor(*args.sdk_floor)
     log = long_log(args.log)
     if args.compression:
-        return compression(log, args.rounds, {**CHOICES, **(SMALL if args.small else {})})
+        return compression(log, args.rounds,
+                           {name: CHOICES[name] for name in args.compression.split(',')})
     rubies, rebuilds, ones, via_rosbags, sqlites = [], [], [], [], []
     with tempfile.TemporaryDirectory(dir=log.parent) as workdir:
         for _ in range(args.rounds):
@@ -218,7 +227,8 @@ def compression(log, rounds, choices):
         for _ in range(rounds):
             for name, options in choices.items():
                 results[name].append(measure(log, workdir, options=options))
-    print(f'log: {log}: {results["default"][0]["messages"]} ROS messages; {rounds} rounds, '
+    first = next(iter(results.values()))[0]
+    print(f'log: {log}: {first["messages"]} ROS messages; {rounds} rounds, '
           f'alternated; load average {os.getloadavg()[0]:.1f} at the end')
     for name, runs in results.items():
         walls = ', '.join(f'{r["seconds"]:.2f}' for r in runs)

@@ -149,7 +149,7 @@ class FoxgloveWriter(RosbagsWriter):
     """rosbags' rosbag2 ``Writer`` with the SDK's MCAP storage, whose channels the sink logs to."""
 
     STORAGE_PLUGINS = {
-        StoragePlugin.MCAP: FoxgloveMcapStorage,  # type: ignore[dict-item]  # - a StorageWriter
+        StoragePlugin.MCAP: FoxgloveMcapStorage,
     }
 
     def logger(self, connection: Connection) -> Callable[[bytes, int], None]:

@@ -67,9 +67,11 @@ class RosbagsWriter(Writer):
                  mcap: McapOptions = DEFAULT) -> None:
         super().__init__(path, version=9, storage_plugin=storage_plugin)
         # the storages rosbags' open() makes: the MCAP one with the bag's options
-        self.STORAGE_PLUGINS = {  # type: ignore[misc]  # - per bag: the class's, with options
-            **self.STORAGE_PLUGINS, StoragePlugin.MCAP: functools.partial(
-                self.STORAGE_PLUGINS[StoragePlugin.MCAP], options=mcap)}
+        mcap_storage = functools.partial(self.STORAGE_PLUGINS[StoragePlugin.MCAP], options=mcap)
+        self.STORAGE_PLUGINS = {
+            **self.STORAGE_PLUGINS,
+            StoragePlugin.MCAP: mcap_storage,  # type: ignore[dict-item]  # - called as the class
+        }
 
     def logger(self, connection: Connection) -> Callable[[bytes, int], None]:
         """Return the ``log(data, stamp_ns)`` of a connection's messages (``write``)."""
