@@ -15,7 +15,7 @@ import sys
 import zlib
 
 from mcap.reader import make_reader
-from mcap.records import Channel, Chunk, DataEnd, Footer, Schema
+from mcap.records import Channel, Chunk, DataEnd, Footer, Schema, SummaryOffset
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 import pytest
@@ -123,6 +123,12 @@ def test_the_foxglove_bag_is_the_rosbags_bag(any_scenario, tmp_path, monkeypatch
     assert any_reader(fox) == any_reader(ref)
 
 
+def file_records(bag):
+    """Return every record of the bag's MCAP file in file order, CRCs checked."""
+    with open(mcap_file(bag), 'rb') as f:
+        return list(StreamReader(f, emit_chunks=True, validate_crcs=True).records)
+
+
 def data_section(bag):
     """Return the schema names and channel topics of the data section, as a stream reader sees."""
     with open(mcap_file(bag), 'rb') as f:
@@ -172,6 +178,14 @@ def test_a_bag_of_no_complete_cycle_has_every_topic_and_its_schema(
             assert channel.metadata['topic_type_hash'] == hashes[topic]
     # in the data section too, for a reader that streams the file
     assert data_section(bag) == (set(types.values()), set(types))
+    # the summary offsets: each group where they say, the groups the whole summary
+    found = file_records(bag)
+    [footer] = [r for r in found if isinstance(r, Footer)]
+    groups = [r for r in found if isinstance(r, SummaryOffset)]
+    data = mcap_file(bag).read_bytes()
+    assert groups and {data[g.group_start] for g in groups} == {g.group_opcode for g in groups}
+    assert sum(g.group_length for g in groups) == \
+        footer.summary_offset_start - footer.summary_start
     with AnyReader([bag]) as reader:
         assert {c.topic: c.msgtype for c in reader.connections} == types
         assert list(reader.messages()) == []

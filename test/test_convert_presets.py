@@ -11,7 +11,6 @@ import os
 
 from backports import zstd
 from mcap.records import Chunk, Footer, Message
-from mcap.stream_reader import StreamReader
 import pytest
 import yaml
 
@@ -20,7 +19,7 @@ from logtools import repeat_log
 from mapped import cli
 from roby_log_bridge.bag.mcap_options import FASTEST_LEVEL
 from test_convert import read_rosbags
-from test_convert_foxglove import mcap_file, records, WRITER
+from test_convert_foxglove import file_records, mcap_file, records, WRITER
 
 ACTIONS = DATA / 'actions' / 'actions.log'
 
@@ -29,11 +28,6 @@ def convert_cli(log, bag, *options, writer='foxglove'):
     out = cli('convert', log, '-o', bag, *options, env={**os.environ, WRITER: writer})
     assert out.returncode == 0, out.stderr
     return records(bag)   # CRCs checked
-
-
-def file_records(bag):
-    with open(mcap_file(bag), 'rb') as f:
-        return list(StreamReader(f, emit_chunks=True, validate_crcs=True).records)
 
 
 def metadata(bag):
