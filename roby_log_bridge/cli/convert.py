@@ -38,7 +38,7 @@ def add_parser(subparsers):
                                   'messages (rosbag2: --compression-mode message)')
     compression.add_argument('--no-compress', dest='compress', action='store_const',
                              const=False, help='MCAP: uncompressed chunks')
-    p.add_argument('--storage-preset-profile', choices=list(PRESETS), metavar='PROFILE',
+    p.add_argument('--storage-preset-profile', choices=list(PRESETS),
                    help="MCAP only, as ros2 bag record's: fastwrite (no chunks, no "
                         'compression), zstd_fast (zstd level 1: the default), zstd_small '
                         '(zstd level 22, 4 MiB chunks: slow)')
