@@ -36,7 +36,7 @@ def metadata(bag):
 
 @pytest.fixture(scope='module')
 def bigger(tmp_path_factory):
-    """A log of actions.log's real cycles, 30 times over: 6 MiB of messages."""
+    """Return a log of the real cycles of actions.log, 30 times over: 6 MiB of messages."""
     return repeat_log(ACTIONS, tmp_path_factory.mktemp('log') / 'x30.log', 30)
 
 
