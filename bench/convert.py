@@ -60,9 +60,9 @@ CHOICES = {'default': ([], None), 'default-0-threads': ([], 0), 'default-2-threa
            'zstd_small': (['--storage-preset-profile', 'zstd_small'], None)}
 
 
-def bag_mb(path):
-    """Return the size of a bag directory in MB."""
-    return sum(f.stat().st_size for f in pathlib.Path(path).rglob('*') if f.is_file()) / 1e6
+def bag_mib(path):
+    """Return the size of a bag directory in MiB (as convert's summary gives it)."""
+    return sum(f.stat().st_size for f in pathlib.Path(path).rglob('*') if f.is_file()) / 2**20
 
 
 def child(log, out, storage='mcap', options='[[], null]'):
@@ -97,7 +97,7 @@ def child(log, out, storage='mcap', options='[[], null]'):
     messages = next(int(line.split()[1]) for line in printed.getvalue().splitlines()
                     if line.startswith('Messages:'))
     print(json.dumps({'seconds': seconds, 'messages': messages, 'peak_rss_mb': peak_rss_mb(),
-                      'cpu_seconds': usage.ru_utime + usage.ru_stime, 'bag_mb': bag_mb(out)}))
+                      'cpu_seconds': usage.ru_utime + usage.ru_stime, 'bag_mib': bag_mib(out)}))
 
 
 def batches(reader, writer, of=lambda connection: connection, batch=20000):
@@ -233,7 +233,7 @@ def compression(log, rounds, choices):
     for name, runs in results.items():
         walls = ', '.join(f'{r["seconds"]:.2f}' for r in runs)
         cpus = ', '.join(f'{r["cpu_seconds"]:.2f}' for r in runs)
-        print(f'{name}: bag {runs[0]["bag_mb"]:.1f} MB; wall best '
+        print(f'{name}: bag {runs[0]["bag_mib"]:.1f} MiB; wall best '
               f'{min(r["seconds"] for r in runs):.2f} s (rounds: {walls}); CPU best '
               f'{min(r["cpu_seconds"] for r in runs):.2f} s (rounds: {cpus})')
 

@@ -7,10 +7,9 @@ rosbags still makes the connections, type hashes, QoS and ``metadata.yaml``;
 the SDK writes the MCAP file: profile ``ros2``, ``ros2msg`` schemas of the
 full definitions, channel metadata ``offered_qos_profiles`` and
 ``topic_type_hash`` (as rosbag2 writes them), the ``rosbag2`` metadata record,
-zstd chunks by default (``mcap_options``: compressed in worker threads, off
-the converting one), and every channel of the bag, messages or not
-(``mcap_channels``). Each bag has a ``foxglove.Context`` of its own
-with the file as its only sink: no server is started, no socket opened.
+zstd chunks by default (``mcap_options``), and every channel of the bag,
+messages or not (``mcap_channels``). Each bag has a ``foxglove.Context`` of
+its own with the file as its only sink: no server is started, no socket opened.
 """
 
 import pathlib

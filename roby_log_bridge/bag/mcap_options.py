@@ -10,8 +10,9 @@ negative levels that rosbag2's ``zstd_fast`` asks for, so its fastest is 1,
 which is also what rosbag2 writes without a preset. Both MCAP writers take
 the same options; rosbags' writer cannot change its chunks (1 MiB, always
 chunked) nor compress in a thread of its own, so for it a preset sets the
-compression only. The default was picked by measuring on long.log (the
-README's "Converting to a bag").
+compression only. The default was measured on long.log (the README's
+"Converting to a bag"): level 1 is the cheapest; 0, 1 or 2 threads did not
+differ beyond the machine's noise.
 """
 
 from dataclasses import dataclass
@@ -29,7 +30,7 @@ class McapOptions:
 
     compressed: bool = True            # zstd chunks
     level: int = FASTEST_LEVEL         # zstd level
-    threads: int = 1                   # zstd worker threads, off the converting one (SDK)
+    threads: int = 1                   # the SDK's zstd worker threads
     chunked: bool = True
     chunk_size: int = 1 << 20          # uncompressed bytes per chunk (SDK)
     summary_crc: bool = True
