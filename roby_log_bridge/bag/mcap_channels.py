@@ -66,9 +66,9 @@ def _name(record: bytes, at: int) -> str:
     return record[at + 4:at + 4 + length].decode()
 
 
-def add_channels(path: pathlib.Path, declared: Sequence[Declared]) -> int:
+def add_channels(path: pathlib.Path, declared: Sequence[Declared]) -> None:
     """
-    Add to the MCAP file at ``path`` the declared channels it lacks; return how many.
+    Add to the MCAP file at ``path`` the declared channels it lacks.
 
     Raise ValueError if the file does not end as the SDK ends it (a summary,
     a footer).
@@ -92,7 +92,7 @@ def add_channels(path: pathlib.Path, declared: Sequence[Declared]) -> int:
         summary = list(_records(tail[_DATA_END_SIZE:end]))
         added = _missing(summary, declared)
         if not added:
-            return 0
+            return
         new = b''.join(record for _, record in added)
         summary = _with(summary, added)
         # the data section's CRC (0: not computed) goes on over what is added
@@ -108,7 +108,6 @@ def add_channels(path: pathlib.Path, declared: Sequence[Declared]) -> int:
         f.write(new + _record(_DATA_END, struct.pack('<I', data_crc)) + body + offsets + head
                 + struct.pack('<I', crc) + MAGIC)
         f.truncate()
-    return sum(opcode == _CHANNEL for opcode, _ in added)
 
 
 def _missing(summary: list[tuple[int, bytes]],
