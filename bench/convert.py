@@ -16,7 +16,14 @@ PlanRebuilder pass over the log (``roby_rebuild.rb``: the work ``convert``
 does, in Roby's terms). Each round times Ruby and each conversion back to
 back; ratios are of the best time of each (this machine's speed drifts
 between runs).
+
+With ``--compression [CHOICE,...]``, instead: the time (wall and CPU) and
+bag size of MCAP compression choices of ``convert`` (``CHOICES``: the
+default, which is also ``zstd_fast``, with its zstd worker threads, 1, or 0
+or 2; ``--no-compress``; ``fastwrite``; ``zstd_small``, which takes minutes),
+alternated within each round.
 Usage: python bench/convert.py [LOG or LOG.xz] [--times N] [--rounds N]
+       python bench/convert.py [LOG or LOG.xz] --compression [CHOICE,...] [--rounds N]
 """
 
 import argparse
@@ -24,6 +31,7 @@ import itertools
 import json
 import os
 import pathlib
+import resource
 import shutil
 import subprocess
 import sys
@@ -43,7 +51,21 @@ def peak_rss_mb():
     return kib / 1024
 
 
-def child(log, out, storage='mcap'):
+# convert's MCAP compression choices timed by --compression: the command line's
+# options, and the default's zstd worker threads (None: the default's own), which
+# is how the default was picked
+CHOICES = {'default': ([], None), 'default-0-threads': ([], 0), 'default-2-threads': ([], 2),
+           '--no-compress': (['--no-compress'], None),
+           'fastwrite': (['--storage-preset-profile', 'fastwrite'], None),   # zstd_fast: default
+           'zstd_small': (['--storage-preset-profile', 'zstd_small'], None)}
+
+
+def bag_mib(path):
+    """Return the size of a bag directory in MiB (as convert's summary gives it)."""
+    return sum(f.stat().st_size for f in pathlib.Path(path).rglob('*') if f.is_file()) / 2**20
+
+
+def child(log, out, storage='mcap', options='[[], null]'):
     """
     Convert in this process as the command line does; print seconds and peak RSS as JSON.
 
@@ -55,21 +77,27 @@ def child(log, out, storage='mcap'):
     long.log (9,336 messages) lasts a fraction of a second.
     """
     import contextlib
+    import dataclasses
     import io
+    from roby_log_bridge.bag import mcap_options
     from roby_log_bridge.cli import build_parser, main
+    options, threads = json.loads(options)
+    if threads is not None:
+        mcap_options.DEFAULT = dataclasses.replace(mcap_options.DEFAULT, threads=threads)
     build_parser()   # its imports are not timed (nor are Ruby's)
     printed = io.StringIO()
     start = time.perf_counter()
     with contextlib.redirect_stdout(printed):
         status = main(['convert', str(log), '-o', str(out), '--storage', storage,
-                       '--no-progress'])
+                       '--no-progress', *options])
     seconds = time.perf_counter() - start
+    usage = resource.getrusage(resource.RUSAGE_SELF)   # every thread's, the SDK's zstd too
     if status != 0:
         sys.exit(f'convert exited with {status}')
     messages = next(int(line.split()[1]) for line in printed.getvalue().splitlines()
                     if line.startswith('Messages:'))
-    print(json.dumps({'seconds': seconds, 'messages': messages,
-                      'peak_rss_mb': peak_rss_mb()}))
+    print(json.dumps({'seconds': seconds, 'messages': messages, 'peak_rss_mb': peak_rss_mb(),
+                      'cpu_seconds': usage.ru_utime + usage.ru_stime, 'bag_mib': bag_mib(out)}))
 
 
 def batches(reader, writer, of=lambda connection: connection, batch=20000):
@@ -104,8 +132,7 @@ def sdk_floor(bag, out):
     from roby_log_bridge.bag.foxglove import FoxgloveWriter
     from roby_log_bridge.bag.sink import STORAGES
     seconds = 0.0
-    with Reader(bag) as reader, FoxgloveWriter(out, version=9,
-                                               storage_plugin=STORAGES['mcap']) as writer:
+    with Reader(bag) as reader, FoxgloveWriter(out, storage_plugin=STORAGES['mcap']) as writer:
         for todo in batches(reader, writer, writer.logger):
             start = time.perf_counter()
             for log, stamp, data in todo:
@@ -114,12 +141,13 @@ def sdk_floor(bag, out):
     print(json.dumps({'seconds': seconds}))
 
 
-def measure(log, workdir, floor=False, storage='mcap', writer='foxglove'):
+def measure(log, workdir, floor=False, storage='mcap', writer='foxglove', options=((), None)):
     """Convert ``log`` in a child process; with ``floor``, time both writers' floors too."""
     out = pathlib.Path(workdir) / f'{log.stem}.bag'
     shutil.rmtree(out, ignore_errors=True)
     result = json.loads(subprocess.run(
-        [sys.executable, __file__, '--child', str(log), str(out), storage],
+        [sys.executable, __file__, '--child', str(log), str(out), storage,
+         json.dumps(options)],
         capture_output=True, text=True, check=True,
         env={**os.environ, 'ROBY_LOG_BRIDGE_MCAP_WRITER': writer}).stdout)
     if floor:
@@ -140,7 +168,9 @@ def main():
     parser.add_argument('log', nargs='?')
     parser.add_argument('--times', type=int, default=3)
     parser.add_argument('--rounds', type=int, default=2)
-    parser.add_argument('--child', nargs=3, help=argparse.SUPPRESS)
+    parser.add_argument('--compression', nargs='?', const=','.join(CHOICES),
+                        metavar='CHOICE,...')
+    parser.add_argument('--child', nargs=4, help=argparse.SUPPRESS)
     parser.add_argument('--writer-floor', nargs=2, help=argparse.SUPPRESS)
     parser.add_argument('--sdk-floor', nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -151,6 +181,9 @@ def main():
     if args.sdk_floor:
         return sdk_floor(*args.sdk_floor)
     log = long_log(args.log)
+    if args.compression:
+        return compression(log, args.rounds,
+                           {name: CHOICES[name] for name in args.compression.split(',')})
     rubies, rebuilds, ones, via_rosbags, sqlites = [], [], [], [], []
     with tempfile.TemporaryDirectory(dir=log.parent) as workdir:
         for _ in range(args.rounds):
@@ -185,6 +218,24 @@ def main():
     peak = min(ones, key=lambda r: r['seconds'])['peak_rss_mb']
     print(f'peak RSS: {peak:.0f} MB for long.log, {many["peak_rss_mb"]:.0f} MB '
           f'for a log {args.times}x longer ({many["seconds"]:.1f} s)')
+
+
+def compression(log, rounds, choices):
+    """Print the wall and CPU seconds and the bag size of each choice, alternated per round."""
+    results = {name: [] for name in choices}
+    with tempfile.TemporaryDirectory(dir=log.parent) as workdir:
+        for _ in range(rounds):
+            for name, options in choices.items():
+                results[name].append(measure(log, workdir, options=options))
+    first = next(iter(results.values()))[0]
+    print(f'log: {log}: {first["messages"]} ROS messages; {rounds} rounds, '
+          f'alternated; load average {os.getloadavg()[0]:.1f} at the end')
+    for name, runs in results.items():
+        walls = ', '.join(f'{r["seconds"]:.2f}' for r in runs)
+        cpus = ', '.join(f'{r["cpu_seconds"]:.2f}' for r in runs)
+        print(f'{name}: bag {runs[0]["bag_mib"]:.1f} MiB; wall best '
+              f'{min(r["seconds"] for r in runs):.2f} s (rounds: {walls}); CPU best '
+              f'{min(r["cpu_seconds"] for r in runs):.2f} s (rounds: {cpus})')
 
 
 if __name__ == '__main__':
