@@ -81,7 +81,7 @@ setup(
     # an editable install (colcon --symlink-install) finds it like a wheel does
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'msg_defs']),
     package_data={PACKAGE: ['py.typed', 'samples/*.log', 'samples/*.idx', 'timeline/page.*',
-                            'mapping/_cjson.pyi'],
+                            'mapping/_cjson.pyi', 'ros/fastdds.xml'],
                   f'{PACKAGE}.msg_defs': ['*.json']},
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),

@@ -85,6 +85,12 @@ def add_contract_options(p, doing):
                    help='QoS policies per topic (the YAML of ros2 bag play)')
     p.add_argument('--wait-for-subscribers', type=int, metavar='N',
                    help=f'wait for N subscribers on <prefix>/events before {doing}')
+    p.add_argument('--discovery-wait', type=float, metavar='S',
+                   help=f'before {doing}, wait up to S seconds for DDS discovery to match '
+                        'the subscribers that already run (default 2.5; 0: no wait; '
+                        'with --wait-for-subscribers: that wait instead)')
+    p.add_argument('-q', '--quiet', action='store_true', default=None,
+                   help='no start line, discovery line nor end summary')
 
 
 def contract_parameters(args):
@@ -96,4 +102,5 @@ def contract_parameters(args):
         'topics_regex': None if args.regex is None else yaml_string(args.regex),
         'qos_profile_overrides_path': None if args.qos_profile_overrides_path is None
         else yaml_string(args.qos_profile_overrides_path),
-        'wait_for_subscribers': args.wait_for_subscribers}
+        'wait_for_subscribers': args.wait_for_subscribers,
+        'discovery_wait': args.discovery_wait, 'quiet': args.quiet}

@@ -18,6 +18,7 @@ from rclpy.task import Future
 from ..convert import select_topics
 from ..mapping import Contract
 from ..ros_types import RclpyBuilder
+from .fastdds import prompt_acknowledgements
 from .publish import publish_reliably
 from .qos import load_overrides, qos_profile
 
@@ -188,8 +189,10 @@ class ContractPublishers:
         Matching follows discovery: publishing before it completes would lose
         the first messages of the topics a subscriber is still being matched on.
         """
-        if self.subscribers(key) < count:
-            return False
+        return self.subscribers(key) >= count and self.all_matched(node)
+
+    def all_matched(self, node):
+        """Tell whether each subscriber the node's graph shows is matched on its topic."""
         return all(pub.get_subscription_count() >= node.count_subscribers(name)
                    for name, pub in self.pubs.items())
 
@@ -231,6 +234,7 @@ class Finished:
 
 def run(node_class, args=None):
     """Run a bridge node until it finishes or a signal; return the exit code."""
+    prompt_acknowledgements()   # before rclpy starts Fast DDS, which reads it then
     try:
         rclpy.init(args=args)
     except RuntimeError as exc:   # rcl refused the --ros-args (it said why above, too)

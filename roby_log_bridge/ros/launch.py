@@ -20,6 +20,8 @@ import yaml
 # the parameters both nodes have: name -> (kind, description)
 COMMON = {
     'wait_for_subscribers': ('yaml', 'wait for this many subscribers on <prefix>/events'),
+    'discovery_wait': ('yaml', 'wait up to this many seconds for DDS discovery (0: no wait)'),
+    'quiet': ('yaml', 'no start line, discovery line nor end summary'),
     'topic_prefix': ('string', 'prefix of the contract topics'),
     'topics': ('yaml', "only these topics, a YAML list: ['/roby/events']"),
     'exclude_topics': ('yaml', 'not these topics, a YAML list'),

@@ -57,13 +57,16 @@ class PublisherSink:
     cannot be built or published) and then raises the first failure, so one
     bad message costs no other; ``close`` waits until subscribers
     acknowledged everything (the end of a replay). ``published`` counts what
-    went out. The publishers stay the node's.
+    went out, and ``on_published`` gets each message that did. The publishers
+    stay the node's.
     """
 
     def __init__(self, publishers: 'ContractPublishers',
-                 keep_going: Callable[[], bool] = lambda: True) -> None:
+                 keep_going: Callable[[], bool] = lambda: True,
+                 on_published: Optional[Callable[[OutMessage], None]] = None) -> None:
         self.publishers = publishers
         self.keep_going = keep_going
+        self.on_published = on_published
         self.published = 0
         # id(OutMessage) -> (it, its ROS message or why it could not be built)
         self._built: dict[int, tuple[OutMessage, Any, Optional[Exception]]] = {}
@@ -108,6 +111,8 @@ class PublisherSink:
                 failure = failure or exc
                 continue
             self.published += 1
+            if self.on_published is not None:
+                self.on_published(out)
         if failure is not None:
             raise failure
 

@@ -15,12 +15,14 @@ only /clock source itself).
 
 import sys
 import threading
+import time
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterType, SetParametersResult,
 )
+import rclpy.logging
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
@@ -34,7 +36,10 @@ from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
     diagnostic_array, Finished, run, steady_clock, warning_logger,
 )
+from . import discovery, summary
+from .discovery import DiscoveryWait
 from .publish import PublisherSink
+from .summary import start_line, Tally
 
 NAME = 'roby_log_bridge: replay'
 MAX_RATE = 1000.0
@@ -90,6 +95,8 @@ PARAMETERS = (
         'before playing, wait for this many subscribers on <prefix>/events',
         ParameterType.PARAMETER_INTEGER,
         integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)])),
+    discovery.PARAMETER,
+    summary.PARAMETER,
 ) + CONTRACT_PARAMETERS
 
 
@@ -115,12 +122,19 @@ class ReplayNode(Node):
             start_offset=p['start_offset'], delay=p['delay'], min_spacing=p['min_spacing'],
             duration=p['playback_duration'] if p['playback_duration'] >= 0 else None,
             until_ns=int(p['playback_until'] * 1e9) if p['playback_until'] >= 0 else None)
-        self.sink = PublisherSink(self.out, lambda: not self._stopping and self.context.ok())
+        self.quiet = p['quiet']
+        self.tally = Tally(self.out.pubs, lateness=self._lateness)
+        self.sink = PublisherSink(self.out, lambda: not self._stopping and self.context.ok(),
+                                  on_published=self.tally.add)
         self.player = Player(p['log_file'], self.contract, self.clock, self.sink,
                              loop=p['loop'], window=window, on_loop=self._announce_loop,
                              on_error=self._cycle_failed, on_warning=warning_logger(self))
         self.log_file = p['log_file']
         self.wait_for = p['wait_for_subscribers']
+        # an explicit count of subscribers to wait for replaces the discovery wait
+        self._discovery = DiscoveryWait(self, self.out, p['discovery_wait']) \
+            if not self.wait_for and p['discovery_wait'] > 0 else None
+        self._summarized = False
         self.last_failure = None
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.steady = steady_clock(self)
@@ -153,7 +167,14 @@ class ReplayNode(Node):
         if self.wait_for and 'events' in self.contract \
                 and not self.out.ready(self, 'events', self.wait_for):
             return
+        if self._discovery is not None:
+            if not self._discovery.settled():
+                return
+            self._info(self._discovery.outcome())
         self._waiting.cancel()
+        self._info(start_line(f'playing {self.log_file} at rate {self.clock.rate:g}',
+                              self.out.pubs))
+        self.tally.start()
         self._thread = threading.Thread(target=self._play, name='roby-replay', daemon=True)
         self._thread.start()
 
@@ -168,11 +189,31 @@ class ReplayNode(Node):
             self.exit_code = 1
         elif self.player.state.failed:
             self.exit_code = 1   # played to the end, but cycles were left out: reported
+        closing = time.monotonic()
         try:
             self.sink.close()   # until subscribers acknowledged everything
         except Exception:  # noqa: BLE001 - the context went away meanwhile (a signal)
             pass
+        if not self._stopping and self.context.ok():
+            self._summarize(f'played {self.log_file}', time.monotonic() - closing)
         self.finished.set()
+
+    def _lateness(self, stamp_ns):
+        """Return how late a message went out (s), None at rate 0 or paused."""
+        if self.clock.rate == 0 or self.clock.paused:
+            return None
+        return self.clock.lateness(stamp_ns)
+
+    def _info(self, text):
+        if not self.quiet:
+            self.get_logger().info(text)
+
+    def _summarize(self, what, acked=None):
+        """Log the end summary once (not with ``quiet``), on a logger that outlives the node."""
+        if self._summarized or self.quiet:
+            return
+        self._summarized = True
+        rclpy.logging.get_logger(self.get_logger().name).info(self.tally.summary(what, acked))
 
     def _cycle_failed(self, err):
         if self._stopping or not self.context.ok():
@@ -182,6 +223,7 @@ class ReplayNode(Node):
         self._publish_diagnostics()
 
     def _announce_loop(self, loops):
+        self.tally.gap()
         self.get_logger().info(f'end of {self.log_file}: restarting (loop {loops})')
         self._publish_diagnostics()
 
@@ -191,6 +233,7 @@ class ReplayNode(Node):
         self.player.stop()
         if self._thread is not None:
             self._thread.join(timeout=5)
+            self._summarize(f'stopped playing {self.log_file}')
         self._close_keyboard()
 
     def _close_keyboard(self):
@@ -256,6 +299,7 @@ class ReplayNode(Node):
     def _on_seek(self, msg):
         target = msg.sec * 1_000_000_000 + msg.nanosec
         self.get_logger().info(f'seeking to log time {target / 1e9:.6f}')
+        self.tally.gap()
         self.player.seek(target)
 
     def _on_key(self, action):
@@ -295,7 +339,9 @@ class ReplayNode(Node):
         else:
             level = DiagnosticStatus.OK
             message = 'paused' if self.clock.paused else (
-                'playing' if self._thread is not None else 'waiting for subscribers')
+                'playing' if self._thread is not None else
+                'waiting for subscribers' if self._discovery is None else
+                'waiting for discovery')
         position = (state.position_ns - state.origin_ns) / 1e9 \
             if state.position_ns is not None and state.origin_ns is not None else 0.0
         values = {'log_file': self.log_file, 'position': f'{position:.6f}',

@@ -16,6 +16,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterType
+import rclpy.logging
 from rclpy.node import Node
 
 from ..errors import one_line
@@ -29,7 +30,10 @@ from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
     diagnostic_array, Finished, run, steady_clock, ThreadLog,
 )
+from . import discovery, summary
+from .discovery import DiscoveryWait
 from .publish import PublisherSink
+from .summary import start_line, Tally
 
 NAME = 'roby_log_bridge: tail'
 ERROR_STATES = ('error', 'damaged', 'disconnected')
@@ -50,6 +54,8 @@ PARAMETERS = (
         'is lost meanwhile: the log is read from its start)',
         ParameterType.PARAMETER_INTEGER,
         integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)])),
+    discovery.PARAMETER,
+    summary.PARAMETER,
 ) + CONTRACT_PARAMETERS
 
 
@@ -76,10 +82,17 @@ class TailNode(Node):
         p = declare_parameters(self, PARAMETERS)
         self.source = make_source(p['path'], p['server'], p['poll_period'])
         self.source_name = p['server'] or p['path']
+        self._server = p['server']
         self.wait_for = p['wait_for_subscribers']
         self.contract = contract_of(p)
         self.out = ContractPublishers(self, self.contract, p['qos_profile_overrides_path'])
-        self.sink = PublisherSink(self.out, lambda: not self._stop and self.context.ok())
+        self.quiet = p['quiet']
+        self.tally = Tally(self.out.pubs)
+        self.sink = PublisherSink(self.out, lambda: not self._stop and self.context.ok(),
+                                  on_published=self.tally.add)
+        # an explicit count of subscribers to wait for replaces the discovery wait
+        self._discovery = DiscoveryWait(self, self.out, p['discovery_wait']) \
+            if not self.wait_for and p['discovery_wait'] > 0 else None
         self.exit_code = 0
         self.finished = Finished()
         self.state = 'starting'
@@ -104,6 +117,14 @@ class TailNode(Node):
             self.state = 'waiting for subscribers'
             while not self._stop and not self.out.ready(self, 'events', self.wait_for):
                 time.sleep(0.02)
+        elif self._discovery is not None:
+            self.state = 'waiting for discovery'
+            while not self._stop and not self._discovery.settled():
+                time.sleep(0.02)
+            self._info(self._discovery.outcome())
+        kind = 'server' if self.source_name == self._server else 'path'
+        self._info(start_line(f'reading {kind} {self.source_name}', self.out.pubs))
+        self.tally.start()
         try:
             with streaming_gc():
                 for item in self.source.items(lambda: self._stop):
@@ -111,6 +132,7 @@ class TailNode(Node):
                         self._publish_cycle(mapper, item)
                     elif isinstance(item, NewLog):
                         mapper = Mapper(self.contract, source=item.name)
+                        self.tally.gap()
                         self.log, self.logs = item.name, self.logs + 1
                         self._say.info(one_line(f'following {item.name} ({item.reason})'))
                         self._on_status(Status('following', f'{item.reason}: {item.name}'))
@@ -168,6 +190,13 @@ class TailNode(Node):
         self._stop = True
         self._say.stop()
         self._thread.join(timeout=5)
+        if not self.quiet:   # on a logger that outlives the node
+            rclpy.logging.get_logger(self.get_logger().name).info(
+                self.tally.summary(f'stopped reading {self.source_name}'))
+
+    def _info(self, text):
+        if not self.quiet:
+            self._say.info(text)
 
     def _publish_diagnostics(self):
         level = DiagnosticStatus.ERROR if self.state in ERROR_STATES else DiagnosticStatus.OK
