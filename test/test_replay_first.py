@@ -95,7 +95,7 @@ def test_a_subscriber_started_first_gets_every_message_with_no_flag(
         played = next(line for line in lines if ': played ' in line)
         acked = float(re.search(r'then ([\d.]+) s until', played)[1])
         assert waited + acked <= SUBSCRIBER_COST, f'run {run}: {discovery} / {played}'
-        assert acked < 1.0, played   # not Fast DDS's 3 s heartbeat period
+        assert acked < 0.75, played   # not Fast DDS's 3 s heartbeat period
         totals, counts = summary(err)
         assert counts == {topic: len(msgs) for topic, msgs in want.items()}, err
         assert ('lateness none (as fast as possible)' in totals) == (rate == 0), totals
