@@ -100,7 +100,8 @@ def bridge(log, rclpy, rate, lag_samples=None, subscriber=True, min_spacing=None
     spacing = [] if min_spacing is None else [Parameter('min_spacing', value=min_spacing)]
     node = ReplayNode(parameter_overrides=[
         Parameter('log_file', value=str(log)), Parameter('rate', value=float(rate)),
-        Parameter('wait_for_subscribers', value=1 if sub else 0), *spacing])
+        Parameter('wait_for_subscribers', value=1 if sub else 0),
+        Parameter('discovery_wait', value=0.0), *spacing])   # (none without a subscriber)
     if lag_samples is not None:
         node.player.lag_samples = lag_samples
     started = threading.Event()
