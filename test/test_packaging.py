@@ -150,6 +150,8 @@ def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
                                      check=True).stdout.split()
     # the workspace's package runs, not the one of this venv
     assert package.startswith(str(ws))
+    # with the Fast DDS profile its nodes point the middleware at (ros/fastdds.py)
+    assert (pathlib.Path(package).parent / 'ros' / 'fastdds.xml').is_file()
     libdir = pathlib.Path(prefix) / 'lib' / 'roby_log_bridge'
     assert sorted(p.name for p in libdir.iterdir()) == [
         'convert', 'replay', 'roby-log-bridge', 'tail']

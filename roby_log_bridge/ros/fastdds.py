@@ -26,7 +26,7 @@ def prompt_acknowledgements(environ: MutableMapping[str, str] = os.environ) -> b
     """Point Fast DDS at PROFILE unless a profile or another middleware is set; say if it did."""
     rmw = environ.get('RMW_IMPLEMENTATION', '')
     if (rmw and not rmw.startswith('rmw_fastrtps')) \
-            or any(environ.get(name) for name in PROFILE_VARIABLES):
+            or any(environ.get(name) for name in PROFILE_VARIABLES) or not PROFILE.is_file():
         return False
     environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(PROFILE)
     return True
