@@ -404,6 +404,9 @@ def test_a_log_whose_name_yaml_reads_specially_is_replayed(collector, tmp_path):
     assert proc.returncode == 0, err
     assert collector.wait_for(len(expected), timeout=10)
     assert len(collector.messages()) == len(expected)
+    # the start line and the summary name it on one line each (its newline escaped)
+    assert all(line.startswith(('[INFO] ', '  /roby/')) for line in err.splitlines()), err
+    assert err.count('''#c 'q' "d" {e}\\nz/- ['"\\n#: x.log''') == 2, err
 
 
 def test_a_log_whose_name_is_not_utf8_is_a_usage_error(tmp_path):

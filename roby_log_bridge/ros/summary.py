@@ -7,6 +7,7 @@ from typing import Callable, Iterable, Optional
 
 from rcl_interfaces.msg import ParameterType
 
+from ..errors import one_line
 from ..mapping import OutMessage
 from .common import descriptor
 
@@ -16,9 +17,9 @@ PARAMETER = ('quiet', False, descriptor(
 
 
 def start_line(doing: str, topics: Iterable[str]) -> str:
-    """Return the start line: what is played or read, then the topics."""
+    """Return the start line: what is played or read (escaped to one line), then the topics."""
     names = list(topics)
-    return f"{doing}, on {len(names)} topic(s): {', '.join(names)}"
+    return one_line(f"{doing}, on {len(names)} topic(s): {', '.join(names)}")
 
 
 class Tally:
@@ -65,10 +66,10 @@ class Tally:
         self._last_ns = None
 
     def summary(self, what: str, acked: Optional[float] = None) -> str:
-        """Return the end summary, the totals then one line per topic."""
+        """Return the end summary, the totals (``what`` escaped) then one line per topic."""
         total = sum(self.per_topic.values())
         end = self.last_publication if self.last_publication is not None else self.started
-        line = (f'{what}: {total} message(s), {self.log_ns / 1e9:.3f} s of log time in '
+        line = (f'{one_line(what)}: {total} message(s), {self.log_ns / 1e9:.3f} s of log time in '
                 f'{end - self.started:.3f} s of wall time')
         if acked is not None:
             line += f' (then {acked:.3f} s until subscribers acknowledged everything)'

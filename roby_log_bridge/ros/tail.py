@@ -122,7 +122,7 @@ class TailNode(Node):
             while not self._stop and not self._discovery.settled():
                 time.sleep(0.02)
             self._info(self._discovery.outcome())
-        kind = 'server' if self.source_name == self._server else 'path'
+        kind = 'server' if self._server else 'path'
         self._info(start_line(f'reading {kind} {self.source_name}', self.out.pubs))
         self.tally.start()
         try:
