@@ -208,12 +208,12 @@ class ReplayNode(Node):
         if not self.quiet:
             self.get_logger().info(text)
 
-    def _summarize(self, what, acked=None):
-        """Log the end summary once (not with ``quiet``), on a logger that outlives the node."""
+    def _summarize(self, what, acked=None, logger=None):
+        """Log the end summary once (not with ``quiet``)."""
         if self._summarized or self.quiet:
             return
         self._summarized = True
-        rclpy.logging.get_logger(self.get_logger().name).info(self.tally.summary(what, acked))
+        (logger or self.get_logger()).info(self.tally.summary(what, acked))
 
     def _cycle_failed(self, err):
         if self._stopping or not self.context.ok():
@@ -233,7 +233,6 @@ class ReplayNode(Node):
         self.player.stop()
         if self._thread is not None:
             self._thread.join(timeout=5)
-            self._summarize(f'stopped playing {self.log_file}')
         self._close_keyboard()
 
     def _close_keyboard(self):
@@ -244,7 +243,12 @@ class ReplayNode(Node):
     def destroy_node(self):
         """Destroy the node; the terminal gets its settings back in any case."""
         self._close_keyboard()
+        name = self.get_logger().name
         super().destroy_node()
+        if self._thread is not None:   # stopped before the end: said once the node is gone
+            # (its /rosout publisher too: after a signal, publishing there would fail)
+            self._summarize(f'stopped playing {self.log_file}',
+                            logger=rclpy.logging.get_logger(name))
 
     # -- controls ------------------------------------------------------------
 

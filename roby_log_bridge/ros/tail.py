@@ -190,8 +190,13 @@ class TailNode(Node):
         self._stop = True
         self._say.stop()
         self._thread.join(timeout=5)
-        if not self.quiet:   # on a logger that outlives the node
-            rclpy.logging.get_logger(self.get_logger().name).info(
+
+    def destroy_node(self):
+        """Destroy the node, then log the end summary (unless ``quiet``)."""
+        name = self.get_logger().name
+        super().destroy_node()
+        if not self.quiet:   # once the node is gone: after a signal, /rosout would fail
+            rclpy.logging.get_logger(name).info(
                 self.tally.summary(f'stopped reading {self.source_name}'))
 
     def _info(self, text):
