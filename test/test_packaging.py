@@ -189,7 +189,8 @@ def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
         try:
             assert collector.wait_for(len(expected), timeout=60), exe
         finally:
-            if proc.poll() is None:
+            # replay ends at the end of the log (a SIGINT could come in its shutdown)
+            if proc.poll() is None and (exe == 'tail' or sys.exc_info()[0] is not None):
                 proc.send_signal(2)
             _, err = proc.communicate(timeout=30)
             collector.close()
