@@ -113,7 +113,8 @@ def test_qos_overrides_file(ros, tmp_path, mode):
         # not overridden: the contract's
         assert _offered(c.node, '/roby/log').durability == DurabilityPolicy.VOLATILE
     finally:
-        if proc.poll() is None:
+        # replay ends at the end of the log (a SIGINT could come in its shutdown)
+        if proc.poll() is None and (mode == 'tail' or sys.exc_info()[0] is not None):
             proc.send_signal(2)
         _, err = proc.communicate(timeout=30)
         c.close()
