@@ -151,6 +151,8 @@ def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
                                      check=True).stdout.split()
     # the workspace's package runs, not the one of this venv
     assert package.startswith(str(ws))
+    # with the Fast DDS profile its nodes point the middleware at (ros/fastdds.py)
+    assert (pathlib.Path(package).parent / 'ros' / 'fastdds.xml').is_file()
     libdir = pathlib.Path(prefix) / 'lib' / 'roby_log_bridge'
     assert sorted(p.name for p in libdir.iterdir()) == [
         'convert', 'interface', 'replay', 'roby-log-bridge', 'tail']
@@ -188,7 +190,8 @@ def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
         try:
             assert collector.wait_for(len(expected), timeout=60), exe
         finally:
-            if proc.poll() is None:
+            # replay ends at the end of the log (a SIGINT could come in its shutdown)
+            if proc.poll() is None and (exe == 'tail' or sys.exc_info()[0] is not None):
                 proc.send_signal(2)
             _, err = proc.communicate(timeout=30)
             collector.close()
