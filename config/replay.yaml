@@ -17,7 +17,7 @@
     publish_clock: false
     clock_frequency: 100.0
     wait_for_subscribers: 0   # subscribers on <prefix>/events to wait for
-    discovery_wait: 2.5       # seconds, at most, for DDS discovery before publishing; 0: none
+    discovery_wait: 3.5       # seconds, at most, for DDS discovery before publishing; 0: none
     quiet: false              # no start line, discovery line nor end summary
     topic_prefix: /roby
     topics: ['']              # [''] = all

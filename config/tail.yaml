@@ -8,7 +8,7 @@
     server: ''                # or Roby's log server, HOST[:PORT], [IPV6][:PORT] or IPV6
     poll_period: 0.05
     wait_for_subscribers: 0
-    discovery_wait: 2.5       # seconds, at most, for DDS discovery before publishing; 0: none
+    discovery_wait: 3.5       # seconds, at most, for DDS discovery before publishing; 0: none
     quiet: false              # no start line, discovery line nor end summary
     topic_prefix: /roby
     topics: ['']              # [''] = all

@@ -16,6 +16,7 @@ import sys
 import time
 
 import pytest
+from roby_log_bridge.ros.discovery import DISCOVERY_WAIT, QUIET
 
 from conftest import DATA
 from mapped import echo, per_topic
@@ -25,9 +26,10 @@ pytestmark = pytest.mark.ros
 
 LOG = DATA / 'failure' / 'failure.log'   # 285 messages over 1.0 s of log
 RUNS = 3
-# what a subscriber may add to a replay's wall time: the discovery wait and the
-# acknowledgement of the last messages (issue #24: log duration / rate + 3 s)
-SUBSCRIBER_COST = 3.0
+# what a subscriber may add to a replay's wall time: the discovery wait (at most
+# one Fast DDS announcement period and the quiet time after the match) and the
+# acknowledgement of the last messages
+SUBSCRIBER_COST = DISCOVERY_WAIT + QUIET + 0.5
 
 
 def bridge(command, *options):

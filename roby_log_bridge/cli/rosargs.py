@@ -87,7 +87,7 @@ def add_contract_options(p, doing):
                    help=f'wait for N subscribers on <prefix>/events before {doing}')
     p.add_argument('--discovery-wait', type=float, metavar='S',
                    help=f'before {doing}, wait up to S seconds for DDS discovery to match '
-                        'the subscribers that already run (default 2.5; 0: no wait; '
+                        'the subscribers that already run (default 3.5; 0: no wait; '
                         'with --wait-for-subscribers: that wait instead)')
     p.add_argument('-q', '--quiet', action='store_true', default=None,
                    help='no start line, discovery line nor end summary')

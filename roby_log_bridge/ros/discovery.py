@@ -4,11 +4,16 @@
 The wait for DDS discovery before the first publication.
 
 The contract topics are volatile: what is published before discovery has
-matched a subscriber that already runs is lost to it. Here discovery takes
-from nothing to 2.3 s after the publishers are created (measured, README), and
-nothing tells a publisher that no more subscribers are coming: so the bridge
+matched a subscriber that already runs is lost to it, and nothing tells a
+publisher that no more subscribers are coming: so the bridge
 waits until the matched subscriptions have stayed the same for ``QUIET``
 seconds after the first match, and at most ``bound`` seconds (no match at all).
+
+A Fast DDS participant that starts after a subscriber's often learns of it
+only at that subscriber's next announcement, which Fast DDS sends every 3 s
+(its lease announcement period): matched 0-2.9 s after the publishers were
+created here, and within 0.22 s when the subscriber announced every 0.5 s.
+The bound covers one whole period.
 """
 
 import time
@@ -18,8 +23,8 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterType
 
 from .common import ContractPublishers, descriptor
 
-# the bound's default: above the slowest discovery measured here (2.3 s)
-DISCOVERY_WAIT = 2.5
+# the bound's default: Fast DDS's 3 s announcement period, and a margin for a loaded machine
+DISCOVERY_WAIT = 3.5
 # how long the matched subscriptions stay the same before playback starts
 QUIET = 0.25
 MAX_DISCOVERY_WAIT = 60.0
