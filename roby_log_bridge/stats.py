@@ -36,6 +36,7 @@ class CycleInfos:
 
     entries: list
     error: RobyLogError | None = None
+    bad_index: IndexFileError | None = None   # an index that lied: the log was read instead
 
 
 def cycle_infos(path):
@@ -48,36 +49,57 @@ def cycle_infos(path):
     """
     idx = index_path_for(path)
     reader = LogReader(path)
+    bad_index = None
     if os.path.exists(idx):
         try:
             index = read_index(idx, path)
             if index.valid_for(path):
                 return CycleInfos(index.entries)
-        except IndexFileError:
-            pass
+        except IndexFileError as exc:   # a hint only: the log tells
+            bad_index = exc
     entries = []
     try:
         for cycle in reader.cycles():
             entries.append(index_entry(cycle))
     except RobyLogError as exc:
-        return CycleInfos(entries, exc)
-    return CycleInfos(entries)
+        return CycleInfos(entries, exc, bad_index)
+    return CycleInfos(entries, None, bad_index)
+
+
+# Figures no Roby run can log: seconds beyond a log time's range, counts beyond
+# a machine word (GC.stat's). Roby would print 2**1000 or 1e308 in full, then
+# fail on the sums (Infinity has no '%i'); a report of such figures is a lie.
+SECONDS = frozenset(('utime', 'stime', 'dump_time', 'end', 'gc_total_time', 'actual_start'))
+MAX_COUNT = 2 ** 64
 
 
 def _field(info, name, entry, types=(int, float)):
     """
-    ``info[name]``, a finite number (or of ``types``).
+    ``info[name]``, a finite number in range (or of ``types``).
 
-    A missing field or one of another type ends the report, naming the cycle's offset.
+    A missing field, one of another type or out of range ends the report,
+    naming the cycle's offset.
     """
     value = info.get(name) if isinstance(info, dict) else None
     if value is None:
-        raise RobyLogError(f'cycle {entry.get("cycle_index")} has no {name} in its '
+        raise RobyLogError(f'{_cycle(entry)} has no {name} in its '
                            'cycle_end timing information', None, entry.get('pos'))
     if type(value) not in types or type(value) is float and not math.isfinite(value):
-        raise RobyLogError(f'cycle {entry.get("cycle_index")} has {describe(value)} as {name} '
+        raise RobyLogError(f'{_cycle(entry)} has {describe(value)} as {name} '
                            'in its cycle_end timing information', None, entry.get('pos'))
+    if type(value) in (int, float) and abs(value) > (MAX_SEC if name in SECONDS
+                                                     else MAX_COUNT):
+        raise RobyLogError(f'{_cycle(entry)} has an out-of-range '
+                           f'{name} in its cycle_end timing information', None,
+                           entry.get('pos'))
     return value
+
+
+def _cycle(entry):
+    """Name an entry's cycle in a message (an absurd index is not printed in full)."""
+    index = entry.get('cycle_index')
+    return f'cycle {index}' if type(index) is not int or abs(index) <= MAX_COUNT \
+        else 'a cycle'
 
 
 def _given(value, default):
@@ -88,7 +110,7 @@ def _given(value, default):
 def _start(entry):
     start = _field(entry, 'start', entry, (list,))
     if not is_log_time(start):
-        raise RobyLogError(f'cycle {entry.get("cycle_index")} has {describe(start)} as start '
+        raise RobyLogError(f'{_cycle(entry)} has {describe(start)} as start '
                            'in its cycle_end timing information, not [sec, usec] in range',
                            None, entry.get('pos'))
     sec, usec = start
@@ -177,7 +199,7 @@ def cycle_values(entry):
     allocated, freed = field('total_allocated_objects', gc), field('total_freed_objects', gc)
     actual_start = _start(entry) + Fraction(field('actual_start'))
     if not 0 <= actual_start <= MAX_SEC:
-        raise RobyLogError(f'cycle {entry.get("cycle_index")} has an out-of-range '
+        raise RobyLogError(f'{_cycle(entry)} has an out-of-range '
                            'actual_start in its cycle_end timing information', None,
                            entry.get('pos'))
     values = {'actual_start': actual_start}

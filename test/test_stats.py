@@ -5,11 +5,16 @@
 import datetime
 import json
 import os
+import resource
 import shutil
+import struct
+import subprocess
+import sys
 
 import pytest
 
 from conftest import corpus_log, DATA, OTHER_SCENARIOS
+from content import mutate
 from mapped import cli
 from roby_log_bridge.logfile import LogReader, read_index, write_index
 from roby_log_bridge.logfile.index import build_index
@@ -96,7 +101,8 @@ def test_stats_reads_a_valid_index_and_writes_nothing(tmp_path):
 @pytest.mark.parametrize('field, value', [
     ('start', 5), ('start', [1, 2, 3]), ('start', 'x'), ('start', [2 ** 70, 10 ** 20]),
     ('start', [float('nan'), 0]), ('end', 'abc'), ('gc', 'zz'), ('gc_total_time', 'x'),
-    ('actual_start', 1e300), ('utime', float('inf'))])
+    ('actual_start', 1e300), ('utime', float('inf')), ('end', 2 ** 1000), ('end', 1e308),
+    ('end', -1e308), ('utime', 1e308), ('stime', 10 ** 400), ('log_queue_size', 2 ** 70)], ids=lambda v: repr(v)[:12])
 def test_stats_on_an_index_whose_entries_lie(tmp_path, field, value):
     """A figure of the wrong type or out of range is a one-line error, not a traceback."""
     log = tmp_path / 'run.log'
@@ -182,3 +188,77 @@ def test_empty_log_and_missing_timings(tmp_path):
         'gc in its cycle_end timing information']
     _, csv = roby_output('basic')
     assert out.stdout.splitlines()[4:] == csv.splitlines()[:3]
+
+
+@pytest.mark.parametrize('field, value, cycle', [
+    ('end', 'bignum', 13), ('end', 'max_float', 13), ('end', 'min_float', 13),
+    ('utime', 'max_float', 0), ('utime', 'min_float', 0), ('utime', 'huge', 0),
+    ('cycle_index', 'huge', None)])
+def test_stats_on_absurd_timings_logged(ruby, tmp_path, field, value, cycle):
+    """
+    Valid Marshal with figures no Roby run logs (in every cycle_end): one line, exit 1.
+
+    Roby would print 2**1000 s or 1e308 s in full, then fail on Infinity
+    (its CPU-use ratio has no '%i'): such a report is refused, as an
+    out-of-range actual_start is. ``--json`` fails in the same way.
+    """
+    log = mutate(ruby, 'basic', tmp_path / 'absurd.log', 'cycle_info', field, value)
+    for args in [(), ('--json',)]:
+        out = stats(log, *args)
+        assert out.returncode == 1 and len(out.stderr.splitlines()) == 1, out.stderr
+        who = 'a cycle' if cycle is None else 'cycle '
+        assert out.stderr.startswith(f'roby-log-bridge: error: {log} at byte '), out.stderr
+        assert f'{who}' in out.stderr and f' has an out-of-range {field} in its cycle_end ' \
+            'timing information' in out.stderr, out.stderr
+
+
+def _lying_index(log, idx, entries):
+    """Write ``idx``: the header of ``log`` (its size and mtime) and these entries."""
+    index = build_index(LogReader(log))
+    index.entries = entries(index.entries)
+    write_index(index, idx)
+    size, sec, nsec = struct.unpack('<QLL', idx.read_bytes()[:16])
+    assert (size, sec * 10 ** 9 + nsec) == (os.path.getsize(log), os.stat(log).st_mtime_ns)
+
+
+def _limited(limit, *args):
+    """Run ``stats ARGS`` with an address space limit; return (result, peak RSS MiB)."""
+    code = ('import resource, sys; resource.setrlimit(resource.RLIMIT_AS, (%d, %d)); '
+            'from roby_log_bridge.cli import main; sys.exit(main(sys.argv[1:]))'
+            % (limit, limit))
+    out = subprocess.run([sys.executable, '-c', code, 'stats', *map(str, args)],
+                         capture_output=True, text=True, timeout=120,
+                         env={**os.environ, 'TZ': 'UTC'})
+    return out, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+
+
+def test_stats_on_an_index_of_more_entries_than_its_log_holds(tmp_path):
+    """
+    300,000 entries for a 14-cycle log (its size and mtime right): the log is read.
+
+    An index is a hint: one larger than its log can need is not that log's
+    (it cost 2.1 GB, a MemoryError under 2 GiB); an entry out of log order
+    neither. A warning says so, the report is Roby's.
+    """
+    text, csv = roby_output('basic')
+    log = tmp_path / 'run.log'
+    shutil.copyfile(corpus_log('basic'), log)
+    _lying_index(log, tmp_path / 'run.idx', lambda entries: entries)
+    with open(tmp_path / 'run.idx', 'r+b') as io:   # 150,000 entries in the same header
+        io.seek(16)
+        io.write(io.read() * (150_000 // 14))
+    out, peak = _limited(2 ** 30, log)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout == text + csv
+    assert out.stderr.splitlines() == [
+        f'roby-log-bridge: warning: {tmp_path / "run.idx"} at byte 0: '
+        f'{os.path.getsize(tmp_path / "run.idx")} bytes of index for a log of '
+        f'{os.path.getsize(log)} bytes: more than its cycles can need: the log was read instead']
+    assert peak < 512, peak
+    for lie in (lambda entries: entries[:3] + entries[2:],            # a cycle twice
+                lambda entries: entries[:2] + [{**entries[2], Symbol('pos'): 2 ** 1000}]):
+        _lying_index(log, tmp_path / 'run.idx', lie)
+        out = stats(log)
+        assert (out.returncode, out.stdout) == (0, text + csv), out.stderr
+        assert len(out.stderr.splitlines()) == 1 and 'index entry whose pos is not a ' \
+            "cycle offset after the previous one's" in out.stderr, out.stderr

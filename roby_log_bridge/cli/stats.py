@@ -49,6 +49,9 @@ def run(args):
     save = None if args.save is None else plan_output(args.save, [args.log], STATS_CSV,
                                                       overwrite=True)
     infos = cycle_infos(args.log)
+    if infos.bad_index is not None:
+        print(f'roby-log-bridge: warning: {infos.bad_index}: the log was read instead',
+              file=sys.stderr)
     try:
         if args.json:
             print(json.dumps({'file': args.log, **as_json(infos.entries)}, indent=2))

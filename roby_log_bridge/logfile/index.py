@@ -32,6 +32,10 @@ Entry = dict[Any, Any]
 _HEADER = struct.Struct('<QLL')
 _SIZE = struct.Struct('<I')
 _MARSHAL = b'\x04\x08'
+# An entry is a cycle's cycle_end info, which the cycle's chunk holds, plus
+# its count and offset: an index larger than twice its log is not its index
+# (and would cost memory in proportion to what it claims, not to the log).
+_MAX_RATIO = 2
 
 
 def index_path_for(log_path: StrPath) -> str:
@@ -85,12 +89,17 @@ def read_index(path: StrPath, log_path: Optional[StrPath] = None) -> LogIndex:
             index = LogIndex(*_HEADER.unpack_from(data))
             if log_path is not None and not index.valid_for(log_path):
                 return index
+            size = os.fstat(io.fileno()).st_size
+            if size > _HEADER.size + _MAX_RATIO * index.file_size:
+                raise IndexFileError(f'{size} bytes of index for a log of {index.file_size} '
+                                     'bytes: more than its cycles can need', path, 0)
             data += io.read()
     except OSError as exc:
         raise IndexFileError(f'cannot read index: {exc.strerror}', path) from None
     # one decoder for every entry, bounded as the log's chunks are (an untrusted file)
     loads = make_loads(REGISTRY, expansion=EXPANSION)
     pos = _HEADER.size
+    after = 0   # where the next cycle may start: cycles are in log order, apart
     while pos < len(data):
         if pos + 4 > len(data):
             raise IndexFileError('index ends inside an entry size', path, pos)
@@ -104,6 +113,11 @@ def read_index(path: StrPath, log_path: Optional[StrPath] = None) -> LogIndex:
                                  path, pos) from None
         if not isinstance(entry, dict) or 'pos' not in entry:
             raise IndexFileError('index entry is not a cycle Hash', path, pos)
+        at = entry['pos']
+        if type(at) is not int or not after <= at <= index.file_size - _SIZE.size:
+            raise IndexFileError('index entry whose pos is not a cycle offset after the '
+                                 "previous one's, within the log", path, pos)
+        after = at + _SIZE.size + 1
         index.entries.append(entry)
         pos += 4 + length
     return index

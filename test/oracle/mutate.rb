@@ -149,7 +149,8 @@ VALUES = {
   'int' => -> { 42 }, 'string' => -> { 'x' }, 'module' => -> { String },
   'hash' => -> { { a: 1 } }, 'array' => -> { [1, 2] }, 'nil' => -> { nil },
   'float' => -> { 1.5 }, 'symbol' => -> { :sym }, 'bomb' => -> { bomb(10) },
-  'huge' => -> { 10**5000 }
+  'huge' => -> { 10**5000 }, 'bignum' => -> { 2**1000 }, 'max_float' => -> { 1e308 },
+  'min_float' => -> { -1e308 }
 }.freeze
 
 # name => lambda(prologue, options, chunks, *args) -> [options, chunks, splice]
@@ -209,6 +210,13 @@ MUTATIONS = {
   'cycle_start' => lambda do |_p, o, c, value|
     ci, mi = first_message(c, :cycle_end)
     args_of(c, ci, mi)[0][:start] = VALUES.fetch(value).call
+    [o, c]
+  end,
+  # KEY of every cycle_end info set to VALUE (a Hash's key: a Symbol)
+  'cycle_info' => lambda do |_p, o, c, key, value|
+    messages(c).each do |ci, mi|
+      args_of(c, ci, mi)[0][key.to_sym] = VALUES.fetch(value).call if c[ci][mi * 4] == :cycle_end
+    end
     [o, c]
   end,
   'cycle_not_array' => ->(_p, o, c, index) { c[Integer(index)] = { a: 1 }; [o, c] },
