@@ -102,7 +102,8 @@ def test_stats_reads_a_valid_index_and_writes_nothing(tmp_path):
     ('start', 5), ('start', [1, 2, 3]), ('start', 'x'), ('start', [2 ** 70, 10 ** 20]),
     ('start', [float('nan'), 0]), ('end', 'abc'), ('gc', 'zz'), ('gc_total_time', 'x'),
     ('actual_start', 1e300), ('utime', float('inf')), ('end', 2 ** 1000), ('end', 1e308),
-    ('end', -1e308), ('utime', 1e308), ('stime', 10 ** 400), ('log_queue_size', 2 ** 70)], ids=lambda v: repr(v)[:12])
+    ('end', -1e308), ('utime', 1e308), ('stime', 10 ** 400), ('log_queue_size', 2 ** 70)],
+    ids=lambda v: repr(v)[:12])
 def test_stats_on_an_index_whose_entries_lie(tmp_path, field, value):
     """A figure of the wrong type or out of range is a one-line error, not a traceback."""
     log = tmp_path / 'run.log'
