@@ -2,8 +2,6 @@
 
 """``roby-log-bridge convert``: Roby logs -> a ROS 2 bag (MCAP or sqlite3)."""
 
-import argparse
-import math
 import os
 import signal
 import sys
@@ -14,6 +12,7 @@ from ..convert import convert, select_topics
 from ..errors import one_line
 from . import usage_error
 from .report import add_strict, warner, when
+from .window import add_window, window_problem
 
 
 def add_parser(subparsers):
@@ -36,27 +35,13 @@ def add_parser(subparsers):
     p.add_argument('--topics', nargs='+', metavar='T', help='only these topics')
     p.add_argument('--exclude-topics', nargs='+', metavar='T', help='not these topics')
     p.add_argument('--prefix', default=None, help='topic prefix (default /roby)')
-    p.add_argument('--start', type=seconds, metavar='S',
-                   help='skip messages earlier than S seconds after the log start')
-    p.add_argument('--end', type=seconds, metavar='S',
-                   help='skip messages later than S seconds after the log start')
+    add_window(p, 'skip messages')
     p.add_argument('--overwrite', action='store_true',
                    help='replace an earlier bag (never a log, nor a directory holding '
                         'anything but a bag)')
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
     add_strict(p)
     p.set_defaults(run=run)
-
-
-def seconds(text):
-    """Parse a time offset: a finite number of seconds >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a number of seconds: {text!r}') from None
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f'must be a finite number of seconds >= 0: {text!r}')
-    return value
 
 
 class _StopRequest:
@@ -113,8 +98,9 @@ def print_summary(s, out):
 
 def run(args):
     """Convert, with a progress bar on a terminal; return the exit status."""
-    if args.start is not None and args.end is not None and args.end < args.start:
-        return usage_error(f'--end {args.end} is before --start {args.start}')
+    problem = window_problem(args)
+    if problem is not None:
+        return usage_error(problem)
     try:
         contract = select_topics(args.prefix, args.topics, args.exclude_topics)
         mcap_writer()

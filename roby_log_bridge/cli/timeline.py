@@ -9,6 +9,7 @@ from ..timeline import read_timeline, select
 from ..timeline.html import render_html
 from ..timeline.output import check_output, write_atomically
 from ..timeline.svg import render_svg
+from .window import add_window, window_problem
 
 RENDERERS = {'.html': render_html, '.htm': render_html, '.svg': render_svg}
 
@@ -25,10 +26,7 @@ def add_parser(subparsers):
     p.add_argument('log', metavar='LOG', help='Roby event log file')
     p.add_argument('-o', '--output', required=True, metavar='OUT',
                    help='output file: .html (or .htm) or .svg')
-    p.add_argument('--start', type=float, metavar='S',
-                   help='show nothing earlier than S seconds after the log start')
-    p.add_argument('--end', type=float, metavar='S',
-                   help='show nothing later than S seconds after the log start')
+    add_window(p, 'show nothing')
     p.add_argument('--overwrite', action='store_true', help='replace an existing output')
     p.set_defaults(run=run, parser=p)
 
@@ -38,8 +36,9 @@ def run(args):
     render = RENDERERS.get(os.path.splitext(args.output)[1].lower())
     if render is None:
         args.parser.error(f'{args.output}: the output must end in .html, .htm or .svg')
-    if args.start is not None and args.end is not None and args.end < args.start:
-        args.parser.error('--end is before --start')
+    problem = window_problem(args)
+    if problem is not None:
+        args.parser.error(problem)
     check_output(args.output, args.overwrite, [args.log])
     timeline = read_timeline(args.log)
     shown = select(timeline, args.start, args.end)
