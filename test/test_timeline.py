@@ -10,6 +10,7 @@ import pytest
 
 from browser import Browser, chromium_path
 from conftest import corpus_log, DATA, OTHER_SCENARIOS, SCENARIOS
+from content import mutate
 from mapped import cli
 from roby_log_bridge.timeline import read_timeline, select
 from roby_log_bridge.timeline.svg import render_svg
@@ -342,3 +343,28 @@ def test_a_window_keeps_the_tasks_in_the_plan_at_its_edges():
         assert row.id not in {r.id for r in later.tasks}
     for row in timeline.tasks:   # added exactly when it ends
         assert row.id in {r.id for r in select(timeline, end=row.added).tasks}
+
+
+@pytest.mark.parametrize('mutation, label', [
+    (['anonymous_models'], '(anonymous model)'),
+    (['set_ivar', 'TaskDumper::DRoby', '@model', 'nil'], '(no model)')])
+def test_tasks_of_no_model_name(ruby, tmp_path, chromium, mutation, label):
+    """
+    A task model without a name (or a task dumped without a model) has a row.
+
+    Its name was None: the SVG writer raised AttributeError, the page threw in
+    chromium and never became ready. The row shows a name no Ruby constant has.
+    """
+    log = mutate(ruby, 'failure', tmp_path / 'anonymous.log', *mutation)
+    svg, page = tmp_path / 'plan.svg', tmp_path / 'plan.html'
+    for out in (svg, page):
+        run = cli('timeline', log, '-o', out, timeout=60)
+        assert run.returncode == 0 and 'Traceback' not in run.stderr, run.stderr
+    models = [g.get('data-model') for g in ET.parse(svg).getroot().iter(f'{SVG}g')
+              if g.get('class') == 'task']
+    assert label in models
+    with Browser(1400, 900) as browser:
+        browser.load(page)
+        assert browser.evaluate('document.body.dataset.ready') == 'true'
+        assert label in [r[1] for r in browser.evaluate(ROWS_JS)]
+        assert browser.errors() == []

@@ -21,6 +21,7 @@ from ..logfile import LogReader
 from ..mapping.values import Resolver
 from ..plan import PlanModel, Task, TaskEvent
 from ..plan.model import ErrorReport, Fired, TaskUpdate
+from ..plan.objects import Model
 
 TERMINAL = ('success', 'failed', 'finished', 'failed_to_start')
 STATES = ('success', 'failed', 'finished', 'failed_to_start', 'running', 'pending')
@@ -120,7 +121,7 @@ class _Builder:
             return None
         row = self.rows.get(task.id)
         if row is None:
-            row = self.rows[task.id] = TaskRow(task.id, task.model_name, '', t)
+            row = self.rows[task.id] = TaskRow(task.id, model_text(task), '', t)
         self.tasks[task.id] = task
         if task.state != row.state:
             if task.state == 'running' and row.start is None:
@@ -149,7 +150,7 @@ class _Builder:
         json_of = self.resolver.json
         for ident, row in self.rows.items():
             task = self.tasks[ident]
-            row.model = task.model_name
+            row.model = model_text(task)
             row.arguments = arguments_text(json_of(task.arguments))
             row.mission, row.permanent = task.mission, task.permanent
             row.mission_ever, row.permanent_ever = task.mission_ever, task.permanent_ever
@@ -157,6 +158,24 @@ class _Builder:
         rows = sorted(self.rows.values(), key=lambda row: (row.added, row.id))
         return Timeline(name, self.origin_ns or 0, 0.0, self.now, rows, self.errors,
                         cycles, error)
+
+
+ANONYMOUS_MODEL = '(anonymous model)'
+NO_MODEL = '(no model)'
+
+
+def model_text(task):
+    """
+    Return the model name a row shows: always a text, the writers take no other.
+
+    Roby names an anonymous model after its supermodel (the plan model does
+    too); one with no supermodel, or a task dumped without a model, gets a
+    name that no Ruby constant can have.
+    """
+    model = task.model
+    if isinstance(model, Model):
+        return model.name if isinstance(model.name, str) else ANONYMOUS_MODEL
+    return NO_MODEL
 
 
 def _task_of(plan, point):
