@@ -18,10 +18,11 @@ import shutil
 from dataclasses import dataclass, field
 from typing import List, Optional
 
-from .errors import CorruptChunk, OutputError, TruncatedLog
+from .errors import CorruptChunk, OutputError, RobyLogError, TruncatedLog
 from .logfile import build_index, index_path_for, LogReader, write_index
 from .logfile.index import plan_index_output
 from .logfile.reader import MAGIC
+from .open_writers import open_writers
 from .output_path import beginning_as, plan_output
 
 # an earlier output is a file that begins as a Roby log
@@ -36,6 +37,7 @@ class Examined:
     path: str
     size: int
     header_end: int
+    mtime_ns: int
     kept: List[range] = field(default_factory=list)    # byte ranges of the kept chunks
     dropped: List[CorruptChunk] = field(default_factory=list)
     truncated: Optional[TruncatedLog] = None
@@ -60,7 +62,9 @@ def examine(path, skip_corrupt=False) -> Examined:
     damaged header raises too (there is nothing a repair could keep).
     """
     reader = LogReader(path, skip_corrupt=skip_corrupt)
-    found = Examined(reader.path, os.stat(reader.path).st_size, reader.data_pos)
+    before = os.stat(reader.path)
+    found = Examined(reader.path, before.st_size, reader.data_pos, before.st_mtime_ns)
+    not_being_written(found)
     try:
         for cycle in reader.cycles():
             found.kept.append(range(cycle.pos, cycle.pos + 4 + cycle.size))
@@ -70,7 +74,30 @@ def examine(path, skip_corrupt=False) -> Examined:
     except TruncatedLog as exc:
         found.truncated = exc
     found.dropped = list(reader.errors)
+    not_being_written(found)
     return found
+
+
+def not_being_written(found: Examined) -> None:
+    """
+    Refuse a log that is still being written: it is unfinished, not damaged.
+
+    Cut under its writer, it would get a hole of zeros where the writer goes
+    on at its own offset. Told by a process that holds it open for writing,
+    or by its size or mtime not being those it had when it was examined.
+    """
+    writers = open_writers(found.path)
+    if writers:
+        raise RobyLogError(f'is open for writing by process {writers[0]}: a log still '
+                           'being written is not repaired', found.path)
+    try:
+        now = os.stat(found.path)
+    except OSError as exc:
+        raise RobyLogError(f'cannot read log: {exc.strerror}', found.path) from None
+    if (now.st_size, now.st_mtime_ns) != (found.size, found.mtime_ns):
+        raise RobyLogError(f'changed while it was read ({found.size} bytes, now '
+                           f'{now.st_size}): a log still being written is not repaired',
+                           found.path)
 
 
 def end_time(info) -> Optional[datetime.datetime]:
@@ -118,6 +145,11 @@ def repair_in_place(found: Examined, broken):
         shutil.copyfile(found.path, staged)
         with open(staged, 'rb') as io:
             os.fsync(io.fileno())
+    try:   # once more, just before the cut: never past what was read
+        not_being_written(found)
+    except RobyLogError:
+        os.unlink(broken.path)   # the copy just made: a later repair must not be refused
+        raise
     try:
         os.truncate(found.path, found.end)
     except OSError as exc:

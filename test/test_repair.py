@@ -4,6 +4,7 @@
 
 import json
 import subprocess
+import sys
 
 import pytest
 
@@ -119,3 +120,51 @@ def test_repair_never_replaces_its_input_or_an_unknown_file(tmp_path):
     again = cli('repair', log, '--skip-corrupt', '-o', tmp_path / 'r.log', '--overwrite')
     assert first.returncode == again.returncode == 0
     assert chunks(tmp_path / 'r.log') == chunks(DATA / 'basic' / 'basic.log')[:-1]
+
+
+def _writer(log, script):
+    """Start a Python process writing ``log`` (``script`` with ``log`` bound); wait for it."""
+    proc = subprocess.Popen([sys.executable, '-c', f'import os, sys, time\nlog = {str(log)!r}\n'
+                             + script], stdout=subprocess.PIPE, stdin=subprocess.PIPE,
+                            text=True)
+    assert proc.stdout.readline() == 'ready\n'
+    return proc
+
+
+@pytest.mark.parametrize('how', ['held open', 'growing'])
+@pytest.mark.parametrize('args', [[], ['--skip-corrupt', '-o', 'out.log']])
+def test_a_log_still_being_written_is_never_repaired(tmp_path, how, args):
+    """
+    A log its writer still appends to is refused in one line, left as it is.
+
+    Before, it was truncated under the writer, which went on at its own
+    offset: a hole of zeros (``truncating at 47469873 out of 41186530``).
+    Held open for writing (as Roby holds its log), or appended to by a
+    writer that reopens it each time (unseen in /proc: its size changes).
+    """
+    whole = corpus_log('failure').read_bytes()
+    log = damaged_copy(tmp_path, 'failure', cut=len(whole) // 2)
+    rest = whole[len(log.read_bytes()):]
+    if how == 'held open':
+        script = "io = open(log, 'ab')\nprint('ready', flush=True)\nsys.stdin.read()\n"
+    else:
+        script = (f'rest = {rest!r}\nprint("ready", flush=True)\n'
+                  'for i in range(len(rest)):\n'
+                  '    with open(log, "ab") as io:\n'
+                  '        io.write(rest[i:i + 1])\n'
+                  '    time.sleep(0.0005)\n')
+    proc = _writer(log, script)
+    try:
+        before = log.stat().st_size
+        out = cli('repair', log, *[tmp_path / a if a.endswith('.log') else a for a in args])
+        assert out.returncode == 1, out.stdout
+        assert len(out.stderr.splitlines()) == 1, out.stderr
+        assert out.stderr.startswith(f'roby-log-bridge: error: {log}: '), out.stderr
+        assert 'a log still being written is not repaired' in out.stderr
+        assert f'process {proc.pid}' in out.stderr or how == 'growing', out.stderr
+    finally:
+        proc.kill()
+        proc.wait()
+    data = log.read_bytes()
+    assert len(data) >= before and data == whole[:len(data)]   # never cut, no hole
+    assert sorted(p.name for p in tmp_path.iterdir()) == [log.name]
