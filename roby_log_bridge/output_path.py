@@ -118,9 +118,11 @@ class Staging:
 
     def __init__(self, target: Target) -> None:
         self.target = target
+        remove_stale_staging(target.path)
         try:
             self.directory = pathlib.Path(tempfile.mkdtemp(
-                prefix=f'.{target.path.name}.', suffix='.partial', dir=target.path.parent))
+                prefix=f'.{target.path.name}.{os.getpid()}.', suffix='.partial',
+                dir=target.path.parent))
         except OSError as exc:
             raise OutputError(f'cannot write here: {exc.strerror}',
                               target.given.parent) from None
@@ -175,6 +177,42 @@ class Staging:
             raise OutputError(f'cannot write the {self.target.kind.name}: {exc.strerror}',
                               self.target.given) from None
         return False
+
+
+def remove_stale_staging(path: pathlib.Path) -> None:
+    """
+    Remove what a killed writer left beside ``path``: its staging directories.
+
+    A staging directory is named after its target and the id of the process
+    that made it (``.NAME.PID.XXXXXXXX.partial``, mkdtemp's random part); it
+    is stale once that process is gone (SIGKILL, a crash: nothing else runs
+    ``discard``). Only directories of that form, of this target, whose owner
+    no longer runs are removed (a reused id keeps one: harmless).
+    """
+    pattern = re.compile(re.escape(f'.{path.name}.') + r'(\d+)\.[a-z0-9_]{8}\.partial')
+    try:
+        names = os.listdir(path.parent)
+    except OSError:
+        return
+    for name in names:
+        match = pattern.fullmatch(name)
+        if match is None or _running(int(match.group(1))):
+            continue
+        stale = path.parent / name
+        with contextlib.suppress(OSError):   # gone already: another run cleaned it
+            if stat.S_ISDIR(os.lstat(stale).st_mode):
+                shutil.rmtree(stale, ignore_errors=True)
+
+
+def _running(pid: int) -> bool:
+    """Return whether a process of that id exists (ours to signal or not)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True   # another user's: running; an absurd id: not ours to judge
+    return True
 
 
 def beginning_as(name: str, pattern: bytes, size: int = 4096) -> OutputKind:

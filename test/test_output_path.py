@@ -5,6 +5,7 @@
 import hashlib
 import os
 import shutil
+import signal
 import sqlite3
 
 import pytest
@@ -14,7 +15,7 @@ from mapped import cli, echo
 from roby_log_bridge.errors import OutputError
 from roby_log_bridge.logfile import LogReader, build_index, read_index
 from roby_log_bridge.logfile.index import plan_index_output, write_index
-from test_convert import by_topic, read_mcap, read_rosbags
+from test_convert import by_topic, interrupted_convert, read_mcap, read_rosbags
 
 BASIC = DATA / 'basic' / 'basic.log'
 EVENTS = DATA / 'events' / 'events.log'
@@ -215,3 +216,29 @@ def test_every_writing_command_follows_the_rule(tmp_path, command, option):
         refused(cli(command, log, option, tmp_path / 'trace'), 'not an earlier symbol list')
         (tmp_path / 'trace.names').unlink()
     assert snapshot(tmp_path) == before
+
+
+def test_a_later_run_removes_the_staging_a_killed_one_left(tmp_path):
+    """
+    SIGKILL leaves a staging directory (tens of MB); the next run of that output removes it.
+
+    Only a staging of that output whose process is gone: that of a running
+    writer, of another output, or a directory merely named alike stays.
+    """
+    bag = tmp_path / 'bag'
+    proc, _, _ = interrupted_convert(tmp_path, bag, signal.SIGKILL)
+    assert proc.returncode == -signal.SIGKILL
+    stale = list(tmp_path.glob('.bag.*.partial'))
+    assert len(stale) == 1 and stale[0].name.startswith(f'.bag.{proc.pid}.'), stale
+    assert any(stale[0].iterdir())
+    keep = [tmp_path / f'.bag.{os.getpid()}.abcd1234.partial',       # a running writer's
+            tmp_path / f'.other.{proc.pid}.abcd1234.partial',        # another output's
+            tmp_path / f'.bag.{proc.pid}.mine.partial',              # not a staging's name
+            tmp_path / '.bag.abcd1234.partial']                      # an older run's: whose?
+    for path in keep:
+        path.mkdir()
+    out = cli('convert', DATA / 'basic' / 'basic.log', '-o', bag, '--no-progress')
+    assert out.returncode == 0, out.stderr
+    assert not stale[0].exists()
+    assert all(path.is_dir() for path in keep)
+    assert sorted(tmp_path.glob('.*.partial')) == sorted(keep)
