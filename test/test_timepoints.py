@@ -13,6 +13,7 @@ import subprocess
 import pytest
 
 from conftest import corpus_log, DATA, OTHER_SCENARIOS, SCENARIOS
+from content import mutate
 from mapped import cli, echo
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.rubyfmt import format_fixed
@@ -334,3 +335,18 @@ def test_the_bridge_publishes_every_timepoint_on_roby_log():
             published.append((NAMES[data['name']], record['stamp_ns'] // 1000,
                               data['args'][0]['_thread'], data['args'][2]))
     assert published == log_messages()
+
+
+def test_a_name_of_more_digits_than_python_writes(ruby, tmp_path):
+    """
+    A timepoint named by an Integer of 5001 digits: in hex, as canonical JSON writes it.
+
+    Python writes no decimal text of it (ValueError: a traceback in every mode).
+    """
+    log = mutate(ruby, 'timepoints', tmp_path / 'huge.log', 'set_arg', '181', '2', 'huge')
+    for args in [(), ('--raw',), ('--flamegraph', tmp_path / 'fg.html'),
+                 ('--ctf', tmp_path / 'trace')]:
+        out = timepoints(log, *args)
+        assert (out.returncode, out.stderr) == (0, ''), (args, out.stderr)
+    assert hex(10 ** 5000) in timepoints(log).stdout
+    assert hex(10 ** 5000) in (tmp_path / 'trace.names').read_text()

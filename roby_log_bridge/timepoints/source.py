@@ -7,6 +7,10 @@ from typing import Any
 
 from ..droby.v5 import DRobyID
 
+# Integers Python writes in decimal: at most 4300 digits (its default limit; a
+# larger one is in hex, as canonical JSON writes it)
+_HUGE = 10 ** 4300
+
 KINDS = {'timepoint': 'point', 'timepoint_group_start': 'start',
          'timepoint_group_end': 'end'}
 
@@ -30,6 +34,8 @@ def ruby_to_s(value):
         return f'#<DRobyID:{value.id}>'
     if isinstance(value, bytes):
         return value.decode('utf-8', 'replace')
+    if type(value) is int and not -_HUGE < value < _HUGE:
+        return hex(value)
     return str(value)
 
 
