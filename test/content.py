@@ -21,10 +21,14 @@ def mutate(ruby, scenario, out, *mutation):
     return out
 
 
-def mutate_random(ruby, scenario, outdir, count, seed):
-    """Write ``count`` seeded mutations of a scenario's log; return [(path, mutation)]."""
+def mutate_random(ruby, scenario, outdir, count, seed, *family):
+    """
+    Write ``count`` seeded mutations of a scenario's log; return [(path, mutation)].
+
+    ``family``: ``'surfaces'`` draws from the mutations of the roby-log surfaces too.
+    """
     done = subprocess.run([ruby, str(MUTATE), str(corpus_log(scenario)), str(outdir),
-                           '--random', str(count), str(seed)],
+                           '--random', str(count), str(seed), *family],
                           check=True, capture_output=True, text=True, timeout=600)
     return [(outdir / line.split(' ', 1)[0], line.split(' ', 1)[1])
             for line in done.stdout.splitlines()]

@@ -4,8 +4,9 @@
 # content a reader must not trust.
 #
 #   ruby mutate.rb IN OUT MUTATION [ARG ...]   one named mutation (see MUTATIONS)
-#   ruby mutate.rb IN OUTDIR --random COUNT SEED   COUNT seeded mutations,
-#       OUTDIR/NNNN.log each, their names on stdout (one line per file)
+#   ruby mutate.rb IN OUTDIR --random COUNT SEED [surfaces]   COUNT seeded
+#       mutations, OUTDIR/NNNN.log each, their names on stdout (one line per
+#       file); with surfaces, also those of timings, model names and timepoints
 require_relative 'missing_constants'
 
 V5 = 'Roby::DRoby::V5::'
@@ -308,8 +309,11 @@ MUTATIONS = {
 
 # Seeded random mutations: [name, args] drawn for a log's content.
 class Mutations
-  def initialize(seed)
+  # surfaces: also the mutations the roby-log surfaces read (timings, model names,
+  # timepoints); without, the draws are those the core's fuzz has always made
+  def initialize(seed, surfaces: false)
     @rng = Random.new(seed)
+    @surfaces = surfaces
   end
 
   def rand(*args) = @rng.rand(*args)
@@ -333,7 +337,14 @@ class Mutations
                @failure_point @message @exception_class @edges @peer_id @formatted_message]
     times = [['-1', '0'], [(2**31).to_s, '0'], [(2**64).to_s, '0'], [(10**400).to_s, '0'],
              ['0', (10**18).to_s], ['1700000000', '-5'], [(2**31 - 1).to_s, '999999']]
-    case rand(16)
+    timepoints = %w[timepoint timepoint_group_start timepoint_group_end]
+    timings = %w[start end utime stime dump_time actual_start gc gc_total_time cycle_index
+                 log_queue_size plan_task_count pre_oob_gc]
+    case rand(@surfaces ? 20 : 16)
+    when 16 then ['cycle_info', pick(timings), value.call]
+    when 17 then ['anonymous_models']
+    when 18 then ['rename', idx.call, pick(timepoints)]
+    when 19 then ['arg_value', pick(timepoints), value.call]
     when 14, 15 then ['set_arg', idx.call, rand(5).to_s, value.call]
     when 0, 1, 2 then ['set_ivar', pick(suffixes), pick(ivars), value.call]
     when 3 then ['extra_ivar', pick(suffixes)]
@@ -360,8 +371,8 @@ end
 
 input, output, name, *args = ARGV
 if name == '--random'
-  count, seed = args.map { |a| Integer(a) }
-  rng = Mutations.new(seed)
+  count, seed = args[0, 2].map { |a| Integer(a) }
+  rng = Mutations.new(seed, surfaces: args[2] == 'surfaces')
   source = File.binread(input)
   count.times do |i|
     prologue, options, chunks = read_log(input)
