@@ -5,6 +5,7 @@
 import os
 import resource
 import shutil
+import struct
 import subprocess
 import sys
 
@@ -74,10 +75,15 @@ def test_seek_by_cycle_and_time(any_scenario):
             (i for i, start in enumerate(starts) if start >= t), len(starts))
 
 
+# the header of an index of a 1000-byte log
+HEADER = struct.pack('<QLL', 1000, 0, 0)
+
+
 @pytest.mark.parametrize('data, message', [
     (b'short', 'shorter than its 16-byte header'),
-    (b'\0' * 16 + b'\x05\x00\x00\x00\x04\x08', 'ends inside an entry'),
-    (b'\0' * 16 + b'\x04\x00\x00\x00\x04\x08i\x06', 'index entry is not a cycle Hash'),
+    (HEADER + b'\x05\x00\x00\x00\x04\x08', 'ends inside an entry'),
+    (HEADER + b'\x04\x00\x00\x00\x04\x08i\x06', 'index entry is not a cycle Hash'),
+    (b'\0' * 16 + b'\x05\x00\x00\x00\x04\x08', 'more than its cycles can need'),
 ])
 def test_bad_index_files(tmp_path, data, message):
     path = tmp_path / 'bad.idx'
@@ -95,7 +101,7 @@ def test_an_entry_past_the_expansion_bound_is_refused(ruby, tmp_path):
         capture_output=True, check=True).stdout
     assert len(entry) < 200   # 10 million values once its links are expanded
     path = tmp_path / 'bomb.idx'
-    path.write_bytes(b'\0' * 16 + len(entry).to_bytes(4, 'little') + entry)
+    path.write_bytes(HEADER + len(entry).to_bytes(4, 'little') + entry)
     with pytest.raises(IndexFileError, match='index entry cannot be decoded: the chunk expands '
                                              'to more than'):
         read_index(path)
