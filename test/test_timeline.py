@@ -368,3 +368,23 @@ def test_tasks_of_no_model_name(ruby, tmp_path, chromium, mutation, label):
         assert browser.evaluate('document.body.dataset.ready') == 'true'
         assert label in [r[1] for r in browser.evaluate(ROWS_JS)]
         assert browser.errors() == []
+
+
+@pytest.mark.parametrize('window', [['--start', '1e308'], ['--start', '1e18', '--end', '1e308'],
+                                    ['--end', '1e308']])
+def test_a_window_past_the_end_shows_the_end(tmp_path, chromium, window):
+    """Past the log, a window shows its end (--start 1e308 raised OverflowError)."""
+    log = corpus_log('failure')
+    full = read_timeline(log)
+    svg, page = tmp_path / 'plan.svg', tmp_path / 'plan.html'
+    for out in (svg, page):
+        run = cli('timeline', log, '-o', out, *window, timeout=60)
+        assert (run.returncode, run.stderr) == (0, ''), run.stderr
+    rows = [g for g in ET.parse(svg).getroot().iter(f'{SVG}g') if g.get('class') == 'task']
+    shown = select(full, *[float(window[window.index(o) + 1]) if o in window else None
+                           for o in ('--start', '--end')])
+    assert len(rows) == len(shown.tasks) and shown.end == full.end
+    with Browser(1400, 900) as browser:
+        browser.load(page)
+        assert browser.evaluate('document.body.dataset.ready') == 'true'
+        assert browser.errors() == []

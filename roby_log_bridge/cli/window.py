@@ -3,16 +3,14 @@
 """
 The time window of the commands that take one (``--start S --end S``): one rule.
 
-An offset is seconds after the log's first message: a finite number from 0
-to the span a log time can have (``MAX_SEC``); beyond, no log has anything,
-and NaN, infinities or 1e308 would only reach the writers (a tick step that
-never grows past NaN, a date Python cannot make) as a traceback or a hang.
+An offset is seconds after the log's first message: a finite number >= 0
+(past the log's end, a window selects nothing, as ``ros2 bag convert``'s
+does). NaN or an infinity would only reach the writers (a tick step that
+never grows past NaN) as a hang or a traceback.
 """
 
 import argparse
 import math
-
-from ..logfile.reader import MAX_SEC
 
 
 def add_window(parser, what):
@@ -24,14 +22,13 @@ def add_window(parser, what):
 
 
 def seconds(text):
-    """Parse a time offset: a finite number of seconds, 0 to ``MAX_SEC``."""
+    """Parse a time offset: a finite number of seconds >= 0."""
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f'not a number of seconds: {text!r}') from None
-    if not (math.isfinite(value) and 0 <= value <= MAX_SEC):
-        raise argparse.ArgumentTypeError(
-            f'must be a finite number of seconds from 0 to {MAX_SEC}: {text!r}')
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f'must be a finite number of seconds >= 0: {text!r}')
     return value
 
 

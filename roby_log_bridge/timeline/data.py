@@ -214,11 +214,12 @@ def select(timeline, start=None, end=None):
 
     As ``convert`` keeps the messages in its window, this keeps the tasks in
     the plan at some time of it (their bars whole) and the events and
-    exceptions within it.
+    exceptions within it. A window past the log's end shows its end, empty
+    (not 1e308 s, which no axis can draw).
     """
     if start is None and end is None:
         return timeline
-    lo = timeline.start if start is None else max(start, timeline.start)
+    lo = timeline.start if start is None else min(max(start, timeline.start), timeline.end)
     hi = timeline.end if end is None else min(end, timeline.end)
     tasks = []
     for row in timeline.tasks:
