@@ -146,13 +146,16 @@ def time_with_object_offset
   "Iu:\tTime\r#{payload}\x06:\voffseto:\vObject\x00".b
 end
 
-VALUES = {
+# the values the core's seeded draws pick from (their order keeps the draws)
+CORE_VALUES = {
   'int' => -> { 42 }, 'string' => -> { 'x' }, 'module' => -> { String },
   'hash' => -> { { a: 1 } }, 'array' => -> { [1, 2] }, 'nil' => -> { nil },
   'float' => -> { 1.5 }, 'symbol' => -> { :sym }, 'bomb' => -> { bomb(10) },
-  'huge' => -> { 10**5000 }, 'bignum' => -> { 2**1000 }, 'max_float' => -> { 1e308 },
-  'min_float' => -> { -1e308 }
+  'huge' => -> { 10**5000 }
 }.freeze
+VALUES = CORE_VALUES.merge(
+  'bignum' => -> { 2**1000 }, 'max_float' => -> { 1e308 }, 'min_float' => -> { -1e308 }
+).freeze
 
 # name => lambda(prologue, options, chunks, *args) -> [options, chunks, splice]
 MUTATIONS = {
@@ -324,7 +327,7 @@ class Mutations
     count = chunks.map { |c| c.is_a?(Array) ? c.size / 4 : 0 }.sum
     idx = -> { rand([count, 1].max).to_s }
     cyc = -> { rand(chunks.size).to_s }
-    value = -> { pick(VALUES.keys) }
+    value = -> { pick((@surfaces ? VALUES : CORE_VALUES).keys) }
     suffixes = %w[TaskDumper::DRoby TaskEventGeneratorDumper::DRoby PlanDumper::DRoby
                   EventDumper::DRoby V5::DRobyID RemoteDRobyID DRobyModel
                   Models::TaskDumper::DRoby ExecutionExceptionDumper::DRoby
