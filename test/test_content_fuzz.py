@@ -151,7 +151,7 @@ def surface_commands(log, out):
 
 
 def assert_page_works(browser, page, ready):
-    """A page opens in chromium without an error (the timeline's also becomes ready)."""
+    """Open a page in chromium: no error (the timeline's also becomes ready)."""
     browser.events.clear()
     browser.load(page)
     if ready:
