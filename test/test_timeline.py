@@ -10,6 +10,7 @@ import pytest
 
 from browser import Browser, chromium_path
 from conftest import corpus_log, DATA, OTHER_SCENARIOS, SCENARIOS
+from content import mutate
 from mapped import cli
 from roby_log_bridge.timeline import read_timeline, select
 from roby_log_bridge.timeline.style import STATE_STYLE
@@ -410,3 +411,48 @@ def test_legend_axis_filter_and_failed_start_in_chromium(tmp_path, chromium):
     blocks = [i for i, g in enumerate(rows)
               if g.find(f".//{SVG}rect[@class='failed-start'][@fill='{colour}']") is not None]
     assert blocks == failed
+
+
+@pytest.mark.parametrize('mutation, label', [
+    (['anonymous_models'], '(anonymous model)'),
+    (['set_ivar', 'TaskDumper::DRoby', '@model', 'nil'], '(no model)')])
+def test_tasks_of_no_model_name(ruby, tmp_path, chromium, mutation, label):
+    """
+    A task model without a name (or a task dumped without a model) has a row.
+
+    Its name was None: the SVG writer raised AttributeError, the page threw in
+    chromium and never became ready. The row shows a name no Ruby constant has.
+    """
+    log = mutate(ruby, 'failure', tmp_path / 'anonymous.log', *mutation)
+    svg, page = tmp_path / 'plan.svg', tmp_path / 'plan.html'
+    for out in (svg, page):
+        run = cli('timeline', log, '-o', out, timeout=60)
+        assert run.returncode == 0 and 'Traceback' not in run.stderr, run.stderr
+    models = [g.get('data-model') for g in ET.parse(svg).getroot().iter(f'{SVG}g')
+              if g.get('class') == 'task']
+    assert label in models
+    with Browser(1400, 900) as browser:
+        browser.load(page)
+        assert browser.evaluate('document.body.dataset.ready') == 'true'
+        assert label in [r[1] for r in browser.evaluate(ROWS_JS)]
+        assert browser.errors() == []
+
+
+@pytest.mark.parametrize('window', [['--start', '1e308'], ['--start', '1e18', '--end', '1e308'],
+                                    ['--end', '1e308']])
+def test_a_window_past_the_end_shows_the_end(tmp_path, chromium, window):
+    """Past the log, a window shows its end (--start 1e308 raised OverflowError)."""
+    log = corpus_log('failure')
+    full = read_timeline(log)
+    svg, page = tmp_path / 'plan.svg', tmp_path / 'plan.html'
+    for out in (svg, page):
+        run = cli('timeline', log, '-o', out, *window, timeout=60)
+        assert (run.returncode, run.stderr) == (0, ''), run.stderr
+    rows = [g for g in ET.parse(svg).getroot().iter(f'{SVG}g') if g.get('class') == 'task']
+    shown = select(full, *[float(window[window.index(o) + 1]) if o in window else None
+                           for o in ('--start', '--end')])
+    assert len(rows) == len(shown.tasks) and shown.end == full.end
+    with Browser(1400, 900) as browser:
+        browser.load(page)
+        assert browser.evaluate('document.body.dataset.ready') == 'true'
+        assert browser.errors() == []

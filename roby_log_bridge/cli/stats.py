@@ -57,6 +57,9 @@ def run(args):
                                                       overwrite=True)
     infos = cycle_infos(args.log)
     entries, bad = sound_prefix(infos.entries)   # the cycles before the first bad one
+    if infos.bad_index is not None:
+        print(f'roby-log-bridge: warning: {infos.bad_index}: the log was read instead',
+              file=sys.stderr)
     try:
         if args.json:
             print(json.dumps({'file': args.log, **as_json(entries)}, indent=2))

@@ -4,8 +4,9 @@
 # content a reader must not trust.
 #
 #   ruby mutate.rb IN OUT MUTATION [ARG ...]   one named mutation (see MUTATIONS)
-#   ruby mutate.rb IN OUTDIR --random COUNT SEED   COUNT seeded mutations,
-#       OUTDIR/NNNN.log each, their names on stdout (one line per file)
+#   ruby mutate.rb IN OUTDIR --random COUNT SEED [surfaces]   COUNT seeded
+#       mutations, OUTDIR/NNNN.log each, their names on stdout (one line per
+#       file); with surfaces, also those of timings, model names and timepoints
 require_relative 'missing_constants'
 require_relative 'hostile'
 
@@ -146,12 +147,16 @@ def time_with_object_offset
   "Iu:\tTime\r#{payload}\x06:\voffseto:\vObject\x00".b
 end
 
-VALUES = {
+# the values the core's seeded draws pick from (their order keeps the draws)
+CORE_VALUES = {
   'int' => -> { 42 }, 'string' => -> { 'x' }, 'module' => -> { String },
   'hash' => -> { { a: 1 } }, 'array' => -> { [1, 2] }, 'nil' => -> { nil },
   'float' => -> { 1.5 }, 'symbol' => -> { :sym }, 'bomb' => -> { bomb(10) },
   'huge' => -> { 10**5000 }
 }.freeze
+VALUES = CORE_VALUES.merge(
+  'bignum' => -> { 2**1000 }, 'max_float' => -> { 1e308 }, 'min_float' => -> { -1e308 }
+).freeze
 
 # Values that only named mutations use (not drawn by --random: its seeds stay valid):
 # bytes that are no UTF-8, as a String and as the name of a task argument.
@@ -221,11 +226,30 @@ MUTATIONS = {
     args_of(c, ci, mi)[0][:start] = VALUES.fetch(value).call
     [o, c]
   end,
-  # the cycle_end timing information of cycle INDEX: KEY (a Symbol; gc.KEY: in :gc) set to VALUE
-  'cycle_info' => lambda do |_p, o, c, index, key, value|
+  # the cycle_end timing information of cycle INDEX only: KEY (a Symbol; gc.KEY: in :gc) set to VALUE
+  'cycle_info_at' => lambda do |_p, o, c, index, key, value|
     info = c[Integer(index)].each_slice(4).find { |m, *| m == :cycle_end }[3][0]
     info = info[:gc] if key.start_with?('gc.')
     info[key.delete_prefix('gc.').to_sym] = value_named(value)
+    [o, c]
+  end,
+  # KEY of every cycle_end info set to VALUE (a Hash's key: a Symbol)
+  'cycle_info' => lambda do |_p, o, c, key, value|
+    messages(c).each do |ci, mi|
+      args_of(c, ci, mi)[0][key.to_sym] = VALUES.fetch(value).call if c[ci][mi * 4] == :cycle_end
+    end
+    [o, c]
+  end,
+  # every task model anonymous, with no supermodel to be named after
+  'anonymous_models' => lambda do |_p, o, c|
+    c.each do |chunk|
+      each_object(chunk) do |obj|
+        next unless obj.class.name.to_s.end_with?('Models::TaskDumper::DRoby')
+
+        obj.instance_variable_set(:@name, nil)
+        obj.instance_variable_set(:@supermodel, nil)
+      end
+    end
     [o, c]
   end,
   'cycle_not_array' => ->(_p, o, c, index) { c[Integer(index)] = { a: 1 }; [o, c] },
@@ -307,8 +331,11 @@ MUTATIONS = {
 
 # Seeded random mutations: [name, args] drawn for a log's content.
 class Mutations
-  def initialize(seed)
+  # surfaces: also the mutations the roby-log surfaces read (timings, model names,
+  # timepoints); without, the draws are those the core's fuzz has always made
+  def initialize(seed, surfaces: false)
     @rng = Random.new(seed)
+    @surfaces = surfaces
   end
 
   def rand(*args) = @rng.rand(*args)
@@ -319,7 +346,7 @@ class Mutations
     count = chunks.map { |c| c.is_a?(Array) ? c.size / 4 : 0 }.sum
     idx = -> { rand([count, 1].max).to_s }
     cyc = -> { rand(chunks.size).to_s }
-    value = -> { pick(VALUES.keys) }
+    value = -> { pick((@surfaces ? VALUES : CORE_VALUES).keys) }
     suffixes = %w[TaskDumper::DRoby TaskEventGeneratorDumper::DRoby PlanDumper::DRoby
                   EventDumper::DRoby V5::DRobyID RemoteDRobyID DRobyModel
                   Models::TaskDumper::DRoby ExecutionExceptionDumper::DRoby
@@ -332,7 +359,14 @@ class Mutations
                @failure_point @message @exception_class @edges @peer_id @formatted_message]
     times = [['-1', '0'], [(2**31).to_s, '0'], [(2**64).to_s, '0'], [(10**400).to_s, '0'],
              ['0', (10**18).to_s], ['1700000000', '-5'], [(2**31 - 1).to_s, '999999']]
-    case rand(16)
+    timepoints = %w[timepoint timepoint_group_start timepoint_group_end]
+    timings = %w[start end utime stime dump_time actual_start gc gc_total_time cycle_index
+                 log_queue_size plan_task_count pre_oob_gc]
+    case rand(@surfaces ? 20 : 16)
+    when 16 then ['cycle_info', pick(timings), value.call]
+    when 17 then ['anonymous_models']
+    when 18 then ['rename', idx.call, pick(timepoints)]
+    when 19 then ['arg_value', pick(timepoints), value.call]
     when 14, 15 then ['set_arg', idx.call, rand(5).to_s, value.call]
     when 0, 1, 2 then ['set_ivar', pick(suffixes), pick(ivars), value.call]
     when 3 then ['extra_ivar', pick(suffixes)]
@@ -359,8 +393,8 @@ end
 
 input, output, name, *args = ARGV
 if name == '--random'
-  count, seed = args.map { |a| Integer(a) }
-  rng = Mutations.new(seed)
+  count, seed = args[0, 2].map { |a| Integer(a) }
+  rng = Mutations.new(seed, surfaces: args[2] == 'surfaces')
   source = File.binread(input)
   count.times do |i|
     prologue, options, chunks = read_log(input)
