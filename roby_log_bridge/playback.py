@@ -22,6 +22,8 @@ from .sink import BuildsAhead, Sink
 
 # the most min_spacing may add to a message's delay past its due time (wall seconds)
 SPACING_SLACK = 0.1
+# the longest the clock waits at once (wall seconds): then it looks again
+MAX_WAIT = 60.0
 
 
 def unpublished(source: Location, cycle: Cycle, exc: BaseException,
@@ -159,7 +161,9 @@ class LogClock:
                     continue
                 if now >= log_ns:
                     return True
-                self._cond.wait(timeout=(log_ns - now) / 1e9 / self._rate)
+                # (capped: at a tiny rate the wait would pass what a timeout can hold;
+                # the loop looks again)
+                self._cond.wait(timeout=min((log_ns - now) / 1e9 / self._rate, MAX_WAIT))
             return False
 
     def lateness(self, log_ns: int) -> float:
@@ -185,6 +189,7 @@ class PlayerState:
     failed: int = 0
     error: Optional[Exception] = None
     finished: bool = False
+    note: Optional[str] = None   # why playback ended early (nothing to play, or to loop over)
 
 
 @dataclass(frozen=True)
@@ -205,6 +210,15 @@ class Window:
     until_ns: Optional[int] = None
     delay: float = 0.0
     min_spacing: float = 0.0
+
+    def describe(self) -> str:
+        """Return the window as the options give it (``start offset 5 s, duration 0 s``)."""
+        parts = [f'start offset {self.start_offset:g} s'] if self.start_offset else []
+        if self.duration is not None:
+            parts.append(f'duration {self.duration:g} s')
+        if self.until_ns is not None:
+            parts.append(f'until {self.until_ns / 1e9:.6f}')
+        return ', '.join(parts) or 'the whole log'
 
     def end_ns(self, start_ns: int) -> Optional[int]:
         """Return the last log time to play from ``start_ns`` (None: no end)."""
@@ -254,6 +268,8 @@ class Player:
         self._seek_ns: Optional[int] = None
         self._last_publication = 0.0
         self._spaced = 0.0   # what _space_out waited in the current burst
+        # the earliest and latest log times the current pass published (None: none yet)
+        self._span: Optional[tuple[int, int]] = None
         self._plan_topic = contract['plan'].name if 'plan' in contract else None
 
     def stop(self) -> None:
@@ -278,9 +294,9 @@ class Player:
                 if outcome == SEEK:
                     start, self._seek_ns = self._seek_ns, None
                     continue
-                start = None
-                if outcome == STOP or not self.loop:
+                if outcome == STOP or not self._again(start is None):
                     break
+                start = None
                 self.state.loops += 1
                 if self.on_loop is not None:
                     self.on_loop(self.state.loops)
@@ -289,6 +305,26 @@ class Player:
         finally:
             self.clock.pause()   # log time stays where playback ended
             self.state.finished = True
+
+    def _again(self, from_start: bool) -> bool:
+        """
+        Tell whether to play again after a pass that reached its end.
+
+        Only with ``loop``, and only over a window that holds log time: a pass
+        from the start that published nothing, or only messages of one
+        instant, would restart at once, forever (``state.note`` says why not).
+        """
+        if from_start and self._span is None:
+            self.state.note = f'nothing to play: no message in the window ' \
+                              f'({self.window.describe()})'
+            return False
+        if not self.loop:
+            return False
+        if from_start and self._span is not None and self._span[0] == self._span[1]:
+            self.state.note = f'not looped: the window ({self.window.describe()}) holds ' \
+                              f'one instant of log time ({self._span[0] / 1e9:.6f})'
+            return False
+        return True
 
     def _play_once(self, seek_ns: Optional[int]) -> str:
         """Play one pass from the start offset or ``seek_ns``; return how it ended."""
@@ -300,6 +336,7 @@ class Player:
         playing = False
         plan: Optional[OutMessage] = None   # the last plan view before the start, unpublished
         self._spaced = 0.0   # a pass starts a burst of its own
+        self._span = None
         self._report(reader.warnings)
         for cycle in reader.cycles():
             try:
@@ -360,6 +397,8 @@ class Player:
                 continue
             state.published += 1
             state.position_ns = m.stamp_ns
+            self._span = (m.stamp_ns, m.stamp_ns) if self._span is None \
+                else (min(self._span[0], m.stamp_ns), max(self._span[1], m.stamp_ns))
             state.last_lag = self.clock.lateness(m.stamp_ns)
             if self.lag_samples is not None:
                 self.lag_samples.append(state.last_lag)

@@ -43,7 +43,7 @@ def test_warnings_are_logged_counted_and_still_published(ros, ruby, tmp_path, co
         proc.send_signal(2)
         _, err = proc.communicate(timeout=30)
         c.close()
-    assert proc.returncode == 0 and 'Traceback' not in err
+    assert proc.returncode == 130 and 'Traceback' not in err   # stopped by the signal
     [line] = [line for line in err.splitlines() if 'WARN' in line]
     assert f'{log} at byte ' in line and '@generator is an Integer' in line
     logged = [json.loads(m['data']) for m in c.messages('/roby/log')]

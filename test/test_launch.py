@@ -126,7 +126,8 @@ def test_two_replays_side_by_side_with_ros_args(client):
         assert _call(client.node, '/other/replay_b/is_paused', Trigger).success
     finally:
         errs = _stop(cli, run)
-    assert cli.returncode == 0 and run.returncode == 0, errs
+    # a signal: 130 from the command line, 0 from the node executable (as ROS nodes)
+    assert cli.returncode == 130 and run.returncode == 0, errs
     assert not any('Traceback' in e for e in errs)
 
 
@@ -158,7 +159,7 @@ def test_params_file_written_by_the_test(client, tmp_path, how):
         assert _wait(lambda: client.node.count_publishers('/mine/events') == 1, 10)
     finally:
         _stop(proc)
-    assert proc.returncode == 0
+    assert proc.returncode == (130 if how == 'cli' else 0)
 
 
 @pytest.mark.ros
@@ -209,7 +210,7 @@ def test_tail_takes_ros_args_too(client):
                      20)
     finally:
         _stop(proc)
-    assert proc.returncode == 0
+    assert proc.returncode == 130
 
 
 def test_ros_args_are_for_the_nodes_only():

@@ -44,7 +44,7 @@ def tail(*args):
 def stop(proc):
     proc.send_signal(2)
     _, err = proc.communicate(timeout=20)
-    assert proc.returncode == 0, err
+    assert proc.returncode == 130, err   # the command line's status for a signal
     return err
 
 
@@ -393,7 +393,7 @@ def test_tail_says_once_that_it_waits_for_a_missing_log(collector, tmp_path, dir
         assert collector.wait_for(total(expected), timeout=30)
     finally:
         proc.send_signal(2)
-        assert proc.wait(timeout=20) == 0
+        assert proc.wait(timeout=20) == 130
         reader.join(timeout=5)
     err = ''.join(lines)
     assert received(collector) == expected
@@ -457,5 +457,5 @@ def test_stopping_tail_on_a_server_logs_nothing_once_shut_down():
         time.sleep(0.01)
         server.close()
         _, err = proc.communicate(timeout=20)
-        assert proc.returncode == 0, err
+        assert proc.returncode == 130, err
         assert 'rosout' not in err and 'closed the connection' not in err, err

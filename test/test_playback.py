@@ -4,9 +4,15 @@
 
 import gc
 import threading
+import time
 
+import pytest
+
+from conftest import DATA
 from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD, streaming_gc
-from roby_log_bridge.playback import LogClock, Window
+from roby_log_bridge.mapping import Contract
+from roby_log_bridge.playback import LogClock, Player, Window
+from roby_log_bridge.testing import RigSink
 
 
 class Monotonic:
@@ -66,3 +72,43 @@ def test_overlapping_paced_blocks_restore_the_collector_whatever_order_they_end_
     leave.set()
     worker.join(10)
     assert gc.get_threshold() == before
+
+
+@pytest.mark.parametrize('rate', [1e-300, 5e-324])
+def test_a_tiny_rate_waits_instead_of_overflowing(rate):
+    """A wait at rate 5e-324 would last past what a timeout holds: it is taken in steps."""
+    clock = LogClock(rate=rate)
+    clock.start(0)
+    got = []
+    worker = threading.Thread(target=lambda: got.append(clock.wait_until(10**9)), daemon=True)
+    worker.start()
+    time.sleep(0.3)
+    assert worker.is_alive()   # still waiting (before: OverflowError in the thread)
+    clock.set_rate(0.0)
+    worker.join(5)
+    assert got == [True]
+
+
+@pytest.mark.parametrize('window, note', [
+    (Window(start_offset=1e8), 'nothing to play: no message in the window (start offset '
+                               '1e+08 s)'),
+    (Window(until_ns=10**12), 'nothing to play: no message in the window (until '
+                              '1000.000000)'),
+    (Window(duration=0.0), 'not looped: the window (duration 0 s) holds one instant of log '
+                           'time (1797214254.626661)'),
+])
+def test_a_loop_over_an_empty_window_ends_at_once(window, note):
+    """A pass that plays nothing, or one instant, would restart at once forever."""
+    sink = RigSink()
+    player = Player(DATA / 'basic' / 'basic.log', Contract(), LogClock(rate=1.0), sink,
+                    loop=True, window=window)
+    worker = threading.Thread(target=player.run, daemon=True)
+    worker.start()
+    worker.join(10)
+    spinning = worker.is_alive()
+    player.stop()
+    assert not spinning
+    assert player.state.error is None and player.state.loops == 0
+    assert player.state.note == note
+    assert len(sink.messages()) == (0 if note.startswith('nothing') else
+                                    player.state.published) and player.state.published < 5

@@ -117,7 +117,8 @@ def test_qos_overrides_file(ros, tmp_path, mode):
             proc.send_signal(2)
         _, err = proc.communicate(timeout=30)
         c.close()
-    assert proc.returncode == 0, err
+    # a replay at rate 0 may have ended before the signal; tail runs until it
+    assert proc.returncode in ((0, 130) if mode == 'replay' else (130,)), err
     assert c.messages('/roby/events') == events
 
 
@@ -170,7 +171,7 @@ def test_a_late_subscriber_gets_the_current_plan_from_tail(ros):
     finally:
         proc.send_signal(2)
         proc.communicate(timeout=30)
-    assert proc.returncode == 0
+    assert proc.returncode == 130
 
 
 def test_a_late_subscriber_gets_the_current_plan_from_a_paused_replay(ros):

@@ -4,8 +4,16 @@
 
 from ..logfile import LogReader
 from ..mapping import Contract
-from . import usage_error
-from .rosargs import add_contract_options, contract_parameters, ros_parameters, yaml_string
+from . import INTERRUPTED, usage_error
+from .rosargs import (
+    add_contract_options, check_options, contract_parameters, ros_parameters, yaml_string,
+)
+
+# the options that set a ranged parameter: {parameter: option}
+RANGED = {'rate': '--rate', 'start_offset': '--start-offset', 'delay': '--delay',
+          'playback_duration': '--playback-duration', 'playback_until': '--playback-until',
+          'min_spacing': '--min-spacing', 'clock_frequency': '--clock',
+          'wait_for_subscribers': '--wait-for-subscribers'}
 
 
 def add_parser(subparsers):
@@ -41,8 +49,8 @@ def add_parser(subparsers):
     p.set_defaults(run=run, takes_ros_args=True)
 
 
-def ros_arguments(args):
-    """Return the ``--ros-args`` list of the options given (the others keep the defaults)."""
+def parameters(args):
+    """Return {parameter: value} of the options (None: not given)."""
     params = {'log_file': yaml_string(args.log), 'rate': args.rate, 'loop': args.loop,
               'start_offset': args.start_offset, 'start_paused': args.start_paused,
               'delay': args.delay, 'playback_duration': args.playback_duration,
@@ -51,16 +59,22 @@ def ros_arguments(args):
     if args.clock is not None:
         params.update(publish_clock=True, clock_frequency=args.clock)
     params.update(contract_parameters(args))
-    return ros_parameters(params)
+    return params
+
+
+def ros_arguments(args):
+    """Return the ``--ros-args`` list of the options given (the others keep the defaults)."""
+    return ros_parameters(parameters(args))
 
 
 def run(args):
     """Check the log and options, then run the node (rclpy is imported only here)."""
+    from ..ros.replay import main, PARAMETERS
     try:
         Contract(args.prefix, args.topics)
+        check_options(parameters(args), PARAMETERS, RANGED)
         params = ros_arguments(args)
     except ValueError as exc:
         return usage_error(f'replay: {exc}')
     LogReader(args.log)   # a bad header (or a FIFO) is refused before ROS starts
-    from ..ros.replay import main
-    return main(['roby-log-bridge-replay', *params, *args.ros_args])
+    return main(['roby-log-bridge-replay', *params, *args.ros_args], interrupted=INTERRUPTED)

@@ -2,6 +2,8 @@
 
 """Command-line options of the node sub-commands, as ``--ros-args`` parameters."""
 
+import sys
+
 ROS_ARGS = '--ros-args'
 
 
@@ -68,6 +70,30 @@ def ros_parameters(params):
         if value is not None:
             out += ['-p', f'{key}:={_yaml_value(value)}']
     return out
+
+
+def check_options(params, table, options):
+    """
+    Check the options given against the node's parameter ranges, before ROS starts.
+
+    ``params``: {parameter: value or None}; ``table``: the node's
+    ``(name, default, descriptor)``; ``options``: {parameter: option}. A
+    value out of range is a ValueError naming the option in one plain
+    sentence, as is a float that rcl cannot read back (a subnormal number:
+    its ``strtod`` refuses it, the parameter would arrive as a string).
+    """
+    from ..ros.common import out_of_range, shown
+    descriptors = {name: desc for name, _, desc in table}
+    for name, option in options.items():
+        value = params.get(name)
+        if value is None:
+            continue
+        if isinstance(value, float) and value != 0 and abs(value) < sys.float_info.min:
+            raise ValueError(f'{option} {shown(value)} is nearer to 0 than a ROS parameter '
+                             f'can hold (0, or at least {sys.float_info.min!r})')
+        why = out_of_range(descriptors[name], value)
+        if why is not None:
+            raise ValueError(f'{option} {why}')
 
 
 def _string_array(names):

@@ -4,8 +4,10 @@
 
 from ..live.server import DEFAULT_PORT, parse_server_address, server_address
 from ..mapping import Contract
-from . import usage_error
-from .rosargs import add_contract_options, contract_parameters, ros_parameters, yaml_string
+from . import INTERRUPTED, usage_error
+from .rosargs import (
+    add_contract_options, check_options, contract_parameters, ros_parameters, yaml_string,
+)
 
 
 def add_parser(subparsers):
@@ -45,10 +47,12 @@ def run(args):
             parse_server_address(args.server)
         except ValueError as exc:
             return usage_error(f'tail: --server: {exc}')
+    from ..ros.tail import main, PARAMETERS
     try:
         Contract(args.prefix, args.topics)
+        check_options(contract_parameters(args), PARAMETERS,
+                      {'wait_for_subscribers': '--wait-for-subscribers'})
         params = ros_arguments(args)
     except ValueError as exc:
         return usage_error(f'tail: {exc}')
-    from ..ros.tail import main
-    return main(['roby-log-bridge-tail', *params, *args.ros_args])
+    return main(['roby-log-bridge-tail', *params, *args.ros_args], interrupted=INTERRUPTED)

@@ -2,19 +2,23 @@
 
 """What every bridge node shares: the contract's publishers and the main loop."""
 
+import inspect
+import json
 import re
 import sys
+import textwrap
 import threading
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import HistoryPolicy, ReliabilityPolicy
 from rclpy.task import Future
 
+from ..cli import silence
 from ..convert import select_topics
 from ..mapping import Contract
 from ..ros_types import RclpyBuilder
@@ -44,10 +48,63 @@ CONTRACT_PARAMETERS = (
 )
 
 
+def shown(value):
+    """Return a value as a user wrote it: ``-1`` for -1.0, ``1e+300``, ``'fast'``."""
+    if isinstance(value, float):
+        text = repr(value)
+        return text[:-2] if text.endswith('.0') else text
+    return str(value) if isinstance(value, int) else repr(value)
+
+
+def _bounds(desc):
+    """Return (low, high, kinds) of a descriptor's range, or None if it has none."""
+    ranges = list(desc.floating_point_range) + list(desc.integer_range)
+    if not ranges:
+        return None
+    kinds = (int, float) if desc.floating_point_range else (int,)
+    return (min(r.from_value for r in ranges), max(r.to_value for r in ranges), kinds)
+
+
+def out_of_range(desc, value):
+    """
+    Return why a value breaks a parameter's range, or None.
+
+    One plain sentence without its subject (``must be between 0 and 1000,
+    got -1``): the nodes name the parameter, the command line the option.
+    """
+    bounds = _bounds(desc)
+    if bounds is None:
+        return None
+    low, high, kinds = bounds
+    what = 'an integer ' if kinds == (int,) else ''
+    span = f'at most {shown(float(high))} ({desc.additional_constraints})' \
+        if low == float('-inf') else f'between {shown(low)} and {shown(high)}'
+    number = not isinstance(value, bool) and isinstance(value, kinds)
+    if number and low <= value <= high:
+        return None
+    return f"must be {what if number else what or 'a number '}{span}, got {shown(value)}"
+
+
 def declare_parameters(node, table):
-    """Declare ``(name, default, descriptor)`` parameters; return their values by name."""
+    """
+    Declare ``(name, default, descriptor)`` parameters; return their values by name.
+
+    A value outside a descriptor's range is a ValueError saying so in one
+    plain sentence (rclpy's own exception names neither range nor parameter
+    plainly). Its value is read back by declaring the parameter without the
+    range: the node is being given up anyway.
+    """
     for name, default, desc in table:
-        node.declare_parameter(name, default, desc)
+        try:
+            node.declare_parameter(name, default, desc)
+        except InvalidParameterValueException:
+            loose = ParameterDescriptor(description=desc.description, type=desc.type,
+                                        dynamic_typing=desc.dynamic_typing)
+            value = node.declare_parameter(name, default, loose).value
+            raise ValueError(f'parameter {name} {out_of_range(desc, value)}') from None
+        value = node.get_parameter(name).value
+        if (why := out_of_range(desc, value)) is not None:   # a type no range applies to
+            raise ValueError(f'parameter {name} {why}')
     return {name: node.get_parameter(name).value for name, _, _ in table}
 
 
@@ -229,8 +286,67 @@ class Finished:
         return self.future.done()
 
 
-def run(node_class, args=None):
-    """Run a bridge node until it finishes or a signal; return the exit code."""
+_KINDS = {ParameterType.PARAMETER_STRING: 'string', ParameterType.PARAMETER_BOOL: 'bool',
+          ParameterType.PARAMETER_DOUBLE: 'double', ParameterType.PARAMETER_INTEGER: 'integer',
+          ParameterType.PARAMETER_STRING_ARRAY: 'string array',
+          ParameterType.PARAMETER_NOT_SET: 'double or integer'}
+
+
+def help_text(node_class):
+    """
+    Return a node executable's ``--help``: usage, what it does, its parameters, exit status.
+
+    Made from the node's own parameter table (defaults, ranges), so it says
+    what the node declares. ``node_class`` has ``EXECUTABLE``, ``REQUIRED``
+    (the usage's parameters), ``PARAMETERS`` and ``EXIT_STATUS``; its module's
+    docstring says what it does.
+    """
+    doc = inspect.cleandoc(sys.modules[node_class.__module__].__doc__ or '')
+    lines = [f'usage: ros2 run roby_log_bridge {node_class.EXECUTABLE} [--help]',
+             f'         --ros-args {node_class.REQUIRED} [-p NAME:=VALUE ...]',
+             '         [--params-file FILE] [-r __node:=NAME] [-r __ns:=NAMESPACE]', '',
+             *doc.split('\n\n', 1)[-1:], '', 'parameters (-p NAME:=VALUE):']
+    for name, default, desc in node_class.PARAMETERS:
+        facts = [_KINDS.get(desc.type, 'value'), f'default {_yaml(default)}']
+        if (bounds := _bounds(desc)) is not None:
+            low, high, _ = bounds
+            facts.append(f'at most {shown(float(high))} ({desc.additional_constraints})'
+                         if low == float('-inf') else f'{shown(low)} to {shown(high)}')
+        if not desc.read_only:
+            facts.append('settable while running')
+        lines += [f"  {name} ({', '.join(facts)})",
+                  textwrap.fill(desc.description, 79, initial_indent=' ' * 6,
+                                subsequent_indent=' ' * 6)]
+    lines += ['', textwrap.fill(f'exit status: {node_class.EXIT_STATUS}', 79)]
+    return '\n'.join(lines)
+
+
+def _yaml(value):
+    """Return a default value as it is written after ``-p NAME:=``."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    return json.dumps(value) if isinstance(value, (str, list)) else repr(value)
+
+
+HELP = ('-h', '--help')
+
+
+def run(node_class, args=None, interrupted=0):
+    """
+    Run a bridge node until it finishes or a signal; return the exit code.
+
+    ``-h`` or ``--help`` anywhere in the arguments (``--ros-args`` included,
+    where rcl would refuse it) prints the node's help instead, status 0.
+    ``interrupted`` is the status of a stop by SIGINT or SIGTERM: 0 for the
+    node executables, as ROS nodes do (launch then says "process has
+    finished cleanly"); the command line gives its own (130).
+    """
+    if any(arg in HELP for arg in (sys.argv if args is None else args)[1:]):
+        try:
+            print(help_text(node_class), flush=True)
+        except BrokenPipeError:   # the reader took what it wanted (`| head`)
+            silence(sys.stdout)
+        return 0
     try:
         rclpy.init(args=args)
     except RuntimeError as exc:   # rcl refused the --ros-args (it said why above, too)
@@ -242,9 +358,10 @@ def run(node_class, args=None):
     try:
         node = node_class()
         rclpy.spin_until_future_complete(node, node.finished.future)
-        code = node.exit_code
+        # (a signal shuts the context down: the spin may also just return)
+        code = node.exit_code if node.context.ok() else interrupted
     except (KeyboardInterrupt, ExternalShutdownException):
-        code = 0
+        code = interrupted
     except (ValueError, ParameterException) as exc:   # a usage error: one line
         text = ' '.join(str(exc).split())
         print(f'{node_class.__name__}: error: {text}', file=sys.stderr)

@@ -13,6 +13,7 @@ ROS time, so it also runs under ``use_sim_time:=true`` (where it may be the
 only /clock source itself).
 """
 
+import math
 import sys
 import threading
 
@@ -29,10 +30,11 @@ from std_srvs.srv import Trigger
 
 from ..gc_pacing import streaming_gc
 from ..keyboard import HELP, Keyboard, on_a_terminal
+from ..logfile.reader import MAX_SEC
 from ..playback import LogClock, Player, Window
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
-    diagnostic_array, Finished, run, steady_clock, warning_logger,
+    diagnostic_array, Finished, out_of_range, run, steady_clock, warning_logger,
 )
 from .publish import PublisherSink
 
@@ -40,25 +42,27 @@ NAME = 'roby_log_bridge: replay'
 MAX_RATE = 1000.0
 MIN_SPACING = 0.0005
 RATE_STEP = 1.1   # the up / down arrow keys
-RATE_RULE = f'rate must be a number from 0 to {MAX_RATE:g} (0: as fast as possible)'
+# past any log time (the time rule: seconds up to MAX_SEC): the end of a window
+LOG_TIME_LIMIT = float(MAX_SEC + 1)
+RATE = descriptor(
+    'playback rate: log seconds per wall second; 0 = as fast as possible '
+    '(a double or an integer)',
+    ParameterType.PARAMETER_NOT_SET, read_only=False, dynamic_typing=True,
+    floating_point_range=[FloatingPointRange(from_value=0.0, to_value=MAX_RATE)],
+    integer_range=[IntegerRange(from_value=0, to_value=int(MAX_RATE), step=1)])
 
 
-def valid_rate(value):
-    """Return the rate a parameter value gives as a float, or None if it is not one."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return None
-    rate = float(value)
-    return rate if 0 <= rate <= MAX_RATE else None
+def _window_end(description):
+    """Return the descriptor of a window end: at most LOG_TIME_LIMIT, negative: none."""
+    return descriptor(description, ParameterType.PARAMETER_DOUBLE,
+                      additional_constraints='negative: to the end',
+                      floating_point_range=[FloatingPointRange(from_value=-math.inf,
+                                                               to_value=LOG_TIME_LIMIT)])
 
 
 PARAMETERS = (
     ('log_file', '', descriptor('Roby event log to play', ParameterType.PARAMETER_STRING)),
-    ('rate', 1.0, descriptor(
-        'playback rate: log seconds per wall second; 0 = as fast as possible '
-        '(a double or an integer)',
-        ParameterType.PARAMETER_NOT_SET, read_only=False, dynamic_typing=True,
-        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=MAX_RATE)],
-        integer_range=[IntegerRange(from_value=0, to_value=int(MAX_RATE), step=1)])),
+    ('rate', 1.0, RATE),
     ('loop', False, descriptor('restart at the end of the log', ParameterType.PARAMETER_BOOL)),
     ('start_offset', 0.0, descriptor(
         'seconds into the log to start at', ParameterType.PARAMETER_DOUBLE,
@@ -68,12 +72,10 @@ PARAMETERS = (
     ('delay', 0.0, descriptor(
         'wall seconds to wait before playing (each loop)', ParameterType.PARAMETER_DOUBLE,
         floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)])),
-    ('playback_duration', -1.0, descriptor(
-        'log seconds to play from the start offset (negative: to the end)',
-        ParameterType.PARAMETER_DOUBLE)),
-    ('playback_until', -1.0, descriptor(
-        'log time (seconds since the epoch) to play until (negative: to the end)',
-        ParameterType.PARAMETER_DOUBLE)),
+    ('playback_duration', -1.0, _window_end(
+        'log seconds to play from the start offset (negative: to the end)')),
+    ('playback_until', -1.0, _window_end(
+        'log time (seconds since the epoch) to play until (negative: to the end)')),
     ('min_spacing', MIN_SPACING, descriptor(
         'at a rate > 0, the fewest wall seconds between two publications, so that '
         'subscribers with a short history get the bursts of a log (0: exact log times)',
@@ -96,6 +98,12 @@ PARAMETERS = (
 class ReplayNode(Node):
     """Publishes one Roby log; ``finished`` and ``exit_code`` tell the main loop."""
 
+    EXECUTABLE = 'replay'
+    REQUIRED = '-p log_file:=LOG'
+    PARAMETERS = PARAMETERS
+    EXIT_STATUS = ('0 at the end of the log, or stopped by SIGINT or SIGTERM; 1 a damaged '
+                   'log, or cycles left unpublished (each reported); 2 a usage error')
+
     def __init__(self, **kwargs):
         super().__init__('roby_replay', **kwargs)
         p = declare_parameters(self, PARAMETERS)
@@ -104,13 +112,10 @@ class ReplayNode(Node):
         self.finished = Finished()
         if not p['log_file']:
             raise ValueError('parameter log_file is required')
-        rate = valid_rate(p['rate'])
-        if rate is None:
-            raise ValueError(f"{RATE_RULE}, got {p['rate']!r}")
         self.contract = contract_of(p)
         self.out = ContractPublishers(self, self.contract, p['qos_profile_overrides_path'],
                                       extra_topics=['/clock'])
-        self.clock = LogClock(rate, paused=p['start_paused'])
+        self.clock = LogClock(float(p['rate']), paused=p['start_paused'])
         window = Window(
             start_offset=p['start_offset'], delay=p['delay'], min_spacing=p['min_spacing'],
             duration=p['playback_duration'] if p['playback_duration'] >= 0 else None,
@@ -163,6 +168,8 @@ class ReplayNode(Node):
         if self._stopping or not self.context.ok():
             self.finished.set()   # a signal shut the context down: nothing to report
             return
+        if self.player.state.note is not None:
+            self.get_logger().warning(f'{self.log_file}: {self.player.state.note}')
         if self.player.state.error is not None:
             self.get_logger().error(str(self.player.state.error))
             self.exit_code = 1
@@ -206,11 +213,12 @@ class ReplayNode(Node):
     # -- controls ------------------------------------------------------------
 
     def _on_set_parameters(self, params):
-        rates = [valid_rate(param.value) for param in params if param.name == 'rate']
-        if None in rates:
-            return SetParametersResult(successful=False, reason=RATE_RULE)
+        rates = [param.value for param in params if param.name == 'rate']
         for rate in rates:
-            self.clock.set_rate(rate)
+            if (why := out_of_range(RATE, rate)) is not None:
+                return SetParametersResult(successful=False, reason=f'rate {why}')
+        for rate in rates:
+            self.clock.set_rate(float(rate))
         return SetParametersResult(successful=True)
 
     def _srv_pause(self, request, response):
@@ -310,6 +318,6 @@ class ReplayNode(Node):
                                                self.log_file, values))
 
 
-def main(args=None):
+def main(args=None, interrupted=0):
     """Run the replay node until the end of the log (or a signal); return the exit code."""
-    return run(ReplayNode, args)
+    return run(ReplayNode, args, interrupted)

@@ -71,6 +71,13 @@ def make_source(path, server, poll):
 class TailNode(Node):
     """Publishes cycles as they appear; ``finished`` only after a stop."""
 
+    EXECUTABLE = 'tail'
+    REQUIRED = '-p path:=LOG_OR_DIR | -p server:=HOST[:PORT]'
+    PARAMETERS = PARAMETERS
+    EXIT_STATUS = ('0 stopped by SIGINT or SIGTERM (it runs until then: bad input is '
+                   'reported and following goes on); 1 following cannot go on; 2 a usage '
+                   'error')
+
     def __init__(self, **kwargs):
         super().__init__('roby_tail', **kwargs)
         p = declare_parameters(self, PARAMETERS)
@@ -184,6 +191,6 @@ class TailNode(Node):
             pass
 
 
-def main(args=None):
+def main(args=None, interrupted=0):
     """Run the tail node until a signal; return the exit code."""
-    return run(TailNode, args)
+    return run(TailNode, args, interrupted)
