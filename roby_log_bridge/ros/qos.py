@@ -14,6 +14,9 @@ from ..mapping.contract import qos_policies
 _POLICIES = {'history': HistoryPolicy, 'reliability': ReliabilityPolicy,
              'durability': DurabilityPolicy, 'liveliness': LivelinessPolicy}
 _DURATIONS = ('deadline', 'lifespan', 'liveliness_lease_duration')
+# what rclpy can hand to rcl: a depth is a C int, a duration int64 nanoseconds
+MAX_DEPTH = 2**31 - 1
+MAX_DURATION_NS = 2**63 - 1
 
 
 def qos_profile(spec, override=None):
@@ -36,13 +39,17 @@ def _policy(path, topic, key, value):
             raise ValueError(f'{where}: unknown value {value!r} (one of '
                              f'{", ".join(_POLICIES[key].short_keys())})') from None
     if key == 'depth':
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise ValueError(f'{where}: must be a non-negative integer, got {value!r}')
+        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_DEPTH:
+            raise ValueError(f'{where}: must be an integer from 0 to {MAX_DEPTH}, '
+                             f'got {value!r}')
         return value
     if key in _DURATIONS:
         if not isinstance(value, dict) or set(value) != {'sec', 'nsec'} \
-                or not all(isinstance(v, int) and v >= 0 for v in value.values()):
-            raise ValueError(f'{where}: must be {{sec: int, nsec: int}}, got {value!r}')
+                or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0
+                           for v in value.values()) \
+                or value['sec'] * 10**9 + value['nsec'] > MAX_DURATION_NS:
+            raise ValueError(f'{where}: must be {{sec: int, nsec: int}}, at most '
+                             f'{MAX_DURATION_NS} ns in all, got {value!r}')
         return Duration(seconds=value['sec'], nanoseconds=value['nsec'])
     if key == 'avoid_ros_namespace_conventions':
         if not isinstance(value, bool):
