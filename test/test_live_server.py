@@ -2,6 +2,7 @@
 
 """The log server client against real servers on 127.0.0.1 that lie or hang up."""
 
+import struct
 import time
 import tracemalloc
 
@@ -123,3 +124,42 @@ def test_a_stopped_client_reports_no_disconnection():
     items = run_client(server, lambda items: Status('live', 'initial data received') in items,
                        timeout=20)
     assert items[-1] == Status('live', 'initial data received'), items[-3:]
+
+
+def test_a_large_frame_fed_slowly_costs_its_size_once():
+    """127 MiB announced, then sent 1 MiB at a time: held once (before: three times)."""
+    size = 127 << 20
+
+    def slow(client):
+        client.sendall(struct.pack('<I', size) + b'\x04\x08')
+        block, sent = b'\x00' * (1 << 20), 2
+        while sent < size:
+            client.sendall(block[:size - sent])
+            sent += min(len(block), size - sent)
+            time.sleep(0.002)
+        time.sleep(2)
+
+    server = LyingServer([slow], duration=60)
+    tracemalloc.start()
+    items = run_client(server, lambda items: len(errors(items)) >= 1, timeout=60)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert errors(items)[0].startswith(f'127.0.0.1:{server.port} at byte 0 of the stream: '
+                                       'not a Roby log server: '), items
+    assert peak < size + (16 << 20), peak
+
+
+def test_a_stop_during_a_large_frame_ends_the_client_at_once():
+    """A frame that never completes: stop() is seen between two reads."""
+    def stall(client):
+        client.sendall(struct.pack('<I', 100 << 20) + b'\x04\x08' + b'\x00' * (4 << 20))
+        time.sleep(10)
+
+    server = LyingServer([stall], duration=20)
+    source = ServerSource('127.0.0.1', server.port)
+    stop_at = time.monotonic() + 1.5
+    items = list(source.items(lambda: time.monotonic() > stop_at))
+    late = time.monotonic() - stop_at
+    server.close()
+    assert items == [Status('connected', f'127.0.0.1:{server.port}')]
+    assert late < 0.5, late

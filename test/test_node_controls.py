@@ -232,3 +232,41 @@ def test_an_empty_window_is_said_once_and_ends(options, said, loop):
     else:
         [line] = err.splitlines()
         assert '[WARN]' in line and line.endswith(f'{BASIC}: {said}'), err
+
+
+def test_tail_stops_at_once_while_a_server_floods_it(ros):
+    """A server sending the log's cycles over and over, as fast as it can (before: 5.5 s)."""
+    from roby_log_bridge.ruby_marshal import dumps
+    from roby_log_bridge.ruby_marshal.types import Symbol
+    from servertools import framed, LyingServer
+    data = BASIC.read_bytes()[11:]
+    chunks, pos = [], 0
+    while pos + 4 <= len(data):
+        end = pos + 4 + int.from_bytes(data[pos:pos + 4], 'little')
+        chunks.append(data[pos:end])
+        pos = end
+    again = b''.join(chunks[2:]) * 50
+
+    def flood(client):
+        client.sendall(framed(dumps([Symbol('log_server_connection_init'), 0])))
+        client.sendall(chunks[0] + chunks[1])
+        client.sendall(framed(dumps(Symbol('log_server_connection_init_done'))))
+        end = time.monotonic() + 60
+        while time.monotonic() < end:
+            client.sendall(again)
+
+    server = LyingServer([flood], duration=60)
+    proc = command('tail', '--server', f'127.0.0.1:{server.port}')
+    try:
+        assert wait_for_node(ros, 'roby_tail')
+        time.sleep(3)   # flooded meanwhile
+        assert proc.poll() is None
+        start = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+        took = time.monotonic() - start
+    finally:
+        proc.kill()
+        server.close()
+    assert proc.returncode == 130 and 'Traceback' not in err, err
+    assert took < 1.5, took

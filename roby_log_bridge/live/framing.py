@@ -54,5 +54,7 @@ def complete_chunks(data: bytearray) -> Iterator[tuple[int, bytes]]:
         end = offset + 4 + length
         if end > len(data):
             return
-        yield end, bytes(data[offset + 4:end])
+        with memoryview(data) as view:   # one copy: a slice of data would be another
+            payload = bytes(view[offset + 4:end])
+        yield end, payload
         offset = end

@@ -15,6 +15,7 @@ is a NewLog. A frame is checked as soon as its size prefix arrives (see
 """
 
 import hashlib
+import io
 import ipaddress
 import re
 import socket
@@ -24,13 +25,15 @@ from typing import Callable, Generator, Iterator, Optional, TypedDict, Union
 from ..errors import DecodeError
 from ..logfile.reader import cycle_decoder
 from ..ruby_marshal import loads
-from .framing import complete_chunks
+from .framing import check_frame, complete_chunks
 from .items import Item, NewLog, Status
 
 # the port Roby's log server listens on unless told otherwise (Roby's DEFAULT_PORT)
 DEFAULT_PORT = 20200
 INIT = 'log_server_connection_init'
 INIT_DONE = 'log_server_connection_init_done'
+# what one recv asks for; the rest of a frame that needs more is read into a buffer of its size
+RECV_SIZE = 1 << 20
 _ADDRESS = re.compile(r'\[(?P<v6>[^\[\]]*)\](?::(?P<v6port>[^:]*))?|(?P<host>[^:\[\]]+)'
                       r'(?::(?P<port>[^:]*))?')
 _FORMS = 'HOST[:PORT], [IPV6][:PORT] or IPV6'
@@ -159,7 +162,7 @@ class ServerSource:
         received = 0   # stream offset of buf[0]
         while not stop():
             try:
-                data = sock.recv(1 << 20)
+                data = sock.recv(RECV_SIZE)
             except socket.timeout:
                 continue
             if not data:
@@ -170,13 +173,50 @@ class ServerSource:
                 for consumed, payload in complete_chunks(buf):
                     state['at'] = received + consumed - len(payload) - 4
                     yield from self._chunk(payload, state)
+                    if stop():
+                        return False
             except DecodeError as exc:
                 if exc.offset is not None:   # a frame refused by complete_chunks
                     state['at'] = received + exc.offset
                 raise
             del buf[:consumed]
             received += consumed
+            if len(buf) >= 4 and 4 + (length := check_frame(buf[:6])) - len(buf) > RECV_SIZE:
+                payload = self._rest_of_frame(sock, stop, buf, length)
+                if payload is None:
+                    return not stop()
+                state['at'] = received
+                yield from self._chunk(payload, state)
+                buf = bytearray()
+                received += 4 + length
         return False
+
+    @staticmethod
+    def _rest_of_frame(sock: socket.socket, stop: Callable[[], bool], head: bytearray,
+                       length: int) -> Optional[bytes]:
+        """
+        Receive the rest of a large frame straight into a buffer of its size.
+
+        So a frame costs its size once, whatever its bound: growing a buffer
+        and slicing the payload out of it held it three times (127 MiB: +390
+        MB). The BytesIO hands its buffer over as the payload without a copy.
+        Returns None if the server closed the connection first or on ``stop()``.
+        """
+        frame = io.BytesIO(bytes(length))
+        with frame.getbuffer() as view:
+            filled = len(head) - 4
+            view[:filled] = head[4:]
+            while filled < length:
+                if stop():
+                    return None
+                try:
+                    got = sock.recv_into(view[filled:], min(length - filled, RECV_SIZE))
+                except socket.timeout:
+                    continue
+                if not got:
+                    return None
+                filled += got
+        return frame.getvalue()
 
     def _chunk(self, payload: bytes, state: '_Session') -> Iterator[Item]:
         if not state['init']:

@@ -225,10 +225,10 @@ class ContractPublishers:
         """Build the ROS message of an OutMessage: (publisher, message)."""
         return self.pubs[out.topic], self.builder.build(out.type, out.msg)
 
-    def publish(self, item):
-        """Publish a prepared (publisher, message), with backpressure."""
+    def publish(self, item, keep_going=lambda: True):
+        """Publish a prepared (publisher, message), with backpressure, while ``keep_going()``."""
         pub, msg = item
-        publish_reliably(pub, msg, acked_first=pub in self._keep_last)
+        publish_reliably(pub, msg, acked_first=pub in self._keep_last, keep_going=keep_going)
 
     def subscribers(self, key):
         """Return the number of subscribers matched on a contract topic."""

@@ -16,7 +16,8 @@ if TYPE_CHECKING:   # common imports this module
 
 
 def publish_reliably(publisher: Any, msg: Any, timeout: float = 30.0,
-                     acked_first: bool = False) -> None:
+                     acked_first: bool = False,
+                     keep_going: Callable[[], bool] = lambda: True) -> None:
     """
     Publish msg, waiting while the publisher's history is full.
 
@@ -28,10 +29,14 @@ def publish_reliably(publisher: Any, msg: Any, timeout: float = 30.0,
     first wait up to ``timeout`` until subscribers acknowledged the last
     sample, which the new one would otherwise replace unseen. (Only for
     depth 1: with more samples held, rmw_fastrtps answers after its 3 s
-    heartbeat period, measured.)
+    heartbeat period, measured.) Both waits end as soon as ``keep_going()``
+    turns false (a signal: the publisher then refuses every sample).
     """
     if acked_first:
-        publisher.wait_for_all_acked(Duration(seconds=timeout))
+        end = time.monotonic() + timeout
+        while not publisher.wait_for_all_acked(Duration(seconds=0.1)) and keep_going() \
+                and time.monotonic() < end:
+            pass
     deadline: Optional[float] = None
     delay = 0.0005
     while True:
@@ -42,7 +47,7 @@ def publish_reliably(publisher: Any, msg: Any, timeout: float = 30.0,
             now = time.monotonic()
             if deadline is None:
                 deadline = now + timeout
-            elif now > deadline:
+            elif now > deadline or not keep_going():
                 raise
             time.sleep(delay)
             delay = min(delay * 2, 0.002)
@@ -101,7 +106,7 @@ class PublisherSink:
         failure: Optional[Exception] = None
         for out in messages:
             try:
-                publishers.publish(self._prepared(out))
+                publishers.publish(self._prepared(out), self.keep_going)
             except Exception as exc:  # noqa: BLE001 - raised once the others went out
                 if not self.keep_going():
                     raise
