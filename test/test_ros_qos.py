@@ -125,11 +125,11 @@ def test_qos_overrides_file(ros, tmp_path, mode):
 @pytest.mark.parametrize('text, error', [
     ('/roby/event:\n  depth: 3\n', 'no such topic /roby/event'),
     ('/roby/events:\n  reliability: sometimes\n', "/roby/events: reliability: unknown value"),
-    ('/roby/events:\n  depth: -1\n', '/roby/events: depth: must be an integer from 0 to '
-                                      '2147483647, got -1'),
+    ('/roby/events:\n  depth: -1\n',
+     '/roby/events: depth: must be an integer from 0 to 2147483647, got -1'),
     # past what rclpy hands to rcl (a C int; int64 ns): tracebacks before
-    ('/roby/events:\n  depth: 4294967296\n', '/roby/events: depth: must be an integer from 0 '
-                                             'to 2147483647, got 4294967296'),
+    ('/roby/events:\n  depth: 4294967296\n',
+     '/roby/events: depth: must be an integer from 0 to 2147483647, got 4294967296'),
     ('/roby/cycle:\n  depth: 2147483648\n', '/roby/cycle: depth: must be an integer'),
     ('/roby/events:\n  deadline: {sec: 99999999999999999999, nsec: 0}\n',
      '/roby/events: deadline: must be {sec: int, nsec: int}, at most 9223372036854775807 ns '

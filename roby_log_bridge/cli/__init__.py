@@ -90,10 +90,10 @@ def _run(args):
     except RobyLogError as exc:
         print(f'roby-log-bridge: error: {exc}', file=sys.stderr)
         if isinstance(exc, StdoutError):
-            silence(stdout)
+            _silence(stdout)
         return 1
     except BrokenPipeError:   # the reader went away (`| head`): what it wanted was written
-        silence(stdout)
+        _silence(stdout)
         return 0
     finally:
         sys.stdout = stdout
@@ -161,7 +161,7 @@ class _Checked:
         return getattr(self._stream, name)
 
 
-def silence(stream):
+def _silence(stream):
     """Point a failed standard output at /dev/null: its last flush must not fail again."""
     try:
         fd = stream.fileno()

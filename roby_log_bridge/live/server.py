@@ -182,11 +182,11 @@ class ServerSource:
             del buf[:consumed]
             received += consumed
             if len(buf) >= 4 and 4 + (length := check_frame(buf[:6])) - len(buf) > RECV_SIZE:
-                payload = self._rest_of_frame(sock, stop, buf, length)
-                if payload is None:
+                frame = self._rest_of_frame(sock, stop, buf, length)
+                if frame is None:
                     return not stop()
                 state['at'] = received
-                yield from self._chunk(payload, state)
+                yield from self._chunk(frame, state)
                 buf = bytearray()
                 received += 4 + length
         return False

@@ -4,6 +4,7 @@
 
 import inspect
 import json
+import os
 import re
 import sys
 import textwrap
@@ -18,7 +19,6 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.qos import HistoryPolicy, ReliabilityPolicy
 from rclpy.task import Future
 
-from ..cli import silence
 from ..convert import select_topics
 from ..mapping import Contract
 from ..ros_types import RclpyBuilder
@@ -344,8 +344,9 @@ def run(node_class, args=None, interrupted=0):
     if any(arg in HELP for arg in (sys.argv if args is None else args)[1:]):
         try:
             print(help_text(node_class), flush=True)
-        except BrokenPipeError:   # the reader took what it wanted (`| head`)
-            silence(sys.stdout)
+        except BrokenPipeError:   # the reader took what it wanted (`| head`):
+            # the exit's last flush goes to /dev/null instead of failing again
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     try:
         rclpy.init(args=args)
