@@ -101,7 +101,7 @@ def test_messages_built_ahead_are_the_ones_published(publisher):
     built = {id(o): entry[1] for o, entry in zip(outs, sink._built.values())}
     sent = []
     publish = publishers.publish
-    publishers.publish = lambda item: (sent.append(item), publish(item))
+    publishers.publish = lambda item, *more: (sent.append(item), publish(item, *more))
     try:
         failures = 0
         for out in outs:   # one at a time, as the Player writes them when due
