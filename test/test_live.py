@@ -41,10 +41,11 @@ def tail(*args):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def stop(proc):
+def stop(proc, status=130):
+    """SIGINT: 130 from the command line, 0 from the node executable (``status``)."""
     proc.send_signal(2)
     _, err = proc.communicate(timeout=20)
-    assert proc.returncode == 130, err   # the command line's status for a signal
+    assert proc.returncode == status, err
     return err
 
 
@@ -332,7 +333,7 @@ def test_tail_diagnostics_run_under_use_sim_time(watcher):
     try:
         assert watcher.wait_until(lambda: len(tail_statuses(watcher)) >= 4, 15)
     finally:
-        err = stop(proc)
+        err = stop(proc, status=0)
     assert err.count('use_sim_time is true') == 1
 
 
