@@ -153,6 +153,12 @@ def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
     libdir = pathlib.Path(prefix) / 'lib' / 'roby_log_bridge'
     assert sorted(p.name for p in libdir.iterdir()) == [
         'convert', 'replay', 'roby-log-bridge', 'tail']
+    for exe in ('replay', 'tail'):   # the node executables answer --help (exit 0)
+        for args in (['--help'], ['--ros-args', '--help']):
+            run = subprocess.run([str(libdir / exe), *args], env=env, capture_output=True,
+                                 text=True, timeout=120, cwd=tmp_path)
+            assert run.returncode == 0 and run.stderr == '', (exe, args, run.stderr)
+            assert run.stdout.startswith(f'usage: ros2 run roby_log_bridge {exe} [--help]')
     share = pathlib.Path(prefix) / 'share' / 'roby_log_bridge'
     for name in ('launch/replay.launch.py', 'launch/tail.launch.py', 'config/replay.yaml',
                  'config/tail.yaml'):
