@@ -139,6 +139,10 @@ def test_qos_overrides_file(ros, tmp_path, mode):
     ('/roby/plan:\n  liveliness_lease_duration: {sec: true, nsec: 0}\n',
      '/roby/plan: liveliness_lease_duration: must be {sec: int, nsec: int}'),
     ('/roby/events:\n  deadline: 5\n', 'deadline: must be {sec: int, nsec: int}'),
+    # (rclpy warned on two lines and took the middleware's default depth)
+    ('/roby/plan:\n  depth: 0\n', '/roby/plan: depth: 0 with history keep_last keeps no sample'),
+    ('/roby/events:\n  history: keep_last\n  depth: 0\n',
+     '/roby/events: depth: 0 with history keep_last keeps no sample'),
     ('/roby/events: [1\n', 'not YAML'),
     ('- 1\n', 'must map topic names to policies'),
 ])

@@ -204,6 +204,7 @@ class ContractPublishers:
     def __init__(self, node, contract, overrides_path='', extra_topics=()):
         self.builder = RclpyBuilder()
         self.contract = contract
+        self.overrides_path = overrides_path
         self.overrides = load_overrides(overrides_path,
                                         [t.name for t in contract] + list(extra_topics))
         self.pubs = {}
@@ -219,7 +220,10 @@ class ContractPublishers:
 
     def qos(self, name, spec):
         """Return the QoSProfile of a topic: its msg_defs profile with the overrides."""
-        return qos_profile(spec, self.overrides.get(name))
+        try:
+            return qos_profile(spec, self.overrides.get(name))
+        except ValueError as exc:   # what only an override can make
+            raise ValueError(f'{self.overrides_path}: {name}: {exc}') from None
 
     def prepare(self, out):
         """Build the ROS message of an OutMessage: (publisher, message)."""

@@ -29,14 +29,13 @@ def publish_reliably(publisher: Any, msg: Any, timeout: float = 30.0,
     first wait up to ``timeout`` until subscribers acknowledged the last
     sample, which the new one would otherwise replace unseen. (Only for
     depth 1: with more samples held, rmw_fastrtps answers after its 3 s
-    heartbeat period, measured.) Both waits end as soon as ``keep_going()``
-    turns false (a signal: the publisher then refuses every sample).
+    heartbeat period, measured; that wait is one call: in steps of 0.1 s
+    a depth-10 subscriber lost messages at rate 1, measured.) The retries end
+    as soon as ``keep_going()`` turns false (a signal: the publisher then
+    refuses every sample).
     """
     if acked_first:
-        end = time.monotonic() + timeout
-        while not publisher.wait_for_all_acked(Duration(seconds=0.1)) and keep_going() \
-                and time.monotonic() < end:
-            pass
+        publisher.wait_for_all_acked(Duration(seconds=timeout))
     deadline: Optional[float] = None
     delay = 0.0005
     while True:

@@ -26,6 +26,9 @@ def qos_profile(spec, override=None):
     kwargs = {'history': history, 'depth': spec['depth'], 'reliability': reliability,
               'durability': durability}
     kwargs.update(override or {})
+    if kwargs['history'] == HistoryPolicy.KEEP_LAST and kwargs['depth'] == 0:
+        # (rclpy would warn on two lines and take the middleware's default)
+        raise ValueError('depth: 0 with history keep_last keeps no sample')
     return QoSProfile(**kwargs)
 
 
