@@ -29,10 +29,8 @@ def publish_reliably(publisher: Any, msg: Any, timeout: float = 30.0,
     first wait up to ``timeout`` until subscribers acknowledged the last
     sample, which the new one would otherwise replace unseen. (Only for
     depth 1: with more samples held, rmw_fastrtps answers after its 3 s
-    heartbeat period, measured; that wait is one call: in steps of 0.1 s
-    a depth-10 subscriber lost messages at rate 1, measured.) The retries end
-    as soon as ``keep_going()`` turns false (a signal: the publisher then
-    refuses every sample).
+    heartbeat period, measured.) The retries end as soon as ``keep_going()``
+    turns false (a signal: the publisher then refuses every sample).
     """
     if acked_first:
         publisher.wait_for_all_acked(Duration(seconds=timeout))
