@@ -41,10 +41,11 @@ def tail(*args):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def stop(proc):
+def stop(proc, status=130):
+    """SIGINT: 130 from the command line, 0 from the node executable (``status``)."""
     proc.send_signal(2)
     _, err = proc.communicate(timeout=20)
-    assert proc.returncode == 0, err
+    assert proc.returncode == status, err
     return err
 
 
@@ -332,7 +333,7 @@ def test_tail_diagnostics_run_under_use_sim_time(watcher):
     try:
         assert watcher.wait_until(lambda: len(tail_statuses(watcher)) >= 4, 15)
     finally:
-        err = stop(proc)
+        err = stop(proc, status=0)
     assert err.count('use_sim_time is true') == 1
 
 
@@ -393,7 +394,7 @@ def test_tail_says_once_that_it_waits_for_a_missing_log(collector, tmp_path, dir
         assert collector.wait_for(total(expected), timeout=30)
     finally:
         proc.send_signal(2)
-        assert proc.wait(timeout=20) == 0
+        assert proc.wait(timeout=20) == 130
         reader.join(timeout=5)
     err = ''.join(lines)
     assert received(collector) == expected
@@ -457,5 +458,5 @@ def test_stopping_tail_on_a_server_logs_nothing_once_shut_down():
         time.sleep(0.01)
         server.close()
         _, err = proc.communicate(timeout=20)
-        assert proc.returncode == 0, err
+        assert proc.returncode == 130, err
         assert 'rosout' not in err and 'closed the connection' not in err, err
