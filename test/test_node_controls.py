@@ -57,12 +57,13 @@ def command(*args):
                             stderr=subprocess.PIPE, text=True)
 
 
-@pytest.mark.parametrize('node', ['replay', 'tail'])
+@pytest.mark.parametrize('node', ['replay', 'tail', 'interface'])
 @pytest.mark.parametrize('args', [['--help'], ['-h'], ['--ros-args', '--help'],
                                   ['--ros-args', '-p', 'rate:=2.0', '--', '--help']])
 def test_the_node_executables_answer_help(node, args):
-    from roby_log_bridge.ros import replay, tail
-    table = {'replay': replay.PARAMETERS, 'tail': tail.PARAMETERS}[node]
+    from roby_log_bridge.ros import interface, replay, tail
+    table = {'replay': replay.PARAMETERS, 'tail': tail.PARAMETERS,
+             'interface': interface.PARAMETERS}[node]
     proc = executable(node, *args)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 0 and err == '', err

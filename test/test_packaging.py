@@ -156,7 +156,7 @@ def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
     libdir = pathlib.Path(prefix) / 'lib' / 'roby_log_bridge'
     assert sorted(p.name for p in libdir.iterdir()) == [
         'convert', 'interface', 'replay', 'roby-log-bridge', 'tail']
-    for exe in ('replay', 'tail'):   # the node executables answer --help (exit 0)
+    for exe in ('replay', 'tail', 'interface'):   # the node executables answer --help (exit 0)
         for args in (['--help'], ['--ros-args', '--help']):
             run = subprocess.run([str(libdir / exe), *args], env=env, capture_output=True,
                                  text=True, timeout=120, cwd=tmp_path)

@@ -102,6 +102,12 @@ def job_request(parameters):
 class InterfaceNode(Node):
     """Publishes Roby's jobs, exceptions and notifications; commands them if allowed."""
 
+    EXECUTABLE = 'interface'
+    REQUIRED = '[-p host:=HOST] [-p port:=PORT]'
+    PARAMETERS = PARAMETERS
+    EXIT_STATUS = ('0 stopped by SIGINT or SIGTERM (it runs until then: Roby away or quitting '
+                   'is reported and waited for); 2 a usage error')
+
     def __init__(self, **kwargs):
         super().__init__('roby_interface', **kwargs)
         p = declare_parameters(self, PARAMETERS)
@@ -284,6 +290,6 @@ class InterfaceNode(Node):
             pass
 
 
-def main(args=None):
+def main(args=None, interrupted=0):
     """Run the interface node until a signal; return the exit code."""
-    return run(InterfaceNode, args)
+    return run(InterfaceNode, args, interrupted)
