@@ -94,8 +94,10 @@ setup(
         (f'share/{PACKAGE}/config', ['config/replay.yaml', 'config/tail.yaml',
                                      'config/interface.yaml']),
     ],
-    # foxglove-sdk writes MCAP (compiled) where it has wheels; rosbags elsewhere
     install_requires=['setuptools', 'rosbags>=0.10', 'ruamel.yaml', 'tqdm', 'wsproto>=1.2',
+                      # zstd at the level rosbags' writer is given (stdlib from Python 3.14)
+                      'backports.zstd; python_version < "3.14"',
+                      # foxglove-sdk writes MCAP (compiled) where it has wheels; rosbags elsewhere
                       'foxglove-sdk>=0.30,<0.31; platform_system == "Linux" and '
                       '(platform_machine == "x86_64" or platform_machine == "aarch64")'],
     extras_require={

@@ -36,7 +36,8 @@ def mutate_random(ruby, scenario, outdir, count, seed, *family):
 
 @contextlib.contextmanager
 def _captured():
-    out, err = io.StringIO(), io.StringIO()
+    # stdout as a real one is, with its binary buffer under it (timepoints --raw writes bytes)
+    out, err = io.TextIOWrapper(io.BytesIO(), encoding='utf-8'), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         yield out, err
 
@@ -48,7 +49,9 @@ def run(*args):
             code = main([str(a) for a in args])
         except SystemExit as exc:   # argparse
             code = exc.code
-    return code, out.getvalue(), err.getvalue().splitlines()
+        out.flush()
+        text = out.buffer.getvalue().decode('utf-8', 'backslashreplace')
+    return code, text, err.getvalue().splitlines()
 
 
 def split_stderr(lines):

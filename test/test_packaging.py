@@ -31,8 +31,10 @@ ROSDEP_KEYS = {
     'ament_pep257': 'ament_pep257', 'ament_index_python': 'ament_index_python',
     'launch': 'launch', 'launch_ros': 'launch_ros', 'mypy': 'python3-mypy',
     'jsonschema': 'python3-jsonschema', 'foxglove': 'python3-foxglove-sdk-pip',
-    'wsproto': 'python3-wsproto',
+    'wsproto': 'python3-wsproto', 'backports': 'python3-backports-zstd-pip',
 }
+# in the standard library of later Pythons than this one (compression.zstd: 3.14)
+LATER_STDLIB = {'compression'}
 # the tests' own modules, imported from test/ by name
 TEST_MODULES = {p.stem for p in (ROOT / 'test').glob('*.py')}
 
@@ -49,7 +51,7 @@ def third_party_imports(base):
             else:
                 continue
             found |= {n.split('.')[0] for n in names}
-    return {m for m in found - sys.stdlib_module_names - TEST_MODULES
+    return {m for m in found - sys.stdlib_module_names - LATER_STDLIB - TEST_MODULES
             if m != 'roby_log_bridge'}
 
 

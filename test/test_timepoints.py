@@ -335,8 +335,9 @@ def test_every_corpus_log(name):
     if not count:   # Roby prints an empty line: we say why there is nothing, on stderr
         for mode in (out, raw):
             assert mode.stdout == ''
-            assert mode.stderr == (f'roby-log-bridge: {corpus_log(name)}: no timepoints in '
-                                   'this log (Roby logs them when run with --log-timepoints)\n')
+            assert mode.stderr == (f'roby-log-bridge: warning: {corpus_log(name)}: no '
+                                   'timepoints in this log (Roby logs them when run with '
+                                   '--log-timepoints)\n')
     else:
         assert out.stderr == raw.stderr == ''
 

@@ -111,6 +111,6 @@ def run(args):
     if cycles.error is not None:
         raise cycles.error
     if not timepoints.count:
-        print(f'roby-log-bridge: {one_line(args.log)}: no timepoints in this log (Roby logs '
-              'them when run with --log-timepoints)', file=sys.stderr)
+        print(f'roby-log-bridge: warning: {one_line(args.log)}: no timepoints in this log '
+              '(Roby logs them when run with --log-timepoints)', file=sys.stderr)
     return 0

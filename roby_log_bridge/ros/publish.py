@@ -4,15 +4,25 @@
 
 import time
 from types import TracebackType
-from typing import Any, Callable, Iterable, Literal, Optional, Sequence, TYPE_CHECKING
+from typing import Any, Callable, Iterable, Literal, Optional, Protocol, Sequence
 
 from rclpy.duration import Duration
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
 from ..mapping import OutMessage
 
-if TYPE_CHECKING:   # common imports this module
-    from .common import ContractPublishers
+
+class Publishers(Protocol):
+    """What a PublisherSink needs of the node's publishers (``common.ContractPublishers``)."""
+
+    def prepare(self, out: OutMessage) -> Any:
+        """Build the ROS message of out: what ``publish`` takes."""
+
+    def publish(self, item: Any, keep_going: Callable[[], bool] = ...) -> None:
+        """Publish a prepared message, with backpressure, while ``keep_going()``."""
+
+    def wait_for_all_acked(self, keep_waiting: Callable[[], bool]) -> None:
+        """Return once subscribers acknowledged everything, or keep_waiting() fails."""
 
 
 def publish_reliably(publisher: Any, msg: Any, timeout: float = 30.0,
@@ -63,7 +73,7 @@ class PublisherSink:
     stay the node's.
     """
 
-    def __init__(self, publishers: 'ContractPublishers',
+    def __init__(self, publishers: Publishers,
                  keep_going: Callable[[], bool] = lambda: True,
                  on_published: Optional[Callable[[OutMessage], None]] = None) -> None:
         self.publishers = publishers
