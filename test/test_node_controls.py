@@ -228,11 +228,12 @@ def test_an_empty_window_is_said_once_and_ends(options, said, loop):
     finally:
         proc.kill()
     assert proc.returncode == 0, err
+    warnings = [line for line in err.splitlines() if '[WARN]' in line or 'ERROR' in line]
     if said.startswith('not looped') and not loop:
-        assert err == '', err   # played once, as asked
+        assert warnings == [], err   # played once, as asked
     else:
-        [line] = err.splitlines()
-        assert '[WARN]' in line and line.endswith(f'{BASIC}: {said}'), err
+        [line] = warnings   # said once, beside the start line and the summary
+        assert line.endswith(f'{BASIC}: {said}'), err
 
 
 def test_tail_stops_at_once_while_a_server_floods_it(ros):
