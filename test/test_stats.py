@@ -5,11 +5,12 @@
 import datetime
 import json
 import os
-import resource
 import shutil
 import struct
 import subprocess
 import sys
+import tempfile
+import threading
 
 import pytest
 
@@ -248,14 +249,28 @@ def _lying_index(log, idx, entries):
 
 
 def _limited(limit, *args):
-    """Run ``stats ARGS`` with an address space limit; return (result, peak RSS MiB)."""
+    """
+    Run ``stats ARGS`` with an address space limit; return (result, its peak RSS MiB).
+
+    The peak is the child's own (os.wait4), not RUSAGE_CHILDREN's: that one is
+    the largest of every child the suite has waited for so far.
+    """
     code = ('import resource, sys; resource.setrlimit(resource.RLIMIT_AS, (%d, %d)); '
             'from roby_log_bridge.cli import main; sys.exit(main(sys.argv[1:]))'
             % (limit, limit))
-    out = subprocess.run([sys.executable, '-c', code, 'stats', *map(str, args)],
-                         capture_output=True, text=True, timeout=120,
-                         env={**os.environ, 'TZ': 'UTC'})
-    return out, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    with tempfile.TemporaryFile('w+') as out, tempfile.TemporaryFile('w+') as err:
+        proc = subprocess.Popen([sys.executable, '-c', code, 'stats', *map(str, args)],
+                                stdout=out, stderr=err, text=True,
+                                env={**os.environ, 'TZ': 'UTC'})
+        timer = threading.Timer(120, proc.kill)   # bounded, as subprocess.run's timeout was
+        timer.start()
+        _, status, usage = os.wait4(proc.pid, 0)
+        timer.cancel()
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        result = subprocess.CompletedProcess(proc.args, proc.returncode, out.read(), err.read())
+    return result, usage.ru_maxrss / 1024
 
 
 def test_stats_on_an_index_of_more_entries_than_its_log_holds(tmp_path):
