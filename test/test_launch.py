@@ -181,6 +181,33 @@ def test_the_config_file_runs_the_replay_as_is(ros):
         c.close()
 
 
+@pytest.mark.ros
+def test_the_command_line_with_a_copy_of_the_config_file(ros, tmp_path):
+    """
+    ``replay LOG --rate 0 --ros-args --params-file COPY``: the LOG and options win over the file.
+
+    The copy sets ``log_file: ''`` and ``rate: 1.0``; its other values hold (its prefix).
+    """
+    config = tmp_path / 'mine.yaml'
+    config.write_text((ROOT / 'config' / 'replay.yaml').read_text()
+                      .replace('topic_prefix: /roby', 'topic_prefix: /mine'))
+    assert 'topic_prefix: /mine' in config.read_text()
+    expected = echo(LOG)
+    c = Collector(f'copied_{os.getpid()}', prefix='/mine')
+    try:
+        proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'replay', str(LOG),
+                                 '--rate', '0', '--wait-for-subscribers', '1',
+                                 '--ros-args', '--params-file', str(config)],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 0, err
+        assert 'at rate 0,' in err, err
+        assert c.wait_for(len(expected), timeout=20), len(c.received)
+    finally:
+        c.close()
+
+
 def test_launch_files_run_the_nodes():
     """Where launch_ros is importable: ``replay.launch.py`` publishes the log under its name."""
     pytest.importorskip('launch_ros', reason='launch_ros is not installed here (not on PyPI): '

@@ -6,7 +6,8 @@ from ..logfile import LogReader
 from ..mapping import Contract
 from . import INTERRUPTED, usage_error
 from .rosargs import (
-    add_contract_options, check_options, contract_parameters, ros_parameters, yaml_string,
+    add_contract_options, check_options, contract_parameters, node_arguments, ros_parameters,
+    yaml_string,
 )
 
 # the options that set a ranged parameter: {parameter: option}
@@ -77,4 +78,5 @@ def run(args):
     except ValueError as exc:
         return usage_error(f'replay: {exc}')
     LogReader(args.log)   # a bad header (or a FIFO) is refused before ROS starts
-    return main(['roby-log-bridge-replay', *params, *args.ros_args], interrupted=INTERRUPTED)
+    return main(['roby-log-bridge-replay', *node_arguments(args.ros_args, params)],
+                interrupted=INTERRUPTED)

@@ -72,6 +72,20 @@ def ros_parameters(params):
     return out
 
 
+def node_arguments(theirs, ours):
+    """
+    Return the node's arguments: the user's ``--ros-args``, then the options' own.
+
+    rcl lets a later assignment of a parameter win over an earlier one: an
+    option given on the command line wins over a ``--params-file`` (a copy of
+    config/*.yaml sets ``log_file: ''``), and the options left out keep the
+    file's values.
+    """
+    if theirs and theirs[-1] != '--':
+        theirs = [*theirs, '--']   # end the user's --ros-args before ours begin
+    return [*theirs, *ours]
+
+
 def check_options(params, table, options):
     """
     Check the options given against the node's parameter ranges, before ROS starts.

@@ -7,7 +7,8 @@ from ..live.server import DEFAULT_PORT
 from ..mapping import Contract
 from . import INTERRUPTED, usage_error
 from .rosargs import (
-    add_contract_options, check_options, contract_parameters, ros_parameters, yaml_string,
+    add_contract_options, check_options, contract_parameters, node_arguments, ros_parameters,
+    yaml_string,
 )
 
 
@@ -56,4 +57,5 @@ def run(args):
         params = ros_arguments(args)
     except ValueError as exc:
         return usage_error(f'tail: {exc}')
-    return main(['roby-log-bridge-tail', *params, *args.ros_args], interrupted=INTERRUPTED)
+    return main(['roby-log-bridge-tail', *node_arguments(args.ros_args, params)],
+                interrupted=INTERRUPTED)
