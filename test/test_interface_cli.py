@@ -173,6 +173,14 @@ def test_misuse_is_one_line_exit_2_and_starts_nothing(argv, why, connects):
     assert out.stderr == f'roby-log-bridge: error: interface {argv[0]}: {why}\n'
 
 
+def test_start_without_an_action_names_only_the_action_as_missing():
+    """The job's arguments are optional: argparse's usage error asks for the action alone."""
+    with Replay('normal', calls=[], at_end='close') as server:
+        out = interface(server.port, 'start')
+    assert out.returncode == 2 and server.received == []
+    assert out.stderr.splitlines()[-1].endswith('the following arguments are required: action')
+
+
 def test_a_value_that_is_not_utf8_is_refused():
     with Replay('normal', calls=[], at_end='close') as server:
         out = subprocess.run([sys.executable, '-m', 'roby_log_bridge', 'interface', '--host',

@@ -54,7 +54,7 @@ def add_parser(subparsers):
                     'the job id. --wait follows the job to its end and prints its final state: '
                     'exit 0 when it succeeded, 1 when it failed, planning failed or was dropped.')
     start.add_argument('action')
-    start.add_argument('arguments', nargs='*', metavar='NAME=VALUE')
+    start.add_argument('arguments', nargs='*', default=[], metavar='NAME=VALUE')
     start.add_argument('--wait', action='store_true', help='follow the job to its end')
     start.add_argument('--timeout', type=float, default=None, metavar='S',
                        help='with --wait: give up after S seconds (exit 1; default: never)')
