@@ -375,6 +375,12 @@ def run(node_class, args=None, interrupted=0):
         text = ' '.join(str(exc).split())
         print(f'{node_class.__name__}: error: {text}', file=sys.stderr)
         code = 2
+    except Exception:
+        # a signal shuts the context down from its handler, under a running callback
+        # (publisher's context is invalid): that is a stop, not an error
+        if node is None or node.context.ok():
+            raise
+        code = interrupted
     finally:
         if node is not None:
             node.stop()

@@ -120,7 +120,17 @@ class TailNode(Node):
         self._thread.start()
 
     def _follow(self):
-        mapper = Mapper(self.contract)
+        try:
+            self._wait_to_start()
+            self._read()
+        except Exception as exc:  # noqa: BLE001 - a stopped context ends the thread
+            if not self._stop and self.context.ok():
+                self._say.error(str(exc))
+                self.exit_code = 1
+                self.finished.set()
+
+    def _wait_to_start(self):
+        """Wait for the subscribers asked for, or for discovery (a signal may stop it)."""
         if self.wait_for and 'events' in self.contract:
             self.state = 'waiting for subscribers'
             while not self._stop and not self.out.ready(self, 'events', self.wait_for):
@@ -130,27 +140,25 @@ class TailNode(Node):
             while not self._stop and not self._discovery.settled():
                 time.sleep(0.02)
             self._info(self._discovery.outcome())
+
+    def _read(self):
+        """Publish what the source gives until stopped."""
+        mapper = Mapper(self.contract)
         kind = 'server' if self._server else 'path'
         self._info(start_line(f'reading {kind} {self.source_name}', self.out.pubs))
         self.tally.start()
-        try:
-            with streaming_gc():
-                for item in self.source.items(lambda: self._stop):
-                    if isinstance(item, Cycle):
-                        self._publish_cycle(mapper, item)
-                    elif isinstance(item, NewLog):
-                        mapper = Mapper(self.contract, source=item.name)
-                        self.tally.gap()
-                        self.log, self.logs = item.name, self.logs + 1
-                        self._say.info(one_line(f'following {item.name} ({item.reason})'))
-                        self._on_status(Status('following', f'{item.reason}: {item.name}'))
-                    elif isinstance(item, Status):
-                        self._on_status(item)
-        except Exception as exc:  # noqa: BLE001 - a stopped context ends the thread
-            if not self._stop and self.context.ok():
-                self._say.error(str(exc))
-                self.exit_code = 1
-                self.finished.set()
+        with streaming_gc():
+            for item in self.source.items(lambda: self._stop):
+                if isinstance(item, Cycle):
+                    self._publish_cycle(mapper, item)
+                elif isinstance(item, NewLog):
+                    mapper = Mapper(self.contract, source=item.name)
+                    self.tally.gap()
+                    self.log, self.logs = item.name, self.logs + 1
+                    self._say.info(one_line(f'following {item.name} ({item.reason})'))
+                    self._on_status(Status('following', f'{item.reason}: {item.name}'))
+                elif isinstance(item, Status):
+                    self._on_status(item)
 
     def _publish_cycle(self, mapper, cycle):
         """Publish one cycle; what fails in it is reported, the next cycle comes anyway."""
