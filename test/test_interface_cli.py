@@ -160,7 +160,12 @@ def test_jobs():
      True),
     (['start', 'say', 'message'], "'message' is not NAME=VALUE", False),
     (['start', 'say', 'message=a', 'message=b'], 'message is given twice', False),
-    (['start', 'say', '--wait', '--timeout', '0'], '--timeout must be positive', False),
+    (['start', 'say', '--wait', '--timeout', '0'],
+     '--timeout must be positive and at most 3.1536e+07 s, got 0', False),
+    (['start', 'say', '--wait', '--timeout', '1e300'],
+     '--timeout must be positive and at most 3.1536e+07 s, got 1e+300', False),
+    (['start', 'say', '--wait', '--timeout', 'nan'],
+     '--timeout must be positive and at most 3.1536e+07 s, got nan', False),
     (['kill', 'four'], "'four' is not a job id (a number; `roby-log-bridge interface jobs` "
                        'lists them)', False),
 ])
@@ -179,6 +184,16 @@ def test_start_without_an_action_names_only_the_action_as_missing():
         out = interface(server.port, 'start')
     assert out.returncode == 2 and server.received == []
     assert out.stderr.splitlines()[-1].endswith('the following arguments are required: action')
+
+
+@pytest.mark.parametrize('value', ['0', '-1', 'nan', 'inf', '1e300'])
+def test_a_call_timeout_out_of_range_is_one_line_and_sends_nothing(value):
+    """Past the socket's range it was an OverflowError traceback (1e300, inf)."""
+    with Replay('normal', calls=[], at_end='close') as server:
+        out = interface(server.port, '--call-timeout', value, 'jobs')
+    assert out.returncode == 2 and server.received == []
+    assert out.stderr == ('roby-log-bridge: error: interface: --call-timeout must be positive '
+                          f'and at most 600 s, got {float(value):g}\n')
 
 
 def test_a_value_that_is_not_utf8_is_refused():

@@ -29,6 +29,10 @@ class _Misuse(Exception):
 
 # the states `start --wait` ends at; failures raise JobFailed
 _WAIT_ENDS = ('success', 'dropped', 'finished')
+# the longest waits asked for (s): the node's timeout parameter's bound, and a year for
+# --wait (larger ones overflow the socket's and the threads' timeouts)
+MAX_CALL_TIMEOUT = 600.0
+MAX_WAIT = 365 * 86400.0
 
 
 def add_parser(subparsers):
@@ -43,7 +47,7 @@ def add_parser(subparsers):
                    help=f'where Roby runs (default localhost:{DEFAULT_PORT}; IPv6: '
                         '[ADDRESS]:PORT or ADDRESS)')
     p.add_argument('--call-timeout', type=float, default=10.0, metavar='S',
-                   help='how long to wait for a connection or a reply (default 10 s)')
+                   help='how long to wait for a connection or a reply (default 10 s, at most 600)')
     commands = p.add_subparsers(dest='interface_command', required=True, metavar='COMMAND')
     actions = commands.add_parser('actions', help='the actions, with their arguments and docs')
     actions.add_argument('--json', action='store_true', help='print them as JSON')
@@ -75,8 +79,9 @@ def run(args):
         host, port = parse_address(args.host, DEFAULT_PORT)
     except ValueError as exc:
         return usage_error(f'interface: --host: {exc}')
-    if not args.call_timeout > 0:
-        return usage_error('interface: --call-timeout must be positive')
+    if not 0 < args.call_timeout <= MAX_CALL_TIMEOUT:
+        return usage_error(f'interface: --call-timeout must be positive and at most '
+                           f'{MAX_CALL_TIMEOUT:g} s, got {args.call_timeout:g}')
     command = COMMANDS[args.interface_command]
     try:
         prepared = command.prepare(args)
@@ -131,8 +136,9 @@ def _argument_kind(arg):
 class _Start:
     @staticmethod
     def prepare(args):
-        if args.timeout is not None and not args.timeout > 0:
-            raise _Misuse('--timeout must be positive')
+        if args.timeout is not None and not 0 < args.timeout <= MAX_WAIT:
+            raise _Misuse(f'--timeout must be positive and at most {MAX_WAIT:g} s, '
+                          f'got {args.timeout:g}')
         arguments = {}
         for text in args.arguments:
             name, sep, value = text.partition('=')
