@@ -149,6 +149,8 @@ BAD_OPTIONS = [
     (['--clock', '0'], '--clock must be between 0.1 and 10000, got 0'),
     (['--wait-for-subscribers', '1001'],
      '--wait-for-subscribers must be an integer between 0 and 1000, got 1001'),
+    (['--discovery-wait', 'nan'], '--discovery-wait must be between 0 and 60, got nan'),
+    (['--discovery-wait', '-1'], '--discovery-wait must be between 0 and 60, got -1'),
 ]
 
 
@@ -167,6 +169,11 @@ def test_tail_options_out_of_range_too():
     assert proc.returncode == 2
     assert err == ('roby-log-bridge: error: tail: --wait-for-subscribers must be an integer '
                    'between 0 and 1000, got -1\n')
+    proc = command('tail', BASIC, '--discovery-wait', 'inf')
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2
+    assert err == ('roby-log-bridge: error: tail: --discovery-wait must be between 0 and 60, '
+                   'got inf\n')
 
 
 BAD_PARAMETERS = [

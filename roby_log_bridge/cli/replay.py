@@ -6,15 +6,14 @@ from ..logfile import LogReader
 from ..mapping import Contract
 from . import INTERRUPTED, usage_error
 from .rosargs import (
-    add_contract_options, check_options, contract_parameters, node_arguments, ros_parameters,
-    yaml_string,
+    add_contract_options, check_options, CONTRACT_RANGED, contract_parameters, node_arguments,
+    ros_parameters, yaml_string,
 )
 
 # the options that set a ranged parameter: {parameter: option}
 RANGED = {'rate': '--rate', 'start_offset': '--start-offset', 'delay': '--delay',
           'playback_duration': '--playback-duration', 'playback_until': '--playback-until',
-          'min_spacing': '--min-spacing', 'clock_frequency': '--clock',
-          'wait_for_subscribers': '--wait-for-subscribers'}
+          'min_spacing': '--min-spacing', 'clock_frequency': '--clock', **CONTRACT_RANGED}
 
 
 def add_parser(subparsers):

@@ -133,6 +133,11 @@ def add_contract_options(p, doing):
                    help='no start line, discovery line nor end summary')
 
 
+# the contract options that set a ranged parameter: {parameter: option}
+CONTRACT_RANGED = {'wait_for_subscribers': '--wait-for-subscribers',
+                   'discovery_wait': '--discovery-wait'}
+
+
 def contract_parameters(args):
     """Return the parameters of the contract options given."""
     return {

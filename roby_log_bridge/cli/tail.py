@@ -7,8 +7,8 @@ from ..live.server import DEFAULT_PORT
 from ..mapping import Contract
 from . import INTERRUPTED, usage_error
 from .rosargs import (
-    add_contract_options, check_options, contract_parameters, node_arguments, ros_parameters,
-    yaml_string,
+    add_contract_options, check_options, CONTRACT_RANGED, contract_parameters, node_arguments,
+    ros_parameters, yaml_string,
 )
 
 
@@ -53,7 +53,7 @@ def run(args):
     try:
         Contract(args.prefix, args.topics)
         check_options(contract_parameters(args), PARAMETERS,
-                      {'wait_for_subscribers': '--wait-for-subscribers'})
+                      CONTRACT_RANGED)
         params = ros_arguments(args)
     except ValueError as exc:
         return usage_error(f'tail: {exc}')
