@@ -66,11 +66,12 @@ CDECODER = Extension(f'{PACKAGE}.ruby_marshal._cdecoder',
                      [f'{PACKAGE}/ruby_marshal/_cdecoder.c'], optional=True)
 # The compiled canonical JSON encoder of the mapping, optional too.
 # It and the CDR share one output buffer, _buffer.h.
-BUFFER = [f'{PACKAGE}/_buffer.h']
+BUFFER = [f'{PACKAGE}/mapping/_buffer.h']
 CJSON = Extension(f'{PACKAGE}.mapping._cjson', [f'{PACKAGE}/mapping/_cjson.c'], depends=BUFFER,
                   optional=True)
 # The compiled CDR of std_msgs/String and DiagnosticArray, optional too.
-CDR = Extension(f'{PACKAGE}._cdr', [f'{PACKAGE}/_cdr.c'], depends=BUFFER, optional=True)
+CDR = Extension(f'{PACKAGE}.mapping._cdr', [f'{PACKAGE}/mapping/_cdr.c'], depends=BUFFER,
+                optional=True)
 
 setup(
     name=PACKAGE,
@@ -81,7 +82,8 @@ setup(
     # roby_log_bridge/msg_defs is a link to the contract, msg_defs/, so that
     # an editable install (colcon --symlink-install) finds it like a wheel does
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'msg_defs']),
-    package_data={PACKAGE: ['py.typed', 'samples/*.log', 'samples/*.idx', 'timeline/page.*',
+    package_data={PACKAGE: ['py.typed', 'samples/*.log', 'samples/*.idx',
+                            'robylog/timeline/page.*',
                             'mapping/_cjson.pyi', 'ros/fastdds.xml'],
                   f'{PACKAGE}.msg_defs': ['*.json']},
     data_files=[

@@ -26,7 +26,7 @@ from common import long_log
 from roby_log_bridge.gc_pacing import streaming_gc
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.mapping import Mapper
-from roby_log_bridge.ros_types import RosbagsBuilder
+from roby_log_bridge.mapping.messages import RosbagsBuilder
 
 
 def main():

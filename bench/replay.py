@@ -73,7 +73,7 @@ def bare_loop(log, rclpy, subscriber=True):
     from roby_log_bridge.mapping import Contract
     from roby_log_bridge.ros.publish import publish_reliably
     from roby_log_bridge.ros.qos import qos_profile
-    from roby_log_bridge.ros_types import RclpyBuilder
+    from roby_log_bridge.mapping.messages import RclpyBuilder
     outs = outs_of(log)
     builder = RclpyBuilder()
     built = [(m.topic, builder.build(m.type, m.msg)) for m in outs]

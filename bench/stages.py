@@ -37,7 +37,7 @@ def child(log, stage, workdir):
     from roby_log_bridge.gc_pacing import streaming_gc
     from roby_log_bridge.logfile import LogReader
     from roby_log_bridge.mapping import Contract, Mapper
-    from roby_log_bridge.ros_types import RosbagsBuilder
+    from roby_log_bridge.mapping.messages import RosbagsBuilder
     contract = Contract()
     out = pathlib.Path(workdir) / 'stage.bag'
     with streaming_gc():

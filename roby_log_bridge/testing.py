@@ -44,15 +44,15 @@ import time
 from types import TracebackType
 from typing import Any, Callable, IO, Iterable, Optional, Sequence, TypeVar
 
-from .address import parse_address
+from .live.address import parse_address
 from .errors import RobyLogError, StrPath
 from .interface import (
     ActionModel, DEFAULT_PORT, ExceptionReport, JobInfo, Notification, Pushed,
 )
 from .interface import RobyInterface as Client
 from .mapping import Contract, OutMessage
-from .playback import LogClock, Player
-from .ros_types import RclpyBuilder
+from .playback.player import LogClock, Player
+from .mapping.messages import RclpyBuilder
 
 T = TypeVar('T')
 # a received message as plain data, a DiagnosticStatus with its values as a dict

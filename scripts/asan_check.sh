@@ -22,7 +22,7 @@ cd "$work"   # not the checkout: the package must come from the instrumented bui
 import roby_log_bridge.ruby_marshal._cdecoder as c, sys
 assert c.__file__ == sys.argv[1], (c.__file__, sys.argv[1])" "$so"
 "$repo/.venv/bin/python" -c "
-import roby_log_bridge.mapping._cjson as j, roby_log_bridge._cdr as c, sys
+import roby_log_bridge.mapping._cjson as j, roby_log_bridge.mapping._cdr as c, sys
 assert j.__file__.startswith(sys.argv[1]), j.__file__
 assert c.__file__.startswith(sys.argv[1]), c.__file__" "$work/lib"
 "$repo/.venv/bin/python" -m pytest -q -p no:cacheprovider "$repo/test/test_marshal_compiled.py" \

@@ -13,7 +13,7 @@ COUNTING_SUBSCRIBER = r'''
 import sys, time, rclpy
 from rclpy.qos import QoSProfile, HistoryPolicy, ReliabilityPolicy
 from roby_log_bridge.mapping import Contract
-from roby_log_bridge.ros_types import RclpyBuilder
+from roby_log_bridge.mapping.messages import RclpyBuilder
 rclpy.init()
 node = rclpy.create_node('counting_subscriber')
 qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)

@@ -4,10 +4,10 @@
 
 import pytest
 
-from roby_log_bridge import ros_types
+from roby_log_bridge.mapping import messages as ros_types
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.mapping import Mapper
-from roby_log_bridge.ros_types import DIAGNOSTIC_ARRAY, STRING
+from roby_log_bridge.mapping.messages import DIAGNOSTIC_ARRAY, STRING
 
 PURE = {STRING: ros_types.string_message_cdr, DIAGNOSTIC_ARRAY: ros_types.diagnostic_array_cdr}
 COMPILED = {STRING: ros_types.STRING_MESSAGE_CDR, DIAGNOSTIC_ARRAY: ros_types.DIAGNOSTIC_ARRAY_CDR}

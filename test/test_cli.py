@@ -213,7 +213,7 @@ NAMES = ['/roby/events', '/', '/a_b/c9', '//x', '/x/', 'x', '', '/9x', '/x/9y', 
 def test_topic_rules_are_ros_2s():
     from rclpy.exceptions import InvalidTopicNameException
     from rclpy.validate_full_topic_name import validate_full_topic_name
-    from roby_log_bridge.topic_names import topic_name_problem
+    from roby_log_bridge.mapping.topic_names import topic_name_problem
     for name in NAMES:
         try:
             validate_full_topic_name(name)

@@ -28,7 +28,7 @@ import yaml
 from conftest import DATA
 from mapped import cli, echo
 from logtools import repeat_log
-from roby_log_bridge.convert import convert
+from roby_log_bridge.bag.convert import convert
 
 
 def plain(msg):
@@ -296,7 +296,7 @@ def test_progress_bar_only_on_a_terminal(tmp_path):
 
 def test_string_fast_path_is_byte_for_byte_the_typestores(scenario):
     """std_msgs/String is written without the typestore: the bytes must be its bytes."""
-    from roby_log_bridge.ros_types import RosbagsBuilder, STRING
+    from roby_log_bridge.mapping.messages import RosbagsBuilder, STRING
     builder = RosbagsBuilder()
     store = builder.typestore
     texts = ['', 'a', 'ab', 'abc', 'abcd', 'é€𝄞', 'nul\0inside']
@@ -308,7 +308,7 @@ def test_string_fast_path_is_byte_for_byte_the_typestores(scenario):
 
 
 def test_diagnostic_array_fast_path_is_byte_for_byte_the_typestores(scenario):
-    from roby_log_bridge.ros_types import DIAGNOSTIC_ARRAY, RosbagsBuilder
+    from roby_log_bridge.mapping.messages import DIAGNOSTIC_ARRAY, RosbagsBuilder
     builder = RosbagsBuilder()
     store = builder.typestore
     header = {'stamp': {'sec': -5, 'nanosec': 7}, 'frame_id': 'é'}
@@ -323,7 +323,7 @@ def test_diagnostic_array_fast_path_is_byte_for_byte_the_typestores(scenario):
 
 def test_convert_leaves_the_collector_of_a_library_user_alone(tmp_path):
     # convert() from a worker thread, as an application embedding it would
-    from roby_log_bridge.convert import convert
+    from roby_log_bridge.bag.convert import convert
     before = gc.get_threshold()
     seen, results = [], []
     worker = threading.Thread(target=lambda: results.append(convert(

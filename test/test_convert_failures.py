@@ -18,7 +18,7 @@ import pytest
 from conftest import corpus_log, DATA
 from logtools import repeat_log
 from mapped import cli
-from roby_log_bridge.convert import convert
+from roby_log_bridge.bag.convert import convert
 from roby_log_bridge.errors import OutputError
 from roby_log_bridge.ruby_marshal import compiled
 from test_convert import read_mcap, read_rosbags

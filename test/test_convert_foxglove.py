@@ -25,9 +25,9 @@ import yaml
 from conftest import DATA
 from mapped import cli
 from roby_log_bridge.bag import foxglove
-from roby_log_bridge.convert import convert
+from roby_log_bridge.bag.convert import convert
 from roby_log_bridge.mapping import Contract
-from roby_log_bridge.ros_types import RosbagsBuilder
+from roby_log_bridge.mapping.messages import RosbagsBuilder
 from test_convert import plain
 
 ACTIONS = DATA / 'actions' / 'actions.log'
@@ -245,7 +245,7 @@ def test_the_crcs_are_the_ones_rosbag2_writes(tmp_path, monkeypatch, compress):
 # the check sees one, starts the SDK's WebSocket server on the loopback
 SOCKETS = '''
 import json, os, sys
-from roby_log_bridge.convert import convert
+from roby_log_bridge.bag.convert import convert
 from roby_log_bridge.mapping import Contract
 
 def sockets():

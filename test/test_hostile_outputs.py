@@ -28,10 +28,10 @@ from roby_log_bridge.escape import (
     c_string, json_line, markup_attribute, markup_text, one_line, script_json, tsdl_string,
 )
 from roby_log_bridge.logfile import LogReader
-from roby_log_bridge.timeline import read_timeline
-from roby_log_bridge.timeline.style import MODE_STYLE
-from roby_log_bridge.timepoints import Analysis, read_timepoints
-from roby_log_bridge.timepoints.ctf import trace_events
+from roby_log_bridge.robylog.timeline import read_timeline
+from roby_log_bridge.robylog.timeline.style import MODE_STYLE
+from roby_log_bridge.robylog.timepoints import Analysis, read_timepoints
+from roby_log_bridge.robylog.timepoints.ctf import trace_events
 
 SCENARIOS = ('failure', 'arguments', 'actions', 'timepoints')
 SVG = '{http://www.w3.org/2000/svg}'

@@ -12,7 +12,7 @@ import sys
 import pytest
 
 from conftest import corpus_log
-from roby_log_bridge.canonical import to_canonical
+from roby_log_bridge.droby.canonical import to_canonical
 from roby_log_bridge.errors import IndexFileError
 from roby_log_bridge.logfile import (
     LogReader, build_index, index_path_for, read_index, write_index,

@@ -11,7 +11,7 @@ from roby_log_bridge.interface import (
     ExceptionReport, JobProgress, Notification, RobyInterface,
 )
 from roby_log_bridge.interface.protocol import pushed, REGISTRY
-from roby_log_bridge.job_view import (
+from roby_log_bridge.interface.job_view import (
     ERROR, exception_status, JobView, KEPT_FINALIZED, notification_status, OK, WARN,
 )
 from roby_log_bridge.mapping import Contract

@@ -10,7 +10,7 @@ import pytest
 
 from conftest import DATA
 from roby_log_bridge.live import ServerSource, Status
-from roby_log_bridge.address import parse_address
+from roby_log_bridge.live.address import parse_address
 from roby_log_bridge.interface import DEFAULT_PORT as INTERFACE_PORT
 from roby_log_bridge.live.server import DEFAULT_PORT
 from roby_log_bridge.logfile import LogReader

@@ -10,7 +10,7 @@ import subprocess
 import pytest
 
 from conftest import corpus_log, DATA, ORACLE, OTHER_SCENARIOS, SCENARIOS
-from roby_log_bridge.canonical import to_canonical
+from roby_log_bridge.droby.canonical import to_canonical
 from roby_log_bridge.droby import REGISTRY
 from roby_log_bridge.droby.v5 import ActionArgument, OBJECT_CLASSES
 from roby_log_bridge.ruby_marshal import decoder, IMPLEMENTATIONS, make_loads

@@ -11,7 +11,7 @@ import pytest
 from conftest import DATA
 from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD, streaming_gc
 from roby_log_bridge.mapping import Contract
-from roby_log_bridge.playback import LogClock, Player, Window
+from roby_log_bridge.playback.player import LogClock, Player, Window
 from roby_log_bridge.testing import RigSink
 
 

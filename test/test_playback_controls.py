@@ -17,7 +17,7 @@ from builtin_interfaces.msg import Time
 from std_msgs.msg import Float64
 
 from roby_log_bridge.mapping import Contract
-from roby_log_bridge.playback import LogClock, Player, SPACING_SLACK, Window
+from roby_log_bridge.playback.player import LogClock, Player, SPACING_SLACK, Window
 from roby_log_bridge.testing import RigSink
 
 from conftest import DATA

@@ -310,7 +310,7 @@ def test_a_stalled_reliable_subscriber_still_gets_everything(ros, tmp_path):
 def test_the_player_leaves_the_collector_of_a_library_user_alone():
     # the Player run from a thread of an application, as the replay node runs it
     from roby_log_bridge.mapping import Contract
-    from roby_log_bridge.playback import LogClock, Player
+    from roby_log_bridge.playback.player import LogClock, Player
 
     class Thresholds:   # a Sink that notes the collector's thresholds at each message
         def __init__(self):

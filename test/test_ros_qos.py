@@ -29,7 +29,7 @@ QOS_SUBSCRIBER = r'''
 import json, sys, time, rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from roby_log_bridge.mapping import Contract
-from roby_log_bridge.ros_types import RclpyBuilder
+from roby_log_bridge.mapping.messages import RclpyBuilder
 rclpy.init()
 node = rclpy.create_node('qos_subscriber')
 qos = {'default': QoSProfile(depth=10),

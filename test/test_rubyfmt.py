@@ -9,7 +9,7 @@ import subprocess
 from conftest import corpus_log, SCENARIOS
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.index import index_entry
-from roby_log_bridge.rubyfmt import format_fixed, format_int
+from roby_log_bridge.robylog.rubyfmt import format_fixed, format_int
 
 DIGITS = (0, 1, 2, 3, 5)
 

@@ -24,7 +24,7 @@ from roby_log_bridge.bag import BagSink
 from roby_log_bridge.errors import RobyLogError
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.mapping import Contract, Mapper, OutMessage
-from roby_log_bridge.playback import LogClock, Player
+from roby_log_bridge.playback.player import LogClock, Player
 from roby_log_bridge.testing import record_log, RigSink, Subscriptions
 
 LOG = DATA / 'failure' / 'failure.log'
@@ -91,7 +91,7 @@ def test_a_message_the_publisher_cannot_build_costs_no_other(publisher):
 def test_messages_built_ahead_are_the_ones_published(publisher):
     """The Player's ahead(): built before they are due, published as built, failures kept."""
     from roby_log_bridge.ros.publish import PublisherSink
-    from roby_log_bridge.sink import BuildsAhead
+    from roby_log_bridge.mapping.sink import BuildsAhead
     publishers, subs = publisher
     cycle = cycles_of(LOG)[1]
     broken = OutMessage(cycle[0].topic, cycle[0].type, cycle[0].stamp_ns, {'no': 'field'})

@@ -12,9 +12,9 @@ from browser import Browser, chromium_path
 from conftest import corpus_log, DATA, OTHER_SCENARIOS, SCENARIOS
 from content import mutate
 from mapped import cli
-from roby_log_bridge.timeline import read_timeline, select
-from roby_log_bridge.timeline.style import STATE_STYLE
-from roby_log_bridge.timeline.svg import render_svg
+from roby_log_bridge.robylog.timeline import read_timeline, select
+from roby_log_bridge.robylog.timeline.style import STATE_STYLE
+from roby_log_bridge.robylog.timeline.svg import render_svg
 
 SVG = '{http://www.w3.org/2000/svg}'
 ROWS_JS = ('[...document.querySelectorAll("#labels .row")].map(e => [+e.dataset.id, '

@@ -17,9 +17,9 @@ from conftest import corpus_log, DATA, OTHER_SCENARIOS, SCENARIOS
 from content import mutate
 from mapped import cli, echo
 from roby_log_bridge.logfile import LogReader
-from roby_log_bridge.rubyfmt import format_fixed
-from roby_log_bridge.timepoints import Analysis, read_timepoints
-from roby_log_bridge.timepoints.analysis import Group
+from roby_log_bridge.robylog.rubyfmt import format_fixed
+from roby_log_bridge.robylog.timepoints import Analysis, read_timepoints
+from roby_log_bridge.robylog.timepoints.analysis import Group
 
 LOG = corpus_log('timepoints')
 NAMES = {'timepoint': 'point', 'timepoint_group_start': 'start',

@@ -30,7 +30,7 @@ from ..errors import OutputError, StrPath
 from ..mapping import Contract, OutMessage
 from ..mapping.contract import QosSpec, qos_policies
 from ..output_path import plan_output
-from ..ros_types import RosbagsBuilder
+from ..mapping.messages import RosbagsBuilder
 from .earlier import bag_output
 from .foxglove import FoxgloveWriter
 from .mcap_options import mcap_options

@@ -9,7 +9,7 @@ import sys
 from ..bag import STORAGES
 from ..bag.mcap_options import mcap_options, PRESETS
 from ..bag.writers import mcap_writer
-from ..convert import convert, select_topics
+from ..bag.convert import convert, select_topics
 from ..errors import one_line
 from . import usage_error
 from .report import add_strict, warner, when

@@ -4,7 +4,7 @@
 
 import sys
 
-from ..canonical import to_canonical
+from ..droby.canonical import to_canonical
 from ..escape import json_line
 from ..logfile import LogReader
 from .report import add_strict, warner

@@ -13,7 +13,7 @@ import json
 import re
 import sys
 
-from ..address import parse_address
+from ..live.address import parse_address
 from ..errors import InterfaceClosed, InterfaceError, InterfaceTimeout, JobFailed, one_line
 from ..interface import (
     DEFAULT_PORT, ExceptionReport, JobProgress, Notification, RobyInterface, to_json, VOID,

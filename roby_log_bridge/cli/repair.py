@@ -3,7 +3,7 @@
 """``roby-log-bridge repair``: ``roby-log repair``, and corrupt cycles dropped."""
 
 from ..errors import CorruptChunk
-from ..repair import end_time, examine, plan_in_place, plan_to, repair_in_place, repair_to
+from ..robylog.repair import end_time, examine, plan_in_place, plan_to, repair_in_place, repair_to
 from . import usage_error
 
 

@@ -10,7 +10,7 @@ import sys
 
 from ..errors import RobyLogError
 from ..output_path import OutputKind, plan_output
-from ..stats import (
+from ..robylog.stats import (
     as_json, COLUMNS, csv_row, CSV_HEADER, cycle_infos, sound_prefix, summary_lines,
 )
 

@@ -2,7 +2,7 @@
 
 """``roby-log-bridge tail``: the tail node with command-line options."""
 
-from ..address import parse_address, server_address
+from ..live.address import parse_address, server_address
 from ..live.server import DEFAULT_PORT
 from ..mapping import Contract
 from . import INTERRUPTED, usage_error

@@ -5,10 +5,10 @@
 import os
 import sys
 
-from ..timeline import read_timeline, select
-from ..timeline.html import render_html
-from ..timeline.output import check_output, write_atomically
-from ..timeline.svg import render_svg
+from ..robylog.timeline import read_timeline, select
+from ..robylog.timeline.html import render_html
+from ..robylog.timeline.output import check_output, write_atomically
+from ..robylog.timeline.svg import render_svg
 from .window import add_window, window_problem
 
 RENDERERS = {'.html': render_html, '.htm': render_html, '.svg': render_svg}

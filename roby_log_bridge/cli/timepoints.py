@@ -8,11 +8,11 @@ import sys
 from ..errors import one_line, OutputError, RobyLogError
 from ..logfile import LogReader
 from ..output_path import beginning_as, plan_output
-from ..timepoints import Analysis
-from ..timepoints.ctf import NAMES, TRACE, write_trace
-from ..timepoints.flamegraph import render
-from ..timepoints.raw import raw_lines
-from ..timepoints.source import timepoints_of
+from ..robylog.timepoints import Analysis
+from ..robylog.timepoints.ctf import NAMES, TRACE, write_trace
+from ..robylog.timepoints.flamegraph import render
+from ..robylog.timepoints.raw import raw_lines
+from ..robylog.timepoints.source import timepoints_of
 
 
 def add_parser(subparsers):

@@ -30,7 +30,7 @@ from ..errors import (
     BadCall, DecodeError, InterfaceClosed, InterfaceError, InterfaceProtocolError,
     InterfaceTimeout, InterfaceUnreachable, JobFailed,
 )
-from ..address import server_address
+from ..live.address import server_address
 from ..ruby_marshal import dumps, make_loads
 from ..ruby_marshal.types import Symbol
 from .framing import ClientFramer, MAX_MESSAGE

@@ -16,7 +16,7 @@ Values inside are as the Marshal decoder gives them (``Symbol`` is a str,
 from dataclasses import dataclass, fields
 from typing import Any, Callable, Optional, Union
 
-from ..canonical import Canonical, to_canonical
+from ..droby.canonical import Canonical, to_canonical
 from ..ruby_marshal import ClassRegistry
 from ..ruby_marshal.types import RubyObject, RubySet, RubyStruct, Symbol
 

@@ -20,7 +20,7 @@ import socket
 import time
 from typing import Callable, Generator, Iterator, Optional, TypedDict, Union
 
-from ..address import server_address
+from .address import server_address
 from ..errors import DecodeError
 from ..logfile.reader import cycle_decoder
 from ..ruby_marshal import loads

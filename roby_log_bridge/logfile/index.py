@@ -23,7 +23,7 @@ from ..output_path import OutputKind, plan_output, Target
 from ..ruby_marshal import dumps, make_loads
 from ..ruby_marshal.expansion import EXPANSION
 from ..ruby_marshal.types import Symbol
-from ..shapes import describe
+from ..ruby_marshal.shapes import describe
 from .reader import Cycle, is_log_time, LogReader, open_regular
 
 # an index entry: the cycle_end info Hash, with event_count and pos

@@ -22,7 +22,7 @@ from ..errors import (
 )
 from ..ruby_marshal import ClassRegistry, compiled, default_implementation, loads, make_loads
 from ..ruby_marshal.expansion import EXPANSION
-from ..shapes import describe
+from ..ruby_marshal.shapes import describe
 
 MAGIC = b'ROBYLOG'
 FORMAT_VERSION = 5

@@ -11,7 +11,7 @@
  * log_run is the mapping's loop over the messages logged as is (mapper.py):
  * their handler, text and OutMessage without a Python call per message.
  */
-#include "../_buffer.h"
+#include "_buffer.h"
 #include <math.h>
 #include <structmember.h>   /* PyMember_GetOne, SetOne: in Python.h from 3.12 */
 

@@ -8,7 +8,7 @@ from importlib import resources
 import json
 from typing import Any, Collection, Iterator, Optional, TypedDict, TypeVar
 
-from ..topic_names import topic_name_problem
+from .topic_names import topic_name_problem
 
 
 class QosSpec(TypedDict):

@@ -11,7 +11,7 @@ it was built (one pass, no intermediate dicts), else that Python expression.
 import json
 from typing import Any, Callable, Optional
 
-from ..canonical import Hook, to_canonical
+from ..droby.canonical import Hook, to_canonical
 from ..droby.v5 import OBJECT_CLASSES
 from ..ruby_marshal.types import DistinctKey, HashWithDefault, RubySet, Symbol
 

@@ -24,7 +24,7 @@ from ..plan.model import (
     CONTENT_ERRORS, droby_id, ErrorReport, Fired, Record, serving, TaskUpdate, Transition,
 )
 from ..ruby_marshal.types import Symbol
-from ..shapes import describe
+from ..ruby_marshal.shapes import describe
 from .contract import Contract
 from .encoding import dumps, python_json, python_json_in
 from .values import ref, Resolver, time_of

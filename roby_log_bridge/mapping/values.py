@@ -4,7 +4,7 @@
 
 from typing import Any, Optional
 
-from ..canonical import Canonical, to_canonical
+from ..droby.canonical import Canonical, to_canonical
 from ..droby import v5
 from ..plan import FreeEvent, Model, Plan, PlanModel, Task, TaskEvent, Unknown
 from ..plan.text import ruby_text

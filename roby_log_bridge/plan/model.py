@@ -17,7 +17,7 @@ from typing import Any, Callable, Optional, Union
 from ..droby import v5
 from ..logfile.reader import Message
 from ..ruby_marshal.expansion import containers
-from ..shapes import describe, expect, UnexpectedShape
+from ..ruby_marshal.shapes import describe, expect, UnexpectedShape
 from .objects import FreeEvent, Model, Plan, Task, TaskEvent, Unknown
 from .text import ruby_text
 

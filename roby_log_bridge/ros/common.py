@@ -19,9 +19,9 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.qos import HistoryPolicy, ReliabilityPolicy
 from rclpy.task import Future
 
-from ..convert import select_topics
+from ..bag.convert import select_topics
 from ..mapping import Contract
-from ..ros_types import RclpyBuilder
+from ..mapping.messages import RclpyBuilder
 from .fastdds import prompt_acknowledgements
 from .publish import publish_reliably
 from .qos import load_overrides, qos_profile

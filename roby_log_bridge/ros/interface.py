@@ -24,12 +24,12 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
 
-from ..address import server_address
+from ..live.address import server_address
 from ..errors import InterfaceError, one_line
 from ..interface import (
     ExceptionReport, JobProgress, Notification, RobyInterface, to_json,
 )
-from ..job_view import exception_status, JobView, notification_status
+from ..interface.job_view import exception_status, JobView, notification_status
 from ..mapping.contract import interface_topics
 from .common import declare_parameters, descriptor, diagnostic_array, Finished, run, \
     steady_clock, ThreadLog

@@ -31,9 +31,9 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from ..gc_pacing import streaming_gc
-from ..keyboard import HELP, Keyboard, on_a_terminal
+from ..playback.keyboard import HELP, Keyboard, on_a_terminal
 from ..logfile.reader import MAX_SEC
-from ..playback import LogClock, Player, Window
+from ..playback.player import LogClock, Player, Window
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
     diagnostic_array, Finished, out_of_range, run, steady_clock, warning_logger,

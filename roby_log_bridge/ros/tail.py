@@ -19,14 +19,14 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterType
 import rclpy.logging
 from rclpy.node import Node
 
-from ..address import parse_address
+from ..live.address import parse_address
 from ..errors import one_line
 from ..gc_pacing import streaming_gc
 from ..live import LogFollower, NewLog, ServerSource, Status
 from ..live.server import DEFAULT_PORT
 from ..logfile.reader import Cycle
 from ..mapping import Mapper
-from ..playback import unpublished
+from ..playback.player import unpublished
 from .common import (
     CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
     diagnostic_array, Finished, run, steady_clock, ThreadLog,

@@ -1,6 +1,6 @@
 # The Ruby oracle: decodes every size-prefixed Marshal chunk of a file with
 # Ruby's own Marshal.load and prints one canonical JSON line per chunk, in the
-# form of roby_log_bridge/canonical.py.
+# form of roby_log_bridge/droby/canonical.py.
 #
 #   ruby canonical.rb FILE OFFSET [CLASSES.rb]
 #

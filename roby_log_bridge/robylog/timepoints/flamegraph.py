@@ -12,7 +12,7 @@ embedded as JSON (``<script type="application/json" id="folded-stacks">``).
 
 import json
 
-from ..escape import markup_attribute, markup_text, script_json
+from ...escape import markup_attribute, markup_text, script_json
 
 _ROW = 18
 _WIDTH = 1200

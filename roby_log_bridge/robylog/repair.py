@@ -18,12 +18,12 @@ import shutil
 from dataclasses import dataclass, field
 from typing import List, Optional
 
-from .errors import CorruptChunk, OutputError, RobyLogError, TruncatedLog
-from .logfile import build_index, index_path_for, LogReader, write_index
-from .logfile.index import plan_index_output
-from .logfile.reader import MAGIC
+from ..errors import CorruptChunk, OutputError, RobyLogError, TruncatedLog
+from ..logfile import build_index, index_path_for, LogReader, write_index
+from ..logfile.index import plan_index_output
+from ..logfile.reader import MAGIC
 from .open_writers import open_writers
-from .output_path import beginning_as, plan_output
+from ..output_path import beginning_as, plan_output
 
 # an earlier output is a file that begins as a Roby log
 ROBY_LOG = beginning_as('Roby log', re.escape(MAGIC))

@@ -2,7 +2,7 @@
 
 """Where a timeline may be written: the rule of ``output_path``, for pages and pictures."""
 
-from ..output_path import beginning_as, plan_output, write_file
+from ...output_path import beginning_as, plan_output, write_file
 
 # what an earlier timeline begins with: our page or our SVG picture, with its
 # title (any HTML page or SVG picture of the user's begins as the format does)

@@ -21,9 +21,9 @@ import uuid as uuidlib
 
 from .analysis import Group
 from .source import ruby_to_s
-from ..errors import OutputError
-from ..escape import c_string, one_line, tsdl_string
-from ..output_path import OutputKind
+from ...errors import OutputError
+from ...escape import c_string, one_line, tsdl_string
+from ...output_path import OutputKind
 
 MAGIC = 0xC1FC1FC1
 EVENT_TIMEPOINT, EVENT_ENTRY, EVENT_EXIT = 0, 1, 2

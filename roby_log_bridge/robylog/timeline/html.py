@@ -11,7 +11,7 @@ the page's script (page.js) draws only the rows in view.
 from importlib import resources
 import re
 
-from ..escape import markup_text, script_json
+from ...escape import markup_text, script_json
 from .data import MODES, STATES
 from .style import EVENT_COLOUR, LIFELINE_COLOUR, MODE_STYLE, OTHER_MODE, STATE_STYLE
 

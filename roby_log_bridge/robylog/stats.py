@@ -16,12 +16,12 @@ import time
 from dataclasses import dataclass
 from fractions import Fraction
 
-from .errors import IndexFileError, RobyLogError
-from .logfile import LogReader, index_path_for, read_index
-from .logfile.index import index_entry
-from .logfile.reader import is_log_time, MAX_SEC
+from ..errors import IndexFileError, RobyLogError
+from ..logfile import LogReader, index_path_for, read_index
+from ..logfile.index import index_entry
+from ..logfile.reader import is_log_time, MAX_SEC
 from .rubyfmt import format_fixed, format_int
-from .shapes import describe
+from ..ruby_marshal.shapes import describe
 
 CSV_HEADER = ','.join((
     '0_actual_start', '1_cycle_index', '2_log_queue_size', '3_plan_task_count',

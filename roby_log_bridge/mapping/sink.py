@@ -4,7 +4,7 @@
 
 from typing import Iterable, Protocol, runtime_checkable, Sequence
 
-from .mapping import OutMessage
+from . import OutMessage
 
 
 class Sink(Protocol):

@@ -6,8 +6,8 @@ import codecs
 from dataclasses import dataclass
 from typing import Any
 
-from ..droby.v5 import DRobyID
-from ..ruby_marshal.types import EncodedStr
+from ...droby.v5 import DRobyID
+from ...ruby_marshal.types import EncodedStr
 
 # Integers Python writes in decimal: at most 4300 digits (its default limit; a
 # larger one is in hex, as canonical JSON writes it)

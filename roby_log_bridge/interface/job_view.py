@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 import json
 from typing import Any
 
-from .interface import ExceptionReport, JobInfo, JobProgress, Notification, Task, to_json
-from .interface.protocol import ActionModel
+from . import ExceptionReport, JobInfo, JobProgress, Notification, Task, to_json
+from .protocol import ActionModel
 
 # DiagnosticStatus levels (diagnostic_msgs), as plain numbers: the core has no rclpy
 OK, WARN, ERROR = 0, 1, 2

@@ -15,13 +15,13 @@ from dataclasses import dataclass, field
 import json
 import os
 
-from ..droby.v5 import EventDump
-from ..errors import RobyLogError
-from ..logfile import LogReader
-from ..mapping.values import Resolver
-from ..plan import PlanModel, Task, TaskEvent
-from ..plan.model import ErrorReport, Fired, TaskUpdate
-from ..plan.objects import Model
+from ...droby.v5 import EventDump
+from ...errors import RobyLogError
+from ...logfile import LogReader
+from ...mapping.values import Resolver
+from ...plan import PlanModel, Task, TaskEvent
+from ...plan.model import ErrorReport, Fired, TaskUpdate
+from ...plan.objects import Model
 
 TERMINAL = ('success', 'failed', 'finished', 'failed_to_start')
 STATES = ('success', 'failed', 'finished', 'failed_to_start', 'running', 'pending')

@@ -17,11 +17,11 @@ import pathlib
 import time
 from typing import Callable, Optional, Sequence
 
-from .bag import BagSink
-from .errors import ContentWarning, OutputError, RobyLogError, StrPath
-from .logfile import LogReader
-from .mapping import Contract, Mapper, OutMessage
-from .sink import Sink
+from . import BagSink
+from ..errors import ContentWarning, OutputError, RobyLogError, StrPath
+from ..logfile import LogReader
+from ..mapping import Contract, Mapper, OutMessage
+from ..mapping.sink import Sink
 
 
 @dataclass

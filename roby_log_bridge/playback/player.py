@@ -15,10 +15,10 @@ import threading
 import time
 from typing import Callable, Optional, Sequence
 
-from .errors import ContentWarning, Location, RobyLogError, StrPath
-from .logfile import Cycle, LogReader
-from .mapping import Contract, Mapper, OutMessage
-from .sink import BuildsAhead, Sink
+from ..errors import ContentWarning, Location, RobyLogError, StrPath
+from ..logfile import Cycle, LogReader
+from ..mapping import Contract, Mapper, OutMessage
+from ..mapping.sink import BuildsAhead, Sink
 
 # the most min_spacing may add to a message's delay past its due time (wall seconds)
 SPACING_SLACK = 0.1

@@ -13,7 +13,7 @@ file before and after it read it.
 import os
 from typing import List
 
-from .errors import StrPath
+from ..errors import StrPath
 
 _ACCESS = 0o3   # O_ACCMODE: O_WRONLY is 1, O_RDWR 2
 

@@ -12,7 +12,7 @@ small.
 import datetime
 import math
 
-from ..escape import markup_attribute, markup_text
+from ...escape import markup_attribute, markup_text
 from .style import (
     EVENT_COLOUR, LIFELINE_COLOUR, MODE_STYLE, nice_step, OTHER_MODE, STATE_STYLE,
 )

@@ -16,8 +16,8 @@ from fractions import Fraction
 from itertools import chain
 from typing import Any, Callable, Optional
 
-from .droby.v5 import ActionArgument, CompiledPredicate, StateSpace
-from .ruby_marshal.types import (
+from .v5 import ActionArgument, CompiledPredicate, StateSpace
+from ..ruby_marshal.types import (
     EncodedBytes, EncodedStr, Extended, HashWithDefault, RubyData, RubyModule,
     RubyObject, RubyRange, RubyRegexp, RubySet, RubyStruct, RubyTime,
     RubyUserDefined, RubyUserMarshal, Symbol, DistinctKey, UserClass,
