@@ -202,3 +202,23 @@ def test_one_connection_per_object():
         roby.close()
         with pytest.raises(InterfaceClosed, match='closed by this client'):
             roby.jobs()
+
+
+@pytest.mark.parametrize('timeout', [float('nan'), 0, -1, '10', True])
+def test_a_timeout_that_is_not_a_positive_number_is_refused_in_one_sentence(timeout):
+    with pytest.raises(ValueError, match=r'^127\.0\.0\.1:1: timeout must be a positive number '):
+        RobyInterface('127.0.0.1', 1, timeout=timeout)
+
+
+@pytest.mark.parametrize('timeout', [1e300, float('inf')])
+def test_a_huge_or_infinite_timeout_waits_without_overflowing(timeout):
+    # 1e300 was an OverflowError from the socket and from the lock's C timeout
+    with Replay('normal', calls=[0, 6]) as server:
+        with RobyInterface('127.0.0.1', server.port, timeout=timeout) as roby:
+            progress = roby.messages([JobProgress], timeout=timeout)
+            job = roby.start_job('succeeds', duration=0.5)
+            assert roby.wait_for_job(job, 'success', timeout=timeout) == 'success'
+            assert any(m.job_id == job for m in progress)
+            with pytest.raises(ValueError, match='timeout must be a positive number'):
+                roby.wait_for_job(job, 'success', timeout=float('nan'))
+        assert server.errors == []

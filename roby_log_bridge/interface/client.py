@@ -49,6 +49,10 @@ ERROR_STATES = frozenset({'planning_failed', 'failed'})
 ENDS = TERMINAL_STATES - {'finalized'}
 # a Marshal dump's values, links expanded, may be this many times its size (as the log reader)
 _EXPANSION = (1_000_000, 4)
+# waits sleep in steps (a huge timeout would overflow the lock's C timeout), and a
+# connection timeout beyond what a socket holds means none
+_WAIT_STEP = 1.0
+_SOCKET_TIMEOUT_MAX = 1e9
 # called with each pushed message (of the classes it was registered for)
 Callback = Callable[[Any], None]
 
@@ -97,15 +101,16 @@ class RobyInterface:
             job_id = roby.start_job('succeeds', duration=0.5)
             roby.wait_for_job(job_id)          # 'success', or raises JobFailed
 
-    ``timeout`` bounds the connection, each call and, by default, each wait.
+    ``timeout`` bounds the connection, each call and, by default, each wait;
+    ``math.inf`` waits as long as it takes.
     """
 
     def __init__(self, host: str = 'localhost', port: int = DEFAULT_PORT, *,
                  timeout: float = 10.0, max_message: int = MAX_MESSAGE) -> None:
         self.host = host
         self.port = port
-        self.timeout = timeout
         self.name = server_address(host, port)
+        self.timeout = _checked_timeout(timeout, 'timeout', self.name)
         self.max_message = max_message
         self.handshake: dict[str, Any] = {}
         self._framer = ClientFramer(self.name, max_message)
@@ -130,7 +135,9 @@ class RobyInterface:
         if self._thread is not None:
             raise RuntimeError(f'{self.name}: this RobyInterface was connected already')
         try:
-            sock = socket.create_connection((self.host, self.port), timeout=self.timeout)
+            sock = socket.create_connection(
+                (self.host, self.port),
+                timeout=None if self.timeout > _SOCKET_TIMEOUT_MAX else self.timeout)
         except socket.timeout:
             raise InterfaceUnreachable(f'no connection within {self.timeout} s', self.name) \
                 from None
@@ -223,7 +230,7 @@ class RobyInterface:
                         self._abandoned += 1
                         raise InterfaceTimeout(f'no reply to {method} within {self.timeout} s',
                                                self.name)
-                    self._changed.wait(left)
+                    self._changed.wait(min(left, _WAIT_STEP))
                 tag, value = self._replies.pop(0)
         if tag == 'reply':
             return value
@@ -331,6 +338,8 @@ class RobyInterface:
         (None: never) or at ``close()``, and raises the error that ends the
         connection once what arrived before it is given.
         """
+        if timeout is not None:
+            timeout = _checked_timeout(timeout, 'timeout', self.name)
         return Messages(self, kinds, timeout)
 
     def job_states(self, job_id: int) -> list[str]:
@@ -358,7 +367,10 @@ class RobyInterface:
         waited for, or the job finalized without reaching ``state``, raise
         JobFailed too; nothing in ``timeout`` s, InterfaceTimeout.
         """
-        timeout = self.timeout if timeout is None else timeout
+        if timeout is None:
+            timeout = self.timeout
+        else:
+            timeout = _checked_timeout(timeout, 'timeout', self.name)
         wanted = {state} if isinstance(state, str) else set(state)
         end = time.monotonic() + timeout
         with self._changed:
@@ -379,7 +391,7 @@ class RobyInterface:
                     states = ' or '.join(sorted(wanted))
                     raise InterfaceTimeout(f'job {job_id} did not reach {states} within '
                                            f'{timeout} s (seen: {seen})', self.name)
-                self._changed.wait(min(left, 1.0))   # timeout may be inf
+                self._changed.wait(min(left, _WAIT_STEP))
 
     @staticmethod
     def _reached(history: _JobHistory, wanted: set[str]) -> Optional[str]:
@@ -503,12 +515,14 @@ class Messages:
         return self
 
     def __next__(self) -> Pushed:
+        end = None if self._timeout is None else time.monotonic() + self._timeout
         while self._remove is not None:
+            left = 0.1 if end is None else min(end - time.monotonic(), _WAIT_STEP)
             try:
-                return self._queue.get(timeout=0.1 if self._timeout is None else self._timeout)
+                return self._queue.get(timeout=max(left, 0.0))
             except queue.Empty:
                 self._roby._check()
-                if self._timeout is not None:
+                if end is not None and time.monotonic() >= end:
                     break
         self.close()
         raise StopIteration
@@ -525,3 +539,11 @@ class Messages:
     def __exit__(self, kind: Optional[type[BaseException]], exc: Optional[BaseException],
                  traceback: Optional[TracebackType]) -> None:
         self.close()
+
+
+def _checked_timeout(value: float, what: str, name: str) -> float:
+    """A timeout in seconds: positive, ``math.inf`` for none; else a plain ValueError."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
+        raise ValueError(f'{name}: {what} must be a positive number of seconds '
+                         f'(math.inf: no bound), got {value!r}')
+    return float(value)
