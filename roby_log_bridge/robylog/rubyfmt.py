@@ -17,13 +17,14 @@ check it against ruby itself.
 
 import math
 from fractions import Fraction
+from typing import Optional, Union
 
 _TENS = [10.0 ** i for i in range(23)]
 _BIG_TENS = (1e16, 1e32, 1e64, 1e128, 1e256)
 _QUICK_MAX = 14
 
 
-def _decimal_exponent(d):
+def _decimal_exponent(d: float) -> tuple[int, bool]:
     """Dtoa's estimate of floor(log10(d)) and whether it still needs checking."""
     mantissa, exp = math.frexp(d)   # d = mantissa * 2**exp, mantissa in [0.5, 1)
     d2, i = mantissa * 2.0, exp - 1
@@ -36,7 +37,7 @@ def _decimal_exponent(d):
     return k, True
 
 
-def _quick(d, ndigits, k, k_check):
+def _quick(d: float, ndigits: int, k: int, k_check: bool) -> tuple[Optional[int], bool]:
     """
     Dtoa's double-arithmetic try: ``(q, half)``, q in units of 10**-ndigits.
 
@@ -90,9 +91,9 @@ def _quick(d, ndigits, k, k_check):
     return None, True
 
 
-def _exact(x, ndigits, half):
+def _exact(x: float, ndigits: int, half: bool) -> int:
     """Compute Q = x * 10**ndigits exactly, rounded as dtoa does."""
-    scaled = Fraction(x) * 10 ** ndigits
+    scaled: Fraction = Fraction(x) * 10 ** ndigits
     q = math.floor(scaled)
     rem = scaled - q
     if q == 0:
@@ -109,11 +110,12 @@ def _exact(x, ndigits, half):
         last = int(stripped[-1])
         if last & 1:
             return q + 1
-        return int(stripped) * 10 ** (len(digits) - len(stripped))
+        zeros: int = 10 ** (len(digits) - len(stripped))
+        return int(stripped) * zeros
     return q
 
 
-def format_fixed(value, ndigits):
+def format_fixed(value: Union[float, Fraction], ndigits: int) -> str:
     """Return ``format('%.<ndigits>f', value)`` as Ruby prints it."""
     value = float(value)
     if math.isnan(value):
@@ -122,6 +124,7 @@ def format_fixed(value, ndigits):
         return '-Inf' if value < 0 else 'Inf'
     sign = '-' if math.copysign(1.0, value) < 0 else ''
     d = abs(value)
+    q: Optional[int]
     if d == 0.0:
         q = 0
     else:
@@ -135,6 +138,6 @@ def format_fixed(value, ndigits):
     return sign + text
 
 
-def format_int(value):
+def format_int(value: Union[float, Fraction]) -> str:
     """Return ``format('%i', value)``: Integers as they are, Floats truncated."""
     return str(int(value))

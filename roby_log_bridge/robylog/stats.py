@@ -15,10 +15,11 @@ import os
 import time
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Any, NotRequired, Optional, overload, TypedDict, TypeVar, Union
 
-from ..errors import IndexFileError, RobyLogError
+from ..errors import IndexFileError, RobyLogError, StrPath
 from ..logfile import LogReader, index_path_for, read_index
-from ..logfile.index import index_entry
+from ..logfile.index import Entry, index_entry
 from ..logfile.reader import is_log_time, MAX_SEC
 from .rubyfmt import format_fixed, format_int
 from ..ruby_marshal.shapes import describe
@@ -29,17 +30,23 @@ CSV_HEADER = ','.join((
     '9_total_allocated_objects', '10_minor', '11_major', '12_live_object_count',
     '13_oob_removed', '14_gc_total_time'))
 
+# a figure as logged: a Ruby Integer or Float
+Figure = Union[int, float]
+# one cycle's values by column name (as_json's per_cycle); actual_start is exact
+CycleValues = dict[str, Union[Figure, Fraction]]
+T = TypeVar('T')
+
 
 @dataclass
 class CycleInfos:
     """The index entries of a log, and the error that ended them early, if any."""
 
-    entries: list
+    entries: list[Entry]
     error: RobyLogError | None = None
     bad_index: IndexFileError | None = None   # an index that lied: the log was read instead
 
 
-def cycle_infos(path):
+def cycle_infos(path: StrPath) -> CycleInfos:
     """
     Return the log's index entries, as Roby's ``Reader#index`` would.
 
@@ -49,7 +56,7 @@ def cycle_infos(path):
     """
     idx = index_path_for(path)
     reader = LogReader(path)
-    bad_index = None
+    bad_index: Optional[IndexFileError] = None
     if os.path.exists(idx):
         try:
             index = read_index(idx, path)
@@ -57,7 +64,7 @@ def cycle_infos(path):
                 return CycleInfos(index.entries)
         except IndexFileError as exc:   # a hint only: the log tells
             bad_index = exc
-    entries = []
+    entries: list[Entry] = []
     try:
         for cycle in reader.cycles():
             entries.append(index_entry(cycle))
@@ -73,7 +80,7 @@ SECONDS = frozenset(('utime', 'stime', 'dump_time', 'end', 'gc_total_time', 'act
 MAX_COUNT = 2 ** 64
 
 
-def sound_prefix(entries):
+def sound_prefix(entries: list[Entry]) -> tuple[list[Entry], Optional[RobyLogError]]:
     """
     Return the entries before the first one whose figures are bad, and its error (or None).
 
@@ -89,7 +96,18 @@ def sound_prefix(entries):
     return entries, None
 
 
-def _field(info, name, entry, types=(int, float)):
+@overload
+def _field(info: object, name: str, entry: Entry) -> Figure:
+    ...
+
+
+@overload
+def _field(info: object, name: str, entry: Entry, types: tuple[type[T]]) -> T:
+    ...
+
+
+def _field(info: object, name: str, entry: Entry,
+           types: tuple[type, ...] = (int, float)) -> Any:
     """
     ``info[name]``, a finite number in range (or of ``types``).
 
@@ -111,19 +129,19 @@ def _field(info, name, entry, types=(int, float)):
     return value
 
 
-def _cycle(entry):
+def _cycle(entry: Entry) -> str:
     """Name an entry's cycle in a message (an absurd index is not printed in full)."""
     index = entry.get('cycle_index')
     return f'cycle {index}' if type(index) is not int or abs(index) <= MAX_COUNT \
         else 'a cycle'
 
 
-def _given(value, default):
+def _given(value: object, default: object) -> object:
     """Ruby's ``value || default``: only nil and false give the default."""
     return default if value is None or value is False else value
 
 
-def _start(entry):
+def _start(entry: Entry) -> Fraction:
     start = _field(entry, 'start', entry, (list,))
     if not is_log_time(start):
         raise RobyLogError(f'{_cycle(entry)} has {describe(start)} as start '
@@ -133,14 +151,14 @@ def _start(entry):
     return Fraction(sec) + Fraction(usec, 1_000_000)
 
 
-def _to_hms(t):
+def _to_hms(t: Fraction) -> str:
     """Ruby's ``Time#to_hms``: hours since the epoch, minutes, seconds, ms (cut)."""
     sec = math.floor(t)
     ms = math.floor((t - sec) * 1_000_000) // 1000
     return f'{sec // 3600}:{sec % 3600 // 60:02d}:{sec % 60:02d}.{ms:03d}'
 
 
-def _seconds(delta):
+def _seconds(delta: Fraction) -> float:
     """Convert a Time difference as Ruby's ``Time#-`` does: nanoseconds over 1e9."""
     ns = delta * 1_000_000_000
     if ns.denominator == 1:
@@ -160,15 +178,15 @@ class Summary:
     utime: float
     stime: float
     real: float
-    events: tuple
+    events: tuple[Figure, ...]
 
     @property
-    def cpu_use(self):
+    def cpu_use(self) -> float:
         """Return (user + sys) / real, as Roby divides them (0 for a zero span)."""
         return (self.utime + self.stime) / self.real if self.real else 0.0
 
 
-def summarize(entries):
+def summarize(entries: list[Entry]) -> Summary:
     """Return the Summary of a non-empty list of index entries."""
     last = _start(entries[-1]) + Fraction(_field(entries[-1], 'end', entries[-1]))
     first = _start(entries[0])
@@ -178,7 +196,7 @@ def summarize(entries):
         tuple(_field(e, 'event_count', e) for e in entries))
 
 
-def summary_lines(entries):
+def summary_lines(entries: list[Entry]) -> list[str]:
     """Return the three lines before the CSV (``empty log file`` without cycles)."""
     if not entries:
         return ['empty log file']
@@ -200,7 +218,7 @@ COLUMNS = ('cycle_index', 'log_queue_size', 'plan_task_count', 'plan_event_count
 _FLOAT_COLUMNS = {'utime', 'stime', 'dump_time', 'duration', 'gc_total_time'}
 
 
-def cycle_values(entry):
+def cycle_values(entry: Entry) -> CycleValues:
     """
     Return the CSV's values of one cycle, derived as Roby derives them.
 
@@ -208,9 +226,9 @@ def cycle_values(entry):
     freed; out-of-band GC removed what ``pre_oob_gc`` had not freed yet (0
     without it); a missing ``gc_total_time`` is 0.
     """
-    def field(name, info=entry, types=(int, float)):
-        return _field(info, name, entry, types)
-    gc = field('gc', types=(dict,))
+    def field(name: str, info: object = entry) -> Figure:
+        return _field(info, name, entry)
+    gc = _field(entry, 'gc', entry, (dict,))
     oob = _given(entry.get('pre_oob_gc'), gc)
     allocated, freed = field('total_allocated_objects', gc), field('total_freed_objects', gc)
     actual_start = _start(entry) + Fraction(field('actual_start'))
@@ -218,7 +236,7 @@ def cycle_values(entry):
         raise RobyLogError(f'{_cycle(entry)} has an out-of-range '
                            'actual_start in its cycle_end timing information', None,
                            entry.get('pos'))
-    values = {'actual_start': actual_start}
+    values: CycleValues = {'actual_start': actual_start}
     values.update((k, field(k)) for k in COLUMNS[:7])
     values.update(
         duration=field('end'), total_allocated_objects=allocated,
@@ -230,14 +248,14 @@ def cycle_values(entry):
     return values
 
 
-def _local_hms_ms(t):
+def _local_hms_ms(t: Union[Figure, Fraction]) -> str:
     """Format like ``strftime("%H:%M:%S.%3N")`` of a local Time: cut to the ms."""
     sec = math.floor(t)
     ms = math.floor((t - sec) * 1000)
     return time.strftime('%H:%M:%S', time.localtime(sec)) + f'.{ms:03d}'
 
 
-def csv_row(entry):
+def csv_row(entry: Entry) -> str:
     """Return one cycle's CSV line (Roby puts a space, not a comma, after the time)."""
     values = cycle_values(entry)
     columns = [format_fixed(values[k], 3) if k in _FLOAT_COLUMNS else format_int(values[k])
@@ -245,7 +263,30 @@ def csv_row(entry):
     return _local_hms_ms(values['actual_start']) + ' ' + ','.join(columns)
 
 
-def as_json(entries):
+class EventsPerCycle(TypedDict):
+    """The log events per cycle of ``--json``."""
+
+    mean: float
+    min: Figure
+    max: Figure
+
+
+class StatsJson(TypedDict):
+    """The figures of ``--json``, in their order; a log without cycles has none but two."""
+
+    cycles: int
+    start: NotRequired[float]
+    end: NotRequired[float]
+    user_time: NotRequired[float]
+    sys_time: NotRequired[float]
+    real_time: NotRequired[float]
+    cpu_use: NotRequired[float]
+    log_events: NotRequired[Figure]
+    events_per_cycle: NotRequired[EventsPerCycle]
+    per_cycle: list[CycleValues]
+
+
+def as_json(entries: list[Entry]) -> StatsJson:
     """Return the report's figures as plain numbers (times in s since the epoch)."""
     rows = []
     for entry in entries:
@@ -253,14 +294,14 @@ def as_json(entries):
         values['actual_start'] = float(values['actual_start'])
         values['event_count'] = _field(entry, 'event_count', entry)
         rows.append(values)
-    out = {'cycles': len(rows)}
-    if entries:
-        s = summarize(entries)
-        out.update({
-            'start': float(s.first), 'end': float(s.last), 'user_time': s.utime,
-            'sys_time': s.stime, 'real_time': s.real, 'cpu_use': s.cpu_use,
-            'log_events': sum(s.events), 'events_per_cycle': {
-                'mean': sum(s.events) / s.cycles, 'min': min(s.events),
-                'max': max(s.events)}})
-    out['per_cycle'] = rows
-    return out
+    if not entries:
+        return {'cycles': len(rows), 'per_cycle': rows}
+    s = summarize(entries)
+    return {
+        'cycles': len(rows),
+        'start': float(s.first), 'end': float(s.last), 'user_time': s.utime,
+        'sys_time': s.stime, 'real_time': s.real, 'cpu_use': s.cpu_use,
+        'log_events': sum(s.events), 'events_per_cycle': {
+            'mean': sum(s.events) / s.cycles, 'min': min(s.events),
+            'max': max(s.events)},
+        'per_cycle': rows}
