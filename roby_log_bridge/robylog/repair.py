@@ -16,14 +16,14 @@ import os
 import re
 import shutil
 from dataclasses import dataclass, field
-from typing import List, Optional
+from typing import List, Optional, Sequence
 
-from ..errors import CorruptChunk, OutputError, RobyLogError, TruncatedLog
+from ..errors import CorruptChunk, OutputError, RobyLogError, StrPath, TruncatedLog
 from ..logfile import build_index, index_path_for, LogReader, write_index
 from ..logfile.index import plan_index_output
 from ..logfile.reader import MAGIC
 from .open_writers import open_writers
-from ..output_path import beginning_as, plan_output
+from ..output_path import beginning_as, plan_output, Target
 
 # an earlier output is a file that begins as a Roby log
 ROBY_LOG = beginning_as('Roby log', re.escape(MAGIC))
@@ -54,7 +54,7 @@ class Examined:
         return self.truncated is not None or bool(self.dropped)
 
 
-def examine(path, skip_corrupt=False) -> Examined:
+def examine(path: StrPath, skip_corrupt: bool = False) -> Examined:
     """
     Read a log through; return what a repair keeps.
 
@@ -67,6 +67,7 @@ def examine(path, skip_corrupt=False) -> Examined:
     not_being_written(found)
     try:
         for cycle in reader.cycles():
+            assert cycle.pos is not None   # read from a file: every cycle has its offset
             found.kept.append(range(cycle.pos, cycle.pos + 4 + cycle.size))
             last = cycle.messages[-1] if cycle.messages else None
             found.last_info = last.args[0] if last is not None and \
@@ -100,7 +101,7 @@ def not_being_written(found: Examined) -> None:
                            found.path)
 
 
-def end_time(info) -> Optional[datetime.datetime]:
+def end_time(info: object) -> Optional[datetime.datetime]:
     """Return when a cycle ended from its cycle_end info, as Roby computes it (local time)."""
     if not isinstance(info, dict):
         return None
@@ -114,7 +115,7 @@ def end_time(info) -> Optional[datetime.datetime]:
         return None
 
 
-def _index(path, inputs):
+def _index(path: StrPath, inputs: Sequence[StrPath]) -> tuple[str, int]:
     """Write the index of a repaired log; return its path and cycle count."""
     idx = index_path_for(path)
     index = build_index(LogReader(path))
@@ -122,7 +123,7 @@ def _index(path, inputs):
     return idx, len(index.entries)
 
 
-def plan_in_place(found: Examined):
+def plan_in_place(found: Examined) -> Target:
     """Check, before any change, where an in-place repair writes; return the copy's Target."""
     if found.dropped:
         raise found.dropped[0]
@@ -133,7 +134,7 @@ def plan_in_place(found: Examined):
     return plan_output(copy, [found.path], BROKEN_COPY, overwrite=False)
 
 
-def repair_in_place(found: Examined, broken):
+def repair_in_place(found: Examined, broken: Target) -> tuple[str, int]:
     """
     Truncate a log after its last complete cycle, its original kept as ``broken``.
 
@@ -158,14 +159,14 @@ def repair_in_place(found: Examined, broken):
     return _index(found.path, [found.path])
 
 
-def plan_to(found: Examined, out, overwrite=False):
+def plan_to(found: Examined, out: StrPath, overwrite: bool = False) -> Target:
     """Check, before any work, where ``repair_to`` writes; return the log's Target."""
     target = plan_output(out, [found.path], ROBY_LOG, overwrite)
     plan_index_output(index_path_for(target.path), [found.path])
     return target
 
 
-def repair_to(found: Examined, target):
+def repair_to(found: Examined, target: Target) -> tuple[str, int]:
     """Write the kept header and chunks to ``target``; return (index path, indexed cycles)."""
     with target.stage() as staged, open(found.path, 'rb') as src, open(staged, 'wb') as dst:
         for span in [range(0, found.header_end), *found.kept]:
