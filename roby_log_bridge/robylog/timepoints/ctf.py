@@ -17,11 +17,13 @@ import os
 import re
 import stat
 import struct
+import pathlib
 import uuid as uuidlib
+from typing import Optional
 
-from .analysis import Group
+from .analysis import Analysis, Group
 from .source import ruby_to_s
-from ...errors import OutputError
+from ...errors import OutputError, StrPath
 from ...escape import c_string, one_line, tsdl_string
 from ...output_path import OutputKind
 
@@ -108,19 +110,23 @@ event {
 """
 
 
-def trace_events(analysis):
+# an event of the trace: time (µs), event id, vtid, thread name, name
+Event = tuple[int, int, int, str, str]
+
+
+def trace_events(analysis: Analysis) -> list[Event]:
     """Return ``[(time µs, event id, vtid, thread name, name)]``, sorted by time."""
-    events = []
+    events: list[Event] = []
     for number, (tid, root) in enumerate(analysis.roots.items()):
-        vtid = getattr(tid, 'id', None)
-        vtid = vtid if isinstance(vtid, int) and 0 <= vtid < 2 ** 32 else number + 1
+        logged = getattr(tid, 'id', None)
+        vtid = logged if isinstance(logged, int) and 0 <= logged < 2 ** 32 else number + 1
         thread = ruby_to_s(analysis.thread_names.get(tid))
         _walk(root, vtid, thread, events)
     events.sort(key=lambda e: e[0])   # stable: a thread's own order is kept
     return events
 
 
-def _walk(group, vtid, thread, events):
+def _walk(group: Group, vtid: int, thread: str, events: list[Event]) -> None:
     for item in group.items:
         if isinstance(item, Group):
             name = ruby_to_s(item.name)
@@ -138,7 +144,7 @@ TRACE_FILES = ('channel0_0', 'metadata')
 _TRACE_HEADS = {'channel0_0': struct.pack('<I', MAGIC), 'metadata': METADATA[:14].encode()}
 
 
-def _not_a_trace(path):
+def _not_a_trace(path: pathlib.Path) -> Optional[str]:
     if not stat.S_ISDIR(os.lstat(path).st_mode):
         return 'not a directory'
     entries = set(os.listdir(path))
@@ -154,7 +160,7 @@ def _not_a_trace(path):
     return None
 
 
-def _not_a_names_file(path):
+def _not_a_names_file(path: pathlib.Path) -> Optional[str]:
     if not stat.S_ISREG(os.lstat(path).st_mode):
         return 'not a regular file'
     with open(path, 'rb') as io:
@@ -168,12 +174,13 @@ TRACE = OutputKind('CTF trace', _not_a_trace)
 NAMES = OutputKind('symbol list', _not_a_names_file)
 
 
-def write_trace(analysis, directory, log_name='', names=None):
+def write_trace(analysis: Analysis, directory: StrPath, log_name: str = '',
+                names: Optional[StrPath] = None) -> int:
     """Write the trace in ``directory`` (created) and ``names`` (``directory.names``)."""
     events = trace_events(analysis)
     offset_s = events[0][0] // 1_000_000 if events else 0
     base = offset_s * 1_000_000
-    addresses = {}
+    addresses: dict[str, int] = {}
     body = bytearray()
     for time, event_id, vtid, thread, name in events:
         body += struct.pack('<IQI', event_id, time - base, vtid) + c_string(thread)

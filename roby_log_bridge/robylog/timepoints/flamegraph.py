@@ -11,7 +11,9 @@ embedded as JSON (``<script type="application/json" id="folded-stacks">``).
 """
 
 import json
+from typing import Sequence
 
+from .analysis import Stack
 from ...escape import markup_attribute, markup_text, script_json
 
 _ROW = 18
@@ -68,18 +70,18 @@ _SCRIPT = """
 class Frame:
     """A node of the flame graph: its own time and its children, in µs."""
 
-    def __init__(self, name):
+    def __init__(self, name: str) -> None:
         self.name = name
         self.self_us = 0
-        self.children = {}
+        self.children: dict[str, Frame] = {}
 
     @property
-    def total_us(self):
+    def total_us(self) -> int:
         """Own time plus the children's."""
         return self.self_us + sum(c.total_us for c in self.children.values())
 
 
-def frame_tree(folded):
+def frame_tree(folded: Sequence[tuple[Stack, float]]) -> Frame:
     """Build the frame tree of ``[(path, seconds)]`` (Analysis.flamegraph)."""
     top = Frame('')
     for path, value in folded:
@@ -90,12 +92,12 @@ def frame_tree(folded):
     return top
 
 
-def _color(name):
+def _color(name: str) -> str:
     h = sum(ord(c) * (i + 1) for i, c in enumerate(name)) % 60
     return f'hsl({h + 5},85%,{60 + h % 15}%)'
 
 
-def _label(name, width):
+def _label(name: str, width: float) -> str:
     """Cut a frame's name to what fits (the same rule as the page's script)."""
     n = int((width - 6) // 6.5)
     if n < 3:
@@ -103,7 +105,11 @@ def _label(name, width):
     return name if len(name) <= n else name[:n - 1] + '\u2026'
 
 
-def _frames(node, x, depth, path, out):
+# a frame where it is drawn: the frame, its x (µs), its depth and its path
+_Placed = tuple[Frame, int, int, Stack]
+
+
+def _frames(node: Frame, x: int, depth: int, path: Stack, out: list[_Placed]) -> None:
     for child in node.children.values():
         total = child.total_us
         if total > 0:
@@ -112,11 +118,11 @@ def _frames(node, x, depth, path, out):
         x += total
 
 
-def render(folded, title='Timepoints flame graph'):
+def render(folded: Sequence[tuple[Stack, float]], title: str = 'Timepoints flame graph') -> str:
     """Return the HTML page of ``[(path, seconds)]``."""
     top = frame_tree(folded)
     total = max(top.total_us, 1)
-    frames = []
+    frames: list[_Placed] = []
     _frames(top, 0, 0, (), frames)
     depth = max((d for _, _, d, _ in frames), default=0) + 1
     height = depth * _ROW

@@ -3,17 +3,18 @@
 """``roby-log timepoints --raw``: every timepoint as it comes, with its group path."""
 
 import time
+from typing import Hashable, Iterable, Iterator
 
-from .source import ruby_to_s_bytes
+from .source import ruby_to_s_bytes, Timepoint
 
 
-def format_time(usec_since_epoch):
+def format_time(usec_since_epoch: int) -> str:
     """``Roby.format_time``: local ``HH:MM:SS`` and the milliseconds, cut."""
     sec, usec = divmod(usec_since_epoch, 1_000_000)
     return time.strftime('%H:%M:%S', time.localtime(sec)) + f'.{usec // 1000:03d}'
 
 
-def raw_lines(timepoints):
+def raw_lines(timepoints: Iterable[Timepoint]) -> Iterator[bytes]:
     """
     Yield one line per timepoint (bytes, without its newline), as Roby prints them.
 
@@ -21,7 +22,7 @@ def raw_lines(timepoints):
     start pushes its name, an end pops one (even the thread name, when the
     end closes a group opened before logging began). Faithful to that.
     """
-    paths = {}
+    paths: dict[Hashable, list[object]] = {}
     for tp in timepoints:
         path = paths.setdefault(tp.thread_id, [tp.thread_name])
         if tp.kind == 'end' and path:

@@ -4,9 +4,10 @@
 
 import codecs
 from dataclasses import dataclass
-from typing import Any
+from typing import Hashable, Iterable, Iterator
 
 from ...droby.v5 import DRobyID
+from ...logfile import Cycle, LogReader
 from ...ruby_marshal.types import EncodedStr
 
 # Integers Python writes in decimal: at most 4300 digits (its default limit; a
@@ -23,12 +24,12 @@ class Timepoint:
 
     kind: str          # 'point', 'start' or 'end'
     time: int
-    thread_id: Any
-    thread_name: Any
-    name: Any
+    thread_id: Hashable   # as logged, or its text when it cannot be a key
+    thread_name: object
+    name: object
 
 
-def ruby_to_s(value):
+def ruby_to_s(value: object) -> str:
     """Return what Ruby's ``to_s`` (string interpolation) gives for a decoded value."""
     if value is None:
         return ''
@@ -41,7 +42,7 @@ def ruby_to_s(value):
     return str(value)
 
 
-def ruby_to_s_bytes(value):
+def ruby_to_s_bytes(value: object) -> bytes:
     """
     Return the bytes Ruby's ``to_s`` gives for a decoded value, as ``puts`` writes them.
 
@@ -55,7 +56,7 @@ def ruby_to_s_bytes(value):
     return ruby_to_s(value).encode('utf-8', 'surrogateescape')
 
 
-def timepoints_of(cycles):
+def timepoints_of(cycles: Iterable[Cycle]) -> Iterator[Timepoint]:
     """Yield the Timepoints of decoded cycles; other messages are skipped."""
     for cycle in cycles:
         for msg in cycle.messages:
@@ -70,6 +71,6 @@ def timepoints_of(cycles):
             yield Timepoint(kind, msg.sec * 1_000_000 + msg.usec, thread_id, thread_name, name)
 
 
-def read_timepoints(reader):
+def read_timepoints(reader: LogReader) -> Iterator[Timepoint]:
     """Yield the Timepoints of an open LogReader (errors end the iteration)."""
     yield from timepoints_of(reader.cycles())
