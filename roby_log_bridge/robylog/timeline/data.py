@@ -14,10 +14,11 @@ import dataclasses
 from dataclasses import dataclass, field
 import json
 import os
+from typing import Any, Optional, overload
 
 from ...droby.v5 import EventDump
-from ...errors import RobyLogError
-from ...logfile import LogReader
+from ...errors import RobyLogError, StrPath
+from ...logfile import Cycle, LogReader
 from ...mapping.values import Resolver
 from ...plan import PlanModel, Task, TaskEvent
 from ...plan.model import ErrorReport, Fired, TaskUpdate
@@ -37,16 +38,17 @@ class TaskRow:
     model: str
     arguments: str
     added: float
-    start: float = None
-    stop: float = None
-    finalized: float = None
+    start: Optional[float] = None
+    stop: Optional[float] = None
+    finalized: Optional[float] = None
     state: str = 'pending'
     mission: bool = False
     permanent: bool = False
     mission_ever: bool = False
     permanent_ever: bool = False
     quarantined: bool = False
-    events: list = field(default_factory=list)   # (time, symbol), in log order
+    # (time, symbol), in log order
+    events: list[tuple[float, Optional[str]]] = field(default_factory=list)
 
 
 @dataclass(slots=True)
@@ -55,10 +57,10 @@ class ErrorMark:
 
     time: float
     mode: str
-    exception_class: str
+    exception_class: Optional[str]   # None: an anonymous class, or a reason that is none
     message: str
-    task: int = None
-    involved: list = field(default_factory=list)
+    task: Optional[int] = None
+    involved: list[int] = field(default_factory=list)
 
 
 @dataclass(slots=True)
@@ -69,25 +71,25 @@ class Timeline:
     origin_ns: int
     start: float
     end: float
-    tasks: list
-    errors: list
+    tasks: list[TaskRow]
+    errors: list[ErrorMark]
     cycles: int = 0
-    error: RobyLogError = None
+    error: Optional[RobyLogError] = None
 
 
 class _Builder:
     """Follows the plan message by message and fills the task rows."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.plan = PlanModel()
         self.resolver = Resolver(self.plan)
-        self.rows = {}
-        self.tasks = {}    # id -> the latest Task object of that id
-        self.errors = []
-        self.origin_ns = None
+        self.rows: dict[int, TaskRow] = {}
+        self.tasks: dict[int, Task] = {}    # id -> the latest Task object of that id
+        self.errors: list[ErrorMark] = []
+        self.origin_ns: Optional[int] = None
         self.now = 0.0
 
-    def cycle(self, cycle):
+    def cycle(self, cycle: Cycle) -> None:
         plan = self.plan
         plan.begin_cycle(cycle.index, cycle.models)
         for msg in cycle.messages:
@@ -95,7 +97,7 @@ class _Builder:
                 self.origin_ns = msg.stamp_ns
             self.now = t = (msg.stamp_ns - self.origin_ns) / 1e9
             rec = plan.apply(msg)
-            what = rec.what
+            what: Any = rec.what   # told apart by type(), once: mypy does not narrow that
             kind = type(what)
             if kind is Fired:
                 gen = what.generator
@@ -115,7 +117,15 @@ class _Builder:
         for task, _ in plan.end_cycle():
             self.sync(task, self.now)
 
-    def sync(self, task, t):
+    @overload
+    def sync(self, task: Task, t: float) -> TaskRow:
+        ...
+
+    @overload
+    def sync(self, task: object, t: float) -> Optional[TaskRow]:
+        ...
+
+    def sync(self, task: object, t: float) -> Optional[TaskRow]:
         """Bring the row of a task up to date at time t; return it (None: not a task)."""
         if not isinstance(task, Task):
             return None
@@ -131,7 +141,7 @@ class _Builder:
             row.state = task.state
         return row
 
-    def error(self, report, t):
+    def error(self, report: ErrorReport, t: float) -> None:
         r = self.resolver
         dump = report.exception
         point = report.failure_point or r.failure_point(dump)
@@ -145,7 +155,7 @@ class _Builder:
                                      r.exception_message(dump),
                                      task.id if task is not None else None, involved))
 
-    def finish(self, name, cycles, error):
+    def finish(self, name: str, cycles: int, error: Optional[RobyLogError]) -> Timeline:
         """Return the Timeline of everything read."""
         json_of = self.resolver.json
         for ident, row in self.rows.items():
@@ -164,7 +174,7 @@ ANONYMOUS_MODEL = '(anonymous model)'
 NO_MODEL = '(no model)'
 
 
-def model_text(task):
+def model_text(task: Task) -> str:
     """
     Return the model name a row shows: always a text, the writers take no other.
 
@@ -178,7 +188,7 @@ def model_text(task):
     return NO_MODEL
 
 
-def _task_of(plan, point):
+def _task_of(plan: PlanModel, point: object) -> Optional[Task]:
     """Return the task a failure point (task, task event, emitted event) belongs to."""
     if type(point) is EventDump:
         point = plan.resolve(point.generator)
@@ -188,7 +198,7 @@ def _task_of(plan, point):
     return task if isinstance(task, Task) else None
 
 
-def read_timeline(path):
+def read_timeline(path: StrPath) -> Timeline:
     """
     Read a log into its Timeline.
 
@@ -198,7 +208,7 @@ def read_timeline(path):
     reader = LogReader(path)
     builder = _Builder()
     cycles = 0
-    error = None
+    error: Optional[RobyLogError] = None
     try:
         for cycle in reader.cycles():
             builder.cycle(cycle)
@@ -208,7 +218,8 @@ def read_timeline(path):
     return builder.finish(os.path.basename(reader.path), cycles, error)
 
 
-def select(timeline, start=None, end=None):
+def select(timeline: Timeline, start: Optional[float] = None,
+           end: Optional[float] = None) -> Timeline:
     """
     Return the part of a timeline between start and end (seconds after its origin).
 
@@ -232,20 +243,20 @@ def select(timeline, start=None, end=None):
                                errors=errors)
 
 
-def arguments_text(value):
+def arguments_text(value: object) -> str:
     """Return a task's arguments (their canonical JSON) as short readable text."""
     pairs = value.get('_hash', []) if isinstance(value, dict) else []
     return ', '.join(_pair_text(k, v) for k, v in pairs)
 
 
-def _short(text):
+def _short(text: str) -> str:
     return text if len(text) <= VALUE_MAX else text[:VALUE_MAX - 1] + '…'
 
 
 _FLOATS = {'nan': 'NaN', 'inf': 'Infinity', '-inf': '-Infinity', '-0.0': '-0.0'}
 
 
-def value_text(v):
+def value_text(v: object) -> str:
     """Return the Ruby-like text of a canonical JSON value (``:sym``, ``{k: v}``)."""
     if v is None:
         return 'nil'
@@ -279,7 +290,7 @@ def value_text(v):
     return json.dumps(v, ensure_ascii=False, separators=(',', ':'))
 
 
-def _pair_text(key, value):
+def _pair_text(key: object, value: object) -> str:
     if isinstance(key, dict) and '_sym' in key and len(key) == 1:
         return f"{key['_sym']}: {_short(value_text(value))}"
     return f'{_short(value_text(key))} => {_short(value_text(value))}'
