@@ -10,39 +10,102 @@ the page's script (page.js) draws only the rows in view.
 
 from importlib import resources
 import re
+from typing import Generic, Hashable, Optional, TypedDict, TypeVar
 
 from ...escape import markup_text, script_json
-from .data import MODES, STATES
+from .data import MODES, STATES, Timeline
 from .style import EVENT_COLOUR, LIFELINE_COLOUR, MODE_STYLE, OTHER_MODE, STATE_STYLE
 
+K = TypeVar('K', bound=Hashable)
 
-def _us(t):
+
+def _us(t: Optional[float]) -> int:
     return -1 if t is None else round(t * 1e6)
 
 
-class _Interner:
-    """Strings -> small integers, in first-seen order."""
+class _Interner(Generic[K]):
+    """Names (None too) -> small integers, in first-seen order."""
 
-    def __init__(self):
-        self.index = {}
+    def __init__(self) -> None:
+        self.index: dict[K, int] = {}
 
-    def __call__(self, name):
+    def __call__(self, name: K) -> int:
         return self.index.setdefault(name, len(self.index))
 
-    def names(self):
+    def names(self) -> list[K]:
         return list(self.index)
 
 
-def page_data(timeline):
+class TaskColumns(TypedDict):
+    """One array per field of the task rows; times in µs, -1 for none."""
+
+    id: list[int]
+    model: list[int]    # index in PageData.models
+    args: list[str]
+    added: list[int]
+    start: list[int]
+    stop: list[int]
+    gone: list[int]
+    state: list[int]    # index in PageData.states
+    flags: list[int]    # bits: mission ever, permanent ever, mission, permanent, quarantined
+
+
+class EventColumns(TypedDict):
+    """The emitted events: their row, time (µs) and symbol (index in PageData.symbols)."""
+
+    task: list[int]
+    t: list[int]
+    sym: list[int]
+
+
+class ErrorColumns(TypedDict):
+    """The exceptions: their row (-1: none shown), time (µs), mode, class, message."""
+
+    task: list[int]
+    t: list[int]
+    mode: list[int]     # index in PageData.modes
+    cls: list[int]      # index in PageData.classes
+    msg: list[str]
+    involved: list[list[int]]   # task ids
+
+
+class PageData(TypedDict):
+    """What the page's script reads (its JSON), in the page's own names."""
+
+    name: str
+    origin: float
+    start: float
+    end: float
+    cycles: int
+    error: Optional[str]
+    states: list[str]
+    modes: list[str]
+    stateColour: dict[str, str]
+    stateText: dict[str, str]
+    modeColour: dict[str, str]
+    modeText: dict[str, str]
+    eventColour: str
+    lifeline: str
+    models: list[str]
+    symbols: list[Optional[str]]
+    classes: list[Optional[str]]
+    tasks: TaskColumns
+    events: EventColumns
+    errors: ErrorColumns
+
+
+def page_data(timeline: Timeline) -> PageData:
     """Return the JSON-ready data of the page."""
-    models, symbols, classes = _Interner(), _Interner(), _Interner()
+    models: _Interner[str] = _Interner()
+    symbols: _Interner[Optional[str]] = _Interner()
+    classes: _Interner[Optional[str]] = _Interner()
     state_index = {s: i for i, s in enumerate(STATES)}
     modes = list(MODES) + sorted({e.mode for e in timeline.errors} - set(MODES))
     mode_index = {m: i for i, m in enumerate(modes)}
-    tasks = {k: [] for k in ('id', 'model', 'args', 'added', 'start', 'stop', 'gone',
-                             'state', 'flags')}
-    events = {'task': [], 't': [], 'sym': []}
-    row_of = {}
+    tasks: TaskColumns = {'id': [], 'model': [], 'args': [], 'added': [], 'start': [],
+                          'stop': [], 'gone': [], 'state': [], 'flags': []}
+    events: EventColumns = {'task': [], 't': [], 'sym': []}
+    row_of: dict[Optional[int], int] = {}   # task id -> row (looked up with None too)
     for i, row in enumerate(timeline.tasks):
         row_of[row.id] = i
         tasks['id'].append(row.id)
@@ -59,7 +122,8 @@ def page_data(timeline):
             events['task'].append(i)
             events['t'].append(_us(t))
             events['sym'].append(symbols(symbol))
-    errors = {'task': [], 't': [], 'mode': [], 'cls': [], 'msg': [], 'involved': []}
+    errors: ErrorColumns = {'task': [], 't': [], 'mode': [], 'cls': [], 'msg': [],
+                            'involved': []}
     for e in timeline.errors:
         errors['task'].append(row_of.get(e.task, -1))
         errors['t'].append(_us(e.time))
@@ -82,11 +146,11 @@ def page_data(timeline):
     }
 
 
-def _asset(name):
+def _asset(name: str) -> str:
     return resources.files(__package__).joinpath(name).read_text(encoding='utf-8')
 
 
-def render_html(timeline):
+def render_html(timeline: Timeline) -> str:
     """Return the page of a timeline, as text."""
     parts = {'TITLE': markup_text(f'{timeline.name}: timeline'), 'SCRIPT': _asset('page.js'),
              'DATA': script_json(page_data(timeline))}

@@ -25,7 +25,7 @@ EVENT_COLOUR = '#212121'
 LIFELINE_COLOUR = '#9e9e9e'
 
 
-def nice_step(span, count):
+def nice_step(span: float, count: float) -> float:
     """Return a 1-2-5 tick step giving about ``count`` ticks over ``span`` seconds."""
     raw = span / max(count, 1)
     step = 1e-6

@@ -11,8 +11,10 @@ small.
 
 import datetime
 import math
+from typing import Callable, Iterable, Optional
 
 from ...escape import markup_attribute, markup_text
+from .data import ErrorMark, TaskRow, Timeline
 from .style import (
     EVENT_COLOUR, LIFELINE_COLOUR, MODE_STYLE, nice_step, OTHER_MODE, STATE_STYLE,
 )
@@ -26,14 +28,14 @@ CHAR_W = 7      # an upper bound of a digit's width at font-size 11 (DejaVu Sans
 FAILED_W = 24   # the block of a task that failed to start, ending where it failed
 
 
-def _clock(origin_ns, t, step):
+def _clock(origin_ns: int, t: float, step: float) -> str:
     when = datetime.datetime.fromtimestamp(origin_ns / 1e9 + t, datetime.timezone.utc)
     text = when.strftime('%H:%M:%S')
     digits = 3 if step >= 1e-3 else 6   # ticks are log times: not round clock times
     return text + f'.{when.microsecond:06d}'[:digits + 1]
 
 
-def _mark(mode, x, y):
+def _mark(mode: str, x: float, y: float) -> str:
     """Return the SVG shape of an exception mark (the page draws the same shapes)."""
     colour = MODE_STYLE.get(mode, OTHER_MODE)[0]
     s = 5
@@ -47,11 +49,11 @@ def _mark(mode, x, y):
     return f'<path d="{d}" fill="{fill}" stroke="#000"/>'
 
 
-def _when(t):
+def _when(t: Optional[float]) -> str:
     return '-' if t is None else f'+{t:.6f} s'
 
 
-def _task_title(row):
+def _task_title(row: TaskRow) -> str:
     role = [name for name, on in (('mission', row.mission_ever),
                                   ('permanent', row.permanent_ever),
                                   ('quarantined', row.quarantined)) if on]
@@ -61,7 +63,7 @@ def _task_title(row):
             f'stopped {_when(row.stop)}, finalized {_when(row.finalized)}')
 
 
-def render_svg(timeline, width=WIDTH):
+def render_svg(timeline: Timeline, width: int = WIDTH) -> str:
     """Return the SVG text of a timeline."""
     t0, t1 = timeline.start, max(timeline.end, timeline.start + 1e-3)
     margin = (t1 - t0) * 0.02
@@ -70,7 +72,7 @@ def render_svg(timeline, width=WIDTH):
     top = HEAD_H + AXIS_H
     height = top + ROW_H * len(timeline.tasks) + 10
 
-    def x_of(t):
+    def x_of(t: float) -> float:
         return LABEL_W + (t - t0) / (t1 - t0) * plot_w
 
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
@@ -87,7 +89,7 @@ def render_svg(timeline, width=WIDTH):
     out.extend(_legend())
     out.extend(_axis(timeline, t0, t1, x_of, height, width))
     shown = {row.id for row in timeline.tasks}
-    error_rows = {}
+    error_rows: dict[Optional[int], list[ErrorMark]] = {}
     for e in timeline.errors:   # on the row of their task, else above the rows
         error_rows.setdefault(e.task if e.task in shown else None, []).append(e)
     for i, row in enumerate(timeline.tasks):
@@ -99,7 +101,7 @@ def render_svg(timeline, width=WIDTH):
     return '\n'.join(out)
 
 
-def _legend():
+def _legend() -> list[str]:
     """Return the legend: the states on one line, the exception modes below."""
     out = []
     x = 6
@@ -116,7 +118,8 @@ def _legend():
     return out
 
 
-def _axis(timeline, t0, t1, x_of, height, width):
+def _axis(timeline: Timeline, t0: float, t1: float, x_of: Callable[[float], float],
+          height: int, width: int) -> list[str]:
     step = nice_step(t1 - t0, (width - LABEL_W) / 110)
     out = [f'<g class="axis" stroke="#ccc"><line x1="{LABEL_W}" y1="{HEAD_H + AXIS_H}" '
            f'x2="{width}" y2="{HEAD_H + AXIS_H}"/>']
@@ -139,7 +142,7 @@ def _axis(timeline, t0, t1, x_of, height, width):
     return out
 
 
-def _error(e, x, y):
+def _error(e: ErrorMark, x: float, y: float) -> str:
     """Return an exception's mark with its hover text."""
     involved = f"\ninvolved tasks: {', '.join(map(str, e.involved))}" if e.involved else ''
     title = f'{e.mode}: {e.exception_class}\n{e.message}\nat {_when(e.time)}{involved}'
@@ -147,7 +150,8 @@ def _error(e, x, y):
             f'{markup_text(title)}</title>{_mark(e.mode, x, y)}</g>')
 
 
-def _row(row, y, x_of, log_end, errors, right):
+def _row(row: TaskRow, y: int, x_of: Callable[[float], float], log_end: float,
+         errors: Iterable[ErrorMark], right: int) -> list[str]:
     mid = y + ROW_H / 2
     end = row.finalized if row.finalized is not None else log_end
     colour = STATE_STYLE[row.state][0]
