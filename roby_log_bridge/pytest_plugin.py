@@ -8,16 +8,22 @@ installed, so it imports nothing of its own until a test asks for a rig:
 an unrelated package's tests neither pay for rclpy nor fail without rosbags.
 """
 
+from typing import Any, Callable, Iterator, TYPE_CHECKING
+
 import pytest
+
+if TYPE_CHECKING:   # imported by the fixtures only when a test asks for them
+    from .errors import StrPath
+    from .testing import RobyInterface, RobyRig
 
 
 @pytest.fixture
-def roby_rig():
+def roby_rig() -> Iterator[Callable[..., 'RobyRig']]:
     """Give a factory of started ``RobyRig``s (``roby_log_bridge.testing``), stopped after."""
     from .testing import RobyRig
-    rigs = []
+    rigs: list[RobyRig] = []
 
-    def make(source, mode='tail', **kwargs):
+    def make(source: 'StrPath', mode: str = 'tail', **kwargs: Any) -> RobyRig:
         rig = RobyRig(source, mode, **kwargs).start()
         rigs.append(rig)
         return rig
@@ -27,12 +33,12 @@ def roby_rig():
 
 
 @pytest.fixture
-def roby_interface():
+def roby_interface() -> Iterator[Callable[..., 'RobyInterface']]:
     """Give a factory of connected ``RobyInterface``s (roby_log_bridge.testing), closed after."""
     from .testing import RobyInterface
-    interfaces = []
+    interfaces: list[RobyInterface] = []
 
-    def make(address='localhost', **kwargs):
+    def make(address: str = 'localhost', **kwargs: Any) -> RobyInterface:
         roby = RobyInterface(address, **kwargs).connect()
         interfaces.append(roby)
         return roby

@@ -143,7 +143,8 @@ class Subscriptions(Record):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-        if not rclpy.ok():
+        from rclpy.utilities import ok
+        if not ok():
             rclpy.init()
         qos = QoSProfile(history=HistoryPolicy.KEEP_ALL,
                          reliability=ReliabilityPolicy.RELIABLE)

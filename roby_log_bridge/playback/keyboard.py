@@ -14,6 +14,7 @@ import select
 import termios
 import threading
 import tty
+from typing import Callable, Optional, TextIO
 
 # key sequences -> action names (an arrow is ESC [ X, or ESC O X in keypad mode)
 KEYS = {b' ': 'toggle_paused', b'\x1b[C': 'play_next', b'\x1bOC': 'play_next',
@@ -22,7 +23,7 @@ HELP = ('keyboard controls: SPACE pause/resume, RIGHT ARROW play next (paused), 
         'UP ARROW rate x1.1, DOWN ARROW rate /1.1')
 
 
-def on_a_terminal(stream):
+def on_a_terminal(stream: Optional[TextIO]) -> bool:
     """
     Tell whether ``stream`` is a terminal this process may read keys from.
 
@@ -38,9 +39,9 @@ def on_a_terminal(stream):
         return False
 
 
-def actions(data):
+def actions(data: bytes) -> list[str]:
     """Return the action names of the keys in ``data`` (other keys are ignored)."""
-    found = []
+    found: list[str] = []
     i = 0
     while i < len(data):
         for length in (3, 1):
@@ -57,7 +58,7 @@ def actions(data):
 class Keyboard:
     """Reads keys from a terminal in a thread and calls ``handle(action)`` for each."""
 
-    def __init__(self, fd, handle):
+    def __init__(self, fd: int, handle: Callable[[str], None]) -> None:
         self.fd = fd
         self.handle = handle
         self._saved = termios.tcgetattr(fd)
@@ -66,7 +67,7 @@ class Keyboard:
         self._thread = threading.Thread(target=self._read, name='roby-keyboard', daemon=True)
         self._thread.start()
 
-    def _read(self):
+    def _read(self) -> None:
         while not self._stop.is_set():
             ready, _, _ = select.select([self.fd], [], [], 0.1)
             if not ready:
@@ -77,7 +78,7 @@ class Keyboard:
             for action in actions(data):
                 self.handle(action)
 
-    def close(self):
+    def close(self) -> None:
         """Stop reading and give the terminal back its settings."""
         self._stop.set()
         self._thread.join(timeout=1)

@@ -9,31 +9,65 @@ import re
 import sys
 import textwrap
 import threading
+from typing import (
+    Any, Callable, ClassVar, Iterable, Mapping, Optional, Sequence, TYPE_CHECKING, TypedDict,
+    Union,
+)
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import (
+    FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
+)
 import rclpy
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy.executors import ExternalShutdownException
-from rclpy.qos import HistoryPolicy, ReliabilityPolicy
+from rclpy.impl.rcutils_logger import RcutilsLogger
+from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
+from rclpy.time import Time
+from rclpy.utilities import try_shutdown
 
 from ..bag.convert import select_topics
-from ..mapping import Contract
+from ..mapping import Contract, OutMessage
+from ..mapping.contract import QosSpec
 from ..mapping.messages import RclpyBuilder
 from .fastdds import prompt_acknowledgements
 from .publish import publish_reliably
 from .qos import load_overrides, qos_profile
 
+if TYPE_CHECKING:   # typing.Unpack is Python 3.11's
+    from typing_extensions import Unpack
 
-def descriptor(description, kind, read_only=True, **ranges):
+
+class Ranges(TypedDict, total=False):
+    """The ParameterDescriptor fields ``descriptor`` passes on when given."""
+
+    dynamic_typing: bool
+    additional_constraints: str
+    floating_point_range: Sequence[FloatingPointRange]
+    integer_range: Sequence[IntegerRange]
+
+
+def descriptor(description: str, kind: int, read_only: bool = True,
+               **ranges: 'Unpack[Ranges]') -> ParameterDescriptor:
     """Return a ParameterDescriptor (read-only unless said otherwise)."""
     return ParameterDescriptor(description=description, type=kind, read_only=read_only,
                                **ranges)
 
 
-CONTRACT_PARAMETERS = (
+# a parameter's default value, as the nodes' tables give it
+Default = Union[bool, int, float, str, list[str]]
+# a node's parameter table: (name, default, descriptor)
+Parameters = Sequence[tuple[str, Default, ParameterDescriptor]]
+# the bounds of a descriptor's range: (low, high, the number types it takes)
+Bounds = tuple[float, float, Union[tuple[type[int]], tuple[type[int], type[float]]]]
+
+
+CONTRACT_PARAMETERS: tuple[tuple[str, Default, ParameterDescriptor], ...] = (
     ('topic_prefix', '/roby', descriptor('prefix of the contract topics',
                                          ParameterType.PARAMETER_STRING)),
     ('topics', [''], descriptor('only these topics (empty: all)',
@@ -49,7 +83,7 @@ CONTRACT_PARAMETERS = (
 )
 
 
-def shown(value):
+def shown(value: object) -> str:
     """Return a value as a user wrote it: ``-1`` for -1.0, ``1e+300``, ``'fast'``."""
     if isinstance(value, float):
         text = repr(value)
@@ -57,16 +91,18 @@ def shown(value):
     return str(value) if isinstance(value, int) else repr(value)
 
 
-def _bounds(desc):
+def _bounds(desc: ParameterDescriptor) -> Optional[Bounds]:
     """Return (low, high, kinds) of a descriptor's range, or None if it has none."""
-    ranges = list(desc.floating_point_range) + list(desc.integer_range)
+    ranges: list[Union[FloatingPointRange, IntegerRange]] = [
+        *desc.floating_point_range, *desc.integer_range]
     if not ranges:
         return None
-    kinds = (int, float) if desc.floating_point_range else (int,)
+    kinds: Union[tuple[type[int]], tuple[type[int], type[float]]] = \
+        (int, float) if desc.floating_point_range else (int,)
     return (min(r.from_value for r in ranges), max(r.to_value for r in ranges), kinds)
 
 
-def out_of_range(desc, value):
+def out_of_range(desc: ParameterDescriptor, value: object) -> Optional[str]:
     """
     Return why a value breaks a parameter's range, or None.
 
@@ -80,13 +116,14 @@ def out_of_range(desc, value):
     what = 'an integer ' if kinds == (int,) else ''
     span = f'at most {shown(float(high))} ({desc.additional_constraints})' \
         if low == float('-inf') else f'between {shown(low)} and {shown(high)}'
-    number = not isinstance(value, bool) and isinstance(value, kinds)
-    if number and low <= value <= high:
+    if isinstance(value, bool) or not isinstance(value, kinds):
+        return f"must be {what or 'a number '}{span}, got {shown(value)}"
+    if low <= value <= high:
         return None
-    return f"must be {what if number else what or 'a number '}{span}, got {shown(value)}"
+    return f'must be {what}{span}, got {shown(value)}'
 
 
-def declare_parameters(node, table):
+def declare_parameters(node: Node, table: Parameters) -> dict[str, Any]:
     """
     Declare ``(name, default, descriptor)`` parameters; return their values by name.
 
@@ -109,7 +146,7 @@ def declare_parameters(node, table):
     return {name: node.get_parameter(name).value for name, _, _ in table}
 
 
-def steady_clock(node):
+def steady_clock(node: Node) -> Clock:
     """
     Return the steady clock that the node's own timers run on, and say so under sim time.
 
@@ -123,7 +160,7 @@ def steady_clock(node):
     return Clock(clock_type=ClockType.STEADY_TIME)
 
 
-def contract_of(params):
+def contract_of(params: Mapping[str, Any]) -> Contract:
     """Return the Contract of ``topic_prefix``, ``topics``, ``exclude_topics`` and the regex."""
     prefix = params['topic_prefix']
     contract = select_topics(prefix, [t for t in params['topics'] if t] or None,
@@ -141,7 +178,7 @@ def contract_of(params):
     return contract
 
 
-def warning_logger(node):
+def warning_logger(node: Node) -> Callable[[object], None]:
     """Return ``log(warning)``: a content warning on the node's log (counted by the caller)."""
     return lambda warning: node.get_logger().warning(str(warning))
 
@@ -155,41 +192,42 @@ class ThreadLog:
     (One call line per severity: rclpy refuses another severity at a call site.)
     """
 
-    def __init__(self, node):
+    def __init__(self, node: Node) -> None:
         self._node = node
         self._lock = threading.Lock()
         self._stopped = False
 
-    def stop(self):
+    def stop(self) -> None:
         """Log nothing more (the line being logged, if any, is finished first)."""
         with self._lock:
             self._stopped = True
 
-    def _logger(self):
+    def _logger(self) -> Optional[RcutilsLogger]:
         """Return the node's logger while it may log, else None (call with the lock)."""
         return None if self._stopped or not self._node.context.ok() \
             else self._node.get_logger()
 
-    def info(self, text):
+    def info(self, text: str) -> None:
         """Log at INFO."""
         with self._lock:
             if (logger := self._logger()) is not None:
                 logger.info(text)
 
-    def warning(self, text):
+    def warning(self, text: str) -> None:
         """Log at WARN."""
         with self._lock:
             if (logger := self._logger()) is not None:
                 logger.warning(text)
 
-    def error(self, text):
+    def error(self, text: str) -> None:
         """Log at ERROR."""
         with self._lock:
             if (logger := self._logger()) is not None:
                 logger.error(text)
 
 
-def diagnostic_array(stamp, level, name, message, hardware_id, values):
+def diagnostic_array(stamp: Time, level: bytes, name: str, message: str, hardware_id: str,
+                     values: Mapping[str, str]) -> DiagnosticArray:
     """Return a /diagnostics message with one status whose values are a dict of str."""
     msg = DiagnosticArray()
     msg.header.stamp = stamp.to_msg()
@@ -202,15 +240,16 @@ def diagnostic_array(stamp, level, name, message, hardware_id, values):
 class ContractPublishers:
     """One publisher per contract topic, with its QoS from msg_defs or an override file."""
 
-    def __init__(self, node, contract, overrides_path='', extra_topics=()):
+    def __init__(self, node: Node, contract: Contract, overrides_path: str = '',
+                 extra_topics: Iterable[str] = ()) -> None:
         self.builder = RclpyBuilder()
         self.contract = contract
         self.overrides_path = overrides_path
         self.overrides = load_overrides(overrides_path,
                                         [t.name for t in contract] + list(extra_topics))
-        self.pubs = {}
+        self.pubs: dict[str, Publisher] = {}
         # reliable keep-last-1 publishers (the latched plan view): acked before each sample
-        self._keep_last = set()
+        self._keep_last: set[Publisher] = set()
         for t in contract:
             qos = self.qos(t.name, t.qos)
             pub = node.create_publisher(self.builder.message_class(t.type), t.name, qos)
@@ -219,29 +258,30 @@ class ContractPublishers:
                     and qos.reliability == ReliabilityPolicy.RELIABLE:
                 self._keep_last.add(pub)
 
-    def qos(self, name, spec):
+    def qos(self, name: str, spec: QosSpec) -> QoSProfile:
         """Return the QoSProfile of a topic: its msg_defs profile with the overrides."""
         try:
             return qos_profile(spec, self.overrides.get(name))
         except ValueError as exc:   # what only an override can make
             raise ValueError(f'{self.overrides_path}: {name}: {exc}') from None
 
-    def prepare(self, out):
+    def prepare(self, out: OutMessage) -> tuple[Publisher, Any]:
         """Build the ROS message of an OutMessage: (publisher, message)."""
         return self.pubs[out.topic], self.builder.build(out.type, out.msg)
 
-    def publish(self, item, keep_going=lambda: True):
+    def publish(self, item: tuple[Publisher, Any],
+                keep_going: Callable[[], bool] = lambda: True) -> None:
         """Publish a prepared (publisher, message), with backpressure, while ``keep_going()``."""
         pub, msg = item
         publish_reliably(pub, msg, acked_first=pub in self._keep_last, keep_going=keep_going)
 
-    def subscribers(self, key):
+    def subscribers(self, key: str) -> int:
         """Return the number of subscribers matched on a contract topic."""
         if key not in self.contract:
             return 0
         return self.pubs[self.contract[key].name].get_subscription_count()
 
-    def ready(self, node, key, count):
+    def ready(self, node: Node, key: str, count: int) -> bool:
         """
         Tell whether subscribers are matched enough to start publishing.
 
@@ -252,12 +292,12 @@ class ContractPublishers:
         """
         return self.subscribers(key) >= count and self.all_matched(node)
 
-    def all_matched(self, node):
+    def all_matched(self, node: Node) -> bool:
         """Tell whether each subscriber the node's graph shows is matched on its topic."""
         return all(pub.get_subscription_count() >= node.count_subscribers(name)
                    for name, pub in self.pubs.items())
 
-    def wait_for_all_acked(self, keep_waiting):
+    def wait_for_all_acked(self, keep_waiting: Callable[[], bool]) -> None:
         """
         Wait until subscribers acknowledged everything (end of playback).
 
@@ -279,18 +319,49 @@ class Finished:
     when it is set) instead of polling a flag; ``bool()`` tells whether it is set.
     """
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.future = Future()
         self._lock = threading.Lock()
 
-    def set(self):
+    def set(self) -> None:
         """Mark the work finished (again: no effect)."""
         with self._lock:
             if not self.future.done():
                 self.future.set_result(True)
 
-    def __bool__(self):
-        return self.future.done()
+    def __bool__(self) -> bool:
+        done: bool = self.future.done()
+        return done
+
+
+class BridgeNode(Node):
+    """
+    A bridge node (replay, tail, interface), as ``run`` and ``help_text`` take it.
+
+    Its class attributes make its ``--help``; ``finished`` ends the main loop
+    with ``exit_code``; ``stop`` ends its worker thread before it is destroyed.
+    """
+
+    EXECUTABLE: ClassVar[str]
+    REQUIRED: ClassVar[str]
+    PARAMETERS: ClassVar[Parameters]
+    EXIT_STATUS: ClassVar[str]
+    finished: Finished
+    exit_code: int
+
+    if TYPE_CHECKING:
+        def __init__(self, node_name: str = ..., **kwargs: Any) -> None:
+            """Name the node (``run`` makes each bridge node with no argument)."""
+
+        def stop(self) -> None:
+            """Stop the node's work (each bridge node has its own)."""
+
+        # what rclpy's Node leaves unannotated, with the types it has
+        def get_logger(self) -> RcutilsLogger:
+            """Return the node's logger."""
+
+        def destroy_node(self) -> None:
+            """Destroy the node and what it created."""
 
 
 _KINDS = {ParameterType.PARAMETER_STRING: 'string', ParameterType.PARAMETER_BOOL: 'bool',
@@ -299,7 +370,7 @@ _KINDS = {ParameterType.PARAMETER_STRING: 'string', ParameterType.PARAMETER_BOOL
           ParameterType.PARAMETER_NOT_SET: 'double or integer'}
 
 
-def help_text(node_class):
+def help_text(node_class: type[BridgeNode]) -> str:
     """
     Return a node executable's ``--help``: usage, what it does, its parameters, exit status.
 
@@ -328,7 +399,7 @@ def help_text(node_class):
     return '\n'.join(lines)
 
 
-def _yaml(value):
+def _yaml(value: Default) -> str:
     """Return a default value as it is written after ``-p NAME:=``."""
     if isinstance(value, bool):
         return str(value).lower()
@@ -338,7 +409,8 @@ def _yaml(value):
 HELP = ('-h', '--help')
 
 
-def run(node_class, args=None, interrupted=0):
+def run(node_class: type[BridgeNode], args: Optional[list[str]] = None,
+        interrupted: int = 0) -> int:
     """
     Run a bridge node until it finishes or a signal; return the exit code.
 
@@ -362,7 +434,7 @@ def run(node_class, args=None, interrupted=0):
         text = ' '.join(str(exc).split())
         print(f'{node_class.__name__}: error: {text}', file=sys.stderr)
         return 2
-    node = None
+    node: Optional[BridgeNode] = None
     code = 0
     try:
         node = node_class()
@@ -385,5 +457,5 @@ def run(node_class, args=None, interrupted=0):
         if node is not None:
             node.stop()
             node.destroy_node()
-        rclpy.try_shutdown()
+        try_shutdown()
     return code

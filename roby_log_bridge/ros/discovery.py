@@ -20,6 +20,7 @@ import time
 from typing import Callable, Optional
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterType
+from rclpy.node import Node
 
 from .common import ContractPublishers, descriptor
 
@@ -44,7 +45,7 @@ class DiscoveryWait:
     (``ContractPublishers.ready``); or ``bound`` seconds passed.
     """
 
-    def __init__(self, node: object, publishers: ContractPublishers, bound: float,
+    def __init__(self, node: Node, publishers: ContractPublishers, bound: float,
                  clock: Callable[[], float] = time.monotonic) -> None:
         self._node = node
         self._publishers = publishers

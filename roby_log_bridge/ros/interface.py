@@ -15,30 +15,32 @@ While Roby is away the node retries every ``reconnect_period``.
 """
 
 import threading
+from typing import Any, Iterable, Optional, Sequence, Union
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (
-    FloatingPointRange, IntegerRange, ParameterType, SetParametersResult,
+    FloatingPointRange, IntegerRange, Parameter, ParameterType, ParameterValue,
+    SetParametersResult,
 )
 from rcl_interfaces.srv import SetParameters
-from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
+from rclpy.publisher import Publisher
 
 from ..live.address import server_address
 from ..errors import InterfaceError, one_line
 from ..interface import (
     ExceptionReport, JobProgress, Notification, RobyInterface, to_json,
 )
-from ..interface.job_view import exception_status, JobView, notification_status
+from ..interface.job_view import exception_status, JobView, notification_status, Status
 from ..mapping.contract import interface_topics
-from .common import declare_parameters, descriptor, diagnostic_array, Finished, run, \
-    steady_clock, ThreadLog
+from .common import BridgeNode, declare_parameters, descriptor, diagnostic_array, Finished, \
+    Parameters, run, steady_clock, ThreadLog
 from .publish import publish_reliably
 from .qos import qos_profile
 
 NAME = 'roby_log_bridge: interface'
 
-PARAMETERS = (
+PARAMETERS: Parameters = (
     ('host', 'localhost', descriptor("host of Roby's remote interface (V2)",
                                      ParameterType.PARAMETER_STRING)),
     ('port', 20203, descriptor("port of Roby's V2 interface (roby run --v2: 20203)",
@@ -68,14 +70,14 @@ PARAMETERS = (
 ACTION = 'action'
 
 
-def diagnostic_status(status, hardware_id):
+def diagnostic_status(status: Status, hardware_id: str) -> DiagnosticStatus:
     """Return the DiagnosticStatus of a job_view Status."""
     return DiagnosticStatus(level=bytes([status.level]), name=status.name,
                             message=status.message, hardware_id=hardware_id,
                             values=[KeyValue(key=k, value=v) for k, v in status.values.items()])
 
 
-def python_value(name, value):
+def python_value(name: str, value: ParameterValue) -> Any:
     """Return the Python value of a ParameterValue (a ValueError for what Roby cannot take)."""
     if value.type in (ParameterType.PARAMETER_NOT_SET, ParameterType.PARAMETER_BYTE_ARRAY):
         kind = 'no value' if value.type == ParameterType.PARAMETER_NOT_SET else 'a byte array'
@@ -84,9 +86,9 @@ def python_value(name, value):
     return parameter_value_to_python(value)
 
 
-def job_request(parameters):
+def job_request(parameters: Sequence[Parameter]) -> tuple[str, dict[str, Any]]:
     """Return (action, arguments) of a ~/start_job request: ``action`` and the rest by name."""
-    given = {}
+    given: dict[str, Any] = {}
     for p in parameters:
         if not p.name:
             raise ValueError('a parameter has no name')
@@ -99,7 +101,7 @@ def job_request(parameters):
     return action, given
 
 
-class InterfaceNode(Node):
+class InterfaceNode(BridgeNode):
     """Publishes Roby's jobs, exceptions and notifications; commands them if allowed."""
 
     EXECUTABLE = 'interface'
@@ -108,7 +110,7 @@ class InterfaceNode(Node):
     EXIT_STATUS = ('0 stopped by SIGINT or SIGTERM (it runs until then: Roby away or quitting '
                    'is reported and waited for); 2 a usage error')
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('roby_interface', **kwargs)
         p = declare_parameters(self, PARAMETERS)
         self.host, self.port = p['host'], p['port']
@@ -118,15 +120,16 @@ class InterfaceNode(Node):
         self.commands = p['commands']
         self.wait_for = p['wait_for_subscribers']
         topics = interface_topics(p['topic_prefix'])
-        self.pubs = {key: self.create_publisher(DiagnosticArray, t.name, qos_profile(t.qos))
-                     for key, t in topics.items()}
+        self.pubs: dict[str, Publisher] = {
+            key: self.create_publisher(DiagnosticArray, t.name, qos_profile(t.qos))
+            for key, t in topics.items()}
         self.view = JobView()
         self.exit_code = 0
         self.finished = Finished()
         self.state, self.detail = 'connecting', ''
         self.connections = 0
         self.errors = 0
-        self._client = None
+        self._client: Optional[RobyInterface] = None
         self._lock = threading.Lock()          # the view and the client
         self._stop = threading.Event()
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -141,7 +144,7 @@ class InterfaceNode(Node):
 
     # -- the connection
 
-    def _connect_loop(self):
+    def _connect_loop(self) -> None:
         """Connect, follow Roby until the connection ends, wait, connect again."""
         if self.wait_for:
             self.state = 'waiting for subscribers'
@@ -178,7 +181,7 @@ class InterfaceNode(Node):
                 self._set_state('disconnected', str(error))
                 self._stop.wait(self.period)
 
-    def _set_state(self, state, detail):
+    def _set_state(self, state: str, detail: str) -> None:
         """Log a change of the connection's state (once, not at every retry)."""
         if (state, detail) != (self.state, self.detail):
             (self._say.info if state == 'connected' else self._say.warning)(
@@ -188,7 +191,7 @@ class InterfaceNode(Node):
 
     # -- what Roby pushes (called in the client's reader thread)
 
-    def _on_message(self, message):
+    def _on_message(self, message: Union[JobProgress, ExceptionReport, Notification]) -> None:
         if isinstance(message, JobProgress):
             with self._lock:
                 self.view.update(message)
@@ -198,17 +201,17 @@ class InterfaceNode(Node):
         else:
             self._publish('notifications', notification_status(message))
 
-    def _array(self, statuses):
+    def _array(self, statuses: Iterable[Status]) -> DiagnosticArray:
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [diagnostic_status(s, self.hardware_id) for s in statuses]
         return msg
 
-    def _publish_jobs(self):
+    def _publish_jobs(self) -> None:
         with self._lock:   # one array at a time: the latched topic ends with the last view
             self.pubs['jobs'].publish(self._array(self.view.statuses()))
 
-    def _publish(self, key, status):
+    def _publish(self, key: str, status: Status) -> None:
         try:
             publish_reliably(self.pubs[key], self._array([status]), timeout=1.0)
         except Exception as exc:  # noqa: BLE001 - one lost message never stops the node
@@ -217,7 +220,7 @@ class InterfaceNode(Node):
 
     # -- commands (when the parameter commands is true)
 
-    def _connected(self):
+    def _connected(self) -> RobyInterface:
         with self._lock:
             client = self._client
         if client is None:
@@ -225,7 +228,8 @@ class InterfaceNode(Node):
                              f'{self.detail})')
         return client
 
-    def _start_job(self, request, response):
+    def _start_job(self, request: SetParameters.Request,
+                   response: SetParameters.Response) -> SetParameters.Response:
         result = SetParametersResult(successful=False)
         try:
             action, arguments = job_request(request.parameters)
@@ -248,7 +252,8 @@ class InterfaceNode(Node):
         response.results = [result]
         return response
 
-    def _kill_job(self, request, response):
+    def _kill_job(self, request: SetParameters.Request,
+                  response: SetParameters.Response) -> SetParameters.Response:
         result = SetParametersResult(successful=False)
         try:
             values = {p.name: python_value(p.name, p.value) for p in request.parameters}
@@ -269,13 +274,13 @@ class InterfaceNode(Node):
 
     # -- the node's own status
 
-    def stop(self):
+    def stop(self) -> None:
         """Close the connection and wait for the thread."""
         self._stop.set()
         self._say.stop()
         self._thread.join(timeout=self.timeout + 5)
 
-    def _publish_diagnostics(self):
+    def _publish_diagnostics(self) -> None:
         level = DiagnosticStatus.OK if self.state == 'connected' else DiagnosticStatus.WARN
         with self._lock:
             jobs = len(self.view.statuses())
@@ -290,6 +295,6 @@ class InterfaceNode(Node):
             pass
 
 
-def main(args=None, interrupted=0):
+def main(args: Optional[list[str]] = None, interrupted: int = 0) -> int:
     """Run the interface node until a signal; return the exit code."""
     return run(InterfaceNode, args, interrupted)

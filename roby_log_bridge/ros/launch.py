@@ -10,7 +10,9 @@ value of ``params_file``; string parameters stay strings (a log named
 ``2024.log`` is not a number).
 """
 
-from launch import LaunchDescription
+from typing import Any, Mapping
+
+from launch import LaunchContext, LaunchDescription, LaunchDescriptionEntity
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
@@ -31,7 +33,8 @@ COMMON = {
 }
 
 
-def node_launch(executable, node_name, parameters, common=COMMON):
+def node_launch(executable: str, node_name: str, parameters: Mapping[str, tuple[str, str]],
+                common: Mapping[str, tuple[str, str]] = COMMON) -> LaunchDescription:
     """
     Return the LaunchDescription of a bridge node.
 
@@ -49,8 +52,8 @@ def node_launch(executable, node_name, parameters, common=COMMON):
                                description=f'{description} (empty: the default)')
          for name, (_, description) in parameters.items()]
 
-    def node(context):
-        given = {}
+    def node(context: LaunchContext) -> list[LaunchDescriptionEntity]:
+        given: dict[str, Any] = {}
         for name, (kind, _) in parameters.items():
             text = LaunchConfiguration(name).perform(context)
             if text:

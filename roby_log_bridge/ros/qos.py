@@ -2,29 +2,35 @@
 
 """msg_defs QoS profiles as rclpy QoSProfiles, and ``ros2 bag`` QoS override files."""
 
-import yaml
+from typing import Collection, Mapping, Optional, Union
+
 from rclpy.duration import Duration
 from rclpy.qos import (
-    DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy,
+    DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPolicyEnum, QoSProfile,
+    ReliabilityPolicy,
 )
+import yaml
 
-from ..mapping.contract import qos_policies
+from ..mapping.contract import qos_policies, QosSpec
 
 # the policies of a rosbag2 override file: short keys, as `ros2 topic info -v` prints them
-_POLICIES = {'history': HistoryPolicy, 'reliability': ReliabilityPolicy,
-             'durability': DurabilityPolicy, 'liveliness': LivelinessPolicy}
+_POLICIES: dict[str, type[QoSPolicyEnum]] = {
+    'history': HistoryPolicy, 'reliability': ReliabilityPolicy,
+    'durability': DurabilityPolicy, 'liveliness': LivelinessPolicy}
 _DURATIONS = ('deadline', 'lifespan', 'liveliness_lease_duration')
 # what rclpy can hand to rcl: a depth is a C int, a duration int64 nanoseconds
 MAX_DEPTH = 2**31 - 1
 MAX_DURATION_NS = 2**63 - 1
+# the QoSProfile keyword values of an override file's topic: {keyword: value}
+Override = dict[str, Union[QoSPolicyEnum, int, bool, Duration]]
 
 
-def qos_profile(spec, override=None):
+def qos_profile(spec: QosSpec, override: Optional[Override] = None) -> QoSProfile:
     """Return the rclpy QoSProfile of a msg_defs profile dict, with overridden policies."""
     history, reliability, durability = qos_policies(
         spec, HistoryPolicy, ReliabilityPolicy, DurabilityPolicy)
-    kwargs = {'history': history, 'depth': spec['depth'], 'reliability': reliability,
-              'durability': durability}
+    kwargs: Override = {'history': history, 'depth': spec['depth'],
+                        'reliability': reliability, 'durability': durability}
     kwargs.update(override or {})
     if kwargs['history'] == HistoryPolicy.KEEP_LAST and kwargs['depth'] == 0:
         # (rclpy would warn on two lines and take the middleware's default)
@@ -32,15 +38,17 @@ def qos_profile(spec, override=None):
     return QoSProfile(**kwargs)
 
 
-def _policy(path, topic, key, value):
+def _policy(path: str, topic: str, key: str,
+            value: object) -> Union[QoSPolicyEnum, int, bool, Duration]:
     """Return the QoSProfile keyword value of one policy of an override file."""
     where = f'{path}: {topic}: {key}'
     if key in _POLICIES:
         try:
-            return _POLICIES[key].get_from_short_key(str(value))
+            policy: QoSPolicyEnum = _POLICIES[key].get_from_short_key(str(value))
         except KeyError:
             raise ValueError(f'{where}: unknown value {value!r} (one of '
                              f'{", ".join(_POLICIES[key].short_keys())})') from None
+        return policy
     if key == 'depth':
         if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_DEPTH:
             raise ValueError(f'{where}: must be an integer from 0 to {MAX_DEPTH}, '
@@ -61,7 +69,7 @@ def _policy(path, topic, key, value):
     raise ValueError(f'{where}: unknown QoS policy')
 
 
-def load_overrides(path, topics):
+def load_overrides(path: str, topics: Collection[str]) -> Mapping[str, Override]:
     """
     Read a ``--qos-profile-overrides-path`` file: {topic: {policy: value}}.
 
@@ -75,7 +83,7 @@ def load_overrides(path, topics):
         return {}
     try:
         with open(path, encoding='utf-8') as f:
-            data = yaml.safe_load(f)
+            data: object = yaml.safe_load(f)
     except OSError as exc:
         raise ValueError(f'{path}: cannot read the QoS overrides: {exc.strerror}') from None
     except yaml.YAMLError as exc:

@@ -17,26 +17,30 @@ import math
 import sys
 import threading
 import time
+from typing import Any, Optional
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import (
-    FloatingPointRange, IntegerRange, ParameterType, SetParametersResult,
+    FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult,
 )
 import rclpy.logging
-from rclpy.node import Node
+from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
+from ..errors import RobyLogError
 from ..gc_pacing import streaming_gc
-from ..playback.keyboard import HELP, Keyboard, on_a_terminal
 from ..logfile.reader import MAX_SEC
+from ..playback.keyboard import HELP, Keyboard, on_a_terminal
 from ..playback.player import LogClock, Player, Window
 from .common import (
-    CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
-    diagnostic_array, Finished, out_of_range, run, steady_clock, warning_logger,
+    BridgeNode, CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters,
+    descriptor, diagnostic_array, Finished, out_of_range, Parameters, run, steady_clock,
+    warning_logger,
 )
 from . import discovery, summary
 from .discovery import DiscoveryWait
@@ -57,7 +61,7 @@ RATE = descriptor(
     integer_range=[IntegerRange(from_value=0, to_value=int(MAX_RATE), step=1)])
 
 
-def _window_end(description):
+def _window_end(description: str) -> ParameterDescriptor:
     """Return the descriptor of a window end: at most LOG_TIME_LIMIT, negative: none."""
     return descriptor(description, ParameterType.PARAMETER_DOUBLE,
                       additional_constraints='negative: to the end',
@@ -65,7 +69,7 @@ def _window_end(description):
                                                                to_value=LOG_TIME_LIMIT)])
 
 
-PARAMETERS = (
+PARAMETERS: Parameters = (
     ('log_file', '', descriptor('Roby event log to play', ParameterType.PARAMETER_STRING)),
     ('rate', 1.0, RATE),
     ('loop', False, descriptor('restart at the end of the log', ParameterType.PARAMETER_BOOL)),
@@ -102,7 +106,7 @@ PARAMETERS = (
 ) + CONTRACT_PARAMETERS
 
 
-class ReplayNode(Node):
+class ReplayNode(BridgeNode):
     """Publishes one Roby log; ``finished`` and ``exit_code`` tell the main loop."""
 
     EXECUTABLE = 'replay'
@@ -111,7 +115,7 @@ class ReplayNode(Node):
     EXIT_STATUS = ('0 at the end of the log, or stopped by SIGINT or SIGTERM; 1 a damaged '
                    'log, or cycles left unpublished (each reported); 2 a usage error')
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('roby_replay', **kwargs)
         p = declare_parameters(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -140,12 +144,12 @@ class ReplayNode(Node):
         self._discovery = DiscoveryWait(self, self.out, p['discovery_wait']) \
             if not self.wait_for and p['discovery_wait'] > 0 else None
         self._summarized = False
-        self.last_failure = None
+        self.last_failure: Optional[str] = None
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.steady = steady_clock(self)
         self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
         if p['publish_clock']:
-            self.clock_pub = self.create_publisher(
+            self.clock_pub: Publisher = self.create_publisher(
                 Clock, '/clock', self.out.qos('/clock', self.contract.clock_qos))
             self.create_timer(1.0 / p['clock_frequency'], self._publish_clock,
                               clock=self.steady)
@@ -157,18 +161,18 @@ class ReplayNode(Node):
             self.create_service(Trigger, f'~/{name}', handler)
         self.create_subscription(Float64, '~/set_rate', self._on_set_rate, 10)
         self.create_subscription(Time, '~/seek', self._on_seek, 10)
-        self.keyboard = None
+        self.keyboard: Optional[Keyboard] = None
         if not p['disable_keyboard_controls'] and on_a_terminal(sys.stdin):
             self.keyboard = Keyboard(sys.stdin.fileno(), self._on_key)
             self.get_logger().info(HELP)
-        self._thread = None
+        self._thread: Optional[threading.Thread] = None
         self._stopping = False
         self._waiting = self.create_timer(0.05, self._maybe_start, clock=self.steady)
         self._last_cycles = (0, self.steady.now())
 
     # -- playing -------------------------------------------------------------
 
-    def _maybe_start(self):
+    def _maybe_start(self) -> None:
         if self.wait_for and 'events' in self.contract \
                 and not self.out.ready(self, 'events', self.wait_for):
             return
@@ -183,7 +187,7 @@ class ReplayNode(Node):
         self._thread = threading.Thread(target=self._play, name='roby-replay', daemon=True)
         self._thread.start()
 
-    def _play(self):
+    def _play(self) -> None:
         with streaming_gc():   # the node's policy: the Player leaves the collector alone
             self.player.run()
         if self._stopping or not self.context.ok():
@@ -205,36 +209,37 @@ class ReplayNode(Node):
             self._summarize(f'played {self.log_file}', time.monotonic() - closing)
         self.finished.set()
 
-    def _lateness(self, stamp_ns):
+    def _lateness(self, stamp_ns: int) -> Optional[float]:
         """Return how late a message went out (s), None at rate 0 or paused."""
         if self.clock.rate == 0 or self.clock.paused:
             return None
         return self.clock.lateness(stamp_ns)
 
-    def _info(self, text):
+    def _info(self, text: str) -> None:
         if not self.quiet:
             self.get_logger().info(text)
 
-    def _summarize(self, what, acked=None, logger=None):
+    def _summarize(self, what: str, acked: Optional[float] = None,
+                   logger: Optional[RcutilsLogger] = None) -> None:
         """Log the end summary once (not with ``quiet``)."""
         if self._summarized or self.quiet:
             return
         self._summarized = True
         (logger or self.get_logger()).info(self.tally.summary(what, acked))
 
-    def _cycle_failed(self, err):
+    def _cycle_failed(self, err: RobyLogError) -> None:
         if self._stopping or not self.context.ok():
             return   # a signal shut the context down meanwhile
         self.last_failure = str(err)
         self.get_logger().error(self.last_failure)
         self._publish_diagnostics()
 
-    def _announce_loop(self, loops):
+    def _announce_loop(self, loops: int) -> None:
         self.tally.gap()
         self.get_logger().info(f'end of {self.log_file}: restarting (loop {loops})')
         self._publish_diagnostics()
 
-    def stop(self):
+    def stop(self) -> None:
         """Stop playing, wait for the player thread, give the terminal back."""
         self._stopping = True
         self.player.stop()
@@ -242,12 +247,12 @@ class ReplayNode(Node):
             self._thread.join(timeout=5)
         self._close_keyboard()
 
-    def _close_keyboard(self):
+    def _close_keyboard(self) -> None:
         if self.keyboard is not None:
             self.keyboard.close()
             self.keyboard = None
 
-    def destroy_node(self):
+    def destroy_node(self) -> None:
         """Destroy the node; the terminal gets its settings back in any case."""
         self._close_keyboard()
         name = self.get_logger().name
@@ -259,7 +264,7 @@ class ReplayNode(Node):
 
     # -- controls ------------------------------------------------------------
 
-    def _on_set_parameters(self, params):
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         rates = [param.value for param in params if param.name == 'rate']
         for rate in rates:
             if (why := out_of_range(RATE, rate)) is not None:
@@ -268,53 +273,59 @@ class ReplayNode(Node):
             self.clock.set_rate(float(rate))
         return SetParametersResult(successful=True)
 
-    def _srv_pause(self, request, response):
+    def _srv_pause(self, request: Trigger.Request,
+                   response: Trigger.Response) -> Trigger.Response:
         self.clock.pause()
         response.success, response.message = True, 'paused'
         return response
 
-    def _srv_resume(self, request, response):
+    def _srv_resume(self, request: Trigger.Request,
+                    response: Trigger.Response) -> Trigger.Response:
         self.clock.resume()
         response.success, response.message = True, 'playing'
         return response
 
-    def _srv_toggle(self, request, response):
+    def _srv_toggle(self, request: Trigger.Request,
+                    response: Trigger.Response) -> Trigger.Response:
         if self.clock.paused:
             return self._srv_resume(request, response)
         return self._srv_pause(request, response)
 
-    def _srv_play_next(self, request, response):
+    def _srv_play_next(self, request: Trigger.Request,
+                       response: Trigger.Response) -> Trigger.Response:
         response.success = self.clock.step()
         response.message = 'next message released' if response.success \
             else 'play_next works only while paused'
         return response
 
-    def _srv_is_paused(self, request, response):
+    def _srv_is_paused(self, request: Trigger.Request,
+                       response: Trigger.Response) -> Trigger.Response:
         response.success = self.clock.paused
         response.message = 'paused' if self.clock.paused else 'playing'
         return response
 
-    def _srv_get_rate(self, request, response):
+    def _srv_get_rate(self, request: Trigger.Request,
+                      response: Trigger.Response) -> Trigger.Response:
         response.success, response.message = True, repr(self.clock.rate)
         return response
 
-    def _set_rate(self, rate):
+    def _set_rate(self, rate: float) -> SetParametersResult:
         """Set the ``rate`` parameter (checked as ``ros2 param set`` is); return the result."""
         result = self.set_parameters([Parameter('rate', value=rate)])[0]
         if not result.successful:
             self.get_logger().warning(f'rate {rate!r} refused: {result.reason}')
         return result
 
-    def _on_set_rate(self, msg):
+    def _on_set_rate(self, msg: Float64) -> None:
         self._set_rate(msg.data)
 
-    def _on_seek(self, msg):
+    def _on_seek(self, msg: Time) -> None:
         target = msg.sec * 1_000_000_000 + msg.nanosec
         self.get_logger().info(f'seeking to log time {target / 1e9:.6f}')
         self.tally.gap()
         self.player.seek(target)
 
-    def _on_key(self, action):
+    def _on_key(self, action: str) -> None:
         if action == 'toggle_paused':
             self.clock.resume() if self.clock.paused else self.clock.pause()
         elif action == 'play_next':
@@ -328,14 +339,14 @@ class ReplayNode(Node):
 
     # -- clock and health ----------------------------------------------------
 
-    def _publish_clock(self):
+    def _publish_clock(self) -> None:
         now = self.clock.now()
         if now is not None:
             msg = Clock()
             msg.clock.sec, msg.clock.nanosec = divmod(now, 1_000_000_000)
             self.clock_pub.publish(msg)
 
-    def _publish_diagnostics(self):
+    def _publish_diagnostics(self) -> None:
         state = self.player.state
         steady = self.steady.now()
         cycles, then = self._last_cycles
@@ -368,6 +379,6 @@ class ReplayNode(Node):
                                                self.log_file, values))
 
 
-def main(args=None, interrupted=0):
+def main(args: Optional[list[str]] = None, interrupted: int = 0) -> int:
     """Run the replay node until the end of the log (or a signal); return the exit code."""
     return run(ReplayNode, args, interrupted)

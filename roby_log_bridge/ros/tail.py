@@ -13,11 +13,11 @@ line naming the file and offset or HOST:PORT) and following goes on.
 
 import threading
 import time
+from typing import Any, Optional, Union
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterType
 import rclpy.logging
-from rclpy.node import Node
 
 from ..live.address import parse_address
 from ..errors import one_line
@@ -28,8 +28,8 @@ from ..logfile.reader import Cycle
 from ..mapping import Mapper
 from ..playback.player import unpublished
 from .common import (
-    CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters, descriptor,
-    diagnostic_array, Finished, run, steady_clock, ThreadLog,
+    BridgeNode, CONTRACT_PARAMETERS, contract_of, ContractPublishers, declare_parameters,
+    descriptor, diagnostic_array, Finished, Parameters, run, steady_clock, ThreadLog,
 )
 from . import discovery, summary
 from .discovery import DiscoveryWait
@@ -40,7 +40,7 @@ NAME = 'roby_log_bridge: tail'
 ERROR_STATES = ('error', 'damaged', 'disconnected')
 
 
-PARAMETERS = (
+PARAMETERS: Parameters = (
     ('path', '', descriptor('log file or Roby log directory to follow',
                             ParameterType.PARAMETER_STRING)),
     ('server', '', descriptor("Roby log server HOST[:PORT], [IPV6][:PORT] or IPV6 "
@@ -60,7 +60,7 @@ PARAMETERS = (
 ) + CONTRACT_PARAMETERS
 
 
-def make_source(path, server, poll):
+def make_source(path: str, server: str, poll: float) -> Union[LogFollower, ServerSource]:
     """Return the live source for the parameters (a follower or a server client)."""
     if server and path:
         raise ValueError(f"give parameter 'path' or 'server', not both (path {path!r}, "
@@ -75,7 +75,7 @@ def make_source(path, server, poll):
     return LogFollower(path, poll=poll)
 
 
-class TailNode(Node):
+class TailNode(BridgeNode):
     """Publishes cycles as they appear; ``finished`` only after a stop."""
 
     EXECUTABLE = 'tail'
@@ -85,7 +85,7 @@ class TailNode(Node):
                    'reported and following goes on); 1 following cannot go on; 2 a usage '
                    'error')
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('roby_tail', **kwargs)
         p = declare_parameters(self, PARAMETERS)
         self.source = make_source(p['path'], p['server'], p['poll_period'])
@@ -119,7 +119,7 @@ class TailNode(Node):
         self._thread = threading.Thread(target=self._follow, name='roby-tail', daemon=True)
         self._thread.start()
 
-    def _follow(self):
+    def _follow(self) -> None:
         try:
             self._wait_to_start()
             self._read()
@@ -129,7 +129,7 @@ class TailNode(Node):
                 self.exit_code = 1
                 self.finished.set()
 
-    def _wait_to_start(self):
+    def _wait_to_start(self) -> None:
         """Wait for the subscribers asked for, or for discovery (a signal may stop it)."""
         if self.wait_for and 'events' in self.contract:
             self.state = 'waiting for subscribers'
@@ -141,7 +141,7 @@ class TailNode(Node):
                 time.sleep(0.02)
             self._info(self._discovery.outcome())
 
-    def _read(self):
+    def _read(self) -> None:
         """Publish what the source gives until stopped."""
         mapper = Mapper(self.contract)
         kind = 'server' if self._server else 'path'
@@ -160,9 +160,10 @@ class TailNode(Node):
                 elif isinstance(item, Status):
                     self._on_status(item)
 
-    def _publish_cycle(self, mapper, cycle):
+    def _publish_cycle(self, mapper: Mapper, cycle: Cycle) -> None:
         """Publish one cycle; what fails in it is reported, the next cycle comes anyway."""
-        failure, what = None, 'cycle'
+        failure: Optional[Exception] = None
+        what = 'cycle'
         try:
             outs = mapper.map_cycle(cycle)
         except Exception as exc:  # noqa: BLE001 - one cycle never stops the bridge
@@ -189,7 +190,7 @@ class TailNode(Node):
         if self.state == 'error':   # back to normal after a bad cycle
             self.state, self.detail = 'following', ''
 
-    def _on_status(self, item):
+    def _on_status(self, item: Status) -> None:
         """Take a source's state change: log what went wrong, count errors, publish."""
         if item.state in ('error', 'damaged'):
             self.errors += 1
@@ -201,13 +202,13 @@ class TailNode(Node):
         self.state, self.detail = item.state, item.detail
         self._publish_diagnostics()
 
-    def stop(self):
+    def stop(self) -> None:
         """Stop following and wait for the thread."""
         self._stop = True
         self._say.stop()
         self._thread.join(timeout=5)
 
-    def destroy_node(self):
+    def destroy_node(self) -> None:
         """Destroy the node, then log the end summary (unless ``quiet``)."""
         name = self.get_logger().name
         super().destroy_node()
@@ -215,11 +216,11 @@ class TailNode(Node):
             rclpy.logging.get_logger(name).info(
                 self.tally.summary(f'stopped reading {self.source_name}'))
 
-    def _info(self, text):
+    def _info(self, text: str) -> None:
         if not self.quiet:
             self._say.info(text)
 
-    def _publish_diagnostics(self):
+    def _publish_diagnostics(self) -> None:
         level = DiagnosticStatus.ERROR if self.state in ERROR_STATES else DiagnosticStatus.OK
         values = {'source': self.source_name, 'state': self.state, 'log': self.log,
                   'logs': str(self.logs), 'cycles': str(self.cycles),
@@ -234,6 +235,6 @@ class TailNode(Node):
             pass
 
 
-def main(args=None, interrupted=0):
+def main(args: Optional[list[str]] = None, interrupted: int = 0) -> int:
     """Run the tail node until a signal; return the exit code."""
     return run(TailNode, args, interrupted)

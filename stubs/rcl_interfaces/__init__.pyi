@@ -1,0 +1,3 @@
+# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
+
+"""rcl_interfaces: the part roby_log_bridge uses (the package ships no annotations)."""
