@@ -39,8 +39,8 @@ from .fastdds import prompt_acknowledgements
 from .publish import publish_reliably
 from .qos import load_overrides, qos_profile
 
-if TYPE_CHECKING:   # typing.Unpack is Python 3.11's
-    from typing_extensions import Unpack
+if TYPE_CHECKING:   # Python 3.11's (for mypy only: the package runs on 3.10)
+    from typing import Unpack
 
 
 class Ranges(TypedDict, total=False):
