@@ -8,6 +8,7 @@ from typing import Any, Callable, Iterable, Literal, Optional, Protocol, Sequenc
 
 from rclpy.duration import Duration
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.publisher import Publisher
 
 from ..mapping import OutMessage
 
@@ -25,7 +26,7 @@ class Publishers(Protocol):
         """Return once subscribers acknowledged everything, or keep_waiting() fails."""
 
 
-def publish_reliably(publisher: Any, msg: Any, timeout: float = 30.0,
+def publish_reliably(publisher: Publisher, msg: Any, timeout: float = 30.0,
                      acked_first: bool = False,
                      keep_going: Callable[[], bool] = lambda: True) -> None:
     """
