@@ -15,15 +15,27 @@ would make CPython exit by SIGINT even once caught).
 import os
 import signal
 import sys
+from types import FrameType
+from typing import (
+    Any, AnyStr, Callable, cast, Generic, IO, NoReturn, Optional, Sequence, TextIO,
+    TYPE_CHECKING, TypeAlias,
+)
 
 from ..errors import OutputError, RobyLogError
 from ..gc_pacing import streaming_gc
 from .rosargs import split_ros_args
 
+if TYPE_CHECKING:   # argparse is loaded with the sub-commands, signals held (see above)
+    import argparse
+
 INTERRUPTED = 130
 
+# what a sub-command's module registers (``add_parser(subparsers)``) and runs
+Subparsers: TypeAlias = 'argparse._SubParsersAction[argparse.ArgumentParser]'
+Run: TypeAlias = 'Callable[[argparse.Namespace], int]'
 
-def build_parser():
+
+def build_parser() -> 'argparse.ArgumentParser':
     """Build the argument parser with every sub-command."""
     import argparse
 
@@ -41,10 +53,10 @@ def build_parser():
     return parser
 
 
-def main(argv=None):
+def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the command line; return the exit status."""
     signals = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
-    pending = []
+    pending: list[int] = []
     previous = {sig: signal.signal(sig, lambda signum, frame: pending.append(signum))
                 for sig in signals}
     try:
@@ -73,18 +85,19 @@ def main(argv=None):
             signal.signal(sig, handler)
 
 
-def _interrupt(signum, frame):
+def _interrupt(signum: int, frame: Optional[FrameType]) -> NoReturn:
     """SIGTERM or SIGHUP while a command runs: stop as SIGINT does."""
     raise KeyboardInterrupt
 
 
-def _run(args):
+def _run(args: 'argparse.Namespace') -> int:
     """Run the sub-command; bad input or output is one line and status 1."""
-    stdout = sys.stdout
-    sys.stdout = _Checked(stdout)
+    run: Run = args.run
+    stdout: Optional[TextIO] = sys.stdout   # None: started with it closed
+    sys.stdout = cast(TextIO, _CheckedText(stdout))   # the rest of TextIO: delegated
     try:
         with streaming_gc():   # every sub-command streams a log: pace the collector
-            status = args.run(args) or 0
+            status = run(args)
         sys.stdout.flush()
         return status
     except RobyLogError as exc:
@@ -99,18 +112,18 @@ def _run(args):
         sys.stdout = stdout
 
 
-def convert_main():
+def convert_main() -> int:
     """``ros2 run roby_log_bridge convert``: the convert sub-command as an executable."""
     return main(['convert', *sys.argv[1:]])
 
 
-def usage_error(message):
+def usage_error(message: str) -> int:
     """Report a usage error found after parsing (one line on stderr); return 2."""
     print(f'roby-log-bridge: error: {message}', file=sys.stderr)
     return 2
 
 
-def decoder_problem():
+def decoder_problem() -> Optional[str]:
     """Return why ``ROBY_LOG_BRIDGE_DECODER`` cannot be honoured, or None."""
     from ..ruby_marshal import compiled, default_implementation
     try:
@@ -126,30 +139,28 @@ class StdoutError(OutputError):
     """The standard output cannot be written (a full disk, /dev/full, ...)."""
 
 
-class _Checked:
+class _Checked(Generic[AnyStr]):
     """
     Standard output whose write errors are OutputErrors (one line, exit 1).
-
-    Its ``buffer`` (for bytes) is checked the same way.
 
     ``stream`` is None when the command was started with its standard output
     closed (``>&-``): writing to it is then such an error too.
     """
 
-    def __init__(self, stream):
-        self._stream = stream
+    def __init__(self, stream: Optional[IO[AnyStr]]) -> None:
+        self._stream: Optional[IO[AnyStr]] = stream
 
-    def write(self, text):
+    def write(self, data: AnyStr) -> int:
         if self._stream is None:
             raise StdoutError('cannot write: it is closed', '<stdout>')
         try:
-            return self._stream.write(text)
+            return self._stream.write(data)
         except BrokenPipeError:
             raise
         except OSError as exc:
             raise StdoutError(f'cannot write: {exc.strerror}', '<stdout>') from None
 
-    def flush(self):
+    def flush(self) -> None:
         if self._stream is None:
             return   # nothing was written to it
         try:
@@ -159,20 +170,31 @@ class _Checked:
         except OSError as exc:
             raise StdoutError(f'cannot write: {exc.strerror}', '<stdout>') from None
 
-    @property
-    def buffer(self):
-        """Return the binary stream under this one, checked alike (the text written first)."""
-        if self._stream is None:
-            return self
-        self.flush()
-        return _Checked(self._stream.buffer)
-
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> Any:
         return getattr(self._stream, name)
 
 
-def _silence(stream):
+class _CheckedText(_Checked[str]):
+    """The checked standard output (text); its ``buffer`` (for bytes) is checked the same way."""
+
+    _stream: Optional[TextIO]
+
+    def __init__(self, stream: Optional[TextIO]) -> None:
+        super().__init__(stream)
+
+    @property
+    def buffer(self) -> _Checked[bytes]:
+        """Return the binary stream under this one, checked alike (the text written first)."""
+        if self._stream is None:
+            return _Checked(None)
+        self.flush()
+        return _Checked(self._stream.buffer)
+
+
+def _silence(stream: Optional[TextIO]) -> None:
     """Point a failed standard output at /dev/null: its last flush must not fail again."""
+    if stream is None:
+        return   # started with it closed: nothing will flush it at exit
     try:
         fd = stream.fileno()
     except (AttributeError, OSError, ValueError):

@@ -2,21 +2,25 @@
 
 """``roby-log-bridge convert``: Roby logs -> a ROS 2 bag (MCAP or sqlite3)."""
 
+import argparse
 import os
+import pathlib
 import signal
 import sys
+from types import FrameType
+from typing import Callable, Optional, Sequence, TextIO
 
 from ..bag import STORAGES
 from ..bag.mcap_options import mcap_options, PRESETS
 from ..bag.writers import mcap_writer
-from ..bag.convert import convert, select_topics
+from ..bag.convert import convert, select_topics, Summary
 from ..errors import one_line
-from . import usage_error
+from . import Subparsers, usage_error
 from .report import add_strict, warner, when
 from .window import add_window, window_problem
 
 
-def add_parser(subparsers):
+def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
         'convert', help='write a ROS 2 bag with the topics the bridge publishes',
@@ -56,39 +60,42 @@ def add_parser(subparsers):
 class _StopRequest:
     """SIGINT/SIGTERM/SIGHUP -> finish the current cycle, close the bag, exit 130."""
 
-    def __init__(self):
-        self.signum = None
+    def __init__(self) -> None:
+        self.signum: Optional[int] = None
 
-    def __call__(self, signum, frame):
+    def __call__(self, signum: int, frame: Optional[FrameType]) -> None:
         self.signum = signum
 
-    def requested(self):
+    def requested(self) -> bool:
         return self.signum is not None
 
 
-def _progress_bar(logs, enabled):
+def _progress_bar(logs: Sequence[str], enabled: bool) -> tuple[
+        Optional[Callable[[], None]], Optional[Callable[[int], None]]]:
+    """Return ``close()`` and ``update(nbytes)`` of a bar over the logs' bytes, or Nones."""
     if not enabled:
         return None, None
     try:
-        from tqdm import tqdm
+        from tqdm import tqdm  # type: ignore[import-untyped]  # - it ships no annotations
     except ImportError:   # a nicety: without tqdm, no bar
         return None, None
     total = sum(os.path.getsize(p) for p in logs if os.path.isfile(p))
     bar = tqdm(total=total, unit='B', unit_scale=True, desc='converting', file=sys.stderr)
-    return bar, bar.update
+    return bar.close, bar.update
 
 
-def _when(ns):
+def _when(ns: Optional[int]) -> str:
     return '-' if ns is None else f'{when(ns / 1e9)} ({ns / 1e9:.6f})'
 
 
-def _bag_size(path):
+def _bag_size(path: pathlib.Path) -> int:
     return sum(f.stat().st_size for f in path.rglob('*') if f.is_file())
 
 
-def print_summary(s, out):
+def print_summary(s: Summary, out: TextIO) -> None:
     """Print a summary in the style of ``ros2 bag info``, plus the throughput."""
-    duration = (s.last_ns - s.first_ns) / 1e9 if s.first_ns is not None else 0.0
+    duration = (s.last_ns - s.first_ns) / 1e9 \
+        if s.first_ns is not None and s.last_ns is not None else 0.0
     print(f"Files:             {', '.join(sorted(p.name for p in s.path.iterdir()))}", file=out)
     print(f'Bag size:          {_bag_size(s.path) / 2**20:.2f} MiB', file=out)
     print(f'Storage id:        {s.storage}', file=out)
@@ -105,39 +112,51 @@ def print_summary(s, out):
           f'{s.seconds:.2f} s: {rate:,.0f} Roby messages/s', file=out)
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """Convert, with a progress bar on a terminal; return the exit status."""
-    problem = window_problem(args)
+    logs: list[str] = args.logs
+    output: str = args.output
+    storage: str = args.storage
+    compress: Optional[bool] = args.compress
+    preset: Optional[str] = args.storage_preset_profile
+    topics: Optional[list[str]] = args.topics
+    exclude: Optional[list[str]] = args.exclude_topics
+    prefix: Optional[str] = args.prefix
+    start: Optional[float] = args.start
+    end: Optional[float] = args.end
+    overwrite: bool = args.overwrite
+    no_progress: bool = args.no_progress
+    strict: bool = args.strict
+    problem = window_problem(start, end)
     if problem is not None:
         return usage_error(problem)
-    preset = args.storage_preset_profile
-    if preset is not None and args.storage != 'mcap':
+    if preset is not None and storage != 'mcap':
         return usage_error(f'--storage-preset-profile {preset}: for --storage mcap only')
     try:
-        contract = select_topics(args.prefix, args.topics, args.exclude_topics)
-        mcap_options(args.compress, preset)
+        contract = select_topics(prefix, topics, exclude)
+        mcap_options(compress, preset)
         mcap_writer()
     except ValueError as exc:
-        return usage_error(exc)
+        return usage_error(str(exc))
     stop = _StopRequest()
     previous = {sig: signal.signal(sig, stop)
                 for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
-    bar, progress = _progress_bar(args.logs, sys.stderr.isatty() and not args.no_progress)
+    close, progress = _progress_bar(logs, sys.stderr.isatty() and not no_progress)
     try:
-        summary = convert(args.logs, args.output, storage=args.storage,
-                          compress=args.compress, preset=preset, contract=contract,
-                          start=args.start, end=args.end, overwrite=args.overwrite,
+        summary = convert(logs, output, storage=storage,
+                          compress=compress, preset=preset, contract=contract,
+                          start=start, end=end, overwrite=overwrite,
                           progress=progress,
-                          should_stop=stop.requested, strict=args.strict,
+                          should_stop=stop.requested, strict=strict,
                           on_warning=warner(False))
     finally:
-        if bar is not None:
-            bar.close()
+        if close is not None:
+            close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     if summary.kept_earlier:
         print(f'roby-log-bridge: interrupted by signal {stop.signum}: the earlier bag '
-              f'{one_line(args.output)} was kept as it was; nothing was written',
+              f'{one_line(output)} was kept as it was; nothing was written',
               file=sys.stderr)
         return 130
     print_summary(summary, sys.stdout)
@@ -150,12 +169,12 @@ def run(args):
               f'{summary.cycles} complete cycles before it', file=sys.stderr)
         return 1
     if summary.messages == 0 and summary.windowed_out:
-        print(f'roby-log-bridge: warning: {_window(args)} selects none of the '
+        print(f'roby-log-bridge: warning: {_window(start, end)} selects none of the '
               f'{summary.windowed_out} messages: the bag holds no message', file=sys.stderr)
     return 0
 
 
-def _window(args):
-    given = [f'--{name} {value:g}' for name, value in (('start', args.start), ('end', args.end))
+def _window(start: Optional[float], end: Optional[float]) -> str:
+    given = [f'--{name} {value:g}' for name, value in (('start', start), ('end', end))
              if value is not None]
     return ' '.join(given)

@@ -2,14 +2,16 @@
 
 """``roby-log-bridge current``: the log Roby is writing, for scripts."""
 
+import argparse
 import os
 import sys
 
-from ..errors import RobyLogError
+from ..errors import RobyLogError, StrPath
 from ..live.follow import newest_log
+from . import Subparsers
 
 
-def add_parser(subparsers):
+def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
         'current', help='print the path of the current log of a Roby log directory',
@@ -24,7 +26,7 @@ def add_parser(subparsers):
     p.set_defaults(run=run)
 
 
-def current_dir(base):
+def current_dir(base: str) -> str:
     """Return the current log directory: ``BASE/current`` if it is one, else BASE."""
     if not os.path.isdir(base):
         raise RobyLogError('not a directory', base)
@@ -36,10 +38,12 @@ def current_dir(base):
     return os.path.realpath(base)
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """Print one absolute path (symlinks resolved); exit 1 when there is no log."""
-    directory = current_dir(args.dir)
-    if args.print_dir:
+    base: str = args.dir
+    print_dir: bool = args.print_dir
+    directory = current_dir(base)
+    if print_dir:
         return _print_path(directory)
     log = newest_log(directory)
     if log is None:
@@ -47,7 +51,7 @@ def run(args):
     return _print_path(log)
 
 
-def _print_path(path):
+def _print_path(path: StrPath) -> int:
     """
     Print a path as its bytes and a newline, for ``$(roby-log-bridge current)``.
 

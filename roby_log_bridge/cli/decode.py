@@ -2,15 +2,17 @@
 
 """``roby-log-bridge decode``: every message as one JSON line."""
 
+import argparse
 import sys
 
 from ..droby.canonical import to_canonical
 from ..escape import json_line
 from ..logfile import LogReader
+from . import Subparsers
 from .report import add_strict, warner
 
 
-def add_parser(subparsers):
+def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
         'decode', help='print every message as JSON Lines',
@@ -23,11 +25,14 @@ def add_parser(subparsers):
     p.set_defaults(run=run)
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """Decode and print; errors in the log end the output after the good cycles."""
-    reader = LogReader(args.log, skip_corrupt=args.skip_corrupt)
+    log: str = args.log
+    skip_corrupt: bool = args.skip_corrupt
+    strict: bool = args.strict
+    reader = LogReader(log, skip_corrupt=skip_corrupt)
     for warning in reader.warnings:
-        warner(args.strict)(warning)
+        warner(strict)(warning)
     out = sys.stdout
     for cycle in reader.cycles():
         for msg in cycle.messages:

@@ -2,15 +2,18 @@
 
 """``roby-log-bridge echo``: what the bridge would publish, as JSON Lines."""
 
+import argparse
 import sys
+from typing import Optional
 
 from ..escape import json_line
 from ..logfile import LogReader
 from ..mapping import Contract, Mapper
+from . import Subparsers
 from .report import add_strict, warner
 
 
-def add_parser(subparsers):
+def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
         'echo', help='print the ROS messages the bridge would publish',
@@ -24,15 +27,19 @@ def add_parser(subparsers):
     p.set_defaults(run=run)
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """Map every cycle and print its messages."""
+    log: str = args.log
+    topics: Optional[list[str]] = args.topics
+    prefix: Optional[str] = args.prefix
+    strict: bool = args.strict
     try:
-        contract = Contract(args.prefix, args.topics)
+        contract = Contract(prefix, topics)
     except ValueError as exc:
         print(f'roby-log-bridge: error: {exc}', file=sys.stderr)
         return 2
-    reader = LogReader(args.log)
-    warn = warner(args.strict)
+    reader = LogReader(log)
+    warn = warner(strict)
     for warning in reader.warnings:
         warn(warning)
     mapper = Mapper(contract, source=reader.path)

@@ -2,12 +2,16 @@
 
 """``roby-log-bridge rebuild-index``: write a Roby-compatible ``.idx``."""
 
+import argparse
+from typing import Optional
+
 from ..logfile import LogReader, build_index, index_path_for, write_index
 from ..logfile.index import plan_index_output
+from . import Subparsers
 from .report import add_strict, warner
 
 
-def add_parser(subparsers):
+def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
         'rebuild-index', help="write the log's .idx index file",
@@ -20,14 +24,18 @@ def add_parser(subparsers):
     p.set_defaults(run=run)
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """Check the output path, then index the log (a damaged log: an error, no index)."""
-    reader = LogReader(args.log)
-    path = args.output or index_path_for(args.log)
-    plan_index_output(path, [args.log])   # refuse before reading the whole log
-    warn = warner(args.strict)
+    log: str = args.log
+    output: Optional[str] = args.output
+    strict: bool = args.strict
+    reader = LogReader(log)
+    path = output or index_path_for(log)
+    plan_index_output(path, [log])   # refuse before reading the whole log
+    warn = warner(strict)
     for warning in reader.warnings:
         warn(warning)
     index = build_index(reader, warn)
-    write_index(index, path, [args.log])
+    write_index(index, path, [log])
     print(f'{path}: {len(index.entries)} cycles indexed')
+    return 0

@@ -2,20 +2,23 @@
 
 """``roby-log-bridge info``: what ``roby-log stats`` and ``ros2 bag info`` show."""
 
+import argparse
 import collections
 import json
 import os
 import sys
+from typing import Any, Callable, Optional, TypedDict
 
-from ..errors import IndexFileError, MessageWarning, RobyLogError
+from ..errors import ContentWarning, IndexFileError, MessageWarning, RobyLogError
 from ..logfile import LogReader, index_path_for, read_index
 from ..logfile.reader import FORMAT_VERSION, out_of_range
 from ..plan import PlanModel
 from ..plan.model import serving
+from . import Subparsers
 from .report import add_strict, warner, when
 
 
-def add_parser(subparsers):
+def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser('info', help='summarize a log',
                               description='Summarize a Roby event log.')
@@ -25,7 +28,36 @@ def add_parser(subparsers):
     p.set_defaults(run=run)
 
 
-def index_status(path):
+class PerCycle(TypedDict):
+    """How many messages the cycles hold."""
+
+    min: int
+    max: int
+    mean: float
+
+
+class Summary(TypedDict):
+    """What ``info`` prints (the keys of its JSON; ``error`` as a string there)."""
+
+    file: str
+    format_version: int
+    plugins: list[Any]   # the header's plugin names, as Marshal decoded them
+    file_size: int
+    cycles: int
+    messages: int
+    start: Optional[float]   # None: no message
+    end: Optional[float]
+    duration: float
+    messages_by_name: dict[str, int]
+    messages_per_cycle: PerCycle
+    tasks_seen: int
+    unknown_references: int
+    warnings: int
+    index: str
+    error: Optional[RobyLogError]
+
+
+def index_status(path: str) -> str:
     """Tell whether a log's index is ``valid``, ``stale``, ``missing`` or ``invalid``."""
     idx_path = index_path_for(path)
     if not os.path.exists(idx_path):
@@ -37,7 +69,8 @@ def index_status(path):
     return 'valid' if index.valid_for(path) else 'stale'
 
 
-def summarize(path, on_warning=None):
+def summarize(path: str,
+              on_warning: Optional[Callable[[ContentWarning], None]] = None) -> Summary:
     """
     Read the whole log once and return the summary as a dict.
 
@@ -49,7 +82,7 @@ def summarize(path, on_warning=None):
     reader = LogReader(path)
     warned = 0
 
-    def warn(warning):
+    def warn(warning: ContentWarning) -> None:
         nonlocal warned
         warned += 1
         if on_warning is not None:
@@ -57,14 +90,15 @@ def summarize(path, on_warning=None):
     for warning in reader.warnings:
         warn(warning)
     plan = PlanModel()
-    counts = collections.Counter()
-    per_cycle = []
-    first = last = None
+    counts: collections.Counter[str] = collections.Counter()
+    per_cycle: list[int] = []
+    first: Optional[float] = None
+    last: Optional[float] = None
     tasks_seen = unknown_refs = 0
-    error = None
+    error: Optional[RobyLogError] = None
     try:
         for cycle in reader.cycles():
-            counted = collections.Counter()   # a cycle counts once complete
+            counted: collections.Counter[str] = collections.Counter()   # once complete
             plan.begin_cycle(cycle.index, cycle.models)
             for i, msg in enumerate(cycle.messages):
                 counted[str(msg.name)] += 1
@@ -89,7 +123,7 @@ def summarize(path, on_warning=None):
         'file_size': reader.file_size(), 'cycles': len(per_cycle),
         'messages': sum(per_cycle),
         'start': first, 'end': last,
-        'duration': (last - first) if first is not None else 0.0,
+        'duration': (last - first) if first is not None and last is not None else 0.0,
         'messages_by_name': dict(sorted(counts.items())),
         'messages_per_cycle': {
             'min': min(per_cycle, default=0), 'max': max(per_cycle, default=0),
@@ -102,16 +136,19 @@ def summarize(path, on_warning=None):
     }
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """
     Print the summary, as text or JSON; a damaged log's, then its error (exit 1).
 
     The JSON names that error in ``error`` (null for a sound log), so a script
     reading only stdout knows the figures stop before the damage.
     """
-    s = summarize(args.log, warner(args.strict))
+    log: str = args.log
+    as_json: bool = args.json
+    strict: bool = args.strict
+    s = summarize(log, warner(strict))
     error = s['error']
-    if args.json:
+    if as_json:
         print(json.dumps({**s, 'error': None if error is None else str(error)}, indent=2))
     else:
         _print_text(s)
@@ -122,9 +159,9 @@ def run(args):
     return 1
 
 
-def _print_text(s):
+def _print_text(s: Summary) -> None:
     mpc = s['messages_per_cycle']
-    lines = [
+    lines: list[tuple[str, object]] = [
         ('File', s['file']), ('Format version', s['format_version']),
         ('Plugins', ', '.join(map(str, s['plugins'])) or 'none'),
         ('Size', f"{s['file_size']} bytes"), ('Cycles', s['cycles']),

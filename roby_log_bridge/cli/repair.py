@@ -2,12 +2,16 @@
 
 """``roby-log-bridge repair``: ``roby-log repair``, and corrupt cycles dropped."""
 
+import argparse
+from typing import Optional
+
 from ..errors import CorruptChunk
+from ..output_path import Target
 from ..robylog.repair import end_time, examine, plan_in_place, plan_to, repair_in_place, repair_to
-from . import usage_error
+from . import Subparsers, usage_error
 
 
-def add_parser(subparsers):
+def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
         'repair', help='truncate a partly written log after its last complete cycle',
@@ -27,12 +31,16 @@ def add_parser(subparsers):
     p.set_defaults(run=run)
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """Repair; print what was removed, as Roby does; return the exit status."""
-    if args.skip_corrupt and not args.output:
+    log: str = args.log
+    output: Optional[str] = args.output
+    skip_corrupt: bool = args.skip_corrupt
+    overwrite: bool = args.overwrite
+    if skip_corrupt and not output:
         return usage_error('--skip-corrupt writes to another file: give -o OUT')
     try:
-        found = examine(args.log, skip_corrupt=args.skip_corrupt)
+        found = examine(log, skip_corrupt=skip_corrupt)
     except CorruptChunk as exc:
         raise CorruptChunk(f'{exc.message} (`repair --skip-corrupt -o OUT` drops it)',
                            exc.path, exc.offset, exc.cycle) from None
@@ -40,8 +48,7 @@ def run(args):
         print(f'{found.path}: every cycle is complete, nothing to repair')
         return 0
     # where it writes is checked before anything is printed or written
-    target = plan_to(found, args.output, args.overwrite) if args.output \
-        else plan_in_place(found)
+    target: Target = plan_to(found, output, overwrite) if output else plan_in_place(found)
     for err in found.dropped:
         print(f'dropping corrupt {err}')
     if found.truncated is not None:
@@ -53,7 +60,9 @@ def run(args):
         print(f'the repaired file ends at {when:%Y-%m-%d %H:%M:%S %z}')
     elif not found.kept:
         print('there are no valid cycles in the truncated file')
-    if args.output:
+    index: str
+    cycles: int
+    if output:
         index, cycles = repair_to(found, target)
         print(f'the repaired log is {target.given} ({len(found.kept)} cycles); the original '
               'is unchanged')

@@ -2,12 +2,15 @@
 
 """``roby-log-bridge replay``: the replay node with command-line options."""
 
+import argparse
+from typing import Optional
+
 from ..logfile import LogReader
 from ..mapping import Contract
-from . import INTERRUPTED, usage_error
+from . import INTERRUPTED, Subparsers, usage_error
 from .rosargs import (
     add_contract_options, check_options, CONTRACT_RANGED, contract_parameters, node_arguments,
-    ros_parameters, yaml_string,
+    Param, ros_parameters, yaml_string,
 )
 
 # the options that set a ranged parameter: {parameter: option}
@@ -16,7 +19,7 @@ RANGED = {'rate': '--rate', 'start_offset': '--start-offset', 'delay': '--delay'
           'min_spacing': '--min-spacing', 'clock_frequency': '--clock', **CONTRACT_RANGED}
 
 
-def add_parser(subparsers):
+def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
         'replay', help='publish a log on ROS topics (the replay node)',
@@ -49,33 +52,41 @@ def add_parser(subparsers):
     p.set_defaults(run=run, takes_ros_args=True)
 
 
-def parameters(args):
+def parameters(args: argparse.Namespace) -> dict[str, Param]:
     """Return {parameter: value} of the options (None: not given)."""
-    params = {'log_file': yaml_string(args.log), 'rate': args.rate, 'loop': args.loop,
-              'start_offset': args.start_offset, 'start_paused': args.start_paused,
-              'delay': args.delay, 'playback_duration': args.playback_duration,
-              'playback_until': args.playback_until, 'min_spacing': args.min_spacing,
-              'disable_keyboard_controls': args.disable_keyboard_controls}
-    if args.clock is not None:
-        params.update(publish_clock=True, clock_frequency=args.clock)
+    log: str = args.log
+    clock: Optional[float] = args.clock
+    params: dict[str, Param] = {
+        'log_file': yaml_string(log), 'rate': args.rate, 'loop': args.loop,
+        'start_offset': args.start_offset, 'start_paused': args.start_paused,
+        'delay': args.delay, 'playback_duration': args.playback_duration,
+        'playback_until': args.playback_until, 'min_spacing': args.min_spacing,
+        'disable_keyboard_controls': args.disable_keyboard_controls}
+    if clock is not None:
+        params.update(publish_clock=True, clock_frequency=clock)
     params.update(contract_parameters(args))
     return params
 
 
-def ros_arguments(args):
+def ros_arguments(args: argparse.Namespace) -> list[str]:
     """Return the ``--ros-args`` list of the options given (the others keep the defaults)."""
     return ros_parameters(parameters(args))
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """Check the log and options, then run the node (rclpy is imported only here)."""
+    log: str = args.log
+    prefix: Optional[str] = args.prefix
+    topics: Optional[list[str]] = args.topics
+    ros_args: list[str] = args.ros_args
     from ..ros.replay import main, PARAMETERS
     try:
-        Contract(args.prefix, args.topics)
+        Contract(prefix, topics)
         check_options(parameters(args), PARAMETERS, RANGED)
         params = ros_arguments(args)
     except ValueError as exc:
         return usage_error(f'replay: {exc}')
-    LogReader(args.log)   # a bad header (or a FIFO) is refused before ROS starts
-    return main(['roby-log-bridge-replay', *node_arguments(args.ros_args, params)],
-                interrupted=INTERRUPTED)
+    LogReader(log)   # a bad header (or a FIFO) is refused before ROS starts
+    status: int = main(['roby-log-bridge-replay', *node_arguments(ros_args, params)],
+                       interrupted=INTERRUPTED)
+    return status

@@ -3,18 +3,28 @@
 """Command-line options of the node sub-commands, as ``--ros-args`` parameters."""
 
 import sys
+from typing import Iterable, Mapping, Optional, Sequence, TYPE_CHECKING, Union
+
+if TYPE_CHECKING:   # argparse is loaded with the sub-commands (see __init__), rclpy by the nodes
+    import argparse
+
+    from rcl_interfaces.msg import ParameterDescriptor
 
 ROS_ARGS = '--ros-args'
 
+# the value of a ``-p name:=value`` (None: the option was not given)
+Param = Union[str, int, float, bool, None]
 
-def split_ros_args(argv):
+
+def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
     """
     Return (our arguments, the ROS arguments) of a command line.
 
     As rcl reads them: from ``--ros-args`` up to a ``--`` that ends them (or
     the end); what follows a ``--`` is ours again.
     """
-    ours, ros = [], []
+    ours: list[str] = []
+    ros: list[str] = []
     inside = False
     for arg in argv:
         if arg == ROS_ARGS:
@@ -27,7 +37,7 @@ def split_ros_args(argv):
     return ours, ros
 
 
-def yaml_string(text):
+def yaml_string(text: str) -> str:
     """
     Return text as a double-quoted YAML string (a ``-p name:=value`` value).
 
@@ -36,7 +46,6 @@ def yaml_string(text):
     ValueError if text is no Unicode string (a file name that is not UTF-8):
     a ROS string parameter cannot hold it.
     """
-    text = str(text)
     try:
         text.encode('utf-8')
     except UnicodeEncodeError:
@@ -45,7 +54,7 @@ def yaml_string(text):
     return '"' + ''.join(_yaml_char(c) for c in text) + '"'
 
 
-def _yaml_char(c):
+def _yaml_char(c: str) -> str:
     if c in '"\\':
         return '\\' + c
     if ' ' <= c <= '~':
@@ -55,7 +64,7 @@ def _yaml_char(c):
         f'\\u{code:04x}' if code < 0x10000 else f'\\U{code:08x}'
 
 
-def _yaml_value(value):
+def _yaml_value(value: Param) -> str:
     if isinstance(value, bool):
         return str(value).lower()
     if isinstance(value, float):
@@ -63,7 +72,7 @@ def _yaml_value(value):
     return str(value)
 
 
-def ros_parameters(params):
+def ros_parameters(params: Mapping[str, Param]) -> list[str]:
     """Return ``--ros-args -p name:=value ...`` for the parameters that are not None."""
     out = [ROS_ARGS]
     for key, value in params.items():
@@ -72,7 +81,7 @@ def ros_parameters(params):
     return out
 
 
-def node_arguments(theirs, ours):
+def node_arguments(theirs: Sequence[str], ours: Sequence[str]) -> list[str]:
     """
     Return the node's arguments: the user's ``--ros-args``, then the options' own.
 
@@ -86,7 +95,9 @@ def node_arguments(theirs, ours):
     return [*theirs, *ours]
 
 
-def check_options(params, table, options):
+def check_options(params: Mapping[str, Param],
+                  table: Iterable[tuple[str, object, 'ParameterDescriptor']],
+                  options: Mapping[str, str]) -> None:
     """
     Check the options given against the node's parameter ranges, before ROS starts.
 
@@ -105,16 +116,16 @@ def check_options(params, table, options):
         if isinstance(value, float) and value != 0 and abs(value) < sys.float_info.min:
             raise ValueError(f'{option} {shown(value)} is nearer to 0 than a ROS parameter '
                              f'can hold (0, or at least {sys.float_info.min!r})')
-        why = out_of_range(descriptors[name], value)
+        why: Optional[str] = out_of_range(descriptors[name], value)
         if why is not None:
             raise ValueError(f'{option} {why}')
 
 
-def _string_array(names):
+def _string_array(names: Iterable[str]) -> str:
     return '[' + ','.join(yaml_string(t) for t in names) + ']'
 
 
-def add_contract_options(p, doing):
+def add_contract_options(p: 'argparse.ArgumentParser', doing: str) -> None:
     """Add the options of the contract parameters (prefix, topic selection, QoS)."""
     p.add_argument('--prefix', help='topic prefix (default /roby)')
     p.add_argument('--topics', nargs='+', metavar='T', help='only these topics')
@@ -138,14 +149,21 @@ CONTRACT_RANGED = {'wait_for_subscribers': '--wait-for-subscribers',
                    'discovery_wait': '--discovery-wait'}
 
 
-def contract_parameters(args):
+def contract_parameters(args: 'argparse.Namespace') -> dict[str, Param]:
     """Return the parameters of the contract options given."""
+    prefix: Optional[str] = args.prefix
+    topics: Optional[list[str]] = args.topics
+    exclude: Optional[list[str]] = args.exclude_topics
+    regex: Optional[str] = args.regex
+    qos: Optional[str] = args.qos_profile_overrides_path
+    subscribers: Optional[int] = args.wait_for_subscribers
+    discovery_wait: Optional[float] = args.discovery_wait
+    quiet: Optional[bool] = args.quiet
     return {
-        'topic_prefix': None if args.prefix is None else yaml_string(args.prefix),
-        'topics': _string_array(args.topics) if args.topics else None,
-        'exclude_topics': _string_array(args.exclude_topics) if args.exclude_topics else None,
-        'topics_regex': None if args.regex is None else yaml_string(args.regex),
-        'qos_profile_overrides_path': None if args.qos_profile_overrides_path is None
-        else yaml_string(args.qos_profile_overrides_path),
-        'wait_for_subscribers': args.wait_for_subscribers,
-        'discovery_wait': args.discovery_wait, 'quiet': args.quiet}
+        'topic_prefix': None if prefix is None else yaml_string(prefix),
+        'topics': _string_array(topics) if topics else None,
+        'exclude_topics': _string_array(exclude) if exclude else None,
+        'topics_regex': None if regex is None else yaml_string(regex),
+        'qos_profile_overrides_path': None if qos is None else yaml_string(qos),
+        'wait_for_subscribers': subscribers,
+        'discovery_wait': discovery_wait, 'quiet': quiet}

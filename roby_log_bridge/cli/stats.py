@@ -2,23 +2,27 @@
 
 """``roby-log-bridge stats``: ``roby-log stats``, byte for byte."""
 
+import argparse
 import json
 import os
 import re
 import stat
 import sys
+from typing import Iterable, Optional, Sequence, TextIO
 
-from ..errors import RobyLogError
-from ..output_path import OutputKind, plan_output
+from ..errors import RobyLogError, StrPath
+from ..logfile.index import Entry
+from ..output_path import OutputKind, plan_output, Target
 from ..robylog.stats import (
-    as_json, COLUMNS, csv_row, CSV_HEADER, cycle_infos, sound_prefix, summary_lines,
+    as_json, COLUMNS, csv_row, CSV_HEADER, cycle_infos, CycleInfos, sound_prefix, summary_lines,
 )
+from . import Subparsers
 
 # a line of ours: Roby's local time of day, a space, then the columns
 _ROW = re.compile(r'\d\d:\d\d:\d\d\.\d{3} ' + ','.join([r'[^,\s]*'] * len(COLUMNS)) + '$')
 
 
-def not_stats_csv(path):
+def not_stats_csv(path: StrPath) -> Optional[str]:
     """Return None when ``path`` holds CSV lines of ``stats --save`` (or nothing)."""
     if not stat.S_ISREG(os.lstat(path).st_mode):
         return 'not a regular file'
@@ -31,7 +35,7 @@ def not_stats_csv(path):
 STATS_CSV = OutputKind('CSV', not_stats_csv)
 
 
-def add_parser(subparsers):
+def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
         'stats', help='timing statistics, as `roby-log stats`',
@@ -46,37 +50,42 @@ def add_parser(subparsers):
     p.set_defaults(run=run)
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """
     Print the report; a damaged log is reported up to its last complete cycle.
 
     So is a log whose timings are bad: up to the cycle before the first bad
     one, which the error names (the same in text and JSON).
     """
-    save = None if args.save is None else plan_output(args.save, [args.log], STATS_CSV,
+    log: str = args.log
+    save_path: Optional[str] = args.save
+    json_out: bool = args.json
+    save = None if save_path is None else plan_output(save_path, [log], STATS_CSV,
                                                       overwrite=True)
-    infos = cycle_infos(args.log)
+    infos: CycleInfos = cycle_infos(log)
+    entries: list[Entry]
+    bad: Optional[RobyLogError]
     entries, bad = sound_prefix(infos.entries)   # the cycles before the first bad one
     if infos.bad_index is not None:
         print(f'roby-log-bridge: warning: {infos.bad_index}: the log was read instead',
               file=sys.stderr)
     try:
-        if args.json:
-            print(json.dumps({'file': args.log, **as_json(entries)}, indent=2))
+        if json_out:
+            print(json.dumps({'file': log, **as_json(entries)}, indent=2))
         else:
             _report(entries, save)
         if bad is not None:
             raise bad
     except RobyLogError as exc:
         if exc.path is None:
-            exc = exc.located(args.log)
+            exc = exc.located(log)
         raise exc from None
     if infos.error is not None:
         raise infos.error
     return 0
 
 
-def _report(entries, save):
+def _report(entries: Sequence[Entry], save: Optional[Target]) -> None:
     out = sys.stdout
     for line in summary_lines(entries):
         out.write(line + '\n')
@@ -96,7 +105,7 @@ def _report(entries, save):
         raise error
 
 
-def _rows(entries, io):
+def _rows(entries: Iterable[Entry], io: TextIO) -> None:
     """Write the lines one by one: a bad cycle keeps the lines before it."""
     for entry in entries:
         io.write(csv_row(entry) + '\n')

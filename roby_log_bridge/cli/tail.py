@@ -2,17 +2,20 @@
 
 """``roby-log-bridge tail``: the tail node with command-line options."""
 
+import argparse
+from typing import Optional
+
 from ..live.address import parse_address, server_address
 from ..live.server import DEFAULT_PORT
 from ..mapping import Contract
-from . import INTERRUPTED, usage_error
+from . import INTERRUPTED, Subparsers, usage_error
 from .rosargs import (
     add_contract_options, check_options, CONTRACT_RANGED, contract_parameters, node_arguments,
-    ros_parameters, yaml_string,
+    Param, ros_parameters, yaml_string,
 )
 
 
-def add_parser(subparsers):
+def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
         'tail', help='publish a log while Roby writes it (the tail node)',
@@ -28,34 +31,42 @@ def add_parser(subparsers):
     p.set_defaults(run=run, takes_ros_args=True)
 
 
-def ros_arguments(args):
+def ros_arguments(args: argparse.Namespace) -> list[str]:
     """Return the ``--ros-args`` list of the options given (the others keep the defaults)."""
-    server = server_address(*parse_address(args.server, DEFAULT_PORT)) if args.server else ''
-    params = {'path': yaml_string(args.path) if args.path else None,
-              'server': yaml_string(server) if server else None}
+    path: str = args.path
+    given: str = args.server
+    server = server_address(*parse_address(given, DEFAULT_PORT)) if given else ''
+    params: dict[str, Param] = {'path': yaml_string(path) if path else None,
+                                'server': yaml_string(server) if server else None}
     params.update(contract_parameters(args))
     return ros_parameters(params)
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """Run the node (rclpy is imported only here)."""
-    if not args.path and not args.server and not args.ros_args:
+    path: str = args.path
+    server: str = args.server
+    prefix: Optional[str] = args.prefix
+    topics: Optional[list[str]] = args.topics
+    ros_args: list[str] = args.ros_args
+    if not path and not server and not ros_args:
         return usage_error('tail: give a PATH or --server HOST[:PORT]')
-    if args.path and args.server:
-        return usage_error(f'tail: give a PATH or --server, not both (PATH {args.path!r}, '
-                           f'--server {args.server!r})')
-    if args.server:
+    if path and server:
+        return usage_error(f'tail: give a PATH or --server, not both (PATH {path!r}, '
+                           f'--server {server!r})')
+    if server:
         try:
-            parse_address(args.server, DEFAULT_PORT)
+            parse_address(server, DEFAULT_PORT)
         except ValueError as exc:
             return usage_error(f'tail: --server: {exc}')
     from ..ros.tail import main, PARAMETERS
     try:
-        Contract(args.prefix, args.topics)
+        Contract(prefix, topics)
         check_options(contract_parameters(args), PARAMETERS,
                       CONTRACT_RANGED)
         params = ros_arguments(args)
     except ValueError as exc:
         return usage_error(f'tail: {exc}')
-    return main(['roby-log-bridge-tail', *node_arguments(args.ros_args, params)],
-                interrupted=INTERRUPTED)
+    status: int = main(['roby-log-bridge-tail', *node_arguments(ros_args, params)],
+                       interrupted=INTERRUPTED)
+    return status

@@ -2,19 +2,23 @@
 
 """``roby-log-bridge timeline``: the plan over time, as ``roby-log display`` shows it."""
 
+import argparse
 import os
 import sys
+from typing import Callable, Optional
 
-from ..robylog.timeline import read_timeline, select
+from ..robylog.timeline import read_timeline, select, Timeline
 from ..robylog.timeline.html import render_html
 from ..robylog.timeline.output import check_output, write_atomically
 from ..robylog.timeline.svg import render_svg
+from . import Subparsers
 from .window import add_window, window_problem
 
-RENDERERS = {'.html': render_html, '.htm': render_html, '.svg': render_svg}
+RENDERERS: dict[str, Callable[[Timeline], str]] = {
+    '.html': render_html, '.htm': render_html, '.svg': render_svg}
 
 
-def add_parser(subparsers):
+def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
         'timeline', help='write the plan over time as an HTML page or an SVG picture',
@@ -31,22 +35,28 @@ def add_parser(subparsers):
     p.set_defaults(run=run, parser=p)
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """Read the log, render, write; return the exit status."""
-    render = RENDERERS.get(os.path.splitext(args.output)[1].lower())
+    log: str = args.log
+    output: str = args.output
+    start: Optional[float] = args.start
+    end: Optional[float] = args.end
+    overwrite: bool = args.overwrite
+    parser: argparse.ArgumentParser = args.parser
+    render = RENDERERS.get(os.path.splitext(output)[1].lower())
     if render is None:
-        args.parser.error(f'{args.output}: the output must end in .html, .htm or .svg')
-    problem = window_problem(args)
+        parser.error(f'{output}: the output must end in .html, .htm or .svg')
+    problem = window_problem(start, end)
     if problem is not None:
-        args.parser.error(problem)
-    check_output(args.output, args.overwrite, [args.log])
-    timeline = read_timeline(args.log)
-    shown = select(timeline, args.start, args.end)
-    write_atomically(args.output, render(shown), args.overwrite, [args.log])
-    print(f'{args.output}: {len(shown.tasks)} tasks, '
+        parser.error(problem)
+    check_output(output, overwrite, [log])
+    timeline: Timeline = read_timeline(log)
+    shown: Timeline = select(timeline, start, end)
+    write_atomically(output, render(shown), overwrite, [log])
+    print(f'{output}: {len(shown.tasks)} tasks, '
           f'{sum(len(r.events) for r in shown.tasks)} events, {len(shown.errors)} '
           f'exceptions, {shown.end - shown.start:.3f} s of log '
-          f'({os.path.getsize(args.output):,} bytes)')
+          f'({os.path.getsize(output):,} bytes)')
     if timeline.error is not None:
         print(f'roby-log-bridge: error: {timeline.error}; the timeline shows the '
               f'{timeline.cycles} complete cycles before it', file=sys.stderr)

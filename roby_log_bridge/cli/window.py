@@ -11,9 +11,10 @@ never grows past NaN) as a hang or a traceback.
 
 import argparse
 import math
+from typing import Optional
 
 
-def add_window(parser, what):
+def add_window(parser: argparse.ArgumentParser, what: str) -> None:
     """Add ``--start`` and ``--end`` to a sub-command: ``what`` they leave out."""
     parser.add_argument('--start', type=seconds, metavar='S',
                         help=f'{what} earlier than S seconds after the log start')
@@ -21,7 +22,7 @@ def add_window(parser, what):
                         help=f'{what} later than S seconds after the log start')
 
 
-def seconds(text):
+def seconds(text: str) -> float:
     """Parse a time offset: a finite number of seconds >= 0."""
     try:
         value = float(text)
@@ -32,8 +33,8 @@ def seconds(text):
     return value
 
 
-def window_problem(args):
-    """Return why ``args.start`` and ``args.end`` make no window, or None."""
-    if args.start is not None and args.end is not None and args.end < args.start:
-        return f'--end {args.end:g} is before --start {args.start:g}'
+def window_problem(start: Optional[float], end: Optional[float]) -> Optional[str]:
+    """Return why ``--start`` and ``--end`` make no window, or None."""
+    if start is not None and end is not None and end < start:
+        return f'--end {end:g} is before --start {start:g}'
     return None
