@@ -9,16 +9,20 @@ argument, a value that cannot be sent) found before anything is sent: no
 job is ever started half-way without the output saying so.
 """
 
+import abc
+import argparse
 import json
 import re
 import sys
+from typing import Callable, cast, Optional
 
 from ..live.address import parse_address
 from ..errors import InterfaceClosed, InterfaceError, InterfaceTimeout, JobFailed, one_line
 from ..interface import (
-    DEFAULT_PORT, ExceptionReport, JobProgress, Notification, RobyInterface, to_json, VOID,
+    ActionArgument, DEFAULT_PORT, ExceptionReport, JobProgress, Notification, RobyInterface,
+    to_json, VOID,
 )
-from . import usage_error
+from . import Subparsers, usage_error
 
 _NAME = re.compile(r'[A-Za-z_][A-Za-z0-9_]*')
 
@@ -35,7 +39,7 @@ MAX_CALL_TIMEOUT = 600.0
 MAX_WAIT = 365 * 86400.0
 
 
-def add_parser(subparsers):
+def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command and its commands."""
     p = subparsers.add_parser(
         'interface', help="drive Roby through its remote interface V2 (as roby shell)",
@@ -73,44 +77,54 @@ def add_parser(subparsers):
     p.set_defaults(run=run)
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """Connect, run the command, disconnect."""
+    given: str = args.host
+    call_timeout: float = args.call_timeout
+    name: str = args.interface_command
     try:
-        host, port = parse_address(args.host, DEFAULT_PORT)
+        host, port = parse_address(given, DEFAULT_PORT)
     except ValueError as exc:
         return usage_error(f'interface: --host: {exc}')
-    if not 0 < args.call_timeout <= MAX_CALL_TIMEOUT:
+    if not 0 < call_timeout <= MAX_CALL_TIMEOUT:
         return usage_error(f'interface: --call-timeout must be positive and at most '
-                           f'{MAX_CALL_TIMEOUT:g} s, got {args.call_timeout:g}')
-    command = COMMANDS[args.interface_command]
+                           f'{MAX_CALL_TIMEOUT:g} s, got {call_timeout:g}')
     try:
-        prepared = command.prepare(args)
-        roby = RobyInterface(host, port, timeout=args.call_timeout)
-        if command is _Watch:   # listen before the handshake: Roby pushes right after it
-            prepared = roby.messages([JobProgress, ExceptionReport, Notification])
+        roby = RobyInterface(host, port, timeout=call_timeout)   # not connected yet
+        command = COMMANDS[name](args, roby)
         with roby:
-            return command.run(roby, args, prepared)
+            return command.run()
     except _Misuse as exc:
-        return usage_error(f'interface {args.interface_command}: {exc}')
+        return usage_error(f'interface {name}: {exc}')
 
 
-def _write(line):
+def _write(line: str) -> None:
     print(line, flush=True)
 
 
-def _json(value):
+def _json(value: object) -> str:
     return json.dumps(value, ensure_ascii=False)
 
 
-class _Actions:
-    @staticmethod
-    def prepare(args):
-        return None
+class _Command(abc.ABC):
+    """A command: made (its options read and checked) before anything is sent to Roby."""
 
-    @staticmethod
-    def run(roby, args, _):
-        actions = roby.actions()
-        if args.json:
+    def __init__(self, roby: RobyInterface) -> None:
+        self.roby = roby
+
+    @abc.abstractmethod
+    def run(self) -> int:
+        """Run on the interface once connected; return the exit status."""
+
+
+class _Actions(_Command):
+    def __init__(self, args: argparse.Namespace, roby: RobyInterface) -> None:
+        super().__init__(roby)
+        self.json: bool = args.json
+
+    def run(self) -> int:
+        actions = self.roby.actions()
+        if self.json:
             _write(_json([{'name': a.name, 'doc': to_json(a.doc), 'advanced': a.advanced,
                            'arguments': [{'name': g.name, 'required': g.required,
                                           'default': to_json(g.default),
@@ -125,7 +139,7 @@ class _Actions:
         return 0
 
 
-def _argument_kind(arg):
+def _argument_kind(arg: ActionArgument) -> str:
     if arg.required:
         return 'required'
     if arg.default is None or arg.default is VOID:
@@ -133,35 +147,39 @@ def _argument_kind(arg):
     return f'optional, default {_json(to_json(arg.default))}'
 
 
-class _Start:
-    @staticmethod
-    def prepare(args):
-        if args.timeout is not None and not 0 < args.timeout <= MAX_WAIT:
+class _Start(_Command):
+    def __init__(self, args: argparse.Namespace, roby: RobyInterface) -> None:
+        super().__init__(roby)
+        self.action: str = args.action
+        self.wait: bool = args.wait
+        self.timeout: Optional[float] = args.timeout
+        self.json: bool = args.json
+        texts: list[str] = args.arguments
+        if self.timeout is not None and not 0 < self.timeout <= MAX_WAIT:
             raise _Misuse(f'--timeout must be positive and at most {MAX_WAIT:g} s, '
-                          f'got {args.timeout:g}')
-        arguments = {}
-        for text in args.arguments:
+                          f'got {self.timeout:g}')
+        self.arguments: dict[str, object] = {}
+        for text in texts:
             name, sep, value = text.partition('=')
             if not sep or not _NAME.fullmatch(name):
                 raise _Misuse(f'{text!r} is not NAME=VALUE')
-            if name in arguments:
+            if name in self.arguments:
                 raise _Misuse(f'{name} is given twice')
             try:
                 value.encode('utf-8')
             except UnicodeEncodeError:
                 raise _Misuse(f'{name}: the value is neither JSON nor a valid UTF-8 string')
             try:
-                arguments[name] = json.loads(value)
+                self.arguments[name] = json.loads(value)
             except ValueError:
-                arguments[name] = value
-        return arguments
+                self.arguments[name] = value
 
-    @staticmethod
-    def run(roby, args, arguments):
-        action = roby.action(args.action)
+    def run(self) -> int:
+        roby, arguments = self.roby, self.arguments
+        action = roby.action(self.action)
         if action is None:
             names = ', '.join(a.name for a in roby.actions()) or 'none'
-            raise _Misuse(f'Roby has no action {args.action!r} (its actions: {names})')
+            raise _Misuse(f'Roby has no action {self.action!r} (its actions: {names})')
         declared = {a.name for a in action.arguments}
         unknown = sorted(set(arguments) - declared)
         if unknown:
@@ -173,28 +191,30 @@ class _Start:
                   f'{", ".join(missing)} not given: Roby starts the job and fails it at '
                   'planning', file=sys.stderr)
         try:
-            job_id = roby.start_job(args.action, **arguments)   # as typed: a UTF-8 String
+            job_id = roby.start_job(self.action, **arguments)   # as typed: a UTF-8 String
         except InterfaceTimeout as exc:
             raise InterfaceTimeout(f'{exc.message}: the job may have been started (see '
                                    '`roby-log-bridge interface jobs`)', exc.path) from None
-        if not args.wait:
-            _write(_json({'job_id': job_id}) if args.json else str(job_id))
+        if not self.wait:
+            _write(_json({'job_id': job_id}) if self.json else str(job_id))
             return 0
-        if not args.json:
+        if not self.json:
             _write(str(job_id))
+        failure: Optional[JobFailed]
         try:
-            state = roby.wait_for_job(job_id, _WAIT_ENDS, args.timeout or float('inf'))
+            state = roby.wait_for_job(job_id, _WAIT_ENDS, self.timeout or float('inf'))
             failure = None
         except JobFailed as exc:
             state, failure = exc.state, exc
         except (InterfaceClosed, InterfaceTimeout) as exc:
             raise type(exc)(f'job {job_id} was started, then: {exc.message}', exc.path) \
                 from None
-        if args.json:
+        if self.json:
             report = failure.exception if failure is not None else None
             _write(_json({'job_id': job_id, 'state': state,
                           'states': _until(roby.job_states(job_id), state),
-                          'exception': _exception(report) if report is not None else None}))
+                          'exception': _exception(report)
+                          if isinstance(report, ExceptionReport) else None}))
         else:
             _write(state)
         if failure is not None:
@@ -205,12 +225,12 @@ class _Start:
         return 0
 
 
-def _until(states, state):
+def _until(states: list[str], state: str) -> list[str]:
     """Return the states up to the first ``state`` (those after it came in the same read)."""
     return states[:states.index(state) + 1] if state in states else states
 
 
-def _exception(report):
+def _exception(report: ExceptionReport) -> dict[str, object]:
     error = report.error
     task = report.failed_task
     return {'kind': report.kind,
@@ -221,37 +241,36 @@ def _exception(report):
             'job_ids': list(report.job_ids)}
 
 
-class _Kill:
-    @staticmethod
-    def prepare(args):
-        if not re.fullmatch('[0-9]+', args.job_id):
-            raise _Misuse(f'{args.job_id!r} is not a job id (a number; '
+class _Kill(_Command):
+    def __init__(self, args: argparse.Namespace, roby: RobyInterface) -> None:
+        super().__init__(roby)
+        given: str = args.job_id
+        if not re.fullmatch('[0-9]+', given):
+            raise _Misuse(f'{given!r} is not a job id (a number; '
                           '`roby-log-bridge interface jobs` lists them)')
-        return int(args.job_id)
+        self.job_id = int(given)
 
-    @staticmethod
-    def run(roby, args, job_id):
-        if not roby.kill_job(job_id):
-            raise InterfaceError(f'Roby has no job {job_id} (`roby-log-bridge interface '
-                                 'jobs` lists them)', roby.name)
-        _write(f'killed job {job_id}')
+    def run(self) -> int:
+        if not self.roby.kill_job(self.job_id):
+            raise InterfaceError(f'Roby has no job {self.job_id} (`roby-log-bridge interface '
+                                 'jobs` lists them)', self.roby.name)
+        _write(f'killed job {self.job_id}')
         return 0
 
 
-class _Jobs:
-    @staticmethod
-    def prepare(args):
-        return None
+class _Jobs(_Command):
+    def __init__(self, args: argparse.Namespace, roby: RobyInterface) -> None:
+        super().__init__(roby)
+        self.json: bool = args.json
 
-    @staticmethod
-    def run(roby, args, _):
-        jobs = roby.jobs()
+    def run(self) -> int:
+        jobs = self.roby.jobs()
         rows = [{'job_id': job.job_id, 'state': job.state, 'action': job.action,
                  'arguments': to_json(job.arguments),
                  'task_id': getattr(job.placeholder, 'id', None),
                  'task_model': getattr(job.placeholder, 'model', None)}
                 for job in jobs.values()]
-        if args.json:
+        if self.json:
             _write(_json(rows))
             return 0
         for row in rows:
@@ -260,14 +279,16 @@ class _Jobs:
         return 0
 
 
-class _Watch:
-    @staticmethod
-    def prepare(args):
-        return None
+class _Watch(_Command):
+    def __init__(self, args: argparse.Namespace, roby: RobyInterface) -> None:
+        super().__init__(roby)
+        self.json: bool = args.json
+        # listen before the handshake: Roby pushes right after it
+        self.messages = roby.messages([JobProgress, ExceptionReport, Notification])
 
-    @staticmethod
-    def run(roby, args, messages):
-        with messages:
+    def run(self) -> int:
+        row: dict[str, object]
+        with self.messages as messages:
             for message in messages:
                 if isinstance(message, JobProgress):
                     row = {'type': 'job_progress', 'kind': message.kind,
@@ -277,14 +298,14 @@ class _Watch:
                     row = dict(type='exception', **_exception(message))
                     jobs = ' '.join(map(str, message.job_ids)) or '-'
                     text = f'exception (jobs {jobs}) {message.summary()}'
-                else:
-                    row = {'type': 'notification', 'source': to_json(message.source),
-                           'level': to_json(message.level),
-                           'message': to_json(message.message)}
-                    text = f'notification {message.source} {message.level} {message.message}'
-                _write(_json(row) if args.json else one_line(text.rstrip()))
+                else:   # messages() gives only the kinds asked for
+                    note = cast(Notification, message)
+                    row = {'type': 'notification', 'source': to_json(note.source),
+                           'level': to_json(note.level), 'message': to_json(note.message)}
+                    text = f'notification {note.source} {note.level} {note.message}'
+                _write(_json(row) if self.json else one_line(text.rstrip()))
         return 0
 
 
-COMMANDS = {'actions': _Actions, 'start': _Start, 'kill': _Kill, 'jobs': _Jobs,
-            'watch': _Watch}
+COMMANDS: dict[str, Callable[[argparse.Namespace, RobyInterface], _Command]] = {
+    'actions': _Actions, 'start': _Start, 'kill': _Kill, 'jobs': _Jobs, 'watch': _Watch}
