@@ -8,7 +8,7 @@ import os
 import re
 import stat
 import sys
-from typing import Iterable, Optional, Sequence, TextIO
+from typing import Iterable, Optional, TextIO
 
 from ..errors import RobyLogError, StrPath
 from ..logfile.index import Entry
@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _report(entries: Sequence[Entry], save: Optional[Target]) -> None:
+def _report(entries: list[Entry], save: Optional[Target]) -> None:
     out = sys.stdout
     for line in summary_lines(entries):
         out.write(line + '\n')
