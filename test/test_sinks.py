@@ -224,6 +224,23 @@ def test_a_bag_sink_counts_and_spans_what_it_wrote(tmp_path, monkeypatch, storag
     assert info['duration']['nanoseconds'] == max(stamps) - min(stamps)
 
 
+@pytest.mark.parametrize('storage, writer, compress', [
+    ('mcap', 'foxglove', None), ('mcap', 'rosbags', None), ('sqlite3', 'rosbags', None),
+    ('sqlite3', 'rosbags', True)])
+def test_the_sink_alone_counts_and_stamps(tmp_path, monkeypatch, storage, writer, compress):
+    """No writer counts or stamps again what the sink logs: rosbags' Writer totals stay unset."""
+    monkeypatch.setenv('ROBY_LOG_BRIDGE_MCAP_WRITER', writer)
+    cycles = cycles_of(LOG)
+    with BagSink(tmp_path / 'bag', Contract(), storage=storage, compress=compress) as bag:
+        for cycle in cycles:
+            bag.write(cycle)
+        untouched = type(bag.writer)(tmp_path / 'other', storage_plugin=bag.writer.storage_plugin)
+        assert set(bag.writer.counts.values()) == {0}
+        assert (bag.writer.min_timestamp, bag.writer.max_timestamp) == \
+            (untouched.min_timestamp, untouched.max_timestamp)
+    assert sum(bag.counts.values()) == sum(map(len, cycles)) == len(read_rosbags(tmp_path / 'bag'))
+
+
 def test_a_message_that_cannot_be_serialized_leaves_nothing(tmp_path):
     """The messages before it are counted, the bag is dropped."""
     cycle = max(cycles_of(LOG), key=len)

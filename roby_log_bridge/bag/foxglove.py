@@ -155,8 +155,9 @@ class FoxgloveWriter(RosbagsWriter):
         """
         Return the ``log(data, stamp_ns)`` of a connection's messages: its SDK channel's.
 
-        Called without ``write`` (what it adds is rosbags' MESSAGE compression,
-        which the sink never asks of an MCAP bag): the sink counts.
+        The channel's own bound ``log``, called positionally: the storage's
+        ``write`` that the base's logger calls names ``log_time``, which
+        costs more. The sink counts and stamps, as for the base.
         """
         log: Callable[[bytes, int], None] = self._storage().channels[connection.id].log
         return log

@@ -1,7 +1,7 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
 """
-What both rosbag2 writers of a bag share: loggers, MCAP options, the ROS distribution named.
+What both rosbag2 writers of a bag share: loggers, totals, MCAP options, the distribution named.
 
 rosbags' ``Writer`` names itself (``ros_distro: rosbags``) in the metadata it
 hands its storage, which keeps a copy inside the bag file (the MCAP
@@ -74,11 +74,24 @@ class RosbagsWriter(Writer):
         }
 
     def logger(self, connection: Connection) -> Callable[[bytes, int], None]:
-        """Return the ``log(data, stamp_ns)`` of a connection's messages (``write``)."""
-        return functools.partial(self._log, connection)
+        """
+        Return the ``log(data, stamp_ns)`` of a connection's messages: its storage's write.
 
-    def _log(self, connection: Connection, data: bytes, stamp: int) -> None:
-        self.write(connection, stamp, data)
+        Not ``write``, which counts and stamps each message too: the sink
+        counts and stamps once for every writer (``set_totals``). As ``write``,
+        per-message compression (sqlite3's) is zstd's default level.
+        """
+        assert self.storage is not None   # open by now
+        write = self.storage.write
+        if self.compression_mode == CompressionMode.MESSAGE:
+            compress = zstd.compress
+
+            def log(data: bytes, stamp: int) -> None:
+                write(connection, stamp, compress(data))
+        else:
+            def log(data: bytes, stamp: int) -> None:
+                write(connection, stamp, data)
+        return log
 
     def check(self) -> None:
         """Raise a failure of the output kept for later: none, rosbags' storages raise at once."""
@@ -88,8 +101,8 @@ class RosbagsWriter(Writer):
         """
         Set what ``metadata.yaml`` says of the messages: counts by connection id, stamps.
 
-        The sink's counts, kept as it logs: a logger may bypass ``write``,
-        which counts (the SDK's); through ``write``, the same numbers.
+        The sink's, kept as it logs: no logger goes through ``write``, which
+        would count them.
         """
         self.counts.update(counts)
         if first is not None and last is not None:
