@@ -14,7 +14,7 @@ from resolved import readers_own_default, same
 from roby_log_bridge.droby.v5 import DRobyID
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import Message
-from roby_log_bridge.mapping import Contract
+from roby_log_bridge.mapping import Contract, Mapper
 from roby_log_bridge.plan import PlanModel, Unknown
 
 
@@ -79,6 +79,26 @@ def test_state_transitions(any_scenario, out):
     failed_to_start = [int(s['values']['id']) for s in statuses(out, '/roby/tasks')
                        if s['message'] == 'failed_to_start']
     assert set(failed_to_start) == {e['task'] for e in any_scenario['expected']['failed_to_start']}
+
+
+def test_garbage_on_tasks(any_scenario):
+    """A task's garbage value: true from the cycle of Roby's garbage_task on (the GC took it)."""
+    expected = {}
+    for g in any_scenario['expected']['garbage_and_finalization']:
+        if g['name'] == 'garbage_task':
+            expected.setdefault(g['object']['_task'], g['cycle'])
+    got, last = {}, {}
+    mapper = Mapper()
+    for cycle in LogReader(any_scenario['log']).cycles():
+        for s in statuses(mapper.map_cycle(cycle), '/roby/tasks'):
+            ident = int(s['values']['id'])
+            garbage = json.loads(s['values']['garbage'])
+            assert garbage or not last.get(ident), ident   # once garbage, garbage
+            if garbage:
+                got.setdefault(ident, cycle.index)
+            last[ident] = garbage
+    assert got == expected
+    assert sorted(last) == sorted(t['id'] for t in any_scenario['expected']['final_tasks'])
 
 
 def test_arguments_on_tasks(any_scenario, out):

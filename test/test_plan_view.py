@@ -6,8 +6,12 @@ import json
 
 import pytest
 
-from conftest import corpus_log, DATA, OTHER_SCENARIOS, SCENARIOS
+from conftest import corpus_log, DATA, load_scenario, OTHER_SCENARIOS, SCENARIOS
+from content import mutate
 from mapped import mapped, statuses
+from roby_log_bridge.logfile import LogReader
+from roby_log_bridge.mapping import Mapper
+from roby_log_bridge.plan.model import droby_id
 
 STATE_CODES = json.loads((DATA.parent.parent / 'msg_defs' / 'topics.json').read_text())[
     'state_codes']
@@ -70,3 +74,28 @@ def test_the_plan_view_is_latched_in_the_contract():
     assert plan.name == '/roby/plan' and plan.type == 'diagnostic_msgs/msg/DiagnosticArray'
     assert plan.qos == {'reliability': 'reliable', 'durability': 'transient_local',
                         'history': 'keep_last', 'depth': 1}
+
+
+def test_a_garbage_task_not_finalized_stays_in_the_plan_as_garbage(ruby, tmp_path):
+    """
+    A task Roby's GC took but could not finalize yet stays in the plan, garbage.
+
+    Roby's ExecutablePlan#garbage_task leaves a task that cannot be finalized
+    in the plan, marked garbage, until it can be: made here by renaming every
+    finalized_task of a real log. Each garbage task shows it in the cycle of
+    its garbage_task, and in every plan view after it.
+    """
+    log = mutate(ruby, 'actions', tmp_path / 'kept.log', 'rename_all', 'finalized_task',
+                 'no_such_message')
+    mapper = Mapper()
+    garbage = set()
+    for cycle in LogReader(log).cycles():
+        now = {str(droby_id(m.args[1])) for m in cycle.messages if m.name == 'garbage_task'}
+        out = mapper.map_cycle(cycle)
+        shown = {s['values']['id']: s['values'] for s in statuses(out, '/roby/tasks')}
+        assert {(i, shown[i]['garbage'], shown[i]['finalized']) for i in now} == \
+            {(i, 'true', 'false') for i in now}
+        garbage |= now
+        for s in statuses(out, '/roby/plan'):
+            assert (s['values']['garbage'] == 'true') == (s['values']['id'] in garbage)
+    assert len(garbage) == load_scenario('actions')['expected']['message_counts']['garbage_task']

@@ -277,6 +277,7 @@ class Mapper:
                   kv('mission', text(task.mission)),
                   kv('permanent', text(task.permanent)),
                   kv('quarantined', text(task.quarantined)),
+                  kv('garbage', text(task.garbage)),
                   kv('finalized', text(task.finalized)),
                   kv('transitions', dumps([list(t) for t in transitions]))]
         json_text = json_text or self.resolver.json_text

@@ -417,9 +417,12 @@ class PlanModel:
                            involved=involved, trace=trace, handled=error.handled)
 
     def _on_garbage_task(self, args: Args) -> Optional[Meaning]:
+        # Roby's garbage collector took the task: finalized now, or once it can
+        # be (ExecutablePlan#garbage_task; can_finalize, args[2], says which)
         task = self.resolve(args[1])
         if isinstance(task, Task):
             task.garbage = True
+            self._touch(task)
         return None
 
     def _on_garbage_event(self, args: Args) -> Optional[Meaning]:

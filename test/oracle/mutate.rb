@@ -259,6 +259,11 @@ MUTATIONS = {
     c[ci][mi * 4] = name.to_sym
     [o, c]
   end,
+  # every message named NAME renamed to NEW
+  'rename_all' => lambda do |_p, o, c, name, new|
+    messages(c).each { |ci, mi| c[ci][mi * 4] = new.to_sym if c[ci][mi * 4] == name.to_sym }
+    [o, c]
+  end,
   # message INDEX: its argument POS replaced (or appended) by VALUE
   'set_arg' => lambda do |_p, o, c, index, pos, value|
     ci, mi = messages(c)[Integer(index)]
