@@ -306,10 +306,6 @@ class PlanModel:
             self._set_status(self.resolve(ref), 'mission')
         for ref in dump.permanent_tasks or []:
             self._set_status(self.resolve(ref), 'permanent')
-        for ref in dump.permanent_events or []:
-            event = self.resolve(ref)
-            if isinstance(event, FreeEvent):
-                event.permanent = True
         return None
 
     def _add_task(self, ident: Any, tdump: v5.TaskDump) -> None:
@@ -337,19 +333,9 @@ class PlanModel:
         self._touch(task)
 
     def _on_task_status_change(self, args: Args) -> Optional[Meaning]:
-        target = self.resolve(args[0])
-        status = str(args[1])
-        if isinstance(target, FreeEvent):
-            target.permanent = status == 'permanent'
-            return None
-        self._set_status(target, status)
+        target = self.resolve(args[0])   # a free event in 2016's logs: no task status
+        self._set_status(target, str(args[1]))
         return TaskUpdate(target) if isinstance(target, Task) else None
-
-    def _on_event_status_change(self, args: Args) -> Optional[Meaning]:
-        event = self.resolve(args[0])
-        if isinstance(event, FreeEvent):
-            event.permanent = str(args[1]) == 'permanent'
-        return None
 
     def _on_task_arguments_updated(self, args: Args) -> Optional[Meaning]:
         task = self.resolve(args[0])
@@ -425,12 +411,6 @@ class PlanModel:
             self._touch(task)
         return None
 
-    def _on_garbage_event(self, args: Args) -> Optional[Meaning]:
-        event = self.resolve(args[1])
-        if isinstance(event, FreeEvent):
-            event.garbage = True
-        return None
-
     def _on_quarantined_task(self, args: Args) -> Optional[Meaning]:
         task = self.resolve(args[1])
         if isinstance(task, Task):
@@ -455,16 +435,16 @@ class PlanModel:
 
 _ARITY = {
     'register_executable_plan': 1, 'merged_plan': 2, 'task_status_change': 2,
-    'event_status_change': 2, 'task_arguments_updated': 3, 'generator_fired': 1,
+    'task_arguments_updated': 3, 'generator_fired': 1,
     'task_failed_to_start': 2, 'generator_emit_failed': 2, 'exception_notification': 4,
-    'garbage_task': 2, 'garbage_event': 2, 'quarantined_task': 2, 'finalized_task': 2,
+    'garbage_task': 2, 'quarantined_task': 2, 'finalized_task': 2,
     'finalized_event': 2,
 }
 
 
 # the handlers that only change the plan: they never return a Meaning
-_QUIET = ('register_executable_plan', 'event_status_change', 'garbage_task', 'garbage_event',
-          'quarantined_task', 'finalized_task', 'finalized_event')
+_QUIET = ('register_executable_plan', 'garbage_task', 'quarantined_task', 'finalized_task',
+          'finalized_event')
 
 
 def serving(exc: Union[BaseException, str], name: str, args: Args) -> str:

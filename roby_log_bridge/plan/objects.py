@@ -57,8 +57,6 @@ class FreeEvent:
 
     id: int
     model: Model
-    permanent: bool = False
-    garbage: bool = False
 
     @property
     def model_name(self) -> Optional[str]:
