@@ -164,3 +164,12 @@ def test_a_bad_pair_of_a_plan_dump_is_named(pair, problem):
                 return
             plan.apply(msg)
     pytest.fail('no merged_plan with tasks in the log')
+
+
+def test_a_model_that_is_its_own_supermodel_takes_its_own_arguments(ruby, tmp_path):
+    """A hostile log's model whose @supermodel is its own id: the walk up the models ends."""
+    log = mutate(ruby, 'arguments', tmp_path / 'loop.log', 'self_supermodel')
+    _, seen = rebuilt(log)
+    looped = [t.model for t in seen.values() if t.model.supermodel is t.model]
+    assert looped and any(m.arguments for m in looped)
+    assert all(m.all_arguments() == m.arguments for m in looped)

@@ -12,6 +12,8 @@ from browser import Browser, chromium_path
 from conftest import corpus_log, DATA, OTHER_SCENARIOS, SCENARIOS
 from content import mutate
 from mapped import cli
+from resolved import readers_own_default
+from test_marshal_oracle import ruby_canonical
 from roby_log_bridge.robylog.timeline import read_timeline, select
 from roby_log_bridge.robylog.timeline.style import STATE_STYLE
 from roby_log_bridge.robylog.timeline.svg import render_svg
@@ -95,6 +97,89 @@ def test_rows_models_events_and_exceptions(name):
             assert task == point.get('_task', point.get('task'))
 
 
+def _text(value):
+    """Return the text of a name in canonical JSON: a String (any encoding) or a Symbol."""
+    return value if isinstance(value, str) else value.get('_str', value.get('_sym'))
+
+
+def _model_id(ref):
+    """Return the droby id of a dumped model or reference in canonical JSON (None: none)."""
+    if ref is None:
+        return None
+    ivars = ref['ivars']
+    if '@droby_id' in ivars:   # a RemoteDRobyID
+        return ivars['@droby_id']['ivars']['@id']
+    if '@id' in ivars:   # a DRobyID
+        return ivars['@id']
+    return next(rid['ivars']['@id'] for peer, rid in ivars['@remote_siblings']['_hash']
+                if peer is None)
+
+
+def ruby_task_models(ruby, log):
+    """
+    Return {model name: (event names, argument names)} of a log's task model dumps.
+
+    Read by Ruby's Marshal (oracle/canonical.rb). Each dump names the
+    arguments its model declares itself and every event: the arguments of
+    its supermodels follow its own, as Roby's rebuilt model inherits them.
+    """
+    dumps = {}
+
+    def walk(value):
+        if isinstance(value, dict):
+            if value.get('_object') == 'Roby::DRoby::V5::Models::TaskDumper::DRoby':
+                dumps[_model_id(value)] = value['ivars']
+            for item in value.values():
+                walk(item)
+        elif isinstance(value, list):
+            for item in value:
+                walk(item)
+
+    for chunk in ruby_canonical(ruby, log, 11):
+        walk(chunk)
+
+    def arguments(ident):
+        ivars = dumps.get(ident)
+        if ivars is None:
+            return []
+        own = [_text(a[0]) for a in ivars['@arguments']]
+        return own + [a for a in arguments(_model_id(ivars['@supermodel'])) if a not in own]
+
+    models = {}
+    for ident, ivars in dumps.items():
+        found = ([_text(e[0]) for e in ivars['@events']], arguments(ident))
+        assert models.setdefault(_text(ivars['@name']), found) == found
+    return models
+
+
+@pytest.mark.parametrize('name', SCENARIOS)
+def test_rows_show_the_models_events_and_the_arguments_not_set(name, ruby):
+    """
+    A row's hover text: every event of its model, and the arguments it declares unset.
+
+    Against the model dumps as Ruby reads them, and the arguments of Roby's
+    rebuilt tasks (expected.json), less those the reader's own definition of
+    a model adds.
+    """
+    models = ruby_task_models(ruby, corpus_log(name))
+    final = {t['id']: t for t in expected(name)['final_tasks']}
+    log = corpus_log(name).read_bytes()
+    timeline = read_timeline(corpus_log(name))
+    for row in timeline.tasks:
+        events, declared = models[row.model]
+        assert row.model_events == ', '.join(events)
+        given = {k['_sym'] for k, v in final[row.id]['arguments']['_hash']
+                 if not readers_own_default(k['_sym'], v, log)}
+        unset = [f'{a}: (not set)' for a in declared if a not in given]
+        assert row.arguments.count('(not set)') == len(unset), row
+        assert row.arguments.endswith(', '.join(unset)), row
+    svg = ET.fromstring(render_svg(timeline))
+    titles = [g.find(f'{SVG}title').text for g in svg.iter(f'{SVG}g')
+              if g.get('class') == 'task']
+    assert [t.split('\n')[2] for t in titles] == \
+        [f'events: {row.model_events}' for row in timeline.tasks]
+
+
 @pytest.mark.parametrize('name', ['failure', 'actions'])
 def test_page_in_chromium(name, tmp_path, chromium):
     """The page loads without a console error; its rows are the tasks with Roby's states."""
@@ -109,9 +194,11 @@ def test_page_in_chromium(name, tmp_path, chromium):
         assert len(rows) == len(want)
         args = {t['id']: [k['_sym'] for k, _ in t['arguments']['_hash']]
                 for t in expected(name)['final_tasks']}
-        for ident, model, *_, title in rows:   # model and arguments on hover
+        events = {r.id: r.model_events for r in read_timeline(corpus_log(name)).tasks}
+        for ident, model, *_, title in rows:   # model, arguments and events on hover
             assert title.startswith(f'{model} #{ident}')
             assert all(f'{a}: ' in title for a in args[ident]), title
+            assert f'\nevents: {events[ident]}\n' in title and events[ident]
         # hovering the plot over the second row shows that task
         box = browser.evaluate('JSON.stringify(document.getElementById("plot")'
                                '.getBoundingClientRect())')

@@ -8,13 +8,29 @@ from typing import Any, Optional
 
 @dataclass(eq=False, slots=True)
 class Model:
-    """A task model, event model or exception class, by name (None: an anonymous class)."""
+    """
+    A task model, event model or exception class, by name (None: an anonymous class).
+
+    A task model's dump names the arguments it declares itself and every event
+    it has, inherited ones too (Roby's ``__arguments`` and ``each_event``).
+    """
 
     id: Any
     name: Optional[str]
     supermodel: Any = None
-    arguments: list[Any] = field(default_factory=list)
-    events: list[Any] = field(default_factory=list)
+    arguments: list[str] = field(default_factory=list)
+    events: list[str] = field(default_factory=list)
+
+    def all_arguments(self) -> list[str]:
+        """Return the arguments a task of the model takes: its own, then its supermodels'."""
+        names: list[str] = []
+        model: Any = self
+        seen: set[int] = set()
+        while isinstance(model, Model) and id(model) not in seen:   # a hostile log may loop
+            seen.add(id(model))
+            names += [name for name in model.arguments if name not in names]
+            model = model.supermodel
+        return names
 
 
 @dataclass(eq=False, slots=True)

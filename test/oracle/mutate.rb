@@ -252,6 +252,17 @@ MUTATIONS = {
     end
     [o, c]
   end,
+  # every task model dump its own supermodel (its own id as @supermodel)
+  'self_supermodel' => lambda do |_p, o, c|
+    c.each do |chunk|
+      each_object(chunk) do |obj|
+        next unless obj.class.name.to_s.end_with?('Models::TaskDumper::DRoby')
+
+        obj.instance_variable_set(:@supermodel, obj.instance_variable_get(:@remote_siblings)[nil])
+      end
+    end
+    [o, c]
+  end,
   'cycle_not_array' => ->(_p, o, c, index) { c[Integer(index)] = { a: 1 }; [o, c] },
   'cycle_odd_length' => ->(_p, o, c, index) { c[Integer(index)].pop; [o, c] },
   'rename' => lambda do |_p, o, c, index, name|

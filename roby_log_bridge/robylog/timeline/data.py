@@ -47,6 +47,7 @@ class TaskRow:
     permanent_ever: bool = False
     quarantined: bool = False
     events: list = field(default_factory=list)   # (time, symbol), in log order
+    model_events: str = ''   # every event of the task's model, emitted or not
 
 
 @dataclass(slots=True)
@@ -151,7 +152,9 @@ class _Builder:
         for ident, row in self.rows.items():
             task = self.tasks[ident]
             row.model = model_text(task)
-            row.arguments = arguments_text(json_of(task.arguments))
+            row.arguments = arguments_text(json_of(task.arguments), _unset(task))
+            row.model_events = ', '.join(task.model.events) if isinstance(task.model, Model) \
+                else ''
             row.mission, row.permanent = task.mission, task.permanent
             row.mission_ever, row.permanent_ever = task.mission_ever, task.permanent_ever
             row.quarantined = task.quarantined
@@ -232,10 +235,22 @@ def select(timeline, start=None, end=None):
                                errors=errors)
 
 
-def arguments_text(value):
-    """Return a task's arguments (their canonical JSON) as short readable text."""
+def arguments_text(value, unset=()):
+    """Return a task's arguments (their canonical JSON) and those ``unset`` as short text."""
     pairs = value.get('_hash', []) if isinstance(value, dict) else []
-    return ', '.join(_pair_text(k, v) for k, v in pairs)
+    return ', '.join([_pair_text(k, v) for k, v in pairs] + [f'{n}: (not set)' for n in unset])
+
+
+def _unset(task):
+    """
+    Return the arguments of a task's model that the task has no value for.
+
+    Roby dumps a task's assigned arguments only: a default or delayed one
+    is not set until the task starts, a missing one never.
+    """
+    declared = task.model.all_arguments() if isinstance(task.model, Model) else []
+    given = {str(k) for k in task.arguments}
+    return [name for name in declared if name not in given]
 
 
 def _short(text):

@@ -35,12 +35,12 @@ class _Interner:
 
 def page_data(timeline):
     """Return the JSON-ready data of the page."""
-    models, symbols, classes = _Interner(), _Interner(), _Interner()
+    models, symbols, classes, model_events = _Interner(), _Interner(), _Interner(), _Interner()
     state_index = {s: i for i, s in enumerate(STATES)}
     modes = list(MODES) + sorted({e.mode for e in timeline.errors} - set(MODES))
     mode_index = {m: i for i, m in enumerate(modes)}
-    tasks = {k: [] for k in ('id', 'model', 'args', 'added', 'start', 'stop', 'gone',
-                             'state', 'flags')}
+    tasks = {k: [] for k in ('id', 'model', 'args', 'modelEvents', 'added', 'start', 'stop',
+                             'gone', 'state', 'flags')}
     events = {'task': [], 't': [], 'sym': []}
     row_of = {}
     for i, row in enumerate(timeline.tasks):
@@ -48,6 +48,7 @@ def page_data(timeline):
         tasks['id'].append(row.id)
         tasks['model'].append(models(row.model))
         tasks['args'].append(row.arguments)
+        tasks['modelEvents'].append(model_events(row.model_events))
         tasks['added'].append(_us(row.added))
         tasks['start'].append(_us(row.start))
         tasks['stop'].append(_us(row.stop))
@@ -78,6 +79,7 @@ def page_data(timeline):
         'modeText': {m: MODE_STYLE.get(m, (None, m))[1] for m in modes},
         'eventColour': EVENT_COLOUR, 'lifeline': LIFELINE_COLOUR,
         'models': models.names(), 'symbols': symbols.names(), 'classes': classes.names(),
+        'modelEvents': model_events.names(),
         'tasks': tasks, 'events': events, 'errors': errors,
     }
 

@@ -311,7 +311,8 @@
     if (flags & PERMANENT) role.push('permanent');
     if (flags & QUARANTINED) role.push('quarantined');
     return `${D.models[T.model[r]]} #${T.id[r]}` + (role.length ? ` (${role.join(', ')})` : '') +
-      `\narguments: ${T.args[r] || '-'}\nstate: ${D.states[T.state[r]]}` +
+      `\narguments: ${T.args[r] || '-'}\nevents: ${D.modelEvents[T.modelEvents[r]] || '-'}` +
+      `\nstate: ${D.states[T.state[r]]}` +
       `\nadded ${when(added[r])}\nstarted ${when(started[r])}` +
       `\nstopped ${when(stopped[r])}\nfinalized ${when(gone[r])}`;
   }

@@ -56,7 +56,8 @@ def _task_title(row):
                                   ('permanent', row.permanent_ever),
                                   ('quarantined', row.quarantined)) if on]
     head = f'{row.model} #{row.id}' + (f" ({', '.join(role)})" if role else '')
-    return (f'{head}\narguments: {row.arguments or "-"}\nstate: {row.state}\n'
+    return (f'{head}\narguments: {row.arguments or "-"}\nevents: {row.model_events or "-"}\n'
+            f'state: {row.state}\n'
             f'added {_when(row.added)}, started {_when(row.start)}, '
             f'stopped {_when(row.stop)}, finalized {_when(row.finalized)}')
 
