@@ -252,11 +252,27 @@ MUTATIONS = {
     end
     [o, c]
   end,
+  # every task model dump its own supermodel (its own id as @supermodel)
+  'self_supermodel' => lambda do |_p, o, c|
+    c.each do |chunk|
+      each_object(chunk) do |obj|
+        next unless obj.class.name.to_s.end_with?('Models::TaskDumper::DRoby')
+
+        obj.instance_variable_set(:@supermodel, obj.instance_variable_get(:@remote_siblings)[nil])
+      end
+    end
+    [o, c]
+  end,
   'cycle_not_array' => ->(_p, o, c, index) { c[Integer(index)] = { a: 1 }; [o, c] },
   'cycle_odd_length' => ->(_p, o, c, index) { c[Integer(index)].pop; [o, c] },
   'rename' => lambda do |_p, o, c, index, name|
     ci, mi = messages(c)[Integer(index)]
     c[ci][mi * 4] = name.to_sym
+    [o, c]
+  end,
+  # every message named NAME renamed to NEW
+  'rename_all' => lambda do |_p, o, c, name, new|
+    messages(c).each { |ci, mi| c[ci][mi * 4] = new.to_sym if c[ci][mi * 4] == name.to_sym }
     [o, c]
   end,
   # message INDEX: its argument POS replaced (or appended) by VALUE

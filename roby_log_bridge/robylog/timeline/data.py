@@ -14,7 +14,7 @@ import dataclasses
 from dataclasses import dataclass, field
 import json
 import os
-from typing import Any, Optional, overload
+from typing import Any, Optional, Sequence, overload
 
 from ...droby.v5 import EventDump
 from ...errors import RobyLogError, StrPath
@@ -49,6 +49,7 @@ class TaskRow:
     quarantined: bool = False
     # (time, symbol), in log order
     events: list[tuple[float, Optional[str]]] = field(default_factory=list)
+    model_events: str = ''   # every event of the task's model, emitted or not
 
 
 @dataclass(slots=True)
@@ -161,7 +162,9 @@ class _Builder:
         for ident, row in self.rows.items():
             task = self.tasks[ident]
             row.model = model_text(task)
-            row.arguments = arguments_text(json_of(task.arguments))
+            row.arguments = arguments_text(json_of(task.arguments), _unset(task))
+            row.model_events = ', '.join(task.model.events) if isinstance(task.model, Model) \
+                else ''
             row.mission, row.permanent = task.mission, task.permanent
             row.mission_ever, row.permanent_ever = task.mission_ever, task.permanent_ever
             row.quarantined = task.quarantined
@@ -243,10 +246,22 @@ def select(timeline: Timeline, start: Optional[float] = None,
                                errors=errors)
 
 
-def arguments_text(value: object) -> str:
-    """Return a task's arguments (their canonical JSON) as short readable text."""
+def arguments_text(value: object, unset: Sequence[str] = ()) -> str:
+    """Return a task's arguments (their canonical JSON) and those ``unset`` as short text."""
     pairs = value.get('_hash', []) if isinstance(value, dict) else []
-    return ', '.join(_pair_text(k, v) for k, v in pairs)
+    return ', '.join([_pair_text(k, v) for k, v in pairs] + [f'{n}: (not set)' for n in unset])
+
+
+def _unset(task: Task) -> list[str]:
+    """
+    Return the arguments of a task's model that the task has no value for.
+
+    Roby dumps a task's assigned arguments only: a default or delayed one
+    is not set until the task starts, a missing one never.
+    """
+    declared = task.model.all_arguments() if isinstance(task.model, Model) else []
+    given = {str(k) for k in task.arguments}
+    return [name for name in declared if name not in given]
 
 
 def _short(text: str) -> str:

@@ -42,6 +42,7 @@ class TaskColumns(TypedDict):
     id: list[int]
     model: list[int]    # index in PageData.models
     args: list[str]
+    modelEvents: list[int]   # index in PageData.modelEvents
     added: list[int]
     start: list[int]
     stop: list[int]
@@ -89,6 +90,7 @@ class PageData(TypedDict):
     models: list[str]
     symbols: list[Optional[str]]
     classes: list[Optional[str]]
+    modelEvents: list[str]
     tasks: TaskColumns
     events: EventColumns
     errors: ErrorColumns
@@ -99,11 +101,12 @@ def page_data(timeline: Timeline) -> PageData:
     models: _Interner[str] = _Interner()
     symbols: _Interner[Optional[str]] = _Interner()
     classes: _Interner[Optional[str]] = _Interner()
+    model_events: _Interner[str] = _Interner()
     state_index = {s: i for i, s in enumerate(STATES)}
     modes = list(MODES) + sorted({e.mode for e in timeline.errors} - set(MODES))
     mode_index = {m: i for i, m in enumerate(modes)}
-    tasks: TaskColumns = {'id': [], 'model': [], 'args': [], 'added': [], 'start': [],
-                          'stop': [], 'gone': [], 'state': [], 'flags': []}
+    tasks: TaskColumns = {'id': [], 'model': [], 'args': [], 'modelEvents': [], 'added': [],
+                          'start': [], 'stop': [], 'gone': [], 'state': [], 'flags': []}
     events: EventColumns = {'task': [], 't': [], 'sym': []}
     row_of: dict[Optional[int], int] = {}   # task id -> row (looked up with None too)
     for i, row in enumerate(timeline.tasks):
@@ -111,6 +114,7 @@ def page_data(timeline: Timeline) -> PageData:
         tasks['id'].append(row.id)
         tasks['model'].append(models(row.model))
         tasks['args'].append(row.arguments)
+        tasks['modelEvents'].append(model_events(row.model_events))
         tasks['added'].append(_us(row.added))
         tasks['start'].append(_us(row.start))
         tasks['stop'].append(_us(row.stop))
@@ -142,6 +146,7 @@ def page_data(timeline: Timeline) -> PageData:
         'modeText': {m: MODE_STYLE.get(m, (None, m))[1] for m in modes},
         'eventColour': EVENT_COLOUR, 'lifeline': LIFELINE_COLOUR,
         'models': models.names(), 'symbols': symbols.names(), 'classes': classes.names(),
+        'modelEvents': model_events.names(),
         'tasks': tasks, 'events': events, 'errors': errors,
     }
 
