@@ -542,7 +542,7 @@ class Messages:
 
 
 def _checked_timeout(value: float, what: str, name: str) -> float:
-    """A timeout in seconds: positive, ``math.inf`` for none; else a plain ValueError."""
+    """Return a timeout in seconds: positive, ``math.inf`` for none; else raise ValueError."""
     if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
         raise ValueError(f'{name}: {what} must be a positive number of seconds '
                          f'(math.inf: no bound), got {value!r}')
