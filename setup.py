@@ -84,7 +84,8 @@ setup(
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'msg_defs']),
     package_data={PACKAGE: ['py.typed', 'samples/*.log', 'samples/*.idx',
                             'robylog/timeline/page.*',
-                            'mapping/_cjson.pyi', 'ros/fastdds.xml'],
+                            'mapping/_cjson.pyi', 'ruby_marshal/_cdecoder.pyi',
+                            'ros/fastdds.xml'],
                   f'{PACKAGE}.msg_defs': ['*.json']},
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),

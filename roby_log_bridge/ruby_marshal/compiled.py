@@ -11,20 +11,25 @@ pure-Python decoder is used.
 
 import dataclasses
 from types import SimpleNamespace
-from typing import Any, Callable
+from typing import Any, Callable, Optional
 
 from ..errors import DecodeError
 from . import decoder, types
+from .decoder import ClassRegistry
+from .types import Value
 
+_CDecoder: Optional[type['_cdecoder.Decoder']]
+_CMessageBuilder: Optional[type['_cdecoder.MessageBuilder']]
 try:
-    from ._cdecoder import Decoder as _CDecoder, MessageBuilder as _CMessageBuilder
+    from . import _cdecoder
+    _CDecoder, _CMessageBuilder = _cdecoder.Decoder, _cdecoder.MessageBuilder
 except ImportError:  # not built: no compiler when the package was installed
     _CDecoder = _CMessageBuilder = None
 
 AVAILABLE = _CDecoder is not None
 
 
-def _nested_loader(compiled, depth):
+def _nested_loader(compiled: '_cdecoder.Decoder', depth: int) -> Callable[[bytes], Value]:
     return lambda payload: compiled.loads_nested(payload, depth)
 
 
@@ -45,13 +50,13 @@ _HELPERS = SimpleNamespace(
 )
 
 
-def _init_fields(make):
+def _init_fields(make: type) -> list[dataclasses.Field[Any]]:
     """Return the fields of a dataclass in the order of its ``__init__``: keyword-only last."""
     fields = dataclasses.fields(make)
     return [f for f in fields if not f.kw_only] + [f for f in fields if f.kw_only]
 
 
-def slot_fields(make):
+def slot_fields(make: object) -> Optional[tuple[str, ...]]:
     """
     Field names of a class whose ``__init__`` only stores its arguments in slots.
 
@@ -70,23 +75,27 @@ def slot_fields(make):
     return tuple(f.name for f in fields)
 
 
-def slot_defaults(make):
+def slot_defaults(make: type) -> tuple[Any, ...]:
     """Return the defaults of a slot class's keyword-only fields, the slots after its ivars'."""
     return tuple(f.default for f in _init_fields(make) if f.kw_only)
 
 
-def make_loads(registry, max_depth, expansion=None):
+def make_loads(registry: ClassRegistry, max_depth: int,
+               expansion: Optional[tuple[int, int]] = None) -> Callable[[bytes], Value]:
     """
     Return ``loads(data)`` of one compiled decoder (it caches Symbols across calls).
 
     ``expansion``: ``(base, per_byte)``, the bound kept while decoding (expansion.py).
     """
-    if not AVAILABLE:
+    if _CDecoder is None:
         raise RuntimeError('the compiled Marshal decoder was not built')
     makes = [make for _, make in registry.positional.values()]
     makes += [*registry.user_marshal.values(), types.RubyTime]
-    slots = {make: slot_fields(make) for make in makes}
-    slots = {make: fields for make, fields in slots.items() if fields is not None}
+    slots: dict[type, tuple[str, ...]] = {}
+    for make in makes:
+        fields = slot_fields(make)
+        if fields is not None and isinstance(make, type):   # fields: a type's, or None
+            slots[make] = fields
     slots[types.HashWithDefault] = ('default',)
     defaults = {make: slot_defaults(make) for make in slots if make is not types.HashWithDefault}
     return _CDecoder(registry, _HELPERS, max_depth, slots, defaults, expansion).loads
@@ -99,6 +108,6 @@ def message_builder(message_type: type, max_sec: int) -> Callable[[object, list[
     ``message_type``: its Message class (a slots dataclass of name, sec,
     usec, args, raw_time), built by filling its slots.
     """
-    if not AVAILABLE:
+    if _CMessageBuilder is None:
         raise RuntimeError('the compiled Marshal decoder was not built')
     return _CMessageBuilder(message_type, DecodeError, max_sec)

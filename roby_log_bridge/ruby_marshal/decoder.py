@@ -12,11 +12,16 @@ what remains of the data before anything is allocated, and nesting deeper
 than ``max_depth`` is refused.
 """
 
+# the readers are defined anew for each dump: their annotations stay strings,
+# one constant each, never evaluated
+from __future__ import annotations
+
 import codecs
-import struct
 from dataclasses import dataclass, field
 from fractions import Fraction
 from itertools import repeat
+import struct
+from typing import Callable, Iterable, NoReturn, Optional, TypeVar, Union
 
 from ..errors import DecodeError
 from .text import text_of
@@ -24,7 +29,7 @@ from .types import (
     EncodedBytes, EncodedStr, Extended, HashWithDefault, RubyData,
     RubyModule, RubyObject, RubyRange, RubyRegexp, RubySet, RubyStruct,
     RubyTime, RubyUserDefined, RubyUserMarshal, Symbol, DistinctKey,
-    UserClass, WithIvars,
+    UserClass, Value, WithIvars,
 )
 
 DEFAULT_MAX_DEPTH = 200
@@ -34,6 +39,17 @@ TIME_PAYLOAD = struct.Struct('<II')
 # the largest dump read through a list of its byte values (8 bytes a byte);
 # larger ones, far larger than any chunk of a real log, index their bytes
 LIST_INDEXED_MAX = 1 << 22
+
+Ivars = dict[str, Value]
+# a class's ivar names in the order its dumps write them, and its constructor
+# called with their values in that order
+Positional = tuple[tuple[str, ...], Callable[..., Value]]
+# loads of nested Marshal data, within the bounds of the dump that holds it
+NestedLoad = Callable[[bytes], Value]
+# a positional class found by its name's link byte (class_links): its name,
+# ivar names and constructor, the link bytes of its ivar names, its count byte
+KnownClass = tuple[Symbol, tuple[str, ...], Callable[..., Value], tuple[int, ...], int]
+H = TypeVar('H', bound=dict[Value, Value])
 
 
 @dataclass
@@ -51,11 +67,12 @@ class ClassRegistry:
     factory(data); ``structs``: ``S`` objects, factory(members dict).
     """
 
-    objects: dict = field(default_factory=dict)
-    positional: dict = field(default_factory=dict)
-    user_defined: dict = field(default_factory=dict)
-    user_marshal: dict = field(default_factory=dict)
-    structs: dict = field(default_factory=dict)
+    objects: dict[str, Callable[[Ivars], Value]] = field(default_factory=dict)
+    positional: dict[str, Positional] = field(default_factory=dict)
+    user_defined: dict[str, Callable[[bytes, Ivars, NestedLoad], Value]] = field(
+        default_factory=dict)
+    user_marshal: dict[str, Callable[[Value], Value]] = field(default_factory=dict)
+    structs: dict[str, Callable[[Ivars], Value]] = field(default_factory=dict)
 
 
 class _Pending:
@@ -68,7 +85,7 @@ PENDING = _Pending()
 EMPTY_REGISTRY = ClassRegistry()
 
 
-def _days_from_civil(y, m, d):
+def _days_from_civil(y: int, m: int, d: int) -> int:
     """Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant)."""
     y -= m <= 2
     era = (y if y >= 0 else y - 399) // 400
@@ -78,13 +95,13 @@ def _days_from_civil(y, m, d):
     return era * 146097 + doe - 719468
 
 
-def _text(value):
+def _text(value: Value) -> Value:
     if isinstance(value, bytes):
         return value.decode('latin-1')
     return value
 
 
-def make_string(raw, encoding):
+def make_string(raw: bytes, encoding: Optional[str]) -> Union[str, bytes]:
     """Turn String bytes and their Ruby encoding name into a Python value."""
     if encoding is None or encoding == 'ASCII-8BIT':
         return raw
@@ -99,7 +116,7 @@ def make_string(raw, encoding):
         return EncodedBytes(raw, encoding)
 
 
-def ruby_key(h, key):
+def ruby_key(h: dict[Value, Value], key: Value) -> Value:
     """
     Key under which to store ``key``, already equal to a key of ``h``.
 
@@ -110,7 +127,7 @@ def ruby_key(h, key):
     return key if type(stored) is type(key) else DistinctKey(key)
 
 
-def _encode_wrapped(value, encoding):
+def _encode_wrapped(value: Value, encoding: Optional[str]) -> Value:
     """Apply a String encoding through C/e wrappers; None if no String inside."""
     if isinstance(value, UserClass):
         inner = _encode_wrapped(value.value, encoding)
@@ -123,9 +140,9 @@ def _encode_wrapped(value, encoding):
     return None
 
 
-def split_encoding(ivars):
+def split_encoding(ivars: Ivars) -> tuple[Optional[str], Ivars]:
     """Pop a String's encoding ivars (``E``, ``encoding``): (encoding name, rest)."""
-    encoding = None
+    encoding: Optional[str] = None
     if 'E' in ivars:
         flag = ivars.pop('E')
         encoding = 'UTF-8' if flag is True else 'US-ASCII'
@@ -134,14 +151,14 @@ def split_encoding(ivars):
     return encoding, ivars
 
 
-def string_value(raw, ivars):
+def string_value(raw: bytes, ivars: Ivars) -> Union[str, bytes, WithIvars]:
     """Return a String from its bytes and ivars (encoding, maybe others)."""
     encoding, extra = split_encoding(ivars)
     value = make_string(raw, encoding)
     return WithIvars(value, extra) if extra else value
 
 
-def symbol_value(raw, ivars):
+def symbol_value(raw: bytes, ivars: Ivars) -> Symbol:
     r"""
     Return a Symbol from its bytes and ivars (its encoding; others dropped, as Ruby).
 
@@ -153,19 +170,19 @@ def symbol_value(raw, ivars):
     return Symbol(text if isinstance(text, str) else text_of(raw, encoding))
 
 
-def binary_symbol(raw):
+def binary_symbol(raw: bytes) -> Symbol:
     """Return a Symbol without ivars (ASCII-8BIT): its ASCII text, or the rule of names."""
     return Symbol(raw.decode('ascii') if raw.isascii() else text_of(raw))
 
 
-def regexp_value(raw, options, ivars):
+def regexp_value(raw: bytes, options: int, ivars: Ivars) -> Union[RubyRegexp, WithIvars]:
     """Return a Regexp from its source bytes, option flags and ivars."""
     encoding, extra = split_encoding(ivars)
     obj = RubyRegexp(make_string(raw, encoding), options)
     return WithIvars(obj, extra) if extra else obj
 
 
-def wrap_ivars(inner, ivars):
+def wrap_ivars(inner: Value, ivars: Ivars) -> Value:
     """Return a value read under ``I`` other than a String, Symbol or Regexp."""
     encoding, extra = split_encoding(ivars)
     outer = _encode_wrapped(inner, encoding)
@@ -179,14 +196,15 @@ def wrap_ivars(inner, ivars):
     return WithIvars(inner, extra)
 
 
-def extend(module, value):
+def extend(module: str, value: Value) -> Extended:
     """Return ``value`` extended with ``module`` (type ``e``, possibly repeated)."""
     if isinstance(value, Extended):
         return Extended([module] + value.modules, value.value)
     return Extended([module], value)
 
 
-def user_marshal_value(name, value, factories):
+def user_marshal_value(name: str, value: Value,
+                       factories: dict[str, Callable[[Value], Value]]) -> Value:
     """Return a ``U`` object: a Rational, a registered class, or a generic one."""
     if name == 'Rational' and isinstance(value, list) and len(value) == 2 \
             and all(type(x) is int for x in value) and value[1] != 0:
@@ -195,7 +213,7 @@ def user_marshal_value(name, value, factories):
     return make(value) if make else RubyUserMarshal(name, value)
 
 
-def set_value(h):
+def set_value(h: Value) -> Union[RubySet, RubyObject]:
     """Return a Set from its ``@hash`` (its elements, as keys), else a generic object."""
     if not isinstance(h, dict):
         return RubyObject('Set', {'@hash': h})
@@ -204,19 +222,21 @@ def set_value(h):
     return RubySet(h)
 
 
-def range_value(excl, begin, end):
+def range_value(excl: Value, begin: Value, end: Value) -> RubyRange:
     """Return a Range from its ivars, in the order Ruby writes them."""
     return RubyRange(begin, end, bool(excl))
 
 
 # Ruby's core classes dumped as ``o`` objects: their ivars in the order Ruby
 # writes them and a constructor, as positional classes of a registry are
-CORE_CLASSES = {'Set': (('@hash',), set_value), 'Range': (('excl', 'begin', 'end'), range_value)}
+CORE_CLASSES: dict[str, Positional] = {
+    'Set': (('@hash',), set_value), 'Range': (('excl', 'begin', 'end'), range_value)}
 # the kinds of RubyModule, by type byte
-MODULE_KINDS = {0x63: 'class', 0x6D: 'module', 0x4D: 'old_module'}
+MODULE_KINDS: dict[int, str] = {0x63: 'class', 0x6D: 'module', 0x4D: 'old_module'}
 
 
-def positional_object(name, order, make, ivars, by_name=None):
+def positional_object(name: str, order: tuple[str, ...], make: Callable[..., Value],
+                      ivars: Ivars, by_name: Optional[Callable[[Ivars], Value]] = None) -> Value:
     """
     Return an object of a positional class whose ivars were not in its order.
 
@@ -231,12 +251,12 @@ def positional_object(name, order, make, ivars, by_name=None):
     return RubyObject(name, ivars)
 
 
-def core_object(name, ivars):
+def core_object(name: str, ivars: Ivars) -> Value:
     """Return an ``o`` object of a core class from its ivars (for the compiled decoder)."""
     return positional_object(name, *CORE_CLASSES[name], ivars)
 
 
-def parse_float(raw):
+def parse_float(raw: bytes) -> float:
     """Return the Float of a ``f`` payload; ValueError if it is not one."""
     text = raw.split(b'\0', 1)[0]
     if text == b'nan':
@@ -253,7 +273,7 @@ def parse_float(raw):
     raise ValueError(f'invalid float {text!r}')
 
 
-def make_time(payload, ivars):
+def make_time(payload: bytes, ivars: Ivars) -> RubyTime:
     """Decode the 8-byte payload of Time#_dump plus its ivars."""
     if len(payload) != 8:
         raise ValueError(f'Time payload of {len(payload)} bytes, expected 8')
@@ -267,7 +287,7 @@ def make_time(payload, ivars):
         sec = (days * 86400 + (p & 0x1F) * 3600 + ((s >> 26) & 0x3F) * 60
                + ((s >> 20) & 0x3F))
         usec = s & 0xFFFFF
-    nano = 0
+    nano: Union[int, Fraction] = 0
     num = ivars.get('nano_num')
     if num is not None:
         den = ivars.get('nano_den', 1)
@@ -326,7 +346,9 @@ class Tricks:
 TRICKS = Tricks()
 
 
-def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH, symbol_cache=None, tricks=TRICKS):
+def loads(data: bytes, registry: Optional[ClassRegistry] = None,
+          max_depth: int = DEFAULT_MAX_DEPTH,
+          symbol_cache: Optional[dict[bytes, Symbol]] = None, tricks: Tricks = TRICKS) -> Value:
     """
     Decode one Marshal dump (bytes) and return its value.
 
@@ -341,12 +363,14 @@ def loads(data, registry=None, max_depth=DEFAULT_MAX_DEPTH, symbol_cache=None, t
     return _load(bytes(data), registry or EMPTY_REGISTRY, max_depth, 0, symbol_cache, tricks)
 
 
-def nested_loader(registry, max_depth, depth, tricks=TRICKS):
+def nested_loader(registry: ClassRegistry, max_depth: int, depth: int,
+                  tricks: Tricks = TRICKS) -> NestedLoad:
     """Return a loader of nested Marshal data (a ``_dump`` payload) at ``depth``."""
     return lambda payload: _load(bytes(payload), registry, max_depth, depth, None, tricks)
 
 
-def _load(data, registry, max_depth, base_depth, symbol_cache, tricks):
+def _load(data: bytes, registry: ClassRegistry, max_depth: int, base_depth: int,
+          symbol_cache: Optional[dict[bytes, Symbol]], tricks: Tricks) -> Value:
     decoder = _Decoder(data, registry, max_depth, base_depth, symbol_cache, tricks)
     try:
         return decoder.run()
@@ -376,34 +400,36 @@ class _Decoder:
     attribute of self by a lookup.
     """
 
-    def __init__(self, data, registry, max_depth, base_depth, symbol_cache, tricks):
+    def __init__(self, data: bytes, registry: ClassRegistry, max_depth: int, base_depth: int,
+                 symbol_cache: Optional[dict[bytes, Symbol]], tricks: Tricks) -> None:
         self.data = data
         self.registry = registry
         self.max_depth = max_depth
         self.base_depth = base_depth
-        self.symbol_cache = {} if symbol_cache is None else symbol_cache
+        self.symbol_cache: dict[bytes, Symbol] = {} if symbol_cache is None else symbol_cache
         self.tricks = tricks
         self.pos = 0
 
-    def run(self):  # noqa: C901 - the readers, one per Marshal type, share its cells
+    def run(self) -> Value:  # noqa: C901 - the readers, one per Marshal type, share its cells
         raw_data = self.data
         n = len(raw_data)
         tricks = self.tricks
-        data = list(raw_data) if tricks.byte_list and n <= LIST_INDEXED_MAX else raw_data
+        data: Union[list[int], bytes] = \
+            list(raw_data) if tricks.byte_list and n <= LIST_INDEXED_MAX else raw_data
         registry = self.registry
         obj_factories = registry.objects
         positional = registry.positional
         max_depth = self.max_depth
-        symbols = []
+        symbols: list[Symbol] = []
         symbol_cache = self.symbol_cache
-        objs = []
+        objs: list[Value] = []
         append_obj = objs.append
         # the byte after ';' that links to a plain Symbol (one-byte links only);
         # by that byte of its name, a positional class whose ivar names are all
         # linked so: (name, ivar names, constructor, their link bytes, the byte
         # of their count)
-        link_bytes = {}
-        classes = [None] * 256
+        link_bytes: dict[str, int] = {}
+        classes: list[Optional[KnownClass]] = [None] * 256
         from_bytes = int.from_bytes
         unpack_u64 = UINT64.unpack_from
         # the fast paths, as a disabled trick leaves them: a bound no byte
@@ -416,17 +442,17 @@ class _Decoder:
             tricks.class_links, tricks.ivar_links, tricks.count_byte)
         pos = 0
 
-        def fail(message):
+        def fail(message: str) -> NoReturn:
             self.pos = pos
             raise DecodeError(message, offset=pos)
 
-        def check_depth(depth):
+        def check_depth(depth: int) -> None:
             if depth > max_depth:
                 fail(f'nesting deeper than {max_depth} levels')
 
         # ----------------------------------------------- lengths and names
 
-        def r_long():
+        def r_long() -> int:
             """Read a Marshal long: one byte, or a length byte and up to 4 bytes."""
             nonlocal pos
             c = data[pos]
@@ -452,7 +478,7 @@ class _Decoder:
             pos = end
             return v
 
-        def r_bytes():
+        def r_bytes() -> bytes:
             """Read a length and that many bytes, checked against what is left."""
             nonlocal pos
             size = data[pos]
@@ -468,7 +494,7 @@ class _Decoder:
             pos = end
             return raw
 
-        def r_count(per_item):
+        def r_count(per_item: int) -> int:
             """Read a count of items of ``per_item`` bytes or more; checked past one byte."""
             nonlocal pos
             size = data[pos]
@@ -480,7 +506,7 @@ class _Decoder:
                 fail(f'element count {size} exceeds the {n - pos} bytes left')
             return size
 
-        def r_symbol():
+        def r_symbol() -> Symbol:
             """Read a Symbol where one must be: a link, a definition, one with ivars."""
             nonlocal pos
             c = data[pos]
@@ -494,14 +520,14 @@ class _Decoder:
                 return r_symreal_ivars(0)
             fail(f'expected a Symbol, got type byte 0x{c:02x}')
 
-        def r_symlink(depth):
+        def r_symlink(depth: int) -> Symbol:
             """TYPE_SYMLINK ';': a Symbol defined earlier in the dump."""
             i = r_long()
             if not 0 <= i < len(symbols):
                 fail(f'symbol link {i} to an undefined symbol')
             return symbols[i]
 
-        def r_symreal(depth=0):
+        def r_symreal(depth: int = 0) -> Symbol:
             """TYPE_SYMBOL ':': a Symbol without ivars (binary), shared through the cache."""
             raw = r_bytes()
             sym = symbol_cache.get(raw)
@@ -515,20 +541,22 @@ class _Decoder:
             symbols.append(sym)
             return sym
 
-        def r_symreal_ivars(depth):
+        def r_symreal_ivars(depth: int) -> Symbol:
             """Read a Symbol with ivars (its encoding), registered before them."""
             raw = r_bytes()
             idx = len(symbols)
-            symbols.append(None)
+            # nil until its ivars are read (as in _cdecoder.c): a link to it from
+            # them (hostile) reads nil where a name goes
+            symbols.append(None)  # type: ignore[arg-type]  # - a Symbol once its ivars are read
             sym = symbol_value(raw, r_ivars(depth))
             symbols[idx] = sym
             return sym
 
-        def r_ivars(depth):
+        def r_ivars(depth: int) -> Ivars:
             """Read a count of ivars and the ivars: a dict by name."""
             return r_ivars_counted(r_long(), depth, {})
 
-        def r_ivars_counted(count, depth, ivars):
+        def r_ivars_counted(count: int, depth: int, ivars: Ivars) -> Ivars:
             """Read ``count`` ivar pairs into ``ivars`` (each value as r_object would)."""
             nonlocal pos
             if count < 0 or 2 * count > n - pos:
@@ -541,14 +569,15 @@ class _Decoder:
 
         # ------------------------------------------------ values, by type
 
-        def r_object(depth):
+        def r_object(depth: int) -> Value:
             """Read any value: the reader of its type byte (marshal.c's r_object0 switch)."""
             nonlocal pos
             c = data[pos]
             pos += 1
             return readers[c](depth)
 
-        def r_values(values, slots, order, depth):
+        def r_values(values: list[Value], slots: Iterable[Optional[int]],
+                     order: tuple[str, ...], depth: int) -> Optional[Symbol]:
             """
             Append the values of an array or a positional object to ``values``.
 
@@ -633,7 +662,7 @@ class _Decoder:
                     values.append(readers[t](depth))
             return None
 
-        def r_array(depth):
+        def r_array(depth: int) -> list[Value]:
             """TYPE_ARRAY '[': registered before its elements."""
             nonlocal pos
             size = data[pos]
@@ -645,12 +674,12 @@ class _Decoder:
             depth += 1
             if depth > max_depth:
                 fail(f'nesting deeper than {max_depth} levels')
-            values = []
+            values: list[Value] = []
             append_obj(values)
-            r_values(values, repeat(None, size), None, depth)
+            r_values(values, repeat(None, size), (), depth)
             return values
 
-        def r_typed_object(depth):
+        def r_typed_object(depth: int) -> Value:
             """
             TYPE_OBJECT 'o': a positional class by its constructor, others by ivars.
 
@@ -690,7 +719,7 @@ class _Decoder:
                                         obj_factories.get(name))
                 objs[idx] = obj
                 return obj
-            values = []
+            values: list[Value] = []
             key = r_values(values, slots, order, depth)
             if key is None:
                 obj = make(*values)
@@ -702,7 +731,7 @@ class _Decoder:
             objs[idx] = obj
             return obj
 
-        def r_plain_object(name, depth):
+        def r_plain_object(name: Symbol, depth: int) -> Value:
             """Read an ``o`` object that has no positional Python type."""
             make = obj_factories.get(name)
             if make is None:
@@ -717,7 +746,7 @@ class _Decoder:
             objs[idx] = obj
             return obj
 
-        def r_link(depth):
+        def r_link(depth: int) -> Value:
             """TYPE_LINK '@': an object read earlier in the dump."""
             i = r_long()
             if not 0 <= i < len(objs):
@@ -727,23 +756,23 @@ class _Decoder:
                 fail(f'object link {i} into an object still being decoded')
             return obj
 
-        def r_nil(depth):
+        def r_nil(depth: int) -> None:
             """TYPE_NIL '0'."""
             return None
 
-        def r_true(depth):
+        def r_true(depth: int) -> bool:
             """TYPE_TRUE 'T'."""
             return True
 
-        def r_false(depth):
+        def r_false(depth: int) -> bool:
             """TYPE_FALSE 'F'."""
             return False
 
-        def r_fixnum(depth):
+        def r_fixnum(depth: int) -> int:
             """TYPE_FIXNUM 'i'."""
             return r_long()
 
-        def r_bignum(depth):
+        def r_bignum(depth: int) -> int:
             """TYPE_BIGNUM 'l': a sign byte, a count of shorts, the magnitude."""
             nonlocal pos
             sign = data[pos]
@@ -759,7 +788,7 @@ class _Decoder:
             append_obj(v)
             return v
 
-        def r_float(depth):
+        def r_float(depth: int) -> float:
             """TYPE_FLOAT 'f': its text."""
             raw = r_bytes()
             try:
@@ -769,13 +798,13 @@ class _Decoder:
             append_obj(v)
             return v
 
-        def r_string(depth):
+        def r_string(depth: int) -> bytes:
             """TYPE_STRING '"': bytes (an encoding comes as ivars, under 'I')."""
             raw = r_bytes()
             append_obj(raw)
             return raw
 
-        def r_ivar(depth):
+        def r_ivar(depth: int) -> Value:
             """TYPE_IVAR 'I': a value and its ivars, as marshal.c's r_ivar reads them."""
             nonlocal pos
             depth += 1
@@ -805,7 +834,7 @@ class _Decoder:
                 objs[idx] = outer
             return outer
 
-        def r_regexp(depth, has_ivars=False):
+        def r_regexp(depth: int, has_ivars: bool = False) -> Union[RubyRegexp, WithIvars]:
             """TYPE_REGEXP '/': its source, its option flags, then its ivars if under 'I'."""
             nonlocal pos
             raw = r_bytes()
@@ -817,17 +846,17 @@ class _Decoder:
             objs[idx] = obj
             return obj
 
-        def r_hash(depth):
+        def r_hash(depth: int) -> dict[Value, Value]:
             """TYPE_HASH '{'."""
             return r_entries({}, depth + 1)
 
-        def r_hash_def(depth):
+        def r_hash_def(depth: int) -> HashWithDefault:
             """TYPE_HASH_DEF '}': a Hash, then its default."""
             h = r_entries(dict.__new__(HashWithDefault), depth + 1)
             h.default = r_object(depth + 1)
             return h
 
-        def r_entries(h, depth):
+        def r_entries(h: H, depth: int) -> H:
             """Read the pairs of a Hash into ``h``, registered before them (as r_object would)."""
             nonlocal pos
             size = r_count(2)
@@ -846,7 +875,7 @@ class _Decoder:
                 h[key] = value
             return h
 
-        def r_struct(depth):
+        def r_struct(depth: int) -> Value:
             """TYPE_STRUCT 'S': a class name and its members by name."""
             name = r_symbol()
             size = r_count(2)
@@ -862,20 +891,21 @@ class _Decoder:
                     obj.members[key] = r_object(depth)
                 return obj
             append_obj(PENDING)
-            members = {}
+            members: Ivars = {}
             for _ in range(size):
                 key = r_symbol()
                 members[key] = r_object(depth)
             objs[idx] = obj = make(members)
             return obj
 
-        def r_userdef(depth, has_ivars=False):
+        def r_userdef(depth: int, has_ivars: bool = False) -> Value:
             """TYPE_USERDEF 'u': a ``_dump`` payload, registered after its ivars."""
             depth += 1
             check_depth(depth)
             name = r_symbol()
             payload = r_bytes()
             ivars = r_ivars(depth) if has_ivars else {}
+            obj: Value
             if name == 'Time':
                 obj = make_time(payload, ivars)
             else:
@@ -888,7 +918,7 @@ class _Decoder:
             append_obj(obj)
             return obj
 
-        def r_usrmarshal(depth):
+        def r_usrmarshal(depth: int) -> Value:
             """TYPE_USRMARSHAL 'U': a class name and the value of its ``marshal_dump``."""
             name = r_symbol()
             depth += 1
@@ -900,22 +930,23 @@ class _Decoder:
             objs[idx] = obj
             return obj
 
-        def r_module(depth):
+        def r_module(depth: int) -> RubyModule:
             """TYPE_CLASS 'c', TYPE_MODULE 'm', TYPE_MODULE_OLD 'M': a name."""
             kind = MODULE_KINDS[data[pos - 1]]
             obj = RubyModule(r_bytes().decode('latin-1'), kind)
             append_obj(obj)
             return obj
 
-        def r_extended(depth):
+        def r_extended(depth: int) -> Value:
             """TYPE_EXTENDED 'e': a module name, then the value it extends."""
             return r_wrapped(depth, extend, r_symbol())
 
-        def r_uclass(depth):
+        def r_uclass(depth: int) -> Value:
             """TYPE_UCLASS 'C': a subclass of String, Array, Hash or Regexp, then the value."""
             return r_wrapped(depth, UserClass, r_symbol())
 
-        def r_wrapped(depth, wrap, name):
+        def r_wrapped(depth: int, wrap: Callable[[Symbol, Value], Value],
+                      name: Symbol) -> Value:
             """Read the next value and register ``wrap(name, it)`` in its place."""
             check_depth(depth + 1)
             idx = len(objs)
@@ -925,7 +956,7 @@ class _Decoder:
                 objs[idx] = outer
             return outer
 
-        def r_data(depth):
+        def r_data(depth: int) -> RubyData:
             """TYPE_DATA 'd': a class name and the value of its ``_dump_data``."""
             obj = RubyData(r_symbol())
             check_depth(depth + 1)
@@ -933,12 +964,12 @@ class _Decoder:
             obj.data = r_object(depth + 1)
             return obj
 
-        def r_unknown(depth):
+        def r_unknown(depth: int) -> NoReturn:
             nonlocal pos
             pos -= 1
             fail(f'unknown Marshal type byte 0x{data[pos]:02x}')
 
-        readers = [r_unknown] * 256
+        readers: list[Callable[[int], Value]] = [r_unknown] * 256
         for type_byte, reader in (
                 (0x6F, r_typed_object), (0x5B, r_array), (0x40, r_link), (0x3B, r_symlink),
                 (0x3A, r_symreal), (0x30, r_nil), (0x54, r_true), (0x46, r_false),
@@ -948,6 +979,24 @@ class _Decoder:
                 (0x63, r_module), (0x6D, r_module), (0x4D, r_module),
                 (0x65, r_extended), (0x43, r_uclass), (0x64, r_data)):
             readers[type_byte] = reader
+
+        def cut() -> None:
+            """
+            Empty the cells the readers reach each other through.
+
+            Else they would make a reference cycle per decode (nested ones
+            too), left to the collector.
+            """
+            nonlocal readers, fail, check_depth, r_long, r_bytes, r_count, r_symbol, r_symlink
+            nonlocal r_symreal, r_symreal_ivars, r_ivars, r_ivars_counted, r_object, r_values
+            nonlocal r_array, r_typed_object, r_plain_object, r_link, r_bignum, r_float, r_ivar
+            nonlocal r_regexp, r_hash, r_hash_def, r_entries, r_struct, r_userdef, r_usrmarshal
+            nonlocal r_module, r_extended, r_uclass, r_wrapped, r_data, r_unknown
+            del readers, fail, check_depth, r_long, r_bytes, r_count, r_symbol, r_symlink
+            del r_symreal, r_symreal_ivars, r_ivars, r_ivars_counted, r_object, r_values
+            del r_array, r_typed_object, r_plain_object, r_link, r_bignum, r_float, r_ivar
+            del r_regexp, r_hash, r_hash_def, r_entries, r_struct, r_userdef, r_usrmarshal
+            del r_module, r_extended, r_uclass, r_wrapped, r_data, r_unknown
 
         try:
             if n < 2:
@@ -961,12 +1010,4 @@ class _Decoder:
             return value
         finally:
             self.pos = pos  # where the data ran out, for the error
-            # the readers reach each other through these cells: a reference
-            # cycle per decode (nested ones too) left to the collector
-            readers = fail = check_depth = r_long = r_bytes = r_count = None  # noqa: F811
-            r_symbol = r_symlink = r_symreal = r_symreal_ivars = None  # noqa: F811
-            r_ivars = r_ivars_counted = r_object = r_values = r_array = None  # noqa: F811
-            r_typed_object = r_plain_object = r_link = r_bignum = r_float = None  # noqa: F811
-            r_ivar = r_regexp = r_hash = r_hash_def = r_entries = r_struct = None  # noqa: F811
-            r_userdef = r_usrmarshal = r_module = r_extended = r_uclass = None  # noqa: F811
-            r_wrapped = r_data = r_unknown = None  # noqa: F811
+            cut()

@@ -10,6 +10,7 @@ loads that the same, only shared identity is lost).
 """
 
 import math
+from typing import Optional
 
 from .types import EncodedBytes, EncodedStr, HashWithDefault, RubyRegexp, RubyUserDefined, Symbol
 
@@ -25,11 +26,11 @@ def dumps(value: object) -> bytes:
 
 
 class _Encoder:
-    def __init__(self, out):
+    def __init__(self, out: bytearray) -> None:
         self.out = out
-        self.symbols = {}
+        self.symbols: dict[str, int] = {}
 
-    def long(self, n):
+    def long(self, n: int) -> None:
         out = self.out
         if n == 0:
             out.append(0)
@@ -46,11 +47,11 @@ class _Encoder:
             out.append(size if n >= 0 else 256 - size)
             out += raw[:size]
 
-    def raw(self, data):
+    def raw(self, data: bytes) -> None:
         self.long(len(data))
         self.out += data
 
-    def symbol(self, name):
+    def symbol(self, name: str) -> None:
         index = self.symbols.get(name)
         if index is not None:
             self.out.append(0x3B)
@@ -68,7 +69,7 @@ class _Encoder:
             self.symbol('E')
             self.out.append(0x54)
 
-    def string(self, data, encoding):
+    def string(self, data: bytes, encoding: Optional[str]) -> None:
         if encoding is None:
             self.out.append(0x22)
             self.raw(data)
@@ -83,7 +84,7 @@ class _Encoder:
             self.symbol('encoding')
             self.string(encoding.encode('ascii'), None)
 
-    def regexp(self, value):
+    def regexp(self, value: RubyRegexp) -> None:
         """Write a Regexp: US-ASCII when its source is ASCII-only, as Ruby makes literals."""
         source = value.source
         data = source.encode('utf-8') if isinstance(source, str) else bytes(source)
@@ -94,7 +95,7 @@ class _Encoder:
         self.symbol('E')
         self.out.append(0x46 if data.isascii() else 0x54)
 
-    def write(self, value):  # noqa: C901 - one branch per Ruby type
+    def write(self, value: object) -> None:  # noqa: C901 - one branch per Ruby type
         out = self.out
         if value is None:
             out.append(0x30)
@@ -148,20 +149,21 @@ class _Encoder:
             for key, item in value.items():
                 self.write(key)
                 self.write(item)
-            if has_default:
+            if isinstance(value, HashWithDefault):
                 self.write(value.default)
         elif isinstance(value, RubyRegexp):
             self.regexp(value)
         elif isinstance(value, RubyUserDefined) or hasattr(value, 'ruby_class'):
+            # a _dump payload: a RubyUserDefined's, or a typed one's (droby.v5.StateSpace)
             name = getattr(value, 'class_name', None) or value.ruby_class
             out.append(0x75)
             self.symbol(name)
-            self.raw(value.payload)
+            self.raw(getattr(value, 'payload'))
         else:
             raise TypeError(f'cannot write {type(value).__name__} as Ruby Marshal')
 
 
-def _codec(encoding):
+def _codec(encoding: str) -> str:
     return 'ascii' if encoding == 'US-ASCII' else encoding
 
 

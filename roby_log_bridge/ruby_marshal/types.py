@@ -12,7 +12,11 @@ valid in that encoding). Everything else has a class here.
 
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any
+from typing import Any, Union
+
+# A decoded value: one of the above, or an object of a type a ClassRegistry
+# gives, which may be any; what reads one checks it (shapes.py)
+Value = Any
 
 
 class Symbol(str):
@@ -20,7 +24,7 @@ class Symbol(str):
 
     __slots__ = ()
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f':{str.__str__(self)}'
 
 
@@ -35,7 +39,7 @@ class EncodedStr(str):
         obj.encoding = encoding
         return obj
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type['EncodedStr'], tuple[str, str]]:
         return (EncodedStr, (str(self), self.encoding))
 
 
@@ -49,21 +53,21 @@ class EncodedBytes(bytes):
         obj.encoding = encoding
         return obj
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type['EncodedBytes'], tuple[bytes, str]]:
         return (EncodedBytes, (bytes(self), self.encoding))
 
 
-class HashWithDefault(dict):
+class HashWithDefault(dict[Value, Value]):
     """A Ruby Hash dumped with a default value (Marshal type ``}``)."""
 
     __slots__ = ('default',)
 
-    def __init__(self, *args, default=None):
+    def __init__(self, *args: Any, default: Value = None) -> None:
         super().__init__(*args)
         self.default = default
 
 
-class RubySet(list):
+class RubySet(list[Value]):
     """The elements of a Ruby Set, in insertion order."""
 
     __slots__ = ()
@@ -79,7 +83,7 @@ class DistinctKey:
     ``"a"``).
     """
 
-    value: Any
+    value: Value
 
 
 @dataclass(eq=False, slots=True)
@@ -87,7 +91,7 @@ class RubyObject:
     """An object of a class the decoder has no Python type for."""
 
     class_name: str
-    ivars: dict = field(default_factory=dict)
+    ivars: dict[str, Value] = field(default_factory=dict)
 
 
 @dataclass(eq=False, slots=True)
@@ -95,7 +99,7 @@ class RubyStruct:
     """A Ruby Struct instance of a class without a Python type."""
 
     class_name: str
-    members: dict = field(default_factory=dict)
+    members: dict[str, Value] = field(default_factory=dict)
 
 
 @dataclass(eq=False, slots=True)
@@ -104,7 +108,7 @@ class RubyUserDefined:
 
     class_name: str
     payload: bytes
-    ivars: dict = field(default_factory=dict)
+    ivars: dict[str, Value] = field(default_factory=dict)
 
 
 @dataclass(eq=False, slots=True)
@@ -112,7 +116,7 @@ class RubyUserMarshal:
     """An object dumped with ``marshal_dump`` (type ``U``) of an unknown class."""
 
     class_name: str
-    data: Any = None
+    data: Value = None
 
 
 @dataclass(eq=False, slots=True)
@@ -120,7 +124,7 @@ class RubyData:
     """A T_DATA object dumped with ``_dump_data`` (type ``d``)."""
 
     class_name: str
-    data: Any = None
+    data: Value = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,7 +139,7 @@ class RubyModule:
 class RubyRegexp:
     """A Regexp, kept as its source and option flags (never compiled)."""
 
-    source: Any
+    source: Union[str, bytes]
     options: int
 
 
@@ -143,8 +147,8 @@ class RubyRegexp:
 class RubyRange:
     """A Ruby Range."""
 
-    begin: Any
-    end: Any
+    begin: Value
+    end: Value
     exclude_end: bool
 
 
@@ -152,8 +156,8 @@ class RubyRange:
 class Extended:
     """An object extended with modules (Marshal type ``e``)."""
 
-    modules: list
-    value: Any
+    modules: list[str]
+    value: Value
 
 
 @dataclass(eq=False, slots=True)
@@ -161,15 +165,15 @@ class UserClass:
     """An instance of a user subclass of String, Array, Hash or Regexp (``C``)."""
 
     class_name: str
-    value: Any
+    value: Value
 
 
 @dataclass(eq=False, slots=True)
 class WithIvars:
     """A value carrying instance variables other than its encoding."""
 
-    value: Any
-    ivars: dict
+    value: Value
+    ivars: dict[str, Value]
 
 
 @dataclass(frozen=True, slots=True)
@@ -183,10 +187,10 @@ class RubyTime:
 
     sec: int
     usec: int
-    nano: Any = 0
+    nano: Union[int, Fraction] = 0
     utc: bool = False
-    utc_offset: int = 0
-    zone: Any = None
+    utc_offset: Value = 0
+    zone: Value = None
 
     @property
     def subsec(self) -> Fraction:
