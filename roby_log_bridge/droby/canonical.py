@@ -14,14 +14,14 @@ for the rest. ``decode`` prints it, and the Ruby oracle
 import math
 from fractions import Fraction
 from itertools import chain
-from typing import Any, Callable, Optional
+from typing import Any, Callable, Iterable, Optional
 
 from .v5 import ActionArgument, CompiledPredicate, StateSpace
 from ..ruby_marshal.types import (
     EncodedBytes, EncodedStr, Extended, HashWithDefault, RubyData, RubyModule,
     RubyObject, RubyRange, RubyRegexp, RubySet, RubyStruct, RubyTime,
     RubyUserDefined, RubyUserMarshal, Symbol, DistinctKey, UserClass,
-    WithIvars,
+    Value, WithIvars,
 )
 
 
@@ -34,11 +34,11 @@ Canonical = Any
 Hook = Callable[[Any], Any]
 
 
-def _int(value):
+def _int(value: int) -> Canonical:
     return value if -_HUGE < value < _HUGE else {'_int_hex': hex(value)}
 
 
-def _float(value):
+def _float(value: float) -> Canonical:
     if math.isnan(value):
         return {'_float': 'nan'}
     if math.isinf(value):
@@ -48,7 +48,7 @@ def _float(value):
     return value
 
 
-def _time(t):
+def _time(t: RubyTime) -> dict[str, Canonical]:
     offset, zone = to_canonical(t.utc_offset), t.zone   # valid Marshal may hold anything
     if zone is not None and not isinstance(zone, str):   # a String of any encoding: as is
         zone = to_canonical(zone)
@@ -60,12 +60,13 @@ def _time(t):
     return out
 
 
-def _ivars(pairs, hook):
+def _ivars(pairs: Iterable[tuple[object, Value]], hook: Optional[Hook]) -> dict[str, Canonical]:
     return {str(k): to_canonical(v, hook) for k, v in pairs}
 
 
-# one branch per Ruby type
-def to_canonical(value: object, hook: Optional[Hook] = None) -> Canonical:  # noqa: C901
+# one branch per Ruby type, by type(value) read once (t): value is a Value
+# (Any), as mypy does not narrow it through t
+def to_canonical(value: Value, hook: Optional[Hook] = None) -> Canonical:  # noqa: C901
     """
     Return the canonical JSON-ready form of a decoded value.
 
