@@ -84,7 +84,7 @@ setup(
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'msg_defs']),
     package_data={PACKAGE: ['py.typed', 'samples/*.log', 'samples/*.idx',
                             'robylog/timeline/page.*',
-                            'mapping/_cjson.pyi', 'ruby_marshal/_cdecoder.pyi',
+                            'mapping/_cjson.pyi', 'mapping/_cdr.pyi', 'ruby_marshal/_cdecoder.pyi',
                             'ros/fastdds.xml'],
                   f'{PACKAGE}.msg_defs': ['*.json']},
     data_files=[

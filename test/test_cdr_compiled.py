@@ -111,3 +111,15 @@ def test_strings_give_the_same_bytes(text):
             ros_types.string_message_cdr(bad)
         with pytest.raises(error):
             ros_types.STRING_MESSAGE_CDR(bad)
+
+
+def test_a_type_without_a_compiled_serializer_gives_bytes_that_read_back():
+    """The typestore's path (nested messages, sequences of them) gives bytes, as the others."""
+    builder = ros_types.RosbagsBuilder()
+    plain = status(values=[{'key': 'k', 'value': 'v'}, {'key': 'é', 'value': ''}])
+    msgtype = 'diagnostic_msgs/msg/DiagnosticStatus'
+    data = builder.serializer(msgtype)(plain)
+    assert type(data) is bytes
+    back = builder.typestore.deserialize_cdr(data, msgtype)
+    assert (back.level, back.name, back.message, back.hardware_id) == (2, 'n', 'm', 'h')
+    assert [(kv.key, kv.value) for kv in back.values] == [('k', 'v'), ('é', '')]

@@ -11,10 +11,12 @@ rclpy is imported only when the rclpy builder is used.
 
 import functools
 import importlib
-from typing import Any, Callable
+from typing import Any, Callable, Optional
 
+from rosbags.interfaces import Nodetype
+from rosbags.interfaces.typing import Fielddefs
 from rosbags.typesys import get_typestore, Stores
-from rosbags.typesys.store import Nodetype
+from rosbags.typesys.store import Typestore
 
 TYPESTORE = Stores.ROS2_JAZZY
 STRING = 'std_msgs/msg/String'
@@ -23,29 +25,30 @@ _CDR_LE = b'\x00\x01\x00\x00'
 _PAD = (b'', b'\0\0\0', b'\0\0', b'\0')
 
 
-def string_message_cdr(plain):
+def string_message_cdr(plain: dict[str, Any]) -> bytes:
     """Return the CDR bytes of a std_msgs/String given as its plain dict, ``{'data': text}``."""
     return _CDR_LE + _cdr_string(plain['data'])
 
 
-def _cdr_string(text):
+def _cdr_string(text: str) -> bytes:
     """Return a CDR string, unaligned: uint32 size with the NUL, UTF-8 bytes, NUL."""
     data = text.encode()
     return b''.join(((len(data) + 1).to_bytes(4, 'little'), data, b'\0'))
 
 
-def _put_string(out, text):
+def _put_string(out: bytearray, text: str) -> None:
     """Append a CDR string, 4-aligned."""
     out += _PAD[len(out) % 4]
     out += _cdr_string(text)
 
 
-def _put_uint32(out, value):
+def _put_uint32(out: bytearray, value: int) -> None:
     out += _PAD[len(out) % 4]
     out += value.to_bytes(4, 'little')
 
 
-def diagnostic_array_cdr(plain, bodies=None):
+def diagnostic_array_cdr(plain: dict[str, Any],
+                         bodies: Optional[dict[int, Any]] = None) -> bytes:
     """
     Return the CDR bytes of a diagnostic_msgs/DiagnosticArray (plain dicts).
 
@@ -84,7 +87,7 @@ except ImportError:   # not built: no compiler when the package was installed
     DIAGNOSTIC_ARRAY_CDR, STRING_MESSAGE_CDR = diagnostic_array_cdr, string_message_cdr
 
 
-def jazzy_typestore():
+def jazzy_typestore() -> Typestore:
     """Return the rosbags typestore of ROS 2 Jazzy (never LATEST, which is Kilted)."""
     return get_typestore(TYPESTORE)
 
@@ -92,9 +95,9 @@ def jazzy_typestore():
 class RosbagsBuilder:
     """Plain dict -> rosbags message object, CDR bytes."""
 
-    def __init__(self, typestore: Any = None) -> None:
+    def __init__(self, typestore: Optional[Typestore] = None) -> None:
         self.typestore = typestore or jazzy_typestore()
-        self._fields = {}
+        self._fields: dict[str, Fielddefs] = {}
 
     def build(self, msgtype: str, plain: dict[str, Any]) -> Any:
         """Return the typestore object of type msgtype holding plain."""
@@ -102,14 +105,14 @@ class RosbagsBuilder:
         if fields is None:
             fields = self._fields[msgtype] = self.typestore.fielddefs[msgtype][1]
         kwargs = {}
-        for name, (node, spec) in fields:
+        for name, desc in fields:   # desc[0], the node type, tells what desc[1] is
             value = plain[name]
-            if node == Nodetype.NAME:
-                value = self.build(spec, value)
-            elif node == Nodetype.SEQUENCE or node == Nodetype.ARRAY:
-                inner_node, inner = spec[0]
-                if inner_node == Nodetype.NAME:
-                    value = [self.build(inner, v) for v in value]
+            if desc[0] == Nodetype.NAME:
+                value = self.build(desc[1], value)
+            elif desc[0] == Nodetype.SEQUENCE or desc[0] == Nodetype.ARRAY:
+                inner = desc[1][0]
+                if inner[0] == Nodetype.NAME:
+                    value = [self.build(inner[1], v) for v in value]
             kwargs[name] = value
         return self.typestore.types[msgtype](**kwargs)
 
@@ -134,15 +137,16 @@ class RosbagsBuilder:
         return functools.partial(self._serialize_any, msgtype)
 
     def _serialize_any(self, msgtype: str, plain: dict[str, Any]) -> bytes:
-        return self.typestore.serialize_cdr(self.build(msgtype, plain), msgtype)
+        # bytes, as the compiled serializers give (the typestore's is a memoryview)
+        return bytes(self.typestore.serialize_cdr(self.build(msgtype, plain), msgtype))
 
 
 class RclpyBuilder:
     """Plain dict -> rclpy message instance."""
 
     def __init__(self) -> None:
-        self._classes = {}
-        self._fields = {}
+        self._classes: dict[str, type] = {}
+        self._fields: dict[str, tuple[tuple[str, str], ...]] = {}
 
     def message_class(self, msgtype: str) -> type:
         """Return the rclpy class of ``pkg/msg/Name`` (or ``pkg/Name``)."""
