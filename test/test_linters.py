@@ -16,7 +16,7 @@ PATHS = [str(ROOT / 'roby_log_bridge'), str(ROOT / 'test'), str(ROOT / 'setup.py
          str(ROOT / 'bench')]
 # the core and the public surface, checked by mypy --strict (setup.cfg's [mypy])
 TYPED = ['errors', 'escape', 'logfile', 'plan', 'mapping', 'bag', 'playback.player', 'live',
-         'testing', 'output_path', 'robylog.open_writers', 'ruby_marshal.shapes', 'interface',
+         'testing', 'output_path', 'robylog.open_writers', 'ruby_marshal', 'droby', 'interface',
          # the nodes, checked less strictly (setup.cfg): each hands the core a Sink
          'ros.publish', 'ros.replay', 'ros.tail', 'ros.interface']
 COPYRIGHT = '# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.'
