@@ -15,6 +15,7 @@ from . import compiled, decoder
 from .decoder import ClassRegistry, DEFAULT_MAX_DEPTH, EMPTY_REGISTRY
 from .encoder import dumps
 from .expansion import bounded
+from .types import Symbol
 
 IMPLEMENTATIONS = ('c', 'python')
 
@@ -42,7 +43,7 @@ def make_loads(registry: Optional[ClassRegistry] = None, max_depth: int = DEFAUL
     registry = registry or EMPTY_REGISTRY
     if (implementation or default_implementation()) == 'c':
         return compiled.make_loads(registry, max_depth, expansion)
-    symbol_cache: dict[bytes, Any] = {}
+    symbol_cache: dict[bytes, Symbol] = {}
 
     def loads(data: bytes) -> Any:
         return decoder.loads(data, registry, max_depth, symbol_cache)
