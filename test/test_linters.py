@@ -2,6 +2,7 @@
 
 """The linters ROS 2 Python packages carry (flake8, pep257) and our file header."""
 
+import configparser
 import pathlib
 import subprocess
 import sys
@@ -14,10 +15,6 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 PATHS = [str(ROOT / 'roby_log_bridge'), str(ROOT / 'test'), str(ROOT / 'setup.py'),
          str(ROOT / 'msg_defs'), str(ROOT / 'launch'),
          str(ROOT / 'bench')]
-# the core and the public surface, checked by mypy --strict (setup.cfg's [mypy])
-TYPED = ['errors', 'escape', 'logfile', 'plan', 'mapping', 'bag', 'playback.player', 'live',
-         'testing', 'output_path', 'robylog', 'ruby_marshal', 'droby', 'interface',
-         'ros', 'playback.keyboard', 'pytest_plugin', 'cli']
 COPYRIGHT = '# Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.'
 
 
@@ -33,16 +30,23 @@ def test_pep257():
 
 
 @pytest.mark.linter
-def test_mypy_strict_on_the_core():
+def test_mypy_strict_on_the_whole_package():
     # a process of its own: mypy sets the collector's thresholds of the process it runs in
     args = [sys.executable, '-m', 'mypy', '--config-file', str(ROOT / 'setup.cfg'),
-            '--no-incremental']
-    for module in TYPED:
-        args += ['-p' if (ROOT / 'roby_log_bridge' / module).is_dir() else '-m',
-                 f'roby_log_bridge.{module}']
+            '--no-incremental', '-p', 'roby_log_bridge']
     out = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert out.returncode == 0, f'mypy:\n{out.stdout}{out.stderr}'
     assert 'Success' in out.stdout
+
+
+@pytest.mark.linter
+def test_no_module_is_exempted_from_mypy():
+    """setup.cfg's [mypy] is strict for every module: no per-module section relaxes it."""
+    config = configparser.ConfigParser()
+    config.read(ROOT / 'setup.cfg')
+    assert config.getboolean('mypy', 'strict')
+    relaxed = [name for name in config.sections() if name.startswith('mypy-')]
+    assert not relaxed, f'per-module mypy sections: {relaxed}'
 
 
 @pytest.mark.linter
