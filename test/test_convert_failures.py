@@ -223,3 +223,29 @@ def test_a_signal_at_any_moment(tmp_path, signum):
         check_bag_or_nothing(bag, tmp_path)
         if bag.exists():
             assert 'the bag holds the' in lines[0] and 'Messages:' in stdout
+
+
+@pytest.mark.parametrize('signum', [signal.SIGHUP, signal.SIGINT])
+def test_a_signal_the_caller_ignores_stays_ignored(tmp_path, signum):
+    # nohup ignores SIGHUP (a conversion outlives its terminal), a shell's & SIGINT:
+    # a conversion started so is not stopped by it (it was: exit 130 under nohup)
+    log = repeat_log(ACTIONS, tmp_path / 'big.log', 200)
+    bag = tmp_path / 'bag'
+
+    def ignored():
+        default_signals()
+        signal.signal(signum, signal.SIG_IGN)
+    proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'convert', str(log),
+                             '-o', str(bag)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, preexec_fn=ignored)
+    deadline = time.monotonic() + 30
+    while not handles_sigterm(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.0005)
+    for _ in range(3):
+        time.sleep(0.1)
+        proc.send_signal(signum)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr
+    assert 'interrupted' not in stderr and 'Messages:' in stdout
+    whole, _ = read_mcap(bag)
+    assert len(whole) == sum(convert([log], tmp_path / 'again').counts.values())

@@ -5,7 +5,8 @@ The ``roby-log-bridge`` command line: one sub-command per module.
 
 Exit status: 0 on success, 1 on bad input or output (one line on stderr
 naming the file and byte offset), 2 on usage errors, 130 on SIGINT/SIGTERM/SIGHUP
-(a closed terminal must not leave a half-written output behind either).
+(a closed terminal must not leave a half-written output behind either); a
+signal the caller ignores (``nohup``: SIGHUP) stays ignored.
 The sub-commands are imported inside ``main`` while these signals are only
 remembered: a signal that comes while they load ends with status 130 and no
 traceback (an exception raised inside the ``exec`` of a dataclass being made
@@ -24,6 +25,7 @@ from typing import (
 from ..errors import OutputError, RobyLogError
 from ..gc_pacing import streaming_gc
 from .rosargs import split_ros_args
+from .signals import stop_signals
 
 if TYPE_CHECKING:   # argparse is loaded with the sub-commands, signals held (see above)
     import argparse
@@ -55,7 +57,7 @@ def build_parser() -> 'argparse.ArgumentParser':
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the command line; return the exit status."""
-    signals = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+    signals = stop_signals()
     pending: list[int] = []
     previous = {sig: signal.signal(sig, lambda signum, frame: pending.append(signum))
                 for sig in signals}
@@ -65,9 +67,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             ours, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
             args = parser.parse_args(ours)
         finally:
-            signal.signal(signal.SIGINT, signal.default_int_handler)
-            signal.signal(signal.SIGTERM, _interrupt)
-            signal.signal(signal.SIGHUP, _interrupt)
+            for sig in signals:
+                signal.signal(sig, signal.default_int_handler if sig == signal.SIGINT
+                              else _interrupt)
         if pending:
             raise KeyboardInterrupt
         if ros_args and not getattr(args, 'takes_ros_args', False):

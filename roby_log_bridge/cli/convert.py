@@ -17,6 +17,7 @@ from ..bag.convert import convert, select_topics, Summary
 from ..errors import one_line
 from . import Subparsers, usage_error
 from .report import add_strict, warner, when
+from .signals import stop_signals
 from .window import add_window, window_problem
 
 
@@ -139,8 +140,7 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         return usage_error(str(exc))
     stop = _StopRequest()
-    previous = {sig: signal.signal(sig, stop)
-                for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    previous = {sig: signal.signal(sig, stop) for sig in stop_signals()}
     close, progress = _progress_bar(logs, sys.stderr.isatty() and not no_progress)
     try:
         summary = convert(logs, output, storage=storage,
