@@ -15,7 +15,7 @@ from mapped import cli
 from resolved import readers_own_default
 from test_marshal_oracle import ruby_canonical
 from roby_log_bridge.robylog.timeline import read_timeline, select
-from roby_log_bridge.robylog.timeline.style import STATE_STYLE
+from roby_log_bridge.robylog.timeline.style import nice_step, STATE_STYLE
 from roby_log_bridge.robylog.timeline.svg import render_svg
 
 SVG = '{http://www.w3.org/2000/svg}'
@@ -543,3 +543,10 @@ def test_a_window_past_the_end_shows_the_end(tmp_path, chromium, window):
         browser.load(page)
         assert browser.evaluate('document.body.dataset.ready') == 'true'
         assert browser.errors() == []
+
+
+@pytest.mark.parametrize('span', [float('nan'), float('inf')])
+def test_a_tick_step_for_no_finite_span_is_refused_not_looped_for(span):
+    with pytest.raises(ValueError, match='no tick step for a span of'):
+        nice_step(span, 5)
+    assert nice_step(10.0, 5) == 2.0

@@ -2,6 +2,8 @@
 
 """The timeline's colours and legend, shared by the HTML page and the SVG picture."""
 
+import math
+
 # Terminal states (and the two non-terminal ones) -> fill colour, legend text.
 STATE_STYLE = {
     'success': ('#4caf50', 'success'),
@@ -28,6 +30,8 @@ LIFELINE_COLOUR = '#9e9e9e'
 def nice_step(span: float, count: float) -> float:
     """Return a 1-2-5 tick step giving about ``count`` ticks over ``span`` seconds."""
     raw = span / max(count, 1)
+    if not raw < math.inf:   # NaN or inf: no step would ever fit (it looped)
+        raise ValueError(f'no tick step for a span of {span} s')
     step = 1e-6
     while True:
         for m in (1, 2, 5):
