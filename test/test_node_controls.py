@@ -86,7 +86,7 @@ def test_help_piped_into_a_reader_that_stops_is_no_traceback():
         proc.stderr == '', proc.stderr
 
 
-def wait_for_node(ros, name, timeout=30):
+def wait_for_node(ros, name, timeout=30, poll=0.1):
     """Wait until a node named ``name`` is in the ROS graph (it has started)."""
     watcher = ros.create_node(f'watcher_{os.getpid()}')
     try:
@@ -94,7 +94,7 @@ def wait_for_node(ros, name, timeout=30):
         while time.monotonic() < end:
             if name in watcher.get_node_names():
                 return True
-            time.sleep(0.1)
+            time.sleep(poll)
         return False
     finally:
         watcher.destroy_node()
@@ -130,6 +130,22 @@ def test_the_exit_status_of_a_signal(ros, run, signum):
     assert proc.returncode == status, err
     assert 'Traceback' not in err, err
 
+
+
+@pytest.mark.parametrize('node', ['replay', 'tail'])
+def test_a_signal_while_the_node_is_being_made_is_a_clean_stop(ros, node):
+    # the node is in the graph before its constructor ends (its parameter service, its
+    # publishers): SIGTERM then was a traceback from rclpy (context invalid), exit 1
+    start, name, status = RUNS[f'{node} executable']
+    for _ in range(3):
+        proc = start()
+        try:
+            assert wait_for_node(ros, name, poll=0.001)
+            proc.send_signal(signal.SIGTERM)
+            _, err = proc.communicate(timeout=20)
+        finally:
+            proc.kill()
+        assert proc.returncode == status and 'Traceback' not in err, err
 
 BAD_OPTIONS = [
     (['--rate', '-1'], '--rate must be between 0 and 1000, got -1'),

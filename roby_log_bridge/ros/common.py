@@ -29,7 +29,7 @@ from rclpy.publisher import Publisher
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from rclpy.time import Time
-from rclpy.utilities import try_shutdown
+from rclpy.utilities import ok, try_shutdown
 
 from ..bag.convert import select_topics
 from ..mapping import Contract, OutMessage
@@ -449,8 +449,9 @@ def run(node_class: type[BridgeNode], args: Optional[list[str]] = None,
         code = 2
     except Exception:
         # a signal shuts the context down from its handler, under a running callback
-        # (publisher's context is invalid): that is a stop, not an error
-        if node is None or node.context.ok():
+        # (publisher's context is invalid) or while the node is being made (its
+        # parameter service's): that is a stop, not an error
+        if ok():
             raise
         code = interrupted
     finally:
