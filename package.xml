@@ -28,6 +28,7 @@
   <test_depend>ament_pep257</test_depend>
   <test_depend>ament_index_python</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-xdist</test_depend>
   <test_depend>python3-mypy</test_depend>
   <test_depend>python3-jsonschema</test_depend>
   <test_depend>python3-yaml</test_depend>

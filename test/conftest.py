@@ -13,6 +13,12 @@ import pytest
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 # (1-60: IDs up to 101 keep DDS ports below Linux's ephemeral range; bench/ uses 61-100)
 os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 60))
+# pytest-xdist's workers (gw0, gw1, ...) inherit the run's domain: each takes the
+# next ones, so that a test counting subscribers or publishers sees only its own
+WORKER = os.environ.get('PYTEST_XDIST_WORKER', '')
+if WORKER.startswith('gw'):
+    os.environ['ROS_DOMAIN_ID'] = str(
+        1 + (int(os.environ['ROS_DOMAIN_ID']) - 1 + int(WORKER[2:])) % 60)
 
 DATA = pathlib.Path(__file__).parent / 'data'
 SCENARIOS = sorted(p.name for p in DATA.iterdir() if (p / 'expected.json').exists())
