@@ -2,10 +2,13 @@
 
 """Shared fixtures; keeps DDS on loopback for every process the tests start."""
 
+import contextlib
+import fcntl
 import json
 import os
 import pathlib
 import shutil
+import tempfile
 
 import pytest
 
@@ -19,6 +22,13 @@ WORKER = os.environ.get('PYTEST_XDIST_WORKER', '')
 if WORKER.startswith('gw'):
     os.environ['ROS_DOMAIN_ID'] = str(
         1 + (int(os.environ['ROS_DOMAIN_ID']) - 1 + int(WORKER[2:])) % 60)
+
+# The lock that lets a test marked quiet run alone: every test holds it shared,
+# a quiet one exclusively. Named by the run's first process (xdist's controller),
+# whose environment the workers inherit.
+QUIET_LOCK = os.environ.setdefault(
+    'ROBY_TEST_QUIET_LOCK', os.path.join(tempfile.gettempdir(),
+                                         f'roby-log-bridge-tests-{os.getpid()}.lock'))
 
 DATA = pathlib.Path(__file__).parent / 'data'
 SCENARIOS = sorted(p.name for p in DATA.iterdir() if (p / 'expected.json').exists())
@@ -79,3 +89,29 @@ def ros():
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     yield rclpy
     rclpy.try_shutdown()
+
+
+@pytest.fixture(autouse=True)
+def quiet_machine(request):
+    """
+    Run a test marked ``quiet`` alone: no test of another xdist worker beside it.
+
+    Those tests bound a rate or a delay from above; the others hold the lock
+    shared. A quiet test waiting for it holds the turnstile, so that no new
+    test starts meanwhile and it does not wait for ever.
+    """
+    exclusive = request.node.get_closest_marker('quiet') is not None
+    with open(QUIET_LOCK, 'a') as lock, open(QUIET_LOCK + '.turnstile', 'a') as turnstile:
+        fcntl.flock(turnstile, fcntl.LOCK_EX)
+        fcntl.flock(lock, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        fcntl.flock(turnstile, fcntl.LOCK_UN)
+        yield
+    # closing both files released the locks
+
+
+def pytest_unconfigure(config):
+    """Remove the lock files once the run (not one of its workers) ends."""
+    if not os.environ.get('PYTEST_XDIST_WORKER'):
+        for path in (QUIET_LOCK, QUIET_LOCK + '.turnstile'):
+            with contextlib.suppress(FileNotFoundError):
+                os.remove(path)

@@ -154,6 +154,7 @@ def test_a_large_frame_fed_slowly_costs_its_size_once():
     assert peak < size + (16 << 20), peak
 
 
+@pytest.mark.quiet
 def test_a_stop_during_a_large_frame_ends_the_client_at_once():
     """A frame that never completes: stop() is seen between two reads."""
     def stall(client):

@@ -243,6 +243,7 @@ def test_an_empty_window_is_said_once_and_ends(options, said, loop):
         assert line.endswith(f'{BASIC}: {said}'), err
 
 
+@pytest.mark.quiet
 def test_tail_stops_at_once_while_a_server_floods_it(ros):
     """A server sending the log's cycles over and over, as fast as it can (before: 5.5 s)."""
     from roby_log_bridge.ruby_marshal import dumps

@@ -344,6 +344,7 @@ def test_min_spacing_spaces_out_the_backlog_after_a_slow_start():
     assert smallest_gap(sink.times[:backlog]) > 0.8 * spacing
 
 
+@pytest.mark.quiet
 def test_each_pass_of_a_loop_spaces_out_its_first_burst():
     """actions.log at rate 100 ends a pass with the slack used up: the next one starts afresh."""
     log = DATA / 'actions' / 'actions.log'

@@ -79,11 +79,13 @@ def duration_at(collector, log, rate):
     return max(times) - min(times), log_span
 
 
+@pytest.mark.quiet
 def test_rate_1_takes_the_log_duration(collector):
     took, span = duration_at(collector, DATA / 'basic' / 'basic.log', 1.0)
     assert abs(took - span) <= 0.05 * span, (took, span)
 
 
+@pytest.mark.quiet
 def test_rate_2_halves_it(collector):
     took, span = duration_at(collector, DATA / 'basic' / 'basic.log', 2.0)
     assert abs(took - span / 2) <= 0.05 * span / 2, (took, span)

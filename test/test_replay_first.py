@@ -22,7 +22,8 @@ from conftest import DATA
 from mapped import echo, per_topic
 from rostools import Collector
 
-pytestmark = pytest.mark.ros
+# each bounds a subscriber's cost from above: with no other test beside it (conftest.py)
+pytestmark = [pytest.mark.ros, pytest.mark.quiet]
 
 LOG = DATA / 'failure' / 'failure.log'   # 285 messages over 1.0 s of log
 RUNS = 3
@@ -38,9 +39,9 @@ def bridge(command, *options):
                             stderr=subprocess.PIPE, text=True)
 
 
-@pytest.fixture(scope='module')
+@pytest.fixture
 def busy_core():
-    """Keep one core busy for the module's tests."""
+    """Keep one core busy for the test (only while it runs: it waits its turn to run alone)."""
     proc = subprocess.Popen([sys.executable, '-c', 'while True: pass'])
     yield
     proc.kill()
