@@ -170,6 +170,7 @@ def test_roby_quitting_ends_every_wait_in_one_line():
     assert 'Roby closed the connection (did it quit?)' in str(closed.value)
 
 
+@pytest.mark.quiet
 def test_the_stream_cut_anywhere_reassembles():
     """Roby's bytes one at a time: every frame split at every byte still decodes."""
     with Replay('normal', calls=[0, 6], piece=1) as server:

@@ -444,6 +444,7 @@ def test_ros_arguments_that_rcl_cannot_parse_are_a_usage_error():
                                                    "rule: '-p server:=[::1'"), lines
 
 
+@pytest.mark.quiet
 def test_stopping_tail_on_a_server_logs_nothing_once_shut_down():
     """SIGINT shuts the context down first: a line logged then fails on /rosout."""
     log = DATA / 'basic' / 'basic.log'

@@ -307,6 +307,7 @@ def smallest_gap(times):
     return min(b - a for a, b in zip(times, times[1:]))
 
 
+@pytest.mark.quiet
 def test_min_spacing_never_makes_a_dense_log_fall_behind():
     """At rate 100, actions.log is far denser than one message per 0.5 ms: no drift."""
     log = DATA / 'actions' / 'actions.log'

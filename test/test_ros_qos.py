@@ -50,6 +50,7 @@ print(json.dumps(count), flush=True)
 '''
 
 
+@pytest.mark.quiet
 @pytest.mark.parametrize('qos', ['default', 'best_effort'])
 def test_a_depth_10_subscriber_gets_every_message_at_rate_1(ros, qos):
     """failure.log: 227 /roby/log messages, many 10 us apart in the log (before: 140 / 101)."""

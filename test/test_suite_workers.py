@@ -61,6 +61,8 @@ def test_workers_have_a_domain_each_and_a_quiet_test_runs_alone(tmp_path):
     env = dict(os.environ, ROS_DOMAIN_ID='60', RECORD=str(tmp_path / 'record'),
                TMPDIR=str(tmp_path))
     env.pop('ROBY_TEST_QUIET_LOCK', None)
+    for name in [n for n in env if n.startswith('PYTEST_XDIST_')]:   # run from a worker
+        env.pop(name)
     out = subprocess.run([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider',
                           '-n', '2', '--basetemp', str(tmp_path / 'base'), 'test_small.py'],
                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
