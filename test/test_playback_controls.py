@@ -307,6 +307,7 @@ def smallest_gap(times):
     return min(b - a for a, b in zip(times, times[1:]))
 
 
+@pytest.mark.quiet
 def test_min_spacing_never_makes_a_dense_log_fall_behind():
     """At rate 100, actions.log is far denser than one message per 0.5 ms: no drift."""
     log = DATA / 'actions' / 'actions.log'
@@ -344,6 +345,7 @@ def test_min_spacing_spaces_out_the_backlog_after_a_slow_start():
     assert smallest_gap(sink.times[:backlog]) > 0.8 * spacing
 
 
+@pytest.mark.quiet
 def test_each_pass_of_a_loop_spaces_out_its_first_burst():
     """actions.log at rate 100 ends a pass with the slack used up: the next one starts afresh."""
     log = DATA / 'actions' / 'actions.log'
