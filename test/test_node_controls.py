@@ -131,7 +131,6 @@ def test_the_exit_status_of_a_signal(ros, run, signum):
     assert 'Traceback' not in err, err
 
 
-
 @pytest.mark.parametrize('node', ['replay', 'tail'])
 def test_a_signal_while_the_node_is_being_made_is_a_clean_stop(ros, node):
     # the node is in the graph before its constructor ends (its parameter service, its
@@ -146,6 +145,7 @@ def test_a_signal_while_the_node_is_being_made_is_a_clean_stop(ros, node):
         finally:
             proc.kill()
         assert proc.returncode == status and 'Traceback' not in err, err
+
 
 BAD_OPTIONS = [
     (['--rate', '-1'], '--rate must be between 0 and 1000, got -1'),
