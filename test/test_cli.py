@@ -256,3 +256,41 @@ def test_tail_refuses_a_path_and_a_server(tmp_path):
     out = cli('tail', tmp_path / 'run.log', '--server', 'localhost', timeout=60)
     usage_error(out, 'not both', repr(str(tmp_path / 'run.log')), "'localhost'")
     assert len(out.stderr.strip().splitlines()) == 1, out.stderr
+
+
+LOADED = ('import json, sys; from roby_log_bridge.cli import main; code = main(sys.argv[1:]); '
+          'print(json.dumps([code, sorted(m for m in sys.modules if m.startswith(("rosbags", '
+          '"wsproto", "roby_log_bridge.bag", "roby_log_bridge.interface", '
+          '"roby_log_bridge.mapping", "roby_log_bridge.robylog")))]))')
+
+
+@pytest.mark.parametrize('args, status, needs', [
+    (['info', DATA / 'basic' / 'basic.log'], 0, []),
+    (['rebuild-index', DATA / 'basic' / 'basic.log', '-o', 'INDEX'], 0, []),
+    (['stats', DATA / 'basic' / 'basic.log'], 0, ['roby_log_bridge.robylog.stats']),
+    (['interface', '--host', '127.0.0.1:1', 'jobs'], 1,   # refused: nothing listens there
+     ['roby_log_bridge.interface.client', 'wsproto']),
+])
+def test_a_command_loads_what_it_runs_on_only(tmp_path, args, status, needs):
+    # every command once loaded every sub-command's modules (the bag writers, rosbags,
+    # the interface client): 0.5 s of CPU at each start, 0.2 s now for info
+    args = [tmp_path / 'basic.idx' if a == 'INDEX' else a for a in args]
+    out = subprocess.run([sys.executable, '-c', LOADED, *map(str, args)],
+                         capture_output=True, text=True, timeout=60)
+    code, loaded = json.loads(out.stdout.splitlines()[-1])
+    assert code == status, out.stderr
+    assert set(needs) <= set(loaded)
+    assert not [m for m in loaded if m.startswith(('rosbags', 'roby_log_bridge.bag'))], loaded
+    if 'wsproto' not in needs:
+        assert not [m for m in loaded if m.startswith(('wsproto', 'roby_log_bridge.inter'))]
+
+
+def test_the_top_level_help_lists_every_command_with_its_own_help_line():
+    from roby_log_bridge.cli import build_parser, SUB_COMMANDS
+    full = subprocess.run([sys.executable, '-m', 'roby_log_bridge', '--help'],
+                          capture_output=True, text=True, timeout=60).stdout
+    for name, command in SUB_COMMANDS.items():
+        assert f'\n    {name}' in full and command.help in ' '.join(full.split())
+        parser = build_parser(only=name)   # the one loaded defines the same line
+        sub = next(a for a in parser._actions if a.dest == 'command')
+        assert [c.help for c in sub._choices_actions if c.dest == name] == [command.help]

@@ -18,8 +18,8 @@ import signal
 import sys
 from types import FrameType
 from typing import (
-    Any, AnyStr, Callable, cast, Generic, IO, NoReturn, Optional, Sequence, TextIO,
-    TYPE_CHECKING, TypeAlias,
+    Any, AnyStr, Callable, cast, Generic, IO, NamedTuple, NoReturn, Optional, Sequence,
+    TextIO, TYPE_CHECKING, TypeAlias,
 )
 
 from ..errors import OutputError, RobyLogError
@@ -37,21 +37,52 @@ Subparsers: TypeAlias = 'argparse._SubParsersAction[argparse.ArgumentParser]'
 Run: TypeAlias = 'Callable[[argparse.Namespace], int]'
 
 
-def build_parser() -> 'argparse.ArgumentParser':
-    """Build the argument parser with every sub-command."""
-    import argparse
+class Command(NamedTuple):
+    """A sub-command: the module that defines it, and its line of the top-level help."""
 
-    from . import (
-        convert, current, decode, echo, index, info, interface, repair, replay, stats, tail,
-        timeline, timepoints,
-    )
+    module: str
+    help: str
+
+
+# every sub-command, in the order of the top-level help
+SUB_COMMANDS = {
+    'info': Command('info', 'summarize a log'),
+    'decode': Command('decode', 'print every message as JSON Lines'),
+    'echo': Command('echo', 'print the ROS messages the bridge would publish'),
+    'convert': Command('convert', 'write a ROS 2 bag with the topics the bridge publishes'),
+    'rebuild-index': Command('index', "write the log's .idx index file"),
+    'repair': Command('repair', 'truncate a partly written log after its last complete cycle'),
+    'replay': Command('replay', 'publish a log on ROS topics (the replay node)'),
+    'tail': Command('tail', 'publish a log while Roby writes it (the tail node)'),
+    'stats': Command('stats', 'timing statistics, as `roby-log stats`'),
+    'timepoints': Command('timepoints', 'timepoint analysis, as `roby-log timepoints`'),
+    'current': Command('current', 'print the path of the current log of a Roby log directory'),
+    'timeline': Command('timeline', 'write the plan over time as an HTML page or an SVG picture'),
+    'interface': Command('interface',
+                         "drive Roby through its remote interface V2 (as roby shell)"),
+}
+
+
+def build_parser(only: Optional[str] = None) -> 'argparse.ArgumentParser':
+    """
+    Build the argument parser with every sub-command, or with ``only`` one defined.
+
+    With ``only``, that sub-command's module alone is loaded, and so only what
+    it runs on (the bag writers, Roby's interface client...): the others are
+    listed by name and help line. A process runs one command.
+    """
+    import argparse
+    import importlib
+
     parser = argparse.ArgumentParser(
         prog='roby-log-bridge',
         description='Read Roby event logs (DRoby format 5) and bridge them to ROS 2.')
     subparsers = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
-    for module in (info, decode, echo, convert, index, repair, replay, tail, stats,
-                   timepoints, current, timeline, interface):
-        module.add_parser(subparsers)
+    for name, command in SUB_COMMANDS.items():
+        if only is None or name == only:
+            importlib.import_module(f'.{command.module}', __package__).add_parser(subparsers)
+        else:
+            subparsers.add_parser(name, help=command.help)
     return parser
 
 
@@ -63,8 +94,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 for sig in signals}
     try:
         try:
-            parser = build_parser()
             ours, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
+            given = next((a for a in ours if not a.startswith('-')), None)
+            parser = build_parser(given if given in SUB_COMMANDS else None)
             args = parser.parse_args(ours)
         finally:
             for sig in signals:

@@ -15,7 +15,7 @@ from ..bag.mcap_options import mcap_options, PRESETS
 from ..bag.writers import mcap_writer
 from ..bag.convert import convert, select_topics, Summary
 from ..errors import one_line
-from . import Subparsers, usage_error
+from . import SUB_COMMANDS, Subparsers, usage_error
 from .report import add_strict, warner, when
 from .signals import stop_signals
 from .window import add_window, window_problem
@@ -24,7 +24,7 @@ from .window import add_window, window_problem
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
-        'convert', help='write a ROS 2 bag with the topics the bridge publishes',
+        'convert', help=SUB_COMMANDS['convert'].help,
         description='Convert Roby event logs into one ROS 2 bag (rosbag2 version 9) '
                     'holding exactly the messages `echo` prints. Several LOGs are '
                     'merged into ONE bag, in the order given (each rebuilt with a plan '

@@ -8,13 +8,13 @@ import sys
 
 from ..errors import RobyLogError, StrPath
 from ..live.follow import newest_log
-from . import Subparsers
+from . import SUB_COMMANDS, Subparsers
 
 
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
-        'current', help='print the path of the current log of a Roby log directory',
+        'current', help=SUB_COMMANDS['current'].help,
         description="Print the newest *-events.log of DIR's `current` log directory "
                     '(the symlink Roby keeps in its log base directory), or of DIR '
                     'itself, as the tail node finds it: '

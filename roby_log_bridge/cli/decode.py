@@ -8,14 +8,14 @@ import sys
 from ..droby.canonical import to_canonical
 from ..escape import json_line
 from ..logfile import LogReader
-from . import Subparsers
+from . import SUB_COMMANDS, Subparsers
 from .report import add_strict, warner
 
 
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
-        'decode', help='print every message as JSON Lines',
+        'decode', help=SUB_COMMANDS['decode'].help,
         description='Print one JSON object per message: cycle, name, time '
                     '[sec, usec] and args in the canonical JSON form (see README).')
     p.add_argument('log', help='Roby event log file')

@@ -9,14 +9,14 @@ from typing import Optional
 from ..escape import json_line
 from ..logfile import LogReader
 from ..mapping import Contract, Mapper
-from . import Subparsers
+from . import SUB_COMMANDS, Subparsers
 from .report import add_strict, warner
 
 
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
-        'echo', help='print the ROS messages the bridge would publish',
+        'echo', help=SUB_COMMANDS['echo'].help,
         description='Print one JSON object per ROS message the bridge would publish '
                     '(like `ros2 topic echo`, without ROS): topic, type, stamp_ns, msg.')
     p.add_argument('log', help='Roby event log file')

@@ -7,14 +7,14 @@ from typing import Optional
 
 from ..logfile import LogReader, build_index, index_path_for, write_index
 from ..logfile.index import plan_index_output
-from . import Subparsers
+from . import SUB_COMMANDS, Subparsers
 from .report import add_strict, warner
 
 
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
-        'rebuild-index', help="write the log's .idx index file",
+        'rebuild-index', help=SUB_COMMANDS['rebuild-index'].help,
         description="Rebuild the index file of a log, as `roby-log rebuild-index` does. "
                     "An existing index file is replaced; anything else (the log, a "
                     "directory, another file) is refused.")

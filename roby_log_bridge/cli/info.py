@@ -14,13 +14,13 @@ from ..logfile import LogReader, index_path_for, read_index
 from ..logfile.reader import FORMAT_VERSION, out_of_range
 from ..plan import PlanModel
 from ..plan.model import serving
-from . import Subparsers
+from . import SUB_COMMANDS, Subparsers
 from .report import add_strict, warner, when
 
 
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
-    p = subparsers.add_parser('info', help='summarize a log',
+    p = subparsers.add_parser('info', help=SUB_COMMANDS['info'].help,
                               description='Summarize a Roby event log.')
     p.add_argument('log', help='Roby event log file')
     p.add_argument('--json', action='store_true', help='print the summary as JSON')

@@ -22,7 +22,7 @@ from ..interface import (
     ActionArgument, DEFAULT_PORT, ExceptionReport, JobProgress, Notification, RobyInterface,
     to_json, VOID,
 )
-from . import Subparsers, usage_error
+from . import SUB_COMMANDS, Subparsers, usage_error
 
 _NAME = re.compile(r'[A-Za-z_][A-Za-z0-9_]*')
 
@@ -42,7 +42,7 @@ MAX_WAIT = 365 * 86400.0
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command and its commands."""
     p = subparsers.add_parser(
-        'interface', help="drive Roby through its remote interface V2 (as roby shell)",
+        'interface', help=SUB_COMMANDS['interface'].help,
         description="List Roby's actions and jobs, start and kill jobs, watch their progress, "
                     "through Roby's remote interface V2 (roby run --v2 or "
                     '--interface-versions=2; 20203 by default). Exit 1 when Roby refuses '

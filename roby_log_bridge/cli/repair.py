@@ -8,13 +8,13 @@ from typing import Optional
 from ..errors import CorruptChunk
 from ..output_path import Target
 from ..robylog.repair import end_time, examine, plan_in_place, plan_to, repair_in_place, repair_to
-from . import Subparsers, usage_error
+from . import SUB_COMMANDS, Subparsers, usage_error
 
 
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
-        'repair', help='truncate a partly written log after its last complete cycle',
+        'repair', help=SUB_COMMANDS['repair'].help,
         description='As `roby-log repair`: a log whose last chunk(s) were only partly '
                     'written is truncated at the end of its last complete cycle, the '
                     'original kept as LOG.broken (never replaced), and its index '

@@ -7,7 +7,7 @@ from typing import Optional
 
 from ..logfile import LogReader
 from ..mapping import Contract
-from . import INTERRUPTED, Subparsers, usage_error
+from . import SUB_COMMANDS, INTERRUPTED, Subparsers, usage_error
 from .rosargs import (
     add_contract_options, check_options, CONTRACT_RANGED, contract_parameters, node_arguments,
     Param, ros_parameters, yaml_string,
@@ -22,7 +22,7 @@ RANGED = {'rate': '--rate', 'start_offset': '--start-offset', 'delay': '--delay'
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
-        'replay', help='publish a log on ROS topics (the replay node)',
+        'replay', help=SUB_COMMANDS['replay'].help,
         description='Run the replay node (the same as `ros2 run roby_log_bridge replay '
                     '--ros-args -p log_file:=LOG ...`). Options left out keep the node\'s '
                     'defaults; ROS arguments may follow: LOG --ros-args -r __node:=NAME '

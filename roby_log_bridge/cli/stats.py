@@ -16,7 +16,7 @@ from ..output_path import OutputKind, plan_output, Target
 from ..robylog.stats import (
     as_json, COLUMNS, csv_row, CSV_HEADER, cycle_infos, CycleInfos, sound_prefix, summary_lines,
 )
-from . import Subparsers
+from . import SUB_COMMANDS, Subparsers
 
 # a line of ours: Roby's local time of day, a space, then the columns
 _ROW = re.compile(r'\d\d:\d\d:\d\d\.\d{3} ' + ','.join([r'[^,\s]*'] * len(COLUMNS)) + '$')
@@ -38,7 +38,7 @@ STATS_CSV = OutputKind('CSV', not_stats_csv)
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
-        'stats', help='timing statistics, as `roby-log stats`',
+        'stats', help=SUB_COMMANDS['stats'].help,
         description='Print the cycle count and time span, CPU use, log events per '
                     'cycle and one CSV line per cycle, as `roby-log stats` does. A '
                     'missing or stale index is rebuilt in memory, never written.')

@@ -8,7 +8,7 @@ from typing import Optional
 from ..live.address import parse_address, server_address
 from ..live.server import DEFAULT_PORT
 from ..mapping import Contract
-from . import INTERRUPTED, Subparsers, usage_error
+from . import SUB_COMMANDS, INTERRUPTED, Subparsers, usage_error
 from .rosargs import (
     add_contract_options, check_options, CONTRACT_RANGED, contract_parameters, node_arguments,
     Param, ros_parameters, yaml_string,
@@ -18,7 +18,7 @@ from .rosargs import (
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
-        'tail', help='publish a log while Roby writes it (the tail node)',
+        'tail', help=SUB_COMMANDS['tail'].help,
         description='Follow a log file, the newest *-events.log of a Roby log '
                     'directory, or (--server) Roby\'s log server, and publish every cycle '
                     'as soon as it is complete. ROS arguments may follow: --ros-args '

@@ -11,7 +11,7 @@ from ..robylog.timeline import read_timeline, select, Timeline
 from ..robylog.timeline.html import render_html
 from ..robylog.timeline.output import check_output, write_atomically
 from ..robylog.timeline.svg import render_svg
-from . import Subparsers
+from . import SUB_COMMANDS, Subparsers
 from .window import add_window, window_problem
 
 RENDERERS: dict[str, Callable[[Timeline], str]] = {
@@ -21,7 +21,7 @@ RENDERERS: dict[str, Callable[[Timeline], str]] = {
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
-        'timeline', help='write the plan over time as an HTML page or an SVG picture',
+        'timeline', help=SUB_COMMANDS['timeline'].help,
         description='Write the chronicle of the plan of a Roby log: one row per task, a bar '
                     'from its start to its stop coloured by its terminal state, its events '
                     'and the exceptions where they happened. OUT.html is an interactive page '

@@ -16,13 +16,13 @@ from ..robylog.timepoints.ctf import NAMES, TRACE, write_trace
 from ..robylog.timepoints.flamegraph import render
 from ..robylog.timepoints.raw import raw_lines
 from ..robylog.timepoints.source import timepoints_of
-from . import Subparsers
+from . import SUB_COMMANDS, Subparsers
 
 
 def add_parser(subparsers: Subparsers) -> None:
     """Register the sub-command."""
     p = subparsers.add_parser(
-        'timepoints', help='timepoint analysis, as `roby-log timepoints`',
+        'timepoints', help=SUB_COMMANDS['timepoints'].help,
         description='Print the timepoints nested per thread and group with their '
                     'times and durations (as `roby-log timepoints`), or as they '
                     'appear (--raw), or write them as an HTML flame graph or a CTF '
