@@ -25,7 +25,7 @@ assert c.__file__ == sys.argv[1], (c.__file__, sys.argv[1])" "$so"
 import roby_log_bridge.mapping._cjson as j, roby_log_bridge.mapping._cdr as c, sys
 assert j.__file__.startswith(sys.argv[1]), j.__file__
 assert c.__file__.startswith(sys.argv[1]), c.__file__" "$work/lib"
-"$repo/.venv/bin/python" -m pytest -q -p no:cacheprovider "$repo/test/test_marshal_compiled.py" \
+"$repo/.venv/bin/python" -m pytest -q -p no:cacheprovider -m "" "$repo/test/test_marshal_compiled.py" \
   "$repo/test/test_marshal_bounds.py" "$repo/test/test_marshal_oracle.py" "$repo/test/test_reader.py" \
   "$repo/test/test_expansion.py" "$repo/test/test_messages_compiled.py" \
   "$repo/test/test_canonical_json.py" "$repo/test/test_mapping.py" \

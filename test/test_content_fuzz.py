@@ -46,6 +46,7 @@ SECONDS_PER_COMMAND = 10.0
 PEAK_RSS_MIB = 1024
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('scenario', sorted(PLAN))
 def test_seeded_mutations_end_cleanly(ruby, scenario, tmp_path):
     count, seed = PLAN[scenario]
@@ -159,6 +160,7 @@ def assert_page_works(browser, page, ready):
     assert browser.errors() == [], page
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('scenario', sorted(SURFACE_PLAN))
 def test_seeded_mutations_through_the_surfaces(ruby, scenario, tmp_path, browser, babeltrace):
     count, seed = SURFACE_PLAN[scenario]

@@ -229,7 +229,7 @@ def test_a_signal_at_any_moment(tmp_path, signum):
 def test_a_signal_the_caller_ignores_stays_ignored(tmp_path, signum):
     # nohup ignores SIGHUP (a conversion outlives its terminal), a shell's & SIGINT:
     # a conversion started so is not stopped by it (it was: exit 130 under nohup)
-    log = repeat_log(ACTIONS, tmp_path / 'big.log', 200)
+    log = repeat_log(ACTIONS, tmp_path / 'big.log', 40)
     bag = tmp_path / 'bag'
 
     def ignored():

@@ -221,6 +221,7 @@ def test_corrupted_chunks_give_the_same_outcome(both):
     assert refused > 300
 
 
+@pytest.mark.slow
 def test_every_truncation_is_a_decode_error(both):
     """Each names a byte of what it was given, past the header: where the value cut began."""
     c, py = both

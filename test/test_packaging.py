@@ -140,6 +140,7 @@ def _sourced(ws, env):
 
 
 @pytest.mark.ros
+@pytest.mark.slow
 @pytest.mark.parametrize('options', [(), ('--symlink-install',)], ids=['install', 'symlink'])
 def test_colcon_workspace_runs_every_executable(ros, tmp_path, options):
     ws = _workspace(tmp_path, *options)

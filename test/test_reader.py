@@ -94,6 +94,7 @@ def plain(value):
     return value
 
 
+@pytest.mark.slow
 def test_truncation_at_every_offset(tmp_path):
     """Cut the basic log at every byte: complete cycles, then TruncatedLog."""
     from conftest import DATA
