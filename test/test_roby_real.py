@@ -27,6 +27,9 @@ from roby_log_bridge.interface import RobyInterface
 from roby_log_bridge.testing import RobyRig
 
 NORMAL, INVALID = recorded_states('normal'), recorded_states('invalid')
+# one Roby run for the module, and the last test reads what the node test saw: the whole
+# module on one xdist worker, in order (--dist loadgroup)
+pytestmark = pytest.mark.xdist_group('roby_real')
 # what Roby's own client saw of each action's job in the recordings
 EXPECTED = {'succeeds': NORMAL[1], 'say': NORMAL[2], 'fails': NORMAL[3],
             'runs_forever': NORMAL[4], 'say without message': INVALID[6]}
