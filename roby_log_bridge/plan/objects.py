@@ -23,14 +23,14 @@ class Model:
 
     def all_arguments(self) -> list[str]:
         """Return the arguments a task of the model takes: its own, then its supermodels'."""
-        names: list[str] = []
+        names: dict[str, None] = {}   # in order, each once (an update keeps a name's place)
         model: Any = self
         seen: set[int] = set()
         while isinstance(model, Model) and id(model) not in seen:   # a hostile log may loop
             seen.add(id(model))
-            names += [name for name in model.arguments if name not in names]
+            names.update(dict.fromkeys(model.arguments))
             model = model.supermodel
-        return names
+        return list(names)
 
 
 @dataclass(eq=False, slots=True)

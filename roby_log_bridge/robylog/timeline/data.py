@@ -159,12 +159,18 @@ class _Builder:
     def finish(self, name: str, cycles: int, error: Optional[RobyLogError]) -> Timeline:
         """Return the Timeline of everything read."""
         json_of = self.resolver.json
+        interfaces: dict[int, tuple[list[str], str]] = {}   # per model: arguments, events
         for ident, row in self.rows.items():
             task = self.tasks[ident]
             row.model = model_text(task)
-            row.arguments = arguments_text(json_of(task.arguments), _unset(task))
-            row.model_events = ', '.join(task.model.events) if isinstance(task.model, Model) \
-                else ''
+            declared: list[str] = []
+            if isinstance(task.model, Model):   # walked once per model, not once per task
+                known = interfaces.get(id(task.model))
+                if known is None:
+                    known = interfaces[id(task.model)] = (task.model.all_arguments(),
+                                                          ', '.join(task.model.events))
+                declared, row.model_events = known
+            row.arguments = arguments_text(json_of(task.arguments), _unset(declared, task))
             row.mission, row.permanent = task.mission, task.permanent
             row.mission_ever, row.permanent_ever = task.mission_ever, task.permanent_ever
             row.quarantined = task.quarantined
@@ -252,14 +258,13 @@ def arguments_text(value: object, unset: Sequence[str] = ()) -> str:
     return ', '.join([_pair_text(k, v) for k, v in pairs] + [f'{n}: (not set)' for n in unset])
 
 
-def _unset(task: Task) -> list[str]:
+def _unset(declared: list[str], task: Task) -> list[str]:
     """
-    Return the arguments of a task's model that the task has no value for.
+    Return the arguments ``declared`` by a task's model that the task has no value for.
 
     Roby dumps a task's assigned arguments only: a default or delayed one
     is not set until the task starts, a missing one never.
     """
-    declared = task.model.all_arguments() if isinstance(task.model, Model) else []
     given = {str(k) for k in task.arguments}
     return [name for name in declared if name not in given]
 
