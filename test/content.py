@@ -2,13 +2,11 @@
 
 """Real logs with unexpected content (test/oracle/mutate.rb), and the CLI run in-process."""
 
-import contextlib
-import io
 import json
 import subprocess
 
 from conftest import corpus_log, ORACLE
-from roby_log_bridge.cli import main
+from mapped import run_main
 
 MUTATE = ORACLE / 'mutate.rb'
 PREFIX = 'roby-log-bridge: '
@@ -34,24 +32,11 @@ def mutate_random(ruby, scenario, outdir, count, seed, *family):
             for line in done.stdout.splitlines()]
 
 
-@contextlib.contextmanager
-def _captured():
-    # stdout as a real one is, with its binary buffer under it (timepoints --raw writes bytes)
-    out, err = io.TextIOWrapper(io.BytesIO(), encoding='utf-8'), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        yield out, err
-
-
 def run(*args):
     """Run ``roby-log-bridge ARGS`` in this process: (exit status, stdout, stderr lines)."""
-    with _captured() as (out, err):
-        try:
-            code = main([str(a) for a in args])
-        except SystemExit as exc:   # argparse
-            code = exc.code
-        out.flush()
-        text = out.buffer.getvalue().decode('utf-8', 'backslashreplace')
-    return code, text, err.getvalue().splitlines()
+    code, out, err = run_main(args)
+    return (code, out.decode('utf-8', 'backslashreplace'),
+            err.decode('utf-8', 'backslashreplace').splitlines())
 
 
 def split_stderr(lines):

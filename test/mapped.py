@@ -2,10 +2,16 @@
 
 """Helpers: the mapped messages of a log, the command line, and grouping by topic."""
 
+import contextlib
+import io
 import json
+import locale
+import os
 import subprocess
 import sys
+import time
 
+from roby_log_bridge.cli import main
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.mapping import Mapper
 
@@ -32,8 +38,98 @@ def statuses(messages, topic):
             for m in messages if m.topic == topic for s in m.msg['status']]
 
 
-def cli(*args, **kw):
-    """Run ``roby-log-bridge ARGS`` as users do (a subprocess)."""
+# the sub-commands that start rclpy: a process of their own
+NODES = {'replay', 'tail'}
+
+
+def cli(*args, env=None, cwd=None):
+    """
+    Run ``roby-log-bridge ARGS`` through its ``main``, in this process.
+
+    The command line's own code runs (parsing, errors, exit status, both
+    outputs), as the entry point runs it, without the 0.2-0.7 s of CPU a
+    process of its own costs at each start (the interpreter, the imports):
+    more than a thousand calls of the suite. What only a process shows (an
+    environment, a directory, signals, closed or full standard streams, the
+    interpreter's exit) goes through ``cli_process``. ``env`` (a whole
+    environment) and ``cwd`` hold for the call only.
+    """
+    status, out, err = run_main(args, env, cwd)
+    return subprocess.CompletedProcess(
+        [sys.executable, '-m', 'roby_log_bridge', *map(str, args)], status, _text(out),
+        _text(err))
+
+
+def run_main(args, env=None, cwd=None):
+    """Run the command line's ``main`` in this process: (exit status, stdout, stderr bytes)."""
+    argv = [str(a) for a in args]
+    if NODES & set(argv[:1]):
+        raise ValueError(f'{argv[0]} is a ROS node: run it with cli_process')
+    out, err = _stream_like(sys.__stdout__), _stream_like(sys.__stderr__)
+    with _environment(env), _directory(cwd), \
+            contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            status = main(argv)
+        except SystemExit as exc:   # argparse: --help, usage errors
+            status = _exit_status(exc.code, err)
+    out.flush()
+    err.flush()
+    return status, out.buffer.getvalue(), err.buffer.getvalue()
+
+
+@contextlib.contextmanager
+def _environment(env):
+    """Make ``env`` this process's environment for a block (the time zone too), then restore it."""
+    if env is None:
+        yield
+        return
+    saved = dict(os.environ)
+    os.environ.clear()
+    os.environ.update(env)
+    time.tzset()
+    try:
+        yield
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
+        time.tzset()
+
+
+@contextlib.contextmanager
+def _directory(cwd):
+    """Work in ``cwd`` for a block, then go back."""
+    if cwd is None:
+        yield
+        return
+    before = os.getcwd()
+    os.chdir(cwd)
+    try:
+        yield
+    finally:
+        os.chdir(before)
+
+
+def _stream_like(stream):
+    """Return an in-memory stream encoding as a child's would (this process's own, at start)."""
+    return io.TextIOWrapper(io.BytesIO(), encoding=stream.encoding, errors=stream.errors)
+
+
+def _exit_status(code, err):
+    """Return the status ``sys.exit(code)`` ends a process with (a text is printed: 1)."""
+    if code is None or isinstance(code, int):
+        return code or 0
+    print(code, file=err)
+    return 1
+
+
+def _text(data):
+    """Return output bytes read back as ``subprocess.run(text=True)`` reads them."""
+    text = data.decode(locale.getpreferredencoding(False))
+    return text.replace('\r\n', '\n').replace('\r', '\n')
+
+
+def cli_process(*args, **kw):
+    """Run ``roby-log-bridge ARGS`` as a process of its own (``kw``: of subprocess.run)."""
     return subprocess.run([sys.executable, '-m', 'roby_log_bridge', *map(str, args)],
                           capture_output=True, text=True, **kw)
 

@@ -12,7 +12,7 @@ import sys
 import pytest
 
 from conftest import DATA
-from mapped import cli
+from mapped import cli, cli_process
 from roby_log_bridge.logfile import read_index
 
 
@@ -141,7 +141,7 @@ def test_a_fifo_or_a_directory_as_log_is_refused_at_once(tmp_path, command):
     fifo = tmp_path / 'live.log'
     os.mkfifo(fifo)
     for log, kind in [(fifo, 'a FIFO'), (tmp_path, 'a directory')]:
-        out = cli(command[0], log, *command[1:], timeout=60, cwd=tmp_path)
+        out = cli_process(command[0], log, *command[1:], timeout=60, cwd=tmp_path)
         lines = out.stderr.strip().splitlines()
         assert out.returncode == 1 and len(lines) == 1, out.stderr
         assert f'{log}: not a regular file ({kind})' in lines[0]
@@ -199,8 +199,8 @@ def test_an_unknown_decoder_choice_is_a_usage_error(choice):
                                      ['tail']])
 @pytest.mark.parametrize('prefix', ['//bad prefix', 'roby', '/2roby', '/ro-by', '/é'])
 def test_a_prefix_that_is_no_ros_name_is_a_usage_error(tmp_path, command, prefix):
-    out = cli(command[0], DATA / 'basic' / 'basic.log', *command[1:], '--prefix', prefix,
-              timeout=60, cwd=tmp_path)
+    out = cli_process(command[0], DATA / 'basic' / 'basic.log', *command[1:], '--prefix',
+                      prefix, timeout=60, cwd=tmp_path)
     usage_error(out, repr(prefix))
     assert os.listdir(tmp_path) == []
 
@@ -231,8 +231,8 @@ def test_topic_rules_are_ros_2s():
 def test_a_time_window_that_selects_nothing_sensible_is_a_usage_error(
         tmp_path, window, command, output):
     """Every command with a window checks it by one rule (the SVG's tick step hung on nan)."""
-    out = cli(command, DATA / 'basic' / 'basic.log', '-o', tmp_path / output, *window,
-              timeout=60)
+    out = cli_process(command, DATA / 'basic' / 'basic.log', '-o', tmp_path / output,
+                      *window, timeout=60)
     usage_error(out, window[0] if window[0] != '--start' or len(window) == 2 else '--end')
     assert os.listdir(tmp_path) == []
 
@@ -241,19 +241,19 @@ def test_a_time_window_that_selects_nothing_sensible_is_a_usage_error(
     ([], 'give a PATH or --server'), (['--server', 'host:port'], 'HOST[:PORT]'),
     (['x.log', '--topics', '/nope'], 'unknown topics')])
 def test_tail_usage_errors_go_to_stderr(args, words):
-    usage_error(cli('tail', *args, timeout=60), words)
+    usage_error(cli_process('tail', *args, timeout=60), words)
 
 
 @pytest.mark.parametrize('server', ['h:99999', 'h:0', 'h:-1', '[::1', '::1]', '[::1]:',
                                     '[::1]:70000', 'a:b:c', 'h\n:5'])
 def test_tail_refuses_a_bad_server_address_in_one_line(server):
-    out = cli('tail', '--server', server, timeout=60)
+    out = cli_process('tail', '--server', server, timeout=60)
     usage_error(out, '--server', repr(server), 'HOST[:PORT]')
     assert len(out.stderr.strip().splitlines()) == 1, out.stderr
 
 
 def test_tail_refuses_a_path_and_a_server(tmp_path):
-    out = cli('tail', tmp_path / 'run.log', '--server', 'localhost', timeout=60)
+    out = cli_process('tail', tmp_path / 'run.log', '--server', 'localhost', timeout=60)
     usage_error(out, 'not both', repr(str(tmp_path / 'run.log')), "'localhost'")
     assert len(out.stderr.strip().splitlines()) == 1, out.stderr
 

@@ -5,12 +5,13 @@
 import datetime
 import json
 import os
+import pathlib
+import re
 import shutil
 import struct
 import subprocess
 import sys
 import tempfile
-import threading
 
 import pytest
 
@@ -36,10 +37,10 @@ def roby_output(name):
     return ''.join(lines[1:]), (DATA / name / 'roby-log-stats.csv').read_text()
 
 
-def stats(*args, tz='UTC', **kw):
+def stats(*args, tz='UTC'):
     # The corpus was written with TZ=UTC: its CSV hours equal the to_hms
     # hours modulo 24 (test_corpus_timezone_is_utc); Roby prints local time.
-    return cli('stats', *args, env={**os.environ, 'TZ': tz}, **kw)
+    return cli('stats', *args, env={**os.environ, 'TZ': tz})
 
 
 def test_corpus_has_roby_output():
@@ -252,25 +253,23 @@ def _limited(limit, *args):
     """
     Run ``stats ARGS`` with an address space limit; return (result, its peak RSS MiB).
 
-    The peak is the child's own (os.wait4), not RUSAGE_CHILDREN's: that one is
-    the largest of every child the suite has waited for so far.
+    The peak is the high-water mark of the child's own memory (VmHWM, read by
+    it at its end): its ru_maxrss (os.wait4) also counts the pages of this
+    process it held between fork and exec, as large as the test process has
+    grown, and RUSAGE_CHILDREN's is the largest of every child so far.
     """
-    code = ('import resource, sys; resource.setrlimit(resource.RLIMIT_AS, (%d, %d)); '
-            'from roby_log_bridge.cli import main; sys.exit(main(sys.argv[1:]))'
-            % (limit, limit))
-    with tempfile.TemporaryFile('w+') as out, tempfile.TemporaryFile('w+') as err:
-        proc = subprocess.Popen([sys.executable, '-c', code, 'stats', *map(str, args)],
-                                stdout=out, stderr=err, text=True,
+    code = ('import resource, sys; resource.setrlimit(resource.RLIMIT_AS, (%d, %d))\n'
+            'from roby_log_bridge.cli import main\n'
+            'try:\n    status = main(sys.argv[2:])\n'
+            'finally:\n    open(sys.argv[1], "w").write(open("/proc/self/status").read())\n'
+            'sys.exit(status)' % (limit, limit))
+    with tempfile.TemporaryDirectory() as tmp:
+        status = pathlib.Path(tmp) / 'status'
+        result = subprocess.run([sys.executable, '-c', code, status, 'stats', *map(str, args)],
+                                capture_output=True, text=True, timeout=120,
                                 env={**os.environ, 'TZ': 'UTC'})
-        timer = threading.Timer(120, proc.kill)   # bounded, as subprocess.run's timeout was
-        timer.start()
-        _, status, usage = os.wait4(proc.pid, 0)
-        timer.cancel()
-        proc.returncode = os.waitstatus_to_exitcode(status)
-        out.seek(0)
-        err.seek(0)
-        result = subprocess.CompletedProcess(proc.args, proc.returncode, out.read(), err.read())
-    return result, usage.ru_maxrss / 1024
+        peak_kib = re.search(r'^VmHWM:\s+(\d+) kB$', status.read_text(), re.M)[1]
+    return result, int(peak_kib) / 1024
 
 
 def test_stats_on_an_index_of_more_entries_than_its_log_holds(tmp_path):

@@ -11,7 +11,7 @@ import pytest
 from browser import Browser, chromium_path
 from conftest import corpus_log, DATA, OTHER_SCENARIOS, SCENARIOS
 from content import mutate
-from mapped import cli
+from mapped import cli, cli_process
 from resolved import readers_own_default
 from test_marshal_oracle import ruby_canonical
 from roby_log_bridge.robylog.timeline import read_timeline, select
@@ -513,7 +513,7 @@ def test_tasks_of_no_model_name(ruby, tmp_path, chromium, mutation, label):
     log = mutate(ruby, 'failure', tmp_path / 'anonymous.log', *mutation)
     svg, page = tmp_path / 'plan.svg', tmp_path / 'plan.html'
     for out in (svg, page):
-        run = cli('timeline', log, '-o', out, timeout=60)
+        run = cli_process('timeline', log, '-o', out, timeout=60)
         assert run.returncode == 0 and 'Traceback' not in run.stderr, run.stderr
     models = [g.get('data-model') for g in ET.parse(svg).getroot().iter(f'{SVG}g')
               if g.get('class') == 'task']
@@ -533,7 +533,7 @@ def test_a_window_past_the_end_shows_the_end(tmp_path, chromium, window):
     full = read_timeline(log)
     svg, page = tmp_path / 'plan.svg', tmp_path / 'plan.html'
     for out in (svg, page):
-        run = cli('timeline', log, '-o', out, *window, timeout=60)
+        run = cli_process('timeline', log, '-o', out, *window, timeout=60)
         assert (run.returncode, run.stderr) == (0, ''), run.stderr
     rows = [g for g in ET.parse(svg).getroot().iter(f'{SVG}g') if g.get('class') == 'task']
     shown = select(full, *[float(window[window.index(o) + 1]) if o in window else None
