@@ -285,6 +285,18 @@ def test_a_command_loads_what_it_runs_on_only(tmp_path, args, status, needs):
         assert not [m for m in loaded if m.startswith(('wsproto', 'roby_log_bridge.inter'))]
 
 
+@pytest.mark.ros
+def test_the_nodes_load_no_bag_layer():
+    """The nodes select topics on the contract (mapping/): the bag writers cost 0.13 s a start."""
+    code = ('import json, sys; import roby_log_bridge.ros.replay, roby_log_bridge.ros.tail; '
+            'print(json.dumps(sorted(sys.modules)))')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         timeout=60)
+    loaded = json.loads(out.stdout)
+    assert 'roby_log_bridge.mapping.contract' in loaded
+    assert not [m for m in loaded if m.startswith(('rosbags.rosbag2', 'roby_log_bridge.bag'))]
+
+
 def test_the_top_level_help_lists_every_command_with_its_own_help_line():
     from roby_log_bridge.cli import build_parser, SUB_COMMANDS
     full = subprocess.run([sys.executable, '-m', 'roby_log_bridge', '--help'],

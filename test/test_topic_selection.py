@@ -17,7 +17,7 @@ import gc
 import pytest
 
 from conftest import corpus_log, OTHER_SCENARIOS, SCENARIOS
-from roby_log_bridge.bag.convert import select_topics
+from roby_log_bridge.mapping import select_topics
 from roby_log_bridge.droby import v5
 from roby_log_bridge.logfile import LogReader
 from roby_log_bridge.logfile.reader import holds_models

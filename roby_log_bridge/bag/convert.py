@@ -49,19 +49,6 @@ class Summary:
         return sum(self.counts.values())
 
 
-def select_topics(prefix: Optional[str] = None, topics: Optional[Sequence[str]] = None,
-                  exclude: Optional[Sequence[str]] = None) -> Contract:
-    """Return the contract with only ``topics`` (if given) and without ``exclude``."""
-    contract = Contract(prefix, topics)
-    if exclude:
-        drop = {t.name for t in Contract(prefix, exclude)}
-        keep = [t.name for t in contract if t.name not in drop]
-        if not keep:
-            raise ValueError('every topic is excluded')
-        contract = Contract(prefix, keep)
-    return contract
-
-
 @dataclass
 class _Window:
     """The ``start``/``end`` selection, in seconds from the first message."""

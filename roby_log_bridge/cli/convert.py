@@ -13,8 +13,9 @@ from typing import Callable, Optional, Sequence, TextIO
 from ..bag import STORAGES
 from ..bag.mcap_options import mcap_options, PRESETS
 from ..bag.writers import mcap_writer
-from ..bag.convert import convert, select_topics, Summary
+from ..bag.convert import convert, Summary
 from ..errors import one_line
+from ..mapping import select_topics
 from . import SUB_COMMANDS, Subparsers, usage_error
 from .report import add_strict, warner, when
 from .signals import stop_signals

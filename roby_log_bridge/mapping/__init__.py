@@ -2,7 +2,7 @@
 
 """Decoded cycles -> plain ROS messages, following the topic contract (msg_defs)."""
 
-from .contract import Contract, Topic
+from .contract import Contract, select_topics, Topic
 from .mapper import Mapper, OutMessage
 
-__all__ = ['Contract', 'Mapper', 'OutMessage', 'Topic']
+__all__ = ['Contract', 'Mapper', 'OutMessage', 'select_topics', 'Topic']

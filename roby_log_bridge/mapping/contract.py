@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from enum import Enum
 from importlib import resources
 import json
-from typing import Any, Collection, Iterator, Optional, TypedDict, TypeVar
+from typing import Any, Collection, Iterator, Optional, Sequence, TypedDict, TypeVar
 
 from .topic_names import topic_name_problem
 
@@ -122,3 +122,16 @@ def interface_topics(prefix: Optional[str] = None) -> dict[str, Topic]:
         topics[t['name']] = Topic(t['name'], name, t['type'], spec['qos_profiles'][t['qos']],
                                   tuple(t['sources']))
     return topics
+
+
+def select_topics(prefix: Optional[str] = None, topics: Optional[Sequence[str]] = None,
+                  exclude: Optional[Sequence[str]] = None) -> Contract:
+    """Return the contract with only ``topics`` (if given) and without ``exclude``."""
+    contract = Contract(prefix, topics)
+    if exclude:
+        drop = {t.name for t in Contract(prefix, exclude)}
+        keep = [t.name for t in contract if t.name not in drop]
+        if not keep:
+            raise ValueError('every topic is excluded')
+        contract = Contract(prefix, keep)
+    return contract

@@ -31,8 +31,7 @@ from rclpy.task import Future
 from rclpy.time import Time
 from rclpy.utilities import ok, try_shutdown
 
-from ..bag.convert import select_topics
-from ..mapping import Contract, OutMessage
+from ..mapping import Contract, OutMessage, select_topics
 from ..mapping.contract import QosSpec
 from ..mapping.messages import RclpyBuilder
 from .fastdds import prompt_acknowledgements
