@@ -32,3 +32,7 @@ fi
 # folders named as the package) is noise here: only that message is filtered
 PYTHONWARNINGS="${PYTHONWARNINGS:+$PYTHONWARNINGS,}ignore:Editable installation" \
   .venv/bin/pip install -q --disable-pip-version-check -e '.[ros,test]'
+# an editable install compiles nothing: every command, node and test process would
+# compile the package's sources again where bytecode is not written
+# (PYTHONDONTWRITEBYTECODE), 0.1 s of CPU at each start
+.venv/bin/python -m compileall -q roby_log_bridge >/dev/null
