@@ -109,6 +109,17 @@ def quiet_machine(request):
     # closing both files released the locks
 
 
+def pytest_collection_modifyitems(config, items):
+    """
+    Run the quiet tests first, one after the other, before any other test.
+
+    Each quiet test waits until every other worker's test has ended; spread
+    over the run, the workers drained 18 times (50 s of a 7-min run idle).
+    Together at the start, they wait for nothing but each other.
+    """
+    items.sort(key=lambda item: item.get_closest_marker('quiet') is None)
+
+
 def pytest_unconfigure(config):
     """Remove the lock files once the run (not one of its workers) ends."""
     if not os.environ.get('PYTEST_XDIST_WORKER'):

@@ -5,7 +5,7 @@ The suite's own parallel run (setup.cfg: pytest-xdist workers, test/conftest.py)
 
 A small suite of timed tests runs on two workers with this conftest's hooks:
 each worker has a ROS domain of its own, and a test marked ``quiet`` runs
-with no other test beside it.
+with no other test beside it, before the others.
 """
 
 import json
@@ -23,6 +23,7 @@ spec = importlib.util.spec_from_file_location('suite_conftest', {str(CONFTEST)!r
 suite = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(suite)
 quiet_machine, pytest_unconfigure = suite.quiet_machine, suite.pytest_unconfigure
+pytest_collection_modifyitems = suite.pytest_collection_modifyitems
 
 
 def pytest_configure(config):
@@ -64,7 +65,8 @@ def test_workers_have_a_domain_each_and_a_quiet_test_runs_alone(tmp_path):
     for name in [n for n in env if n.startswith('PYTEST_XDIST_')]:   # run from a worker
         env.pop(name)
     out = subprocess.run([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider',
-                          '-n', '2', '--basetemp', str(tmp_path / 'base'), 'test_small.py'],
+                          '-n', '2', '--dist', 'loadgroup', '--basetemp', str(tmp_path / 'base'),
+                          'test_small.py'],
                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stdout + out.stderr
     assert '8 passed' in out.stdout, out.stdout
@@ -78,5 +80,8 @@ def test_workers_have_a_domain_each_and_a_quiet_test_runs_alone(tmp_path):
         for q_began, q_ended in quiet:
             if (began, ended) != (q_began, q_ended):
                 assert ended <= q_began or began >= q_ended, (name, runs)
+    # the quiet tests come first (defined last): no other test waited for them to end
+    assert max(q_ended for _, q_ended in quiet) <= min(
+        began for name, began, _, _, _ in runs if name.startswith('plain')), runs
     # the lock files are gone with the run
     assert not [p for p in os.listdir(tmp_path) if p.startswith('roby-log-bridge-tests-')]
