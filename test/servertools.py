@@ -60,7 +60,9 @@ class LyingServer:
     Accepts connections for at most ``duration`` seconds, then stops by itself.
 
     Connection n is handled by ``handlers[n]`` (the last one for all later
-    ones), ``handler(client)``, then closed. ``connections`` counts them.
+    ones), ``handler(client)``, then closed. ``connections`` counts them. A
+    handler that keeps its client waiting calls ``hold(seconds)``, which
+    ``close()`` ends at once (a sleep would hold up close()'s join).
     """
 
     def __init__(self, handlers, duration=10.0, host='127.0.0.1'):
@@ -72,6 +74,7 @@ class LyingServer:
         self.sock.settimeout(0.05)
         self.port = self.sock.getsockname()[1]
         self._deadline = time.monotonic() + duration
+        self._closing = threading.Event()
         self._thread = threading.Thread(target=self._serve, daemon=True)
         self._thread.start()
 
@@ -90,6 +93,11 @@ class LyingServer:
                     pass   # the client hung up on a lie: what the test wants
         self.sock.close()
 
+    def hold(self, seconds):
+        """Keep the client waiting ``seconds``, or until close()."""
+        self._closing.wait(seconds)
+
     def close(self):
         self._deadline = 0
+        self._closing.set()
         self._thread.join(timeout=5)

@@ -125,7 +125,7 @@ def test_an_ipv6_server():
 
 def test_a_stopped_client_reports_no_disconnection():
     """Stopping is no closed connection: nothing to log while a node shuts down."""
-    server = LyingServer([lambda c: (send_log(c, BASIC), time.sleep(2))])
+    server = LyingServer([lambda c: (send_log(c, BASIC), server.hold(2))])
     items = run_client(server, lambda items: Status('live', 'initial data received') in items,
                        timeout=20)
     assert items[-1] == Status('live', 'initial data received'), items[-3:]
@@ -142,7 +142,7 @@ def test_a_large_frame_fed_slowly_costs_its_size_once():
             client.sendall(block[:size - sent])
             sent += min(len(block), size - sent)
             time.sleep(0.002)
-        time.sleep(2)
+        server.hold(2)
 
     server = LyingServer([slow], duration=60)
     tracemalloc.start()
@@ -159,7 +159,7 @@ def test_a_stop_during_a_large_frame_ends_the_client_at_once():
     """A frame that never completes: stop() is seen between two reads."""
     def stall(client):
         client.sendall(struct.pack('<I', 100 << 20) + b'\x04\x08' + b'\x00' * (4 << 20))
-        time.sleep(10)
+        server.hold(10)
 
     server = LyingServer([stall], duration=20)
     source = ServerSource('127.0.0.1', server.port)
