@@ -450,9 +450,10 @@ def test_stopping_tail_on_a_server_logs_nothing_once_shut_down():
     log = DATA / 'basic' / 'basic.log'
     for _ in range(4):
         server = RobyLogServer(log)
+        # no subscriber will come: connect at once, not after the discovery bound
         proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', '--server',
-                                 f'127.0.0.1:{server.port}'], stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True)
+                                 f'127.0.0.1:{server.port}', '--discovery-wait', '0'],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         server.accept_and_send_initial(None)
         time.sleep(0.5)
         proc.send_signal(2)
