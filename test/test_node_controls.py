@@ -222,7 +222,8 @@ def test_a_parameter_out_of_range_is_one_plain_sentence(node, parameter, said):
 
 def test_a_tiny_rate_plays_on_instead_of_failing(ros):
     """1e-300: in range; log time then hardly moves (before: time_t overflow, exit 1)."""
-    proc = command('replay', BASIC, '--rate', '1e-300')
+    # playing at once (no subscriber will come) and --quiet: any line is an error said
+    proc = command('replay', BASIC, '--rate', '1e-300', '--discovery-wait', 0, '--quiet')
     try:
         assert wait_for_node(ros, 'roby_replay')
         time.sleep(1.0)
@@ -245,7 +246,7 @@ def test_a_tiny_rate_plays_on_instead_of_failing(ros):
 @pytest.mark.parametrize('loop', [['--loop'], []], ids=['loop', 'once'])
 def test_an_empty_window_is_said_once_and_ends(options, said, loop):
     """As convert's empty window: a warning, exit 0; --loop over nothing does not spin."""
-    proc = command('replay', BASIC, '--rate', 1, *options, *loop)
+    proc = command('replay', BASIC, '--rate', 1, '--discovery-wait', 0, *options, *loop)
     try:
         _, err = proc.communicate(timeout=30)
     finally:
@@ -260,7 +261,7 @@ def test_an_empty_window_is_said_once_and_ends(options, said, loop):
 
 
 @pytest.mark.quiet
-def test_tail_stops_at_once_while_a_server_floods_it(ros):
+def test_tail_stops_at_once_while_a_server_floods_it():
     """A server sending the log's cycles over and over, as fast as it can (before: 5.5 s)."""
     from roby_log_bridge.ruby_marshal import dumps
     from roby_log_bridge.ruby_marshal.types import Symbol
@@ -282,10 +283,14 @@ def test_tail_stops_at_once_while_a_server_floods_it(ros):
             client.sendall(again)
 
     server = LyingServer([flood], duration=60)
-    proc = command('tail', '--server', f'127.0.0.1:{server.port}')
+    # connected at once (no subscriber will come), not after the discovery bound
+    proc = command('tail', '--server', f'127.0.0.1:{server.port}', '--discovery-wait', 0)
     try:
-        assert wait_for_node(ros, 'roby_tail')
-        time.sleep(3)   # flooded meanwhile
+        deadline = time.monotonic() + 30
+        while not server.connections and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert server.connections == 1
+        time.sleep(1)   # flooded meanwhile
         assert proc.poll() is None
         start = time.monotonic()
         proc.send_signal(signal.SIGINT)
