@@ -24,9 +24,10 @@ pytestmark = pytest.mark.ros
 FAILURE = DATA / 'failure' / 'failure.log'
 
 # Subscribes to every contract topic with a QoS of argv[1] (events last),
-# prints the count per topic as JSON once nothing came for 3 s.
+# prints the count per topic as JSON once its stdin is closed (the replay has
+# ended) and then nothing came for 0.5 s.
 QOS_SUBSCRIBER = r'''
-import json, sys, time, rclpy
+import json, sys, threading, time, rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from roby_log_bridge.mapping import Contract
 from roby_log_bridge.mapping.messages import RclpyBuilder
@@ -40,8 +41,11 @@ for t in sorted(Contract(), key=lambda t: t.key == 'events'):
     node.create_subscription(b.message_class(t.type), t.name,
                              lambda m, n=t.name: count.__setitem__(n, count.get(n, 0) + 1), qos)
 print('ready', flush=True)
+over = []   # when stdin was closed
+threading.Thread(target=lambda: (sys.stdin.read(), over.append(time.monotonic())),
+                 daemon=True).start()
 last = time.monotonic()
-while not count or time.monotonic() - last < 3:
+while not over or time.monotonic() - max(last, over[0]) < 0.5:
     n = sum(count.values())
     rclpy.spin_once(node, timeout_sec=0.1)
     if sum(count.values()) != n:
@@ -58,14 +62,14 @@ def test_a_depth_10_subscriber_gets_every_message_at_rate_1(ros, qos):
     for m in echo(FAILURE):
         counts[m['topic']] = counts.get(m['topic'], 0) + 1
     assert counts['/roby/log'] == 227
-    sub = subprocess.Popen([sys.executable, '-c', QOS_SUBSCRIBER, qos], stdout=subprocess.PIPE,
-                           text=True)
+    sub = subprocess.Popen([sys.executable, '-c', QOS_SUBSCRIBER, qos], stdin=subprocess.PIPE,
+                           stdout=subprocess.PIPE, text=True)
     try:
         assert sub.stdout.readline() == 'ready\n'
         proc = replay(FAILURE, '--rate', 1, '--wait-for-subscribers', 1)
         _, err = proc.communicate(timeout=60)
         assert proc.returncode == 0, err
-        got = json.loads(sub.communicate(timeout=60)[0])
+        got = json.loads(sub.communicate(input='', timeout=60)[0])   # the replay is over
     finally:
         sub.kill()
     assert got == counts
