@@ -22,8 +22,9 @@ from conftest import DATA
 from mapped import echo, per_topic
 from rostools import Collector
 
-# each bounds a subscriber's cost from above: with no other test beside it (conftest.py)
-pytestmark = [pytest.mark.ros, pytest.mark.quiet]
+pytestmark = pytest.mark.ros
+# a test that bounds a subscriber's cost or the wall time from above is marked
+# quiet: it runs with no other test beside it (conftest.py)
 
 LOG = DATA / 'failure' / 'failure.log'   # 285 messages over 1.0 s of log
 RUNS = 3
@@ -74,6 +75,7 @@ def time_to(log_line):
     return float(re.match(r'\[\w+\] \[([\d.]+)\]', log_line)[1])
 
 
+@pytest.mark.quiet
 @pytest.mark.parametrize('rate', [10, 1, 0])
 def test_a_subscriber_started_first_gets_every_message_with_no_flag(
         ros, busy_core, expected, rate):
@@ -104,6 +106,7 @@ def test_a_subscriber_started_first_gets_every_message_with_no_flag(
         assert ('lateness none (as fast as possible)' in totals) == (rate == 0), totals
 
 
+@pytest.mark.quiet
 def test_tail_from_the_start_of_a_log_gives_a_subscriber_started_first_everything(
         ros, busy_core, expected):
     want, _, total = expected
@@ -123,6 +126,7 @@ def test_tail_from_the_start_of_a_log_gives_a_subscriber_started_first_everythin
     assert f'stopped reading {LOG}: {total} message(s), ' in totals, err
 
 
+@pytest.mark.quiet
 def test_the_start_line_the_discovery_bound_and_the_end_summary(ros, expected):
     """With no subscriber, not on a terminal: the bound is waited, and everything is said."""
     want, span, total = expected
