@@ -76,6 +76,10 @@ def ruby():
     return path
 
 
+# This process' Fast DDS participant announces itself every 0.2 s (fastdds_tests.xml)
+TEST_PROFILE = pathlib.Path(__file__).with_name('fastdds_tests.xml')
+
+
 @pytest.fixture(scope='session')
 def ros():
     """
@@ -83,10 +87,29 @@ def ros():
 
     Without rclpy's signal handlers: a test that sends this process SIGINT
     (test_convert_failures) would otherwise shut the session's context down.
+
+    With TEST_PROFILE for this process only (unless a profile or another
+    middleware was chosen): a bridge started after the tests' subscribers
+    learns of them at their next announcement, 0-3 s later by Fast DDS's
+    default (measured: first message of a ``--wait-for-subscribers 1`` replay
+    3.6-4.0 s after its start at load 4-5, 0.8-1.3 s with the profile). The
+    processes the tests start do not inherit it: Fast DDS reads the file
+    when rmw makes the first participant, here, and keeps its profiles.
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    from roby_log_bridge.ros.fastdds import PROFILE_VARIABLES
+    rmw = os.environ.get('RMW_IMPLEMENTATION', '')
+    ours = (not rmw or rmw.startswith('rmw_fastrtps')) \
+        and not any(os.environ.get(name) for name in PROFILE_VARIABLES)
+    if ours:
+        os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(TEST_PROFILE)
+    try:
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+        rclpy.create_node(f'tests_{os.getpid()}').destroy_node()   # the participant
+    finally:
+        if ours:
+            del os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']
     yield rclpy
     rclpy.try_shutdown()
 

@@ -1,7 +1,8 @@
 # Copyright 2026 The roby_log_bridge developers. Licensed under BSD-3-Clause.
 
-"""The tests' subscribers: the one of roby_log_bridge.testing, and a counting process."""
+"""The tests' subscribers: roby_log_bridge.testing's, here or in a process; a counting process."""
 
+import json
 import subprocess
 import sys
 
@@ -35,6 +36,50 @@ print(count[0], flush=True)
 '''
 
 
+# A user's subscriber, in a process of its own with Fast DDS's defaults (not the
+# tests' profile, conftest.py): subscribes to every contract topic as the tests'
+# Collector does and prints "ready". For each line "COUNT TIMEOUT SETTLE" read,
+# it waits until COUNT more messages came (or TIMEOUT s passed), SETTLE s more,
+# then prints the (topic, message) pairs received since the last line as JSON.
+SUBSCRIBER_PROCESS = r'''
+import json, sys, time
+from roby_log_bridge.testing import Subscriptions
+c = Subscriptions(sys.argv[1])
+print('ready', flush=True)
+seen = 0
+for line in sys.stdin:
+    count, timeout, settle = line.split()
+    c.wait_for(seen + int(count), timeout=float(timeout))
+    time.sleep(float(settle))
+    got = c.received[seen:]
+    seen += len(got)
+    print(json.dumps([[t, m] for t, m, _ in got]), flush=True)
+c.close()
+'''
+
+
+class SubscriberProcess:
+    """SUBSCRIBER_PROCESS, subscribed once made; ``received(...)`` what came since the last."""
+
+    def __init__(self, name):
+        self.proc = subprocess.Popen([sys.executable, '-c', SUBSCRIBER_PROCESS, name],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     text=True)
+        if self.proc.stdout.readline() != 'ready\n':
+            self.close()
+            raise AssertionError(f'the subscriber process {name} did not start')
+
+    def received(self, count, timeout, settle):
+        """Wait for ``count`` messages (at most ``timeout`` s), ``settle`` s more; return them."""
+        self.proc.stdin.write(f'{count} {timeout} {settle}\n')
+        self.proc.stdin.flush()
+        return [tuple(pair) for pair in json.loads(self.proc.stdout.readline())]
+
+    def close(self):
+        self.proc.kill()
+        self.proc.wait()
+
+
 def counting_subscriber(expected):
     """Start the counting subscriber process (its stdout: "first", then the count)."""
     return subprocess.Popen([sys.executable, '-c', COUNTING_SUBSCRIBER, str(expected)],
@@ -46,4 +91,4 @@ def final_count(proc, timeout=60):
     return int(proc.communicate(timeout=timeout)[0].split()[-1])
 
 
-__all__ = ['Collector', 'counting_subscriber', 'final_count']
+__all__ = ['Collector', 'counting_subscriber', 'final_count', 'SubscriberProcess']

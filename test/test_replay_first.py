@@ -4,8 +4,10 @@
 Subscribers that run before the bridge get every message, with no flag (issue #24).
 
 Each subscriber here exists before the replay (or tail) starts, which then
-runs as a user runs it: no ``--wait-for-subscribers``. A busy loop takes one
-core meanwhile, as a loaded machine would.
+runs as a user runs it: no ``--wait-for-subscribers``. The subscribers that
+bound what they cost run in a process of their own, with Fast DDS's defaults
+(a user's ``ros2 topic echo``; not this process' faster announcements,
+conftest.py). A busy loop takes one core meanwhile, as a loaded machine would.
 """
 
 import os
@@ -20,7 +22,7 @@ from roby_log_bridge.ros.discovery import DISCOVERY_WAIT, QUIET
 
 from conftest import DATA
 from mapped import echo, per_topic
-from rostools import Collector
+from rostools import Collector, SubscriberProcess
 
 pytestmark = pytest.mark.ros
 # a test that bounds a subscriber's cost or the wall time from above is marked
@@ -38,6 +40,14 @@ def bridge(command, *options):
     cmd = [sys.executable, '-m', 'roby_log_bridge', command, *map(str, options)]
     return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
+
+
+@pytest.fixture
+def user_subscriber():
+    """A subscriber to every contract topic in a process of its own (rostools.py), running."""
+    sub = SubscriberProcess(f'user_subscriber_{os.getpid()}')
+    yield sub
+    sub.close()
 
 
 @pytest.fixture
@@ -78,19 +88,15 @@ def time_to(log_line):
 @pytest.mark.quiet
 @pytest.mark.parametrize('rate', [10, 1, 0])
 def test_a_subscriber_started_first_gets_every_message_with_no_flag(
-        ros, busy_core, expected, rate):
+        user_subscriber, busy_core, expected, rate):
     want, _, total = expected
     for run in range(RUNS):
-        c = Collector(f'first_{os.getpid()}_{rate}_{run}')
-        try:
-            proc = bridge('replay', LOG, '--rate', rate)
-            _, err = proc.communicate(timeout=60)
-            assert proc.returncode == 0, err
-            assert c.wait_for(total, timeout=10), (run, len(c.received), err)
-            time.sleep(0.1)
-            assert per_topic((t, m) for t, m, _ in c.received) == want, (run, err)
-        finally:
-            c.close()
+        proc = bridge('replay', LOG, '--rate', rate)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 0, err
+        got = user_subscriber.received(total, 10, 0.1)
+        assert len(got) == total, (run, len(got), err)
+        assert per_topic(got) == want, (run, err)
         # what the subscriber costs: the discovery wait, from the node's start, and
         # the acknowledgement of the last messages (the summary is logged after it)
         lines = err.splitlines()
@@ -108,18 +114,15 @@ def test_a_subscriber_started_first_gets_every_message_with_no_flag(
 
 @pytest.mark.quiet
 def test_tail_from_the_start_of_a_log_gives_a_subscriber_started_first_everything(
-        ros, busy_core, expected):
+        user_subscriber, busy_core, expected):
     want, _, total = expected
-    c = Collector(f'first_tail_{os.getpid()}')
     proc = bridge('tail', LOG)
     try:
-        assert c.wait_for(total, timeout=30), len(c.received)
-        time.sleep(0.3)
-        assert per_topic((t, m) for t, m, _ in c.received) == want
+        got = user_subscriber.received(total, 30, 0.3)
+        assert len(got) == total and per_topic(got) == want, len(got)
     finally:
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=20)
-        c.close()
     assert 'discovery: 1 subscriber(s) matched on 6 topic(s)' in err, err
     assert f'reading path {LOG}, on 6 topic(s): /roby/events, ' in err, err
     totals = next(line for line in err.splitlines() if ': stopped reading ' in line)
