@@ -80,6 +80,14 @@ def ruby():
 TEST_PROFILE = pathlib.Path(__file__).with_name('fastdds_tests.xml')
 
 
+def own_profile():
+    """Return whether the tests may use TEST_PROFILE: no profile, no other middleware chosen."""
+    from roby_log_bridge.ros.fastdds import PROFILE_VARIABLES
+    rmw = os.environ.get('RMW_IMPLEMENTATION', '')
+    return (not rmw or rmw.startswith('rmw_fastrtps')) \
+        and not any(os.environ.get(name) for name in PROFILE_VARIABLES)
+
+
 @pytest.fixture(scope='session')
 def ros():
     """
@@ -93,15 +101,13 @@ def ros():
     learns of them at their next announcement, 0-3 s later by Fast DDS's
     default (measured: first message of a ``--wait-for-subscribers 1`` replay
     3.6-4.0 s after its start at load 4-5, 0.8-1.3 s with the profile). The
-    processes the tests start do not inherit it: Fast DDS reads the file
-    when rmw makes the first participant, here, and keeps its profiles.
+    bridges the tests start do not inherit it (Fast DDS reads the file when
+    rmw makes the first participant, here, and keeps its profiles); the
+    tests' own subscriber processes get it (rostools.subscriber_env).
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
-    from roby_log_bridge.ros.fastdds import PROFILE_VARIABLES
-    rmw = os.environ.get('RMW_IMPLEMENTATION', '')
-    ours = (not rmw or rmw.startswith('rmw_fastrtps')) \
-        and not any(os.environ.get(name) for name in PROFILE_VARIABLES)
+    ours = own_profile()
     if ours:
         os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(TEST_PROFILE)
     try:

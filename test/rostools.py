@@ -3,9 +3,11 @@
 """The tests' subscribers: roby_log_bridge.testing's, here or in a process; a counting process."""
 
 import json
+import os
 import subprocess
 import sys
 
+from conftest import own_profile, TEST_PROFILE
 from roby_log_bridge.testing import Subscriptions as Collector
 
 # Subscribes to every contract topic (reliable, keep-all), prints "first" at
@@ -80,10 +82,18 @@ class SubscriberProcess:
         self.proc.wait()
 
 
+def subscriber_env():
+    """Return the environment of a test's subscriber process: this process' profile too."""
+    env = dict(os.environ)
+    if own_profile():   # matched at once by a bridge started after it (conftest.py)
+        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(TEST_PROFILE)
+    return env
+
+
 def counting_subscriber(expected):
     """Start the counting subscriber process (its stdout: "first", then the count)."""
     return subprocess.Popen([sys.executable, '-c', COUNTING_SUBSCRIBER, str(expected)],
-                            stdout=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, text=True, env=subscriber_env())
 
 
 def final_count(proc, timeout=60):
@@ -91,4 +101,5 @@ def final_count(proc, timeout=60):
     return int(proc.communicate(timeout=timeout)[0].split()[-1])
 
 
-__all__ = ['Collector', 'counting_subscriber', 'final_count', 'SubscriberProcess']
+__all__ = ['Collector', 'counting_subscriber', 'final_count', 'SubscriberProcess',
+           'subscriber_env']

@@ -17,7 +17,7 @@ from std_msgs.msg import String
 
 from conftest import DATA
 from mapped import echo
-from rostools import Collector
+from rostools import Collector, subscriber_env
 from test_replay import call, replay
 
 pytestmark = pytest.mark.ros
@@ -63,7 +63,7 @@ def test_a_depth_10_subscriber_gets_every_message_at_rate_1(ros, qos):
         counts[m['topic']] = counts.get(m['topic'], 0) + 1
     assert counts['/roby/log'] == 227
     sub = subprocess.Popen([sys.executable, '-c', QOS_SUBSCRIBER, qos], stdin=subprocess.PIPE,
-                           stdout=subprocess.PIPE, text=True)
+                           stdout=subprocess.PIPE, text=True, env=subscriber_env())
     try:
         assert sub.stdout.readline() == 'ready\n'
         proc = replay(FAILURE, '--rate', 1, '--wait-for-subscribers', 1)
