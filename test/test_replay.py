@@ -110,7 +110,8 @@ def test_pause_resume_play_next(collector):
     total = len(echo(log))
     proc = replay(log, '--rate', 1, '--start-paused', '--wait-for-subscribers', 1)
     try:
-        time.sleep(1.5)
+        assert collector.wait_for_publishers(timeout=30)   # the node is up, paused
+        time.sleep(0.5)
         assert collector.messages() == []
         assert call(collector.node, '/roby_replay/play_next').success
         assert collector.wait_for(1, timeout=5)
