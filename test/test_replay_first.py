@@ -44,7 +44,7 @@ def bridge(command, *options):
 
 @pytest.fixture
 def user_subscriber():
-    """A subscriber to every contract topic in a process of its own (rostools.py), running."""
+    """Run a subscriber to every contract topic in a process of its own (rostools.py)."""
     sub = SubscriberProcess(f'user_subscriber_{os.getpid()}')
     yield sub
     sub.close()
