@@ -266,7 +266,8 @@ def test_tail_node_paces_the_collector_while_following_and_restores_it(ros):
     before = gc.get_threshold()
     log = DATA / 'basic' / 'basic.log'
     cycles = len(list(LogReader(log).cycles()))
-    node = TailNode(parameter_overrides=[Parameter('path', value=str(log))])
+    node = TailNode(parameter_overrides=[   # no subscriber comes: no discovery wait
+        Parameter('path', value=str(log)), Parameter('discovery_wait', value=0.0)])
     try:
         deadline = time.monotonic() + 20
         while node.cycles < cycles and time.monotonic() < deadline:

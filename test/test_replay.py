@@ -341,8 +341,9 @@ def test_the_replay_node_paces_the_collector_while_playing_and_restores_it(ros):
     from roby_log_bridge.gc_pacing import STREAMING_THRESHOLD
     from roby_log_bridge.ros.replay import ReplayNode
     before = gc.get_threshold()
-    node = ReplayNode(parameter_overrides=[
-        Param('log_file', value=str(DATA / 'basic' / 'basic.log')), Param('rate', value=1.0)])
+    node = ReplayNode(parameter_overrides=[   # no subscriber comes: no discovery wait
+        Param('log_file', value=str(DATA / 'basic' / 'basic.log')), Param('rate', value=1.0),
+        Param('discovery_wait', value=0.0)])
     try:
         deadline = time.monotonic() + 20
         while node.player.state.published == 0 and time.monotonic() < deadline:
@@ -360,7 +361,7 @@ def test_the_replay_node_paces_the_collector_while_playing_and_restores_it(ros):
 def test_an_integer_rate_is_accepted_on_the_command_line():
     """``ros2 run roby_log_bridge replay --ros-args -p rate:=0``: YAML makes it an integer."""
     proc = node_main('replay', '-p', f"log_file:={DATA / 'basic' / 'basic.log'}",
-                     '-p', 'rate:=0')
+                     '-p', 'rate:=0', '-p', 'discovery_wait:=0.0')   # no subscriber comes
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 0, err
 
