@@ -180,15 +180,17 @@ def _late_plan(name):
 
 def test_a_late_subscriber_gets_the_current_plan_from_tail(ros):
     """The tail node read the whole log long ago: a new subscriber still gets the plan."""
-    plans = [m['msg'] for m in echo(FAILURE) if m['topic'] == '/roby/plan']
+    messages = echo(FAILURE)
+    plans = [m['msg'] for m in messages if m['topic'] == '/roby/plan']
     c = Collector(f'early_{os.getpid()}')
     proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', str(FAILURE),
                              '--wait-for-subscribers', '1'], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
-        assert c.wait_for(len(plans), timeout=30, topic='/roby/plan')
+        # the whole log read and published (not a fixed sleep after its plans)
+        assert c.wait_for(len(messages), timeout=30)
+        assert c.messages('/roby/plan') == plans
         c.close()
-        time.sleep(1.0)
         assert _late_plan(f'late_{os.getpid()}') == [plans[-1]]
     finally:
         proc.send_signal(2)
