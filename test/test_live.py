@@ -266,7 +266,8 @@ def test_tail_node_paces_the_collector_while_following_and_restores_it(ros):
     before = gc.get_threshold()
     log = DATA / 'basic' / 'basic.log'
     cycles = len(list(LogReader(log).cycles()))
-    node = TailNode(parameter_overrides=[Parameter('path', value=str(log))])
+    node = TailNode(parameter_overrides=[   # no subscriber comes: no discovery wait
+        Parameter('path', value=str(log)), Parameter('discovery_wait', value=0.0)])
     try:
         deadline = time.monotonic() + 20
         while node.cycles < cycles and time.monotonic() < deadline:
@@ -450,9 +451,10 @@ def test_stopping_tail_on_a_server_logs_nothing_once_shut_down():
     log = DATA / 'basic' / 'basic.log'
     for _ in range(4):
         server = RobyLogServer(log)
+        # no subscriber will come: connect at once, not after the discovery bound
         proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', '--server',
-                                 f'127.0.0.1:{server.port}'], stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True)
+                                 f'127.0.0.1:{server.port}', '--discovery-wait', '0'],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         server.accept_and_send_initial(None)
         time.sleep(0.5)
         proc.send_signal(2)

@@ -17,16 +17,17 @@ from std_msgs.msg import String
 
 from conftest import DATA
 from mapped import echo
-from rostools import Collector
+from rostools import Collector, subscriber_env
 from test_replay import call, replay
 
 pytestmark = pytest.mark.ros
 FAILURE = DATA / 'failure' / 'failure.log'
 
 # Subscribes to every contract topic with a QoS of argv[1] (events last),
-# prints the count per topic as JSON once nothing came for 3 s.
+# prints the count per topic as JSON once its stdin is closed (the replay has
+# ended) and then nothing came for 0.5 s.
 QOS_SUBSCRIBER = r'''
-import json, sys, time, rclpy
+import json, sys, threading, time, rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from roby_log_bridge.mapping import Contract
 from roby_log_bridge.mapping.messages import RclpyBuilder
@@ -40,8 +41,11 @@ for t in sorted(Contract(), key=lambda t: t.key == 'events'):
     node.create_subscription(b.message_class(t.type), t.name,
                              lambda m, n=t.name: count.__setitem__(n, count.get(n, 0) + 1), qos)
 print('ready', flush=True)
+over = []   # when stdin was closed
+threading.Thread(target=lambda: (sys.stdin.read(), over.append(time.monotonic())),
+                 daemon=True).start()
 last = time.monotonic()
-while not count or time.monotonic() - last < 3:
+while not over or time.monotonic() - max(last, over[0]) < 0.5:
     n = sum(count.values())
     rclpy.spin_once(node, timeout_sec=0.1)
     if sum(count.values()) != n:
@@ -58,14 +62,14 @@ def test_a_depth_10_subscriber_gets_every_message_at_rate_1(ros, qos):
     for m in echo(FAILURE):
         counts[m['topic']] = counts.get(m['topic'], 0) + 1
     assert counts['/roby/log'] == 227
-    sub = subprocess.Popen([sys.executable, '-c', QOS_SUBSCRIBER, qos], stdout=subprocess.PIPE,
-                           text=True)
+    sub = subprocess.Popen([sys.executable, '-c', QOS_SUBSCRIBER, qos], stdin=subprocess.PIPE,
+                           stdout=subprocess.PIPE, text=True, env=subscriber_env())
     try:
         assert sub.stdout.readline() == 'ready\n'
         proc = replay(FAILURE, '--rate', 1, '--wait-for-subscribers', 1)
         _, err = proc.communicate(timeout=60)
         assert proc.returncode == 0, err
-        got = json.loads(sub.communicate(timeout=60)[0])
+        got = json.loads(sub.communicate(input='', timeout=60)[0])   # the replay is over
     finally:
         sub.kill()
     assert got == counts
@@ -176,15 +180,17 @@ def _late_plan(name):
 
 def test_a_late_subscriber_gets_the_current_plan_from_tail(ros):
     """The tail node read the whole log long ago: a new subscriber still gets the plan."""
-    plans = [m['msg'] for m in echo(FAILURE) if m['topic'] == '/roby/plan']
+    messages = echo(FAILURE)
+    plans = [m['msg'] for m in messages if m['topic'] == '/roby/plan']
     c = Collector(f'early_{os.getpid()}')
     proc = subprocess.Popen([sys.executable, '-m', 'roby_log_bridge', 'tail', str(FAILURE),
                              '--wait-for-subscribers', '1'], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
-        assert c.wait_for(len(plans), timeout=30, topic='/roby/plan')
+        # the whole log read and published (not a fixed sleep after its plans)
+        assert c.wait_for(len(messages), timeout=30)
+        assert c.messages('/roby/plan') == plans
         c.close()
-        time.sleep(1.0)
         assert _late_plan(f'late_{os.getpid()}') == [plans[-1]]
     finally:
         proc.send_signal(2)
