@@ -78,6 +78,23 @@ def statuses(msg):
     return [dict(s, values={v['key']: v['value'] for v in s['values']}) for s in msg['status']]
 
 
+def connected(collector, port, timeout=15):
+    """
+    Wait until the node of the server on ``port`` says on /diagnostics it is connected.
+
+    Its first /roby/jobs array is no sign of that: a subscriber made here may
+    also get, at once, the latched last array of the node of an earlier test.
+    Return that node's status.
+    """
+    said = collector.wait_until(lambda: [s for m in collector.messages('/diagnostics')
+                                         for s in statuses(m)
+                                         if s['values'].get('server') == f'127.0.0.1:{port}'
+                                         and s['values'].get('state') == 'connected'],
+                                timeout)
+    assert said, collector.messages('/diagnostics')
+    return said[-1]
+
+
 def finalized(collector, job_ids, timeout=30, states=None):
     """Wait until every job is finalized on /roby/jobs (with these states); return the jobs."""
     def done():
@@ -218,15 +235,11 @@ def test_commands_are_off_unless_turned_on(collector):
     with Replay('normal', calls=[0, 1]) as server:
         node = start_node(server.port)
         try:
-            assert collector.wait_for(1, topic=JOBS, timeout=15)
+            status = connected(collector, server.port)
             names = dict(collector.node.get_service_names_and_types())
             assert '/roby_interface/start_job' not in names
             assert '/roby_interface/kill_job' not in names
-            diag = collector.wait_until(lambda: [s for m in collector.messages('/diagnostics')
-                                                 for s in statuses(m)
-                                                 if s['values'].get('state') == 'connected'],
-                                        15)
-            assert diag and diag[-1]['values']['commands'] == 'off'
+            assert status['values']['commands'] == 'off'
         finally:
             stop(node)
 
@@ -236,7 +249,7 @@ def test_start_and_kill_jobs_from_a_ros_client(collector):
     with Replay('normal', calls=[0, 1, 6, 14]) as server:
         node = start_node(server.port, 'commands:=true')
         try:
-            assert collector.wait_for(1, topic=JOBS, timeout=15)
+            connected(collector, server.port)
             (started,) = job_call(collector.node, '/roby_interface/start_job',
                                   action='succeeds', duration=0.5)
             assert (started.successful, started.reason) == (True, '1')
@@ -255,7 +268,7 @@ def test_bad_commands_are_one_line_answers(collector):
     with Replay('normal', calls=[0, 1]) as server:   # none of these reaches Roby
         node = start_node(server.port, 'commands:=true')
         try:
-            assert collector.wait_for(1, topic=JOBS, timeout=15)
+            connected(collector, server.port)
             start = '/roby_interface/start_job'
             (r,) = job_call(collector.node, start, action='no_such_action')
             assert not r.successful
