@@ -120,16 +120,18 @@ def ros():
     rclpy.try_shutdown()
 
 
-@pytest.fixture(autouse=True)
-def quiet_machine(request):
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
     """
     Run a test marked ``quiet`` alone: no test of another xdist worker beside it.
 
     Those tests bound a rate or a delay from above; the others hold the lock
     shared. A quiet test waiting for it holds the turnstile, so that no new
-    test starts meanwhile and it does not wait for ever.
+    test starts meanwhile and it does not wait for ever. The lock covers the
+    whole test, its fixtures too: a worker making its session's (rclpy, a
+    Roby app) beside a quiet test would load the machine as much as a test.
     """
-    exclusive = request.node.get_closest_marker('quiet') is not None
+    exclusive = item.get_closest_marker('quiet') is not None
     with open(QUIET_LOCK, 'a') as lock, open(QUIET_LOCK + '.turnstile', 'a') as turnstile:
         fcntl.flock(turnstile, fcntl.LOCK_EX)
         fcntl.flock(lock, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)

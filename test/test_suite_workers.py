@@ -22,7 +22,8 @@ import importlib.util
 spec = importlib.util.spec_from_file_location('suite_conftest', {str(CONFTEST)!r})
 suite = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(suite)
-quiet_machine, pytest_unconfigure = suite.quiet_machine, suite.pytest_unconfigure
+pytest_runtest_protocol = suite.pytest_runtest_protocol
+pytest_unconfigure = suite.pytest_unconfigure
 pytest_collection_modifyitems = suite.pytest_collection_modifyitems
 
 
@@ -43,8 +44,13 @@ def record(name, seconds):
                             os.environ.get('PYTEST_XDIST_WORKER')]) + '\\n')
 
 
+@pytest.fixture(scope='module')
+def made_slowly():
+    record('fixture', 0.3)   # as a worker's rclpy or Roby app, made once
+
+
 @pytest.mark.parametrize('n', range(6))
-def test_plain(n):
+def test_plain(n, made_slowly):
     record(f'plain{n}', 0.4)
 
 
@@ -65,13 +71,14 @@ def test_workers_have_a_domain_each_and_a_quiet_test_runs_alone(tmp_path):
     for name in [n for n in env if n.startswith('PYTEST_XDIST_')]:   # run from a worker
         env.pop(name)
     out = subprocess.run([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider',
-                          '-n', '2', '--dist', 'loadgroup', '--basetemp', str(tmp_path / 'base'),
-                          'test_small.py'],
+                          '-n', '2', '--dist', 'loadgroup', '--no-loadscope-reorder',
+                          '--basetemp', str(tmp_path / 'base'), 'test_small.py'],
                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stdout + out.stderr
     assert '8 passed' in out.stdout, out.stdout
     runs = [json.loads(line) for line in (tmp_path / 'record').read_text().splitlines()]
-    assert len(runs) == 8
+    assert len([r for r in runs if r[0] != 'fixture']) == 8
+    assert 1 <= len([r for r in runs if r[0] == 'fixture']) <= 2   # once per worker at most
     # gw0 keeps the run's domain, gw1 takes the next one (wrapping in 1-60)
     assert {(worker, domain) for _, _, _, domain, worker in runs} == {('gw0', '60'),
                                                                       ('gw1', '1')}
