@@ -84,13 +84,15 @@ def _environment(env):
         yield
         return
     saved = dict(os.environ)
-    os.environ.clear()
-    os.environ.update(env)
-    time.tzset()
-    try:
+    try:   # only what differs changes: the others (PATH, ROS_DOMAIN_ID...) never go away
+        for name in saved.keys() - env.keys():
+            del os.environ[name]
+        os.environ.update(env)
+        time.tzset()
         yield
     finally:
-        os.environ.clear()
+        for name in os.environ.keys() - saved.keys():
+            del os.environ[name]
         os.environ.update(saved)
         time.tzset()
 

@@ -19,7 +19,7 @@ import pytest
 
 from conftest import corpus_log, OTHER_SCENARIOS, SCENARIOS
 from content import echo_lines, mutate, run, split_stderr
-from mapped import cli
+from mapped import cli, cli_process
 from roby_log_bridge.droby import REGISTRY
 from roby_log_bridge.errors import MessageWarning
 from roby_log_bridge.logfile import LogReader, read_index
@@ -266,7 +266,7 @@ def test_a_shared_value_within_the_bound_is_published(ruby, tmp_path):
 
 
 def test_the_real_entry_point_prints_one_warning_line(logs):
-    out = cli('echo', logs('generator_int'))
+    out = cli_process('echo', logs('generator_int'))   # all a process prints on stderr
     assert out.returncode == 0 and 'Traceback' not in out.stderr
     [line] = out.stderr.splitlines()
     assert line.startswith('roby-log-bridge: warning: ') and 'generator_fired' in line

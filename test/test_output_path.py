@@ -6,6 +6,7 @@ import hashlib
 import os
 import shutil
 import signal
+import subprocess
 import sqlite3
 
 import pytest
@@ -231,13 +232,18 @@ def test_a_later_run_removes_the_staging_a_killed_one_left(tmp_path):
     stale = list(tmp_path.glob('.bag.*.partial'))
     assert len(stale) == 1 and stale[0].name.startswith(f'.bag.{proc.pid}.'), stale
     assert any(stale[0].iterdir())
-    keep = [tmp_path / f'.bag.{os.getpid()}.abcd1234.partial',       # a running writer's
+    writer = subprocess.Popen(['sleep', '60'])   # a running writer, not the convert
+    keep = [tmp_path / f'.bag.{writer.pid}.abcd1234.partial',        # a running writer's
             tmp_path / f'.other.{proc.pid}.abcd1234.partial',        # another output's
             tmp_path / f'.bag.{proc.pid}.mine.partial',              # not a staging's name
             tmp_path / '.bag.abcd1234.partial']                      # an older run's: whose?
     for path in keep:
         path.mkdir()
-    out = cli('convert', DATA / 'basic' / 'basic.log', '-o', bag, '--no-progress')
+    try:
+        out = cli('convert', DATA / 'basic' / 'basic.log', '-o', bag, '--no-progress')
+    finally:
+        writer.kill()
+        writer.wait()
     assert out.returncode == 0, out.stderr
     assert not stale[0].exists()
     assert all(path.is_dir() for path in keep)
