@@ -38,7 +38,8 @@ def statuses(messages, topic):
             for m in messages if m.topic == topic for s in m.msg['status']]
 
 
-# the sub-commands that start rclpy: a process of their own
+# the command as a process runs it; the sub-commands that start rclpy run so only
+COMMAND = [sys.executable, '-m', 'roby_log_bridge']
 NODES = {'replay', 'tail'}
 
 
@@ -49,15 +50,14 @@ def cli(*args, env=None, cwd=None):
     The command line's own code runs (parsing, errors, exit status, both
     outputs), as the entry point runs it, without the 0.2-0.7 s of CPU a
     process of its own costs at each start (the interpreter, the imports):
-    more than a thousand calls of the suite. What only a process shows (an
-    environment, a directory, signals, closed or full standard streams, the
-    interpreter's exit) goes through ``cli_process``. ``env`` (a whole
-    environment) and ``cwd`` hold for the call only.
+    more than a thousand calls of the suite. ``env`` (a whole environment)
+    and ``cwd`` hold for the call only. What only a process shows (signals,
+    closed or full standard streams, the interpreter's exit, a hang stopped
+    by a time-out) goes through ``cli_process``.
     """
     status, out, err = run_main(args, env, cwd)
-    return subprocess.CompletedProcess(
-        [sys.executable, '-m', 'roby_log_bridge', *map(str, args)], status, _text(out),
-        _text(err))
+    return subprocess.CompletedProcess([*COMMAND, *map(str, args)], status, _text(out),
+                                       _text(err))
 
 
 def run_main(args, env=None, cwd=None):
@@ -99,7 +99,7 @@ def _environment(env):
 
 @contextlib.contextmanager
 def _directory(cwd):
-    """Work in ``cwd`` for a block, then go back."""
+    """Work in ``cwd`` for a block, then go back (contextlib.chdir: Python 3.11 and later)."""
     if cwd is None:
         yield
         return
@@ -132,8 +132,7 @@ def _text(data):
 
 def cli_process(*args, **kw):
     """Run ``roby-log-bridge ARGS`` as a process of its own (``kw``: of subprocess.run)."""
-    return subprocess.run([sys.executable, '-m', 'roby_log_bridge', *map(str, args)],
-                          capture_output=True, text=True, **kw)
+    return subprocess.run([*COMMAND, *map(str, args)], capture_output=True, text=True, **kw)
 
 
 def echo(log, *extra):
