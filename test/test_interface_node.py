@@ -78,18 +78,18 @@ def statuses(msg):
     return [dict(s, values={v['key']: v['value'] for v in s['values']}) for s in msg['status']]
 
 
-def connected(collector, port, timeout=15):
+def node_state(collector, state, port, timeout=15):
     """
-    Wait until the node of the server on ``port`` says on /diagnostics it is connected.
+    Wait until the node of the server on ``port`` says on /diagnostics it is in ``state``.
 
-    Its first /roby/jobs array is no sign of that: a subscriber made here may
-    also get, at once, the latched last array of the node of an earlier test.
-    Return that node's status.
+    Return that status. Its first /roby/jobs array is no sign of being
+    connected: a subscriber made here may also get, at once, the latched
+    last array of the node of an earlier test.
     """
     said = collector.wait_until(lambda: [s for m in collector.messages('/diagnostics')
                                          for s in statuses(m)
                                          if s['values'].get('server') == f'127.0.0.1:{port}'
-                                         and s['values'].get('state') == 'connected'],
+                                         and s['values'].get('state') == state],
                                 timeout)
     assert said, collector.messages('/diagnostics')
     return said[-1]
@@ -235,7 +235,7 @@ def test_commands_are_off_unless_turned_on(collector):
     with Replay('normal', calls=[0, 1]) as server:
         node = start_node(server.port)
         try:
-            status = connected(collector, server.port)
+            status = node_state(collector, 'connected', server.port)
             names = dict(collector.node.get_service_names_and_types())
             assert '/roby_interface/start_job' not in names
             assert '/roby_interface/kill_job' not in names
@@ -249,7 +249,7 @@ def test_start_and_kill_jobs_from_a_ros_client(collector):
     with Replay('normal', calls=[0, 1, 6, 14]) as server:
         node = start_node(server.port, 'commands:=true')
         try:
-            connected(collector, server.port)
+            node_state(collector, 'connected', server.port)
             (started,) = job_call(collector.node, '/roby_interface/start_job',
                                   action='succeeds', duration=0.5)
             assert (started.successful, started.reason) == (True, '1')
@@ -268,7 +268,7 @@ def test_bad_commands_are_one_line_answers(collector):
     with Replay('normal', calls=[0, 1]) as server:   # none of these reaches Roby
         node = start_node(server.port, 'commands:=true')
         try:
-            connected(collector, server.port)
+            node_state(collector, 'connected', server.port)
             start = '/roby_interface/start_job'
             (r,) = job_call(collector.node, start, action='no_such_action')
             assert not r.successful
@@ -287,14 +287,12 @@ def test_bad_commands_are_one_line_answers(collector):
 
 def test_no_roby_is_a_warning_and_retries(collector):
     from robytools import free_port
-    node = start_node(free_port())
+    port = free_port()
+    node = start_node(port)
     try:
-        diag = collector.wait_until(
-            lambda: [s for m in collector.messages('/diagnostics') for s in statuses(m)
-                     if s['values'].get('state') == 'disconnected'], 15)
-        assert diag, collector.messages('/diagnostics')
-        assert diag[-1]['level'] == WARN
-        assert 'is Roby running with its V2 interface' in diag[-1]['message']
+        diag = node_state(collector, 'disconnected', port)
+        assert diag['level'] == WARN
+        assert 'is Roby running with its V2 interface' in diag['message']
         assert node.poll() is None   # still trying
     finally:
         code, err = stop(node)
