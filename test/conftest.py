@@ -88,10 +88,16 @@ def own_profile():
         and not any(os.environ.get(name) for name in PROFILE_VARIABLES)
 
 
-@pytest.fixture(scope='session')
+@pytest.fixture(scope='session', autouse=True)
 def ros():
     """
     Initialize rclpy once for the session (DDS on loopback, see above).
+
+    For every test, before its own fixtures: a test that makes a rig or a
+    Subscriptions first would otherwise initialize rclpy's default context
+    itself (as they do for users), and this fixture, later in the same
+    worker, fail (the order of the tests on a worker is xdist's). Where the
+    ros extra is not installed, nothing.
 
     Without rclpy's signal handlers: a test that sends this process SIGINT
     (test_convert_failures) would otherwise shut the session's context down.
@@ -105,7 +111,11 @@ def ros():
     rmw makes the first participant, here, and keeps its profiles); the
     tests' own subscriber processes get it (rostools.subscriber_env).
     """
-    import rclpy
+    try:
+        import rclpy
+    except ImportError:   # the core alone: the tests marked ros fail on their own
+        yield None
+        return
     from rclpy.signals import SignalHandlerOptions
     ours = own_profile()
     if ours:
